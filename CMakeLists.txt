@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(proxbase VERSION 0.1.0 LANGUAGES C CXX)
+
+# C is needed: Cyclone DDS's idlc emits C (compound literals), compiled as C in comms/.
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(PROXBASE_WERROR "Treat warnings as errors (on in CI)" OFF)
+set(PROXBASE_SOCNAV1_DIR "${CMAKE_SOURCE_DIR}/../shared/datasets/socnav1"
+    CACHE PATH "SocNav1 data set (read-only; never copied into the tree)")
+
+include(cmake/proxbase_warnings.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CycloneDDS REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+
+enable_testing()
+
+# Module order follows the dependency order; the RT targets never link the non-RT ones.
+add_subdirectory(firmware_if)
+add_subdirectory(proxemics_rt)
+add_subdirectory(comms)
+add_subdirectory(control)
+add_subdirectory(hil_sim)
+add_subdirectory(app)
+add_subdirectory(tests)

@@ -1,0 +1,1 @@
+# comms: targets are added here by the module's owner.

@@ -1,0 +1,1 @@
+# control: targets are added here by the module's owner.

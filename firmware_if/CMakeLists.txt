@@ -1,0 +1,1 @@
+# firmware_if: targets are added here by the module's owner.

@@ -1,0 +1,1 @@
+# hil_sim: targets are added here by the module's owner.

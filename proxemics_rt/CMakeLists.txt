@@ -1,0 +1,1 @@
+# proxemics_rt: targets are added here by the module's owner.

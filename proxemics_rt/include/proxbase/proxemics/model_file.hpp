@@ -1,0 +1,61 @@
+// The proxemics model file: a small versioned binary with CRC32 (DESIGN §5), and its in-memory
+// form ModelData. Loading is NOT real-time (it allocates and does I/O): load, then hand the
+// ModelData to the fixed-memory engine's loader outside the loop.
+//
+// Binary layout v1 (all little-endian):
+//   magic "PXBM" | u32 version | u32 layer_count | u32 model_version_id (user-visible version)
+//   f32 mean[14] | f32 std[14] | u32 sg_window | u32 sg_order | u32 score_mode | f32 tau_default
+//   per layer: u32 in | u32 out | u32 activation | f32 weight[out*in] (row-major) | f32 bias[out]
+//   u32 crc32 of every byte before it
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "proxbase/proxemics/features.hpp"
+
+namespace proxbase::proxemics {
+
+inline constexpr std::uint32_t kModelFileVersion = 1;
+inline constexpr int kScoreClasses = 101;  // scores 0..100
+
+enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1 };
+enum class ScoreMode : std::uint32_t { kExpectation = 0, kArgmax = 1 };
+
+struct LayerData {
+  int in = 0;
+  int out = 0;
+  Activation activation = Activation::kRelu;
+  std::vector<float> weight;  // out x in, row-major
+  std::vector<float> bias;    // out
+};
+
+struct ModelData {
+  std::uint32_t model_version_id = 0;
+  std::array<float, kFeatureCount> feature_mean{};
+  std::array<float, kFeatureCount> feature_std{};
+  int sg_window = 1;  // odd; 1 = no smoothing
+  int sg_order = 0;
+  ScoreMode score_mode = ScoreMode::kExpectation;
+  float tau_default = 50.0f;
+  std::vector<LayerData> layers;  // output layer last; logits over kScoreClasses (softmax applied)
+};
+
+class ModelFileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Throws ModelFileError naming the problem: truncated, bad magic, wrong version, CRC mismatch,
+// wrong shape (layer chain broken, input != 14, output != 101), non-finite weights.
+ModelData load_model_file(const std::filesystem::path& path);
+ModelData parse_model_bytes(const std::vector<std::uint8_t>& bytes);
+std::vector<std::uint8_t> serialize_model(const ModelData& model);
+void save_model_file(const ModelData& model, const std::filesystem::path& path);  // atomic rename
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept;
+
+}  // namespace proxbase::proxemics

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# with_vcan.sh [--timeout SECONDS] [--] COMMAND [ARGS...]
+#
+# Runs COMMAND with real SocketCAN interfaces vcan0 and vcan1 up, and passes its output and exit
+# code through. Two ways, chosen automatically and always announced on stderr:
+#   native: the host kernel has vcan (modprobe vcan works, or the interfaces already exist);
+#   uml:    otherwise, inside User-Mode Linux (Debian's user-mode-linux) booted on the host's root
+#           filesystem as hostfs, so the project's binaries run unchanged on a real Linux CAN stack.
+# Never hangs: the whole UML run (boot + command) is bounded by --timeout (default 900 s), after
+# which the guest is killed and the exit code is 124.
+# PROXBASE_VCAN_MODE=native|uml forces a way (uml is useful to test the harness itself).
+set -uo pipefail
+
+timeout_s=900
+while (($#)); do
+  case "$1" in
+    --timeout) timeout_s="$2"; shift 2 ;;
+    --) shift; break ;;
+    *) break ;;
+  esac
+done
+(($#)) || { echo "usage: with_vcan.sh [--timeout S] [--] COMMAND [ARGS...]" >&2; exit 2; }
+
+interfaces=(vcan0 vcan1)
+
+native_possible() {
+  [[ "${PROXBASE_VCAN_MODE:-}" == uml ]] && return 1
+  if ip link show vcan0 >/dev/null 2>&1 && ip link show vcan1 >/dev/null 2>&1; then return 0; fi
+  modprobe vcan >/dev/null 2>&1 || return 1
+  for i in "${interfaces[@]}"; do
+    ip link show "$i" >/dev/null 2>&1 || ip link add dev "$i" type vcan 2>/dev/null || return 1
+    ip link set up "$i" 2>/dev/null || return 1
+  done
+  return 0
+}
+
+if native_possible; then
+  echo "with_vcan: mode=native (host kernel has vcan: ${interfaces[*]})" >&2
+  exec "$@"
+fi
+if [[ "${PROXBASE_VCAN_MODE:-}" == native ]]; then
+  echo "with_vcan: PROXBASE_VCAN_MODE=native but the host kernel has no vcan" >&2; exit 3
+fi
+
+uml=$(command -v linux.uml || true)
+kver=$(ls /usr/lib/uml/modules 2>/dev/null | head -n1)
+if [[ -z "$uml" || -z "$kver" ]]; then
+  echo "with_vcan: host kernel has no vcan and user-mode-linux is not installed (scripts/install_deps.sh)" >&2
+  exit 3
+fi
+mods=/usr/lib/uml/modules/$kver/kernel
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/with_vcan.XXXXXX")
+chmod 755 "$work"
+trap 'rm -rf "$work"' EXIT
+
+# The guest starts with an empty environment: carry the caller's over (it is the same root fs).
+export -p | grep -v -E '^declare -x (BASHOPTS|BASH_VERSINFO|EUID|PPID|SHELLOPTS|UID|TERM|OLDPWD)=' >"$work/env"
+printf '%q ' "$@" >"$work/cmd"
+
+cat >"$work/init" <<INIT
+#!/bin/bash
+# PID 1 inside User-Mode Linux.
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev 2>/dev/null
+mkdir -p /dev/pts /dev/shm
+mount -t devpts devpts /dev/pts 2>/dev/null
+mount -t tmpfs tmpfs /dev/shm 2>/dev/null
+for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
+  insmod $mods/\$m || echo "with_vcan(uml): insmod \$m failed" >&2
+done
+ip link set lo up
+for i in ${interfaces[*]}; do ip link add dev \$i type vcan && ip link set up \$i; done
+source $work/env
+export TMPDIR=$work/tmp
+mkdir -p \$TMPDIR
+cd "$PWD"
+bash -c "\$(cat $work/cmd)" >$work/out 2>&1 </dev/null
+echo \$? >$work/rc
+sync
+poweroff -f
+INIT
+chmod +x "$work/init"
+mkdir -p "$work/umltmp"
+
+echo "with_vcan: mode=uml (host kernel $(uname -r) has no CAN; booting User-Mode Linux $kver with ${interfaces[*]})" >&2
+start=$SECONDS
+TMPDIR="$work/umltmp" timeout -k 5 "$timeout_s" "$uml" mem=1G rootfstype=hostfs rootflags=/ rw \
+  init="$work/init" con=null con0=null,fd:1 quiet </dev/null >"$work/console" 2>&1
+uml_rc=$?
+cat "$work/out" 2>/dev/null
+if [[ ! -f "$work/rc" ]]; then
+  echo "with_vcan: UML run did not finish (rc=$uml_rc, timeout ${timeout_s}s); console tail:" >&2
+  tail -n 30 "$work/console" >&2
+  [[ $uml_rc -eq 124 ]] && exit 124
+  exit 125
+fi
+rc=$(cat "$work/rc")
+echo "with_vcan: uml run finished in $((SECONDS - start)) s, command exit code $rc" >&2
+exit "$rc"

@@ -1,0 +1,45 @@
+# Tests: unit tests per module (tests/<module>/), HIL tests on real vcan (label `hil`, run through
+# scripts/with_vcan.sh), benchmarks (tests/bench/, built but never run by ctest).
+include(GoogleTest)
+
+set(PROXBASE_WITH_VCAN ${CMAKE_SOURCE_DIR}/scripts/with_vcan.sh)
+
+# proxbase_add_unit_test(<name> SOURCES ... LIBS ...): a gtest binary run natively by ctest.
+function(proxbase_add_unit_test name)
+  cmake_parse_arguments(arg "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${arg_SOURCES})
+  proxbase_target_warnings(${name})
+  target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    PROXBASE_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+# proxbase_add_hil_test(<name> SOURCES ... LIBS ... [TIMEOUT s]): a gtest binary that needs real
+# vcan0/vcan1; ctest runs the whole binary once through with_vcan.sh (native vcan or UML).
+function(proxbase_add_hil_test name)
+  cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT arg_TIMEOUT)
+    set(arg_TIMEOUT 600)
+  endif()
+  add_executable(${name} ${arg_SOURCES})
+  proxbase_target_warnings(${name})
+  target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    PROXBASE_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
+  add_test(NAME ${name}
+    COMMAND ${PROXBASE_WITH_VCAN} --timeout ${arg_TIMEOUT} -- $<TARGET_FILE:${name}>)
+  math(EXPR ctest_timeout "${arg_TIMEOUT} + 30")
+  set_tests_properties(${name} PROPERTIES LABELS hil TIMEOUT ${ctest_timeout})
+endfunction()
+
+add_subdirectory(support)
+foreach(module firmware_if hil_sim proxemics comms control hil personalize bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
