@@ -11,7 +11,7 @@ namespace {
 TEST(AllocationGuard, counts_operator_new_and_malloc_on_this_thread) {
   AllocationGuard guard;
   auto p = std::make_unique<int>(3);
-  void* raw = std::malloc(16);
+  void* volatile raw = std::malloc(16);  // volatile: GCC elides a bare malloc/free pair
   std::free(raw);
   EXPECT_EQ(guard.counts().allocations, 2);
 }
