@@ -5,6 +5,9 @@
 #   proxbase_personalize     (personalize/)  preference store, samplers, outlier removal,
 #                                            fine-tuning (non-RT).
 file(GLOB rt_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(NOT rt_sources)
+  return()  # nothing written yet
+endif()
 add_library(proxbase_proxemics_rt STATIC ${rt_sources})
 target_include_directories(proxbase_proxemics_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_proxemics_rt PUBLIC Eigen3::Eigen)

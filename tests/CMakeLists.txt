@@ -14,8 +14,7 @@ function(proxbase_add_unit_test name)
     PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PROXBASE_BINARY_DIR="${CMAKE_BINARY_DIR}"
     PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit
-    ENVIRONMENT "SOCNAV1_DIR=$ENV{SOCNAV1_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
 # proxbase_add_hil_test(<name> SOURCES ... LIBS ... [TIMEOUT s]): a gtest binary that needs real
