@@ -1,1 +1,11 @@
-# firmware_if: targets are added here by the module's owner.
+# firmware_if: CANopen / CiA 402 wire protocol to the motor drives and the SocketCAN transport.
+# RT library: no DDS, no proxemics, no heap in RT functions (see README.md).
+set(firmware_if_sources
+  src/cia402.cpp
+  src/canopen_codec.cpp
+)
+add_library(proxbase_firmware_if STATIC ${firmware_if_sources})
+target_include_directories(proxbase_firmware_if PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+proxbase_target_warnings(proxbase_firmware_if)
+proxbase_rt_target(proxbase_firmware_if)
+set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_firmware_if)
