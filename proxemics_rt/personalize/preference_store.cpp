@@ -1,0 +1,439 @@
+#include "proxbase/personalize/preference_store.hpp"
+
+#include <sqlite3.h>
+
+#include <array>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+namespace proxbase::personalize {
+namespace {
+
+// v1: persons, sessions, trials. v2: model versions and the trials each was trained on.
+// v3: the dialogue answer per trial and an index for per-person trial queries.
+constexpr std::array<const char*, kSchemaVersion> kMigrations = {
+    R"sql(
+CREATE TABLE persons (
+  id            INTEGER PRIMARY KEY,
+  external_id   TEXT NOT NULL UNIQUE,
+  display_name  TEXT NOT NULL DEFAULT '',
+  created_at_ns INTEGER NOT NULL
+);
+CREATE TABLE sessions (
+  id             INTEGER PRIMARY KEY,
+  person_id      INTEGER NOT NULL REFERENCES persons(id),
+  sampler        TEXT NOT NULL,
+  planned_trials INTEGER NOT NULL CHECK (planned_trials >= 0),
+  room_json      TEXT NOT NULL DEFAULT '{}',
+  started_at_ns  INTEGER NOT NULL,
+  ended_at_ns    INTEGER,
+  end_reason     TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE trials (
+  id               INTEGER PRIMARY KEY,
+  session_id       INTEGER NOT NULL REFERENCES sessions(id),
+  trial_index      INTEGER NOT NULL CHECK (trial_index >= 0),
+  bearing_rad      REAL NOT NULL,
+  start_distance_m REAL NOT NULL CHECK (start_distance_m > 0),
+  speed_mps        REAL NOT NULL CHECK (speed_mps >= 0),
+  stop_distance_m  REAL,
+  stop_source      TEXT NOT NULL
+      CHECK (stop_source IN ('person', 'comfort_halt', 'timeout', 'operator', 'aborted')),
+  scenario_json    TEXT NOT NULL,
+  features_json    TEXT NOT NULL,
+  started_at_ns    INTEGER NOT NULL,
+  stopped_at_ns    INTEGER NOT NULL,
+  recorded_at_ns   INTEGER NOT NULL,
+  UNIQUE (session_id, trial_index)
+);
+)sql",
+    R"sql(
+CREATE TABLE model_versions (
+  id               INTEGER PRIMARY KEY,
+  person_id        INTEGER REFERENCES persons(id),
+  parent_id        INTEGER REFERENCES model_versions(id),
+  model_version_id INTEGER NOT NULL,
+  file_path        TEXT NOT NULL,
+  file_sha256      TEXT NOT NULL,
+  metrics_json     TEXT NOT NULL DEFAULT '{}',
+  created_at_ns    INTEGER NOT NULL
+);
+CREATE TABLE model_training_trials (
+  model_id INTEGER NOT NULL REFERENCES model_versions(id),
+  trial_id INTEGER NOT NULL REFERENCES trials(id),
+  role     TEXT NOT NULL CHECK (role IN ('train', 'validation', 'outlier')),
+  PRIMARY KEY (model_id, trial_id)
+);
+)sql",
+    R"sql(
+ALTER TABLE trials ADD COLUMN answer TEXT NOT NULL DEFAULT '';
+CREATE INDEX trials_by_session ON trials(session_id, trial_index);
+CREATE INDEX sessions_by_person ON sessions(person_id);
+)sql",
+};
+
+[[noreturn]] void fail(sqlite3* db, const std::string& what) {
+  throw StoreError(what + ": " + (db ? sqlite3_errmsg(db) : "no database"));
+}
+
+void exec_sql(sqlite3* db, const char* sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    std::string text = message ? message : "unknown error";
+    sqlite3_free(message);
+    throw StoreError(std::string("sqlite: ") + text);
+  }
+}
+
+int read_user_version(sqlite3* db) {
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db, "PRAGMA user_version", -1, &stmt, nullptr) != SQLITE_OK)
+    fail(db, "reading user_version");
+  int version = 0;
+  if (sqlite3_step(stmt) == SQLITE_ROW) version = sqlite3_column_int(stmt, 0);
+  sqlite3_finalize(stmt);
+  return version;
+}
+
+// RAII prepared statement with 1-based binding helpers.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) fail(db, "prepare");
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int i, std::int64_t v) { return check(sqlite3_bind_int64(stmt_, i, v)); }
+  Statement& bind(int i, int v) { return check(sqlite3_bind_int(stmt_, i, v)); }
+  Statement& bind(int i, double v) { return check(sqlite3_bind_double(stmt_, i, v)); }
+  Statement& bind(int i, const std::string& v) {
+    return check(sqlite3_bind_text(stmt_, i, v.c_str(), static_cast<int>(v.size()),
+                                   SQLITE_TRANSIENT));
+  }
+  Statement& bind_null(int i) { return check(sqlite3_bind_null(stmt_, i)); }
+  template <typename T>
+  Statement& bind(int i, const std::optional<T>& v) {
+    return v ? bind(i, *v) : bind_null(i);
+  }
+
+  bool step() {  // true = row available
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    fail(db_, "step");
+  }
+  void run() {
+    while (step()) {
+    }
+  }
+
+  std::int64_t i64(int col) const { return sqlite3_column_int64(stmt_, col); }
+  double f64(int col) const { return sqlite3_column_double(stmt_, col); }
+  bool is_null(int col) const { return sqlite3_column_type(stmt_, col) == SQLITE_NULL; }
+  std::string text(int col) const {
+    const auto* p = sqlite3_column_text(stmt_, col);
+    return p ? std::string(reinterpret_cast<const char*>(p)) : std::string();
+  }
+
+ private:
+  Statement& check(int rc) {
+    if (rc != SQLITE_OK) fail(db_, "bind");
+    return *this;
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+// Rolls back unless committed: a throwing insert leaves nothing half-written.
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db) : db_(db) { exec_sql(db_, "BEGIN IMMEDIATE"); }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  void commit() {
+    exec_sql(db_, "COMMIT");
+    done_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  bool done_ = false;
+};
+
+std::string features_to_json(const proxemics::FeatureVector& f) {
+  nlohmann::json j = nlohmann::json::array();
+  for (float v : f) j.push_back(v);
+  return j.dump();
+}
+
+proxemics::FeatureVector features_from_json(const std::string& text) {
+  proxemics::FeatureVector f{};
+  const auto j = nlohmann::json::parse(text);
+  if (!j.is_array() || j.size() != f.size()) throw StoreError("features_json: expected 14 numbers");
+  for (std::size_t i = 0; i < f.size(); ++i) f[i] = j[i].get<float>();
+  return f;
+}
+
+constexpr const char* kTrialColumns =
+    "t.id, t.session_id, t.trial_index, t.bearing_rad, t.start_distance_m, t.speed_mps, "
+    "t.stop_distance_m, t.stop_source, t.scenario_json, t.features_json, t.answer, "
+    "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns";
+
+TrialRecord read_trial(const Statement& s) {
+  TrialRecord t;
+  t.id = s.i64(0);
+  t.session_id = s.i64(1);
+  t.trial_index = static_cast<int>(s.i64(2));
+  t.bearing_rad = s.f64(3);
+  t.start_distance_m = s.f64(4);
+  t.speed_mps = s.f64(5);
+  if (!s.is_null(6)) t.stop_distance_m = s.f64(6);
+  t.stop_source = stop_source_from_string(s.text(7));
+  t.scenario_json = s.text(8);
+  t.features = features_from_json(s.text(9));
+  t.answer = s.text(10);
+  t.started_at_ns = s.i64(11);
+  t.stopped_at_ns = s.i64(12);
+  t.recorded_at_ns = s.i64(13);
+  return t;
+}
+
+}  // namespace
+
+const char* to_string(StopSource source) noexcept {
+  switch (source) {
+    case StopSource::kPerson: return "person";
+    case StopSource::kComfortHalt: return "comfort_halt";
+    case StopSource::kTimeout: return "timeout";
+    case StopSource::kOperator: return "operator";
+    case StopSource::kAborted: return "aborted";
+  }
+  return "aborted";
+}
+
+StopSource stop_source_from_string(const std::string& text) {
+  for (auto s : {StopSource::kPerson, StopSource::kComfortHalt, StopSource::kTimeout,
+                 StopSource::kOperator, StopSource::kAborted}) {
+    if (text == to_string(s)) return s;
+  }
+  throw StoreError("unknown stop source '" + text + "'");
+}
+
+std::int64_t wall_clock_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+namespace schema {
+int migration_count() noexcept { return kSchemaVersion; }
+const char* migration_sql(int from_version) noexcept {
+  if (from_version < 0 || from_version >= kSchemaVersion) return nullptr;
+  return kMigrations[static_cast<std::size_t>(from_version)];
+}
+void migrate_to(sqlite3* db, int target_version) {
+  int version = read_user_version(db);
+  if (version > kSchemaVersion)
+    throw StoreError("database schema version " + std::to_string(version) +
+                     " is newer than this build (" + std::to_string(kSchemaVersion) + ")");
+  while (version < target_version) {
+    Transaction tx(db);
+    exec_sql(db, migration_sql(version));
+    ++version;
+    exec_sql(db, ("PRAGMA user_version = " + std::to_string(version)).c_str());
+    tx.commit();
+  }
+}
+}  // namespace schema
+
+PreferenceStore::PreferenceStore(const std::filesystem::path& path) {
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
+                      nullptr) != SQLITE_OK) {
+    std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StoreError("cannot open preference store " + path.string() + ": " + message);
+  }
+  try {
+    // A concurrent reader or a second writer holds locks briefly; wait instead of failing.
+    sqlite3_busy_timeout(db_, 5000);
+    exec("PRAGMA journal_mode = WAL");
+    exec("PRAGMA synchronous = FULL");
+    exec("PRAGMA foreign_keys = ON");
+    migrate();
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+PreferenceStore::~PreferenceStore() { sqlite3_close(db_); }
+
+void PreferenceStore::exec(const char* sql) { exec_sql(db_, sql); }
+
+void PreferenceStore::migrate() { schema::migrate_to(db_, kSchemaVersion); }
+
+int PreferenceStore::schema_version() const { return read_user_version(db_); }
+
+std::optional<PersonRecord> PreferenceStore::find_person(const std::string& external_id) const {
+  Statement s(db_,
+              "SELECT id, external_id, display_name, created_at_ns FROM persons "
+              "WHERE external_id = ?");
+  s.bind(1, external_id);
+  if (!s.step()) return std::nullopt;
+  return PersonRecord{s.i64(0), s.text(1), s.text(2), s.i64(3)};
+}
+
+PersonRecord PreferenceStore::ensure_person(const std::string& external_id,
+                                            const std::string& display_name) {
+  if (auto found = find_person(external_id)) return *found;
+  Statement s(db_,
+              "INSERT INTO persons (external_id, display_name, created_at_ns) VALUES (?, ?, ?)");
+  const std::int64_t now = wall_clock_ns();
+  s.bind(1, external_id).bind(2, display_name).bind(3, now).run();
+  return PersonRecord{sqlite3_last_insert_rowid(db_), external_id, display_name, now};
+}
+
+std::int64_t PreferenceStore::begin_session(std::int64_t person_id, const std::string& sampler,
+                                            int planned_trials, const std::string& room_json) {
+  Statement s(db_,
+              "INSERT INTO sessions (person_id, sampler, planned_trials, room_json, "
+              "started_at_ns) VALUES (?, ?, ?, ?, ?)");
+  s.bind(1, person_id).bind(2, sampler).bind(3, planned_trials).bind(4, room_json);
+  s.bind(5, wall_clock_ns()).run();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void PreferenceStore::end_session(std::int64_t session_id, const std::string& end_reason) {
+  Statement s(db_, "UPDATE sessions SET ended_at_ns = ?, end_reason = ? WHERE id = ?");
+  s.bind(1, wall_clock_ns()).bind(2, end_reason).bind(3, session_id).run();
+  if (sqlite3_changes(db_) != 1)
+    throw StoreError("end_session: no session " + std::to_string(session_id));
+}
+
+std::vector<SessionRecord> PreferenceStore::sessions_for_person(std::int64_t person_id) const {
+  Statement s(db_,
+              "SELECT id, person_id, sampler, planned_trials, room_json, started_at_ns, "
+              "ended_at_ns, end_reason FROM sessions WHERE person_id = ? ORDER BY id");
+  s.bind(1, person_id);
+  std::vector<SessionRecord> out;
+  while (s.step()) {
+    SessionRecord r;
+    r.id = s.i64(0);
+    r.person_id = s.i64(1);
+    r.sampler = s.text(2);
+    r.planned_trials = static_cast<int>(s.i64(3));
+    r.room_json = s.text(4);
+    r.started_at_ns = s.i64(5);
+    if (!s.is_null(6)) r.ended_at_ns = s.i64(6);
+    r.end_reason = s.text(7);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
+  Statement s(db_,
+              "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, "
+              "speed_mps, stop_distance_m, stop_source, scenario_json, features_json, answer, "
+              "started_at_ns, stopped_at_ns, recorded_at_ns) "
+              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  s.bind(1, t.session_id).bind(2, t.trial_index).bind(3, t.bearing_rad);
+  s.bind(4, t.start_distance_m).bind(5, t.speed_mps).bind(6, t.stop_distance_m);
+  s.bind(7, std::string(to_string(t.stop_source))).bind(8, t.scenario_json);
+  s.bind(9, features_to_json(t.features)).bind(10, t.answer);
+  s.bind(11, t.started_at_ns).bind(12, t.stopped_at_ns).bind(13, wall_clock_ns());
+  s.run();  // autocommit: durable (synchronous=FULL) once sqlite3_step returns DONE
+  return sqlite3_last_insert_rowid(db_);
+}
+
+std::vector<TrialRecord> PreferenceStore::query_trials(const char* where_sql,
+                                                       std::int64_t key) const {
+  const std::string sql = std::string("SELECT ") + kTrialColumns +
+                          " FROM trials t JOIN sessions s ON s.id = t.session_id WHERE " +
+                          where_sql + " ORDER BY t.session_id, t.trial_index";
+  Statement s(db_, sql.c_str());
+  s.bind(1, key);
+  std::vector<TrialRecord> out;
+  while (s.step()) out.push_back(read_trial(s));
+  return out;
+}
+
+std::vector<TrialRecord> PreferenceStore::trials_for_session(std::int64_t session_id) const {
+  return query_trials("t.session_id = ?", session_id);
+}
+
+std::vector<TrialRecord> PreferenceStore::trials_for_person(std::int64_t person_id) const {
+  return query_trials("s.person_id = ?", person_id);
+}
+
+std::int64_t PreferenceStore::add_model_version(const ModelVersionRecord& m) {
+  Transaction tx(db_);
+  Statement s(db_,
+              "INSERT INTO model_versions (person_id, parent_id, model_version_id, file_path, "
+              "file_sha256, metrics_json, created_at_ns) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  s.bind(1, m.person_id).bind(2, m.parent_id);
+  s.bind(3, static_cast<std::int64_t>(m.model_version_id)).bind(4, m.file_path);
+  s.bind(5, m.file_sha256).bind(6, m.metrics_json.empty() ? std::string("{}") : m.metrics_json);
+  s.bind(7, wall_clock_ns()).run();
+  const std::int64_t id = sqlite3_last_insert_rowid(db_);
+  for (auto [ids, role] : {std::pair{&m.training_trial_ids, "train"},
+                           std::pair{&m.validation_trial_ids, "validation"},
+                           std::pair{&m.outlier_trial_ids, "outlier"}}) {
+    for (auto trial : *ids) {
+      Statement one(db_,
+                    "INSERT INTO model_training_trials (model_id, trial_id, role) VALUES (?,?,?)");
+      one.bind(1, id).bind(2, trial).bind(3, std::string(role)).run();
+    }
+  }
+  tx.commit();
+  return id;
+}
+
+std::optional<ModelVersionRecord> PreferenceStore::model_version(std::int64_t id) const {
+  Statement s(db_,
+              "SELECT id, person_id, parent_id, model_version_id, file_path, file_sha256, "
+              "metrics_json, created_at_ns FROM model_versions WHERE id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  ModelVersionRecord m;
+  m.id = s.i64(0);
+  if (!s.is_null(1)) m.person_id = s.i64(1);
+  if (!s.is_null(2)) m.parent_id = s.i64(2);
+  m.model_version_id = static_cast<std::uint32_t>(s.i64(3));
+  m.file_path = s.text(4);
+  m.file_sha256 = s.text(5);
+  m.metrics_json = s.text(6);
+  m.created_at_ns = s.i64(7);
+  Statement links(db_,
+                  "SELECT trial_id, role FROM model_training_trials WHERE model_id = ? "
+                  "ORDER BY trial_id");
+  links.bind(1, id);
+  while (links.step()) {
+    const std::string role = links.text(1);
+    auto& ids = role == "train"        ? m.training_trial_ids
+                : role == "validation" ? m.validation_trial_ids
+                                       : m.outlier_trial_ids;
+    ids.push_back(links.i64(0));
+  }
+  return m;
+}
+
+std::optional<ModelVersionRecord> PreferenceStore::latest_model_version(
+    std::int64_t person_id) const {
+  Statement s(db_, "SELECT max(id) FROM model_versions WHERE person_id = ?");
+  s.bind(1, person_id);
+  if (!s.step() || s.is_null(0)) return std::nullopt;
+  return model_version(s.i64(0));
+}
+
+}  // namespace proxbase::personalize

@@ -1,0 +1,244 @@
+#include "proxbase/personalize/preference_store.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <thread>
+
+namespace pp = proxbase::personalize;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_db(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("proxbase_store_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const fs::path path = dir / name;
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix);
+  return path;
+}
+
+pp::TrialRecord make_trial(std::int64_t session, int index) {
+  pp::TrialRecord t;
+  t.session_id = session;
+  t.trial_index = index;
+  t.bearing_rad = 0.1 * index - 1.0;
+  t.start_distance_m = 2.0;
+  t.speed_mps = 0.3;
+  t.stop_distance_m = 0.8 + 0.01 * index;
+  t.stop_source = pp::StopSource::kPerson;
+  t.scenario_json = R"({"person":{"x":0,"y":0}})";
+  t.features[0] = static_cast<float>(*t.stop_distance_m);
+  t.started_at_ns = pp::wall_clock_ns();
+  t.stopped_at_ns = t.started_at_ns + 1000;
+  return t;
+}
+
+std::string run_cli(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return out;
+  char buf[256];
+  while (fgets(buf, sizeof buf, pipe)) out += buf;
+  pclose(pipe);
+  return out;
+}
+
+}  // namespace
+
+TEST(PreferenceStore, round_trips_persons_sessions_trials_and_models) {
+  const auto path = fresh_db("roundtrip.sqlite");
+  pp::PreferenceStore store(path);
+  EXPECT_EQ(store.schema_version(), pp::kSchemaVersion);
+  const auto person = store.ensure_person("alice", "Alice");
+  EXPECT_EQ(store.ensure_person("alice").id, person.id);  // idempotent
+  const auto session = store.begin_session(person.id, "rs", 3);
+  auto t = make_trial(session, 0);
+  t.answer = "Yes";
+  const auto trial_id = store.record_trial(t);
+  store.end_session(session, "completed");
+
+  const auto trials = store.trials_for_person(person.id);
+  ASSERT_EQ(trials.size(), 1u);
+  EXPECT_EQ(trials[0].id, trial_id);
+  EXPECT_DOUBLE_EQ(*trials[0].stop_distance_m, *t.stop_distance_m);
+  EXPECT_EQ(trials[0].features, t.features);
+  EXPECT_EQ(trials[0].answer, "Yes");
+  EXPECT_GT(trials[0].recorded_at_ns, 0);
+  EXPECT_EQ(store.sessions_for_person(person.id).at(0).end_reason, "completed");
+
+  pp::ModelVersionRecord m;
+  m.person_id = person.id;
+  m.model_version_id = 7;
+  m.file_path = "x.pxbm";
+  m.file_sha256 = pp::sha256_hex(reinterpret_cast<const std::uint8_t*>("abc"), 3);
+  m.metrics_json = R"({"val_mae":3.5})";
+  m.training_trial_ids = {trial_id};
+  const auto model_id = store.add_model_version(m);
+  const auto latest = store.latest_model_version(person.id);
+  ASSERT_TRUE(latest);
+  EXPECT_EQ(latest->id, model_id);
+  EXPECT_EQ(latest->training_trial_ids, std::vector<std::int64_t>{trial_id});
+  EXPECT_EQ(latest->file_sha256,
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");  // FIPS example
+}
+
+TEST(PreferenceStore, enforces_foreign_keys) {
+  const auto path = fresh_db("fk.sqlite");
+  pp::PreferenceStore store(path);
+  EXPECT_THROW(store.begin_session(/*person_id=*/999, "rs", 1), pp::StoreError);
+  EXPECT_THROW(store.record_trial(make_trial(/*session=*/12345, 0)), pp::StoreError);
+  pp::ModelVersionRecord m;
+  m.file_path = "a";
+  m.file_sha256 = "b";
+  m.training_trial_ids = {424242};  // no such trial: the whole version is rolled back
+  EXPECT_THROW(store.add_model_version(m), pp::StoreError);
+  sqlite3_stmt* stmt = nullptr;
+  sqlite3_prepare_v2(store.handle(), "SELECT count(*) FROM model_versions", -1, &stmt, nullptr);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(stmt, 0), 0);
+  sqlite3_finalize(stmt);
+}
+
+TEST(PreferenceStore, rejects_a_stop_source_outside_the_schema) {
+  const auto path = fresh_db("check.sqlite");
+  pp::PreferenceStore store(path);
+  const auto person = store.ensure_person("p");
+  const auto session = store.begin_session(person.id, "rs", 1);
+  char* err = nullptr;
+  const std::string sql =
+      "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps, "
+      "stop_source, scenario_json, features_json, started_at_ns, stopped_at_ns, recorded_at_ns) "
+      "VALUES (" + std::to_string(session) + ", 0, 0, 2, 0.3, 'guess', '{}', '[]', 0, 0, 0)";
+  EXPECT_NE(sqlite3_exec(store.handle(), sql.c_str(), nullptr, nullptr, &err), SQLITE_OK);
+  sqlite3_free(err);
+}
+
+TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
+  const auto path = fresh_db("migrate.sqlite");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    pp::schema::migrate_to(db, 1);
+    const char* seed =
+        "INSERT INTO persons (external_id, created_at_ns) VALUES ('old', 1);"
+        "INSERT INTO sessions (person_id, sampler, planned_trials, started_at_ns) "
+        "VALUES (1, 'rs', 1, 1);"
+        "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps,"
+        " stop_distance_m, stop_source, scenario_json, features_json, started_at_ns,"
+        " stopped_at_ns, recorded_at_ns) VALUES (1, 0, 0.5, 2, 0.3, 0.9, 'person', '{}',"
+        " '[0,0,0,0,0,0,0,0,0,0,0,0,0,0]', 1, 2, 3);";
+    ASSERT_EQ(sqlite3_exec(db, seed, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  pp::PreferenceStore store(path);
+  EXPECT_EQ(store.schema_version(), pp::kSchemaVersion);
+  const auto person = store.find_person("old");
+  ASSERT_TRUE(person);
+  const auto trials = store.trials_for_person(person->id);
+  ASSERT_EQ(trials.size(), 1u);
+  EXPECT_DOUBLE_EQ(*trials[0].stop_distance_m, 0.9);
+  EXPECT_EQ(trials[0].answer, "");  // column added by migration 3, default applied
+  EXPECT_FALSE(store.latest_model_version(person->id));  // table added by migration 2
+}
+
+TEST(PreferenceStore, refuses_a_database_from_a_newer_build) {
+  const auto path = fresh_db("newer.sqlite");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  EXPECT_THROW(pp::PreferenceStore store(path), pp::StoreError);
+}
+
+// The child records trials and reports each one on a pipe after record_trial returns; the
+// parent SIGKILLs it mid-session. Every trial reported as recorded must be in the database.
+TEST(PreferenceStore, sigkill_mid_session_loses_no_reported_trial) {
+  const auto path = fresh_db("kill.sqlite");
+  std::int64_t session = 0;
+  {
+    pp::PreferenceStore store(path);
+    session = store.begin_session(store.ensure_person("victim").id, "atl", 100000);
+  }
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    close(fds[0]);
+    pp::PreferenceStore store(path);
+    for (int i = 0;; ++i) {
+      store.record_trial(make_trial(session, i));
+      const std::string line = "recorded " + std::to_string(i) + "\n";
+      if (write(fds[1], line.data(), line.size()) < 0) _exit(2);
+    }
+  }
+  close(fds[1]);
+  FILE* in = fdopen(fds[0], "r");
+  std::set<int> reported;
+  char line[64];
+  while (reported.size() < 40 && fgets(line, sizeof line, in)) {
+    int n = -1;
+    if (std::sscanf(line, "recorded %d", &n) == 1) reported.insert(n);
+  }
+  kill(child, SIGKILL);
+  // Drain what the child managed to report before it died: those count too.
+  while (fgets(line, sizeof line, in)) {
+    int n = -1;
+    if (std::sscanf(line, "recorded %d", &n) == 1) reported.insert(n);
+  }
+  fclose(in);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_GE(reported.size(), 40u);
+
+  pp::PreferenceStore store(path);
+  std::set<int> stored;
+  for (const auto& t : store.trials_for_session(session)) stored.insert(t.trial_index);
+  for (int n : reported) EXPECT_TRUE(stored.count(n)) << "trial " << n << " reported, not stored";
+}
+
+// A second process (the sqlite3 CLI) reads while this process writes: WAL readers never block
+// the writer and always see a consistent, growing set of trials.
+TEST(PreferenceStore, sqlite3_cli_reads_while_a_session_writes) {
+  const auto path = fresh_db("concurrent.sqlite");
+  pp::PreferenceStore store(path);
+  const auto session = store.begin_session(store.ensure_person("reader").id, "rs", 1000);
+  std::atomic<bool> stop{false};
+  std::atomic<int> written{0};
+  std::thread writer([&] {
+    pp::PreferenceStore w(path);
+    for (int i = 0; !stop && i < 1000; ++i) {
+      w.record_trial(make_trial(session, i));
+      written = i + 1;
+    }
+  });
+  long previous = -1;
+  int reads = 0;
+  for (int k = 0; k < 20; ++k) {
+    const std::string out = run_cli("sqlite3 -bail " + path.string() +
+                                    " 'SELECT count(*) FROM trials;' 2>&1");
+    char* end = nullptr;
+    const long count = std::strtol(out.c_str(), &end, 10);
+    ASSERT_NE(end, out.c_str()) << "sqlite3 CLI failed: " << out;
+    EXPECT_GE(count, previous);  // monotone: never a torn or rolled-back view
+    previous = count;
+    ++reads;
+  }
+  stop = true;
+  writer.join();
+  EXPECT_EQ(reads, 20);
+  EXPECT_GT(written.load(), 0);
+  EXPECT_EQ(static_cast<int>(store.trials_for_session(session).size()), written.load());
+}
