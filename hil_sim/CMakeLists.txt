@@ -1,4 +1,14 @@
-# hil_sim: targets are added here by the module's owner.
+# hil_sim: simulated CiA 402 drives on (v)CAN, base kinematics, fault injection. Test/simulation
+# code only: the RT libraries and the robot daemon never link proxbase_hil_sim (see README.md).
+add_library(proxbase_hil_sim STATIC
+  src/drive_object_dictionary.cpp
+  src/simulated_drive.cpp
+  src/diff_drive_base.cpp
+)
+target_include_directories(proxbase_hil_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if)
+proxbase_target_warnings(proxbase_hil_sim)
+
 # Simulated person / population model lives in person/ (its own library).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/person/CMakeLists.txt)
   add_subdirectory(person)

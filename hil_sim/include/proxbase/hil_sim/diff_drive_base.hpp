@@ -1,0 +1,51 @@
+// DiffDriveBase: the kinematics of a differential-drive base. Integrates the two wheels'
+// travelled distances into a planar pose in the odometry frame, REP-103 (x forward, y left,
+// yaw counter-clockwise from +x, radians). Each step assumes constant wheel velocities over the
+// step, so the motion is an exact circular arc (a straight line when both wheels agree).
+#pragma once
+
+#include <cstdint>
+
+namespace proxbase::hil_sim {
+
+struct BaseGeometry {
+  double wheel_radius_m = 0.05;
+  double track_width_m = 0.30;     // distance between the wheel contact points
+  double counts_per_wheel_rev = 4096.0 * 10.0;  // encoder counts per rev × gear ratio
+  // +1 when positive drive counts move that wheel forward; a mirrored right motor is -1.
+  int left_sign = 1;
+  int right_sign = 1;
+};
+
+struct BasePose {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double yaw_rad = 0.0;  // wrapped to (-pi, pi]
+};
+
+class DiffDriveBase {
+ public:
+  explicit DiffDriveBase(const BaseGeometry& geometry, const BasePose& start = {});
+
+  // Advances by the wheels' travelled distances (m, forward positive) over one step.
+  void integrate_wheel_distances(double left_m, double right_m);
+  // Advances from the drives' encoder positions (counts, as the drive reports them); the first
+  // call only latches the reference.
+  void update_from_encoders(double left_counts, double right_counts);
+
+  double counts_to_wheel_m(double counts) const;  // signed as on the drive, no wheel sign
+  const BasePose& pose() const { return pose_; }
+  double travelled_m() const { return travelled_m_; }  // path length of the base centre
+  void set_pose(const BasePose& pose) { pose_ = pose; }
+  const BaseGeometry& geometry() const { return geometry_; }
+
+ private:
+  BaseGeometry geometry_;
+  BasePose pose_;
+  double travelled_m_ = 0.0;
+  bool have_reference_ = false;
+  double last_left_counts_ = 0.0;
+  double last_right_counts_ = 0.0;
+};
+
+}  // namespace proxbase::hil_sim

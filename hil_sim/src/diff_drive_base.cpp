@@ -1,0 +1,50 @@
+#include "proxbase/hil_sim/diff_drive_base.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace proxbase::hil_sim {
+
+namespace {
+double wrap_angle(double a) {
+  a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
+  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
+}
+}  // namespace
+
+DiffDriveBase::DiffDriveBase(const BaseGeometry& geometry, const BasePose& start)
+    : geometry_(geometry), pose_(start) {}
+
+void DiffDriveBase::integrate_wheel_distances(double left_m, double right_m) {
+  const double ds = 0.5 * (left_m + right_m);
+  const double dtheta = (right_m - left_m) / geometry_.track_width_m;
+  const double yaw0 = pose_.yaw_rad;
+  if (std::fabs(dtheta) < 1e-9) {
+    // Straight line (the arc formula's limit; avoids dividing by ~0).
+    pose_.x_m += ds * std::cos(yaw0 + 0.5 * dtheta);
+    pose_.y_m += ds * std::sin(yaw0 + 0.5 * dtheta);
+  } else {
+    const double r = ds / dtheta;  // signed radius of the centre's arc
+    pose_.x_m += r * (std::sin(yaw0 + dtheta) - std::sin(yaw0));
+    pose_.y_m -= r * (std::cos(yaw0 + dtheta) - std::cos(yaw0));
+  }
+  pose_.yaw_rad = wrap_angle(yaw0 + dtheta);
+  travelled_m_ += std::fabs(ds);
+}
+
+double DiffDriveBase::counts_to_wheel_m(double counts) const {
+  return counts / geometry_.counts_per_wheel_rev * 2.0 * std::numbers::pi * geometry_.wheel_radius_m;
+}
+
+void DiffDriveBase::update_from_encoders(double left_counts, double right_counts) {
+  if (!have_reference_) {
+    have_reference_ = true;
+  } else {
+    integrate_wheel_distances(geometry_.left_sign * counts_to_wheel_m(left_counts - last_left_counts_),
+                              geometry_.right_sign * counts_to_wheel_m(right_counts - last_right_counts_));
+  }
+  last_left_counts_ = left_counts;
+  last_right_counts_ = right_counts;
+}
+
+}  // namespace proxbase::hil_sim
