@@ -1,1 +1,32 @@
-# comms: targets are added here by the module's owner.
+# comms: Cyclone DDS interface (DESIGN §7).
+#   proxbase_comms_idl  idlc-generated C for comms/idl/*.idl, compiled as C (STATIC).
+#   proxbase_comms      C++ wrappers over the Cyclone C API (Participant, Writer<T>, Reader<T>,
+#                       QoS profiles, liveliness monitor) + header-only RT hand-off (mailbox.hpp).
+# Nothing here but mailbox.hpp may be used from the RT thread.
+set(idl_dir ${CMAKE_CURRENT_SOURCE_DIR}/idl)
+idlc_generate(TARGET proxbase_comms_idl_gen
+  FILES ${idl_dir}/builtin_interfaces.idl ${idl_dir}/proxbase_msgs.idl
+  INCLUDES ${idl_dir}
+  DEFAULT_EXTENSIBILITY final)
+
+# idlc_generate gives an INTERFACE library whose sources would be compiled into every consumer
+# (and as C++ there, which fails on compound literals): compile them once, as C, here.
+get_target_property(idl_outputs proxbase_comms_idl_gen INTERFACE_SOURCES)
+set(idl_sources ${idl_outputs})
+list(FILTER idl_sources INCLUDE REGEX "\\.c$")
+add_library(proxbase_comms_idl STATIC ${idl_sources})
+set_source_files_properties(${idl_outputs} PROPERTIES GENERATED TRUE)
+set_source_files_properties(${idl_sources} PROPERTIES LANGUAGE C)
+add_dependencies(proxbase_comms_idl proxbase_comms_idl_gen_generate)
+target_include_directories(proxbase_comms_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(proxbase_comms_idl PUBLIC CycloneDDS::ddsc)
+set_target_properties(proxbase_comms_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+file(GLOB comms_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(proxbase_comms STATIC ${comms_sources})
+target_include_directories(proxbase_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl CycloneDDS::ddsc Threads::Threads)
+target_compile_definitions(proxbase_comms PRIVATE
+  PROXBASE_DDS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/dds")
+proxbase_target_warnings(proxbase_comms)
+set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_comms)

@@ -1,0 +1,54 @@
+// A DDS domain participant (Cyclone C API). Not for the RT thread: every call here may
+// allocate, lock or do I/O. Construction failures throw std::runtime_error with Cyclone's reason.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include <dds/dds.h>
+
+namespace proxbase::comms {
+
+// Owns one Cyclone entity handle; deletes it (and its children) on destruction.
+class Entity {
+ public:
+  Entity() = default;
+  explicit Entity(dds_entity_t handle) : handle_(handle) {}
+  ~Entity() { reset(); }
+  Entity(Entity&& other) noexcept : handle_(other.handle_) { other.handle_ = 0; }
+  Entity& operator=(Entity&& other) noexcept;
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+
+  dds_entity_t get() const { return handle_; }
+  void reset() noexcept;
+
+ private:
+  dds_entity_t handle_ = 0;
+};
+
+// Throws std::runtime_error("<what>: <Cyclone reason>") when rc < 0; returns rc otherwise.
+dds_return_t check_dds(dds_return_t rc, std::string_view what);
+
+class Participant {
+ public:
+  // domain_id: DDS domain (0..232). config: Cyclone configuration, either XML text
+  // ("<CycloneDDS>...") or a "file://..." URI; empty = CYCLONEDDS_URI or Cyclone's defaults
+  // (see use_default_config_if_unset() in config.hpp). A config applies to the whole domain in
+  // this process and only when this is the first participant of that domain here.
+  explicit Participant(std::uint32_t domain_id = 0, std::string_view config = {});
+  ~Participant();
+  Participant(Participant&&) noexcept = default;
+  Participant& operator=(Participant&&) noexcept = default;
+
+  dds_entity_t handle() const { return participant_.get(); }
+  std::uint32_t domain_id() const { return domain_id_; }
+
+ private:
+  std::uint32_t domain_id_;
+  Entity domain_;       // set only when this participant created the domain with a config
+  Entity participant_;  // declared after domain_: destroyed first
+};
+
+}  // namespace proxbase::comms

@@ -1,0 +1,21 @@
+#include "proxbase/comms/config.hpp"
+
+#include <cstdlib>
+
+namespace proxbase::comms {
+
+std::string default_config_path() {
+  const char* dir = std::getenv("PROXBASE_DDS_CONFIG_DIR");
+  return std::string(dir != nullptr && *dir != '\0' ? dir : PROXBASE_DDS_CONFIG_DIR) +
+         "/cyclonedds_loopback.xml";
+}
+
+bool use_default_config_if_unset() {
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  if (uri != nullptr && *uri != '\0') {
+    return false;
+  }
+  return ::setenv("CYCLONEDDS_URI", ("file://" + default_config_path()).c_str(), 0) == 0;
+}
+
+}  // namespace proxbase::comms
