@@ -1,0 +1,175 @@
+// Feature values for hand-computed scenes (conventions in features.hpp).
+#include "proxbase/proxemics/features.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace pp = proxbase::proxemics;
+using pp::Feature;
+
+namespace {
+
+pp::RoomPolygon make_room(std::initializer_list<pp::Vec2> pts) {
+  pp::RoomPolygon r;
+  for (auto p : pts) r.vertices[r.count++] = p;
+  return r;
+}
+
+// 4 m x 4 m square centred on the robot: walls at x = +-2, y = +-2.
+pp::RoomPolygon square() { return make_room({{-2, -2}, {2, -2}, {2, 2}, {-2, 2}, {-2, -2}}); }
+
+float f(const pp::FeatureVector& v, Feature k) { return v[static_cast<int>(k)]; }
+
+}  // namespace
+
+TEST(Features, square_room_area_and_wall_distances) {
+  pp::Scene s;
+  s.room = square();
+  s.person = {0.5, -1.0};  // 1 m ahead of the robot (robot faces -y), 0.5 m to +x
+  s.person_orientation = 0.0;
+  pp::FeatureVector v{};
+  ASSERT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kOk);
+  EXPECT_NEAR(f(v, Feature::kArea), 16.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHN), 3.0, 1e-6);  // +y from y = -1 to 2
+  EXPECT_NEAR(f(v, Feature::kHS), 1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHW), 2.5, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHE), 1.5, 1e-6);
+  for (Feature k : {Feature::kRN, Feature::kRS, Feature::kRW, Feature::kRE}) {
+    EXPECT_NEAR(f(v, k), 2.0, 1e-6);
+  }
+  EXPECT_NEAR(f(v, Feature::kHrDist), std::hypot(0.5, 1.0), 1e-6);
+}
+
+TEST(Features, person_facing_the_robot_sees_it_straight_ahead) {
+  pp::Scene s;
+  s.room = square();
+  s.person = {0.0, -1.0};          // ahead of the robot
+  s.person_orientation = M_PI;     // faces +y, i.e. towards the robot
+  pp::FeatureVector v{};
+  ASSERT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kOk);
+  EXPECT_NEAR(f(v, Feature::kHrDist), 1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHrSin), 0.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHrCos), 1.0, 1e-6);
+  // Person's orientation relative to the robot's: opposite.
+  EXPECT_NEAR(f(v, Feature::kOSin), 0.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kOCos), -1.0, 1e-6);
+}
+
+TEST(Features, person_facing_away_has_the_robot_behind) {
+  pp::Scene s;
+  s.room = square();
+  s.person = {0.0, -1.0};
+  s.person_orientation = 0.0;  // faces -y, away from the robot
+  pp::FeatureVector v{};
+  ASSERT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kOk);
+  EXPECT_NEAR(f(v, Feature::kHrCos), -1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHrSin), 0.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kOCos), 1.0, 1e-6);
+}
+
+TEST(Features, robot_on_the_persons_right_gives_positive_bearing_sine) {
+  // Person faces -y (theta = 0); the person's "turn right" towards +x is theta = +90 deg in
+  // SocNav1's convention, so a robot to the +x side is at relative bearing +90 deg.
+  pp::Scene s;
+  s.room = square();
+  s.robot = {1.0, 0.0};
+  s.person = {0.0, 0.0};
+  s.person_orientation = 0.0;
+  pp::FeatureVector v{};
+  ASSERT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kOk);
+  EXPECT_NEAR(f(v, Feature::kHrSin), 1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHrCos), 0.0, 1e-6);
+}
+
+TEST(Features, rotating_and_translating_the_whole_scene_changes_nothing) {
+  pp::Scene a;
+  a.room = square();
+  a.person = {0.7, -1.2};
+  a.person_orientation = 0.4;
+  pp::FeatureVector va{}, vb{};
+  ASSERT_EQ(pp::compute_features(a, va), pp::FeatureStatus::kOk);
+  // Rotate everything by +phi (orientations add phi) and shift by (3, -5).
+  const double phi = 0.9;
+  auto rot = [&](pp::Vec2 p) {
+    // inverse of the feature code's rotate_by_minus: u(theta) -> u(theta + phi)
+    const double c = std::cos(phi), s = std::sin(phi);
+    return pp::Vec2{c * p.x - s * p.y + 3.0, s * p.x + c * p.y - 5.0};
+  };
+  pp::Scene b = a;
+  for (int i = 0; i < b.room.count; ++i) b.room.vertices[i] = rot(a.room.vertices[i]);
+  b.person = rot(a.person);
+  b.robot = rot(a.robot);
+  b.person_orientation = a.person_orientation + phi;
+  b.robot_orientation = phi;
+  ASSERT_EQ(pp::compute_features(b, vb), pp::FeatureStatus::kOk);
+  for (int i = 0; i < pp::kFeatureCount; ++i) EXPECT_NEAR(va[i], vb[i], 1e-5) << pp::kFeatureNames[i];
+}
+
+TEST(Features, concave_room_ray_stops_at_the_nearest_wall) {
+  // U-shaped room opening to +y: outer 6x4, notch x in [-1, 1], y in [0, 2] cut out of the top.
+  pp::Scene s;
+  s.room = make_room({{-3, -2}, {3, -2}, {3, 2}, {1, 2}, {1, 0}, {-1, 0}, {-1, 2}, {-3, 2}});
+  s.robot = {-2.0, -1.0};
+  s.person = {2.0, 1.0};
+  pp::FeatureVector v{};
+  ASSERT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kOk);
+  EXPECT_NEAR(f(v, Feature::kArea), 24.0 - 4.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHW), 1.0, 1e-6);  // hits the notch wall x = 1
+  EXPECT_NEAR(f(v, Feature::kHE), 1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kHN), 1.0, 1e-6);
+  EXPECT_NEAR(f(v, Feature::kRE), 5.0, 1e-6);  // y = -1 runs under the notch
+  // Inside the notch is outside the room.
+  EXPECT_FALSE(pp::point_in_polygon(s.room, {0.0, 1.0}));
+  s.person = {0.0, 1.0};
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kPersonOutsideRoom);
+}
+
+TEST(Features, ray_through_a_vertex_and_along_an_edge) {
+  const pp::RoomPolygon diamond = make_room({{0, -2}, {2, 0}, {0, 2}, {-2, 0}});
+  EXPECT_NEAR(pp::ray_distance_to_boundary(diamond, {0, 0}, {1, 0}), 2.0, 1e-9);
+  EXPECT_NEAR(pp::ray_distance_to_boundary(diamond, {0, 0}, {0, -1}), 2.0, 1e-9);
+  // Along the bottom edge of the square from its corner: collinear edge, hit at distance 0.
+  EXPECT_NEAR(pp::ray_distance_to_boundary(square(), {-2, -2}, {1, 0}), 0.0, 1e-9);
+  // From a point on the east wall, going east: on the boundary.
+  EXPECT_NEAR(pp::ray_distance_to_boundary(square(), {2, 0}, {1, 0}), 0.0, 1e-9);
+  // Outside, pointing away: no hit.
+  EXPECT_TRUE(std::isinf(pp::ray_distance_to_boundary(square(), {5, 0}, {1, 0})));
+}
+
+TEST(Features, points_on_edges_and_vertices_count_as_inside) {
+  EXPECT_TRUE(pp::point_in_polygon(square(), {2.0, 0.0}));
+  EXPECT_TRUE(pp::point_in_polygon(square(), {2.0, 2.0}));
+  EXPECT_TRUE(pp::point_in_polygon(square(), {0.0, -2.0}));
+  EXPECT_FALSE(pp::point_in_polygon(square(), {2.0001, 0.0}));
+  // A point level with a vertex (the crossing rule must not double count it).
+  const pp::RoomPolygon diamond = make_room({{0, -2}, {2, 0}, {0, 2}, {-2, 0}});
+  EXPECT_TRUE(pp::point_in_polygon(diamond, {-1.0, 0.0}));
+  EXPECT_FALSE(pp::point_in_polygon(diamond, {-3.0, 0.0}));
+}
+
+TEST(Features, degenerate_and_non_finite_inputs_give_a_status) {
+  pp::Scene s;
+  pp::FeatureVector v{};
+  s.room = make_room({{-1, -1}, {1, 1}, {-1, -1}});
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kDegenerateRoom);
+  s.room = make_room({{-1, -1}, {0, 0}, {1, 1}});  // collinear: zero area
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kDegenerateRoom);
+  s.room = square();
+  s.person.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kNonFinite);
+  s.person = {0, -1};
+  s.robot = {9, 9};
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kRobotOutsideRoom);
+}
+
+TEST(Features, rep103_conversion_maps_forward_and_left) {
+  // REP-103 yaw 0 faces +x, which is scene orientation +90 deg (faces +x); yaw +90 deg faces
+  // REP +y = scene -y, which is scene orientation 0.
+  EXPECT_NEAR(pp::scene_orientation_from_rep103_yaw(0.0), M_PI / 2, 1e-12);
+  EXPECT_NEAR(pp::scene_orientation_from_rep103_yaw(M_PI / 2), 0.0, 1e-12);
+  const pp::Vec2 p = pp::scene_point_from_rep103({1.0, 2.0});
+  EXPECT_DOUBLE_EQ(p.x, 1.0);
+  EXPECT_DOUBLE_EQ(p.y, -2.0);
+}
