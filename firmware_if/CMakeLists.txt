@@ -5,6 +5,8 @@ set(firmware_if_sources
   src/canopen_codec.cpp
   src/in_process_bus.cpp
   src/socket_can_bus.cpp
+  src/cia402_drive.cpp
+  src/canopen_master.cpp
 )
 add_library(proxbase_firmware_if STATIC ${firmware_if_sources})
 target_include_directories(proxbase_firmware_if PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

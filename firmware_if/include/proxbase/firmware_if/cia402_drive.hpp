@@ -1,0 +1,176 @@
+// Cia402Drive: the CANopen master's driver for one CiA 402 wheel drive in profile velocity mode.
+//
+// Two halves:
+//  * Start-up (not RT, blocking, bounded): configure() writes the drive's parameters and PDO
+//    mapping over expedited SDO; enable() walks the power state machine to Operation Enabled.
+//    Both return "" on success or a diagnostic naming the node, object, abort code or state.
+//  * Cycle (RT: noexcept, no allocation, no blocking): the control loop, every period,
+//      1. bus.receive(...) and hands every frame to handle_frame(frame, now_ns) of each drive
+//         (a drive ignores frames of other nodes; now_ns is the loop's CLOCK_MONOTONIC time);
+//      2. reads state()/velocity_mps()/position_m()/heartbeat_lost(now_ns)/has_fault();
+//      3. sets set_target_velocity(), request_halt(), request_quick_stop() ... as decided;
+//      4. make_rpdo(frame) and bus.send(frame) for each drive;
+//      5. CanopenMaster::cycle() sends SYNC (the drives apply RPDO1 and answer TPDO1/TPDO2 on it)
+//         and the master heartbeat.
+//
+// Safety behaviour (DESIGN section 4):
+//  * The target velocity sent is 0 unless the drive reports Operation Enabled and the master is
+//    commanding enable operation; request_enable() and request_fault_reset() also reset the
+//    commanded target to 0, so a leftover target can never make a motor jump on (re-)enable.
+//  * request_quick_stop() is a latched category-1 stop: controlword quick stop (ramp on 0x6085;
+//    with option code 2 the drive ends in Switch On Disabled). It stays latched until
+//    request_enable().
+//  * A fault, or the drive leaving Operation Enabled on its own (e.g. its heartbeat consumer
+//    tripped), drops the enable request: the drive stays disabled until the controller calls
+//    request_fault_reset() (when faulted) and request_enable() again.
+//  * Fault reset is sent only on request: one cycle of controlword 0x0000 with target 0, then the
+//    0x0080 rising edge, held until the drive leaves Fault (bounded by kFaultResetHoldCycles).
+//  * Staleness is judged by the master's own receive time (now_ns passed in), never the
+//    drive's; "no data yet" counts as lost.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "proxbase/firmware_if/can_bus.hpp"
+#include "proxbase/firmware_if/canopen_codec.hpp"
+#include "proxbase/firmware_if/wheel_units.hpp"
+
+namespace proxbase::firmware_if {
+
+struct Cia402DriveConfig {
+  std::uint8_t node_id = 1;                      // CANopen node of the drive, 1..127
+  WheelGeometry wheel;                           // counts <-> metres (wheel_units.hpp)
+  double profile_acceleration_mps2 = 0.5;        // -> 0x6083, m/s^2 at the rim
+  double profile_deceleration_mps2 = 0.5;        // -> 0x6084 (also the Halt ramp), m/s^2
+  double quick_stop_deceleration_mps2 = 1.5;     // -> 0x6085, m/s^2
+  std::int16_t quick_stop_option_code = 2;       // -> 0x605A; 2 = ramp on 0x6085 then Switch On Disabled
+  double max_velocity_mps = 1.0;                 // set_target_velocity() clamps to +-this, m/s
+  std::chrono::milliseconds drive_heartbeat_period{50};    // -> 0x1017, drive's producer period
+  std::chrono::milliseconds drive_heartbeat_timeout{200};  // master: drive heartbeat lost after this
+  std::uint8_t master_node_id = 0x7F;            // whose heartbeat the drive consumes (0x1016)
+  std::chrono::milliseconds master_heartbeat_timeout{250}; // -> 0x1016 sub 1 consumer timeout
+  std::chrono::milliseconds sdo_timeout{100};    // per expedited SDO transfer
+  std::chrono::milliseconds state_transition_timeout{500}; // max time in one state during enable()
+  std::chrono::milliseconds startup_cycle{10};   // RPDO/SYNC period used by enable()
+};
+
+class Cia402Drive {
+ public:
+  static constexpr int kFaultResetHoldCycles = 50;
+
+  explicit Cia402Drive(const Cia402DriveConfig& config) noexcept;
+  const Cia402DriveConfig& config() const noexcept { return config_; }
+  // "" when config is usable, else what is wrong (node id range, geometry, timeouts).
+  std::string validate_config() const;
+
+  // ---- Start-up (not RT) ------------------------------------------------------------------------
+  // Sends NMT pre-operational to the node, then writes 0x6060 = 3, 0x6083/0x6084/0x6085,
+  // 0x605A, 0x1017, 0x1016 sub 1 and the PDO mapping of canopen_codec.hpp (RPDO1, TPDO1, TPDO2,
+  // transmission type 1), and reads 0x6060 back. Frames of other kinds seen meanwhile go
+  // through handle_frame(). Returns "" or e.g. "node 1: SDO write 0x6083:00 (profile
+  // acceleration) = 0x00000fa0: aborted 0x06020000 (object does not exist ...)".
+  [[nodiscard]] std::string configure(CanBus& bus);
+  // Expedited SDO transfers (blocking, bounded by config.sdo_timeout). "" or a diagnostic.
+  [[nodiscard]] std::string sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value);
+  [[nodiscard]] std::string sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value);
+  // Sends NMT start (if the drive is not operational) and cycles RPDO1 + SYNC every
+  // config.startup_cycle until the drive reports Operation Enabled. Returns "" or e.g.
+  // "node 1: stuck in Switch On Disabled (statusword 0x0040) for 500 ms". Refuses a faulted
+  // drive (reset it explicitly first). Sends SYNC itself: call it before the RT loop runs.
+  [[nodiscard]] std::string enable(CanBus& bus, std::chrono::milliseconds timeout);
+
+  // ---- Cycle (RT) -------------------------------------------------------------------------------
+  // Consumes TPDO1/TPDO2, heartbeat, EMCY and SDO responses of this node; false if the frame is
+  // not for this drive (or malformed: counted in malformed_frames()). now_ns: master's
+  // CLOCK_MONOTONIC receive time. // RT
+  bool handle_frame(const CanFrame& frame, std::int64_t now_ns) noexcept;
+  // Commanded rim velocity, clamped to +-max_velocity_mps (NaN -> 0). // RT
+  void set_target_velocity(double v_mps) noexcept;
+  // Category-2 stop: Halt bit (ramp on 0x6084, drive stays enabled). // RT
+  void request_halt(bool halt) noexcept { halt_ = halt; }
+  // Category-1 stop, latched until request_enable(). // RT
+  void request_quick_stop() noexcept;
+  // Walk toward Operation Enabled; clears the quick-stop latch and the commanded target. // RT
+  void request_enable() noexcept;
+  // Walk toward Switch On Disabled (power off, no ramp beyond the drive's own). // RT
+  void request_disable() noexcept;
+  // Explicit fault reset (zero target written first); does not re-enable by itself. // RT
+  void request_fault_reset() noexcept;
+  // The RPDO1 for this cycle (controlword + target velocity). // RT
+  void make_rpdo(CanFrame& out) noexcept;
+
+  // ---- State (RT getters) -------------------------------------------------------------------------
+  Cia402State state() const noexcept { return state_; }
+  std::uint16_t statusword() const noexcept { return statusword_; }
+  std::uint16_t last_controlword() const noexcept { return last_controlword_; }
+  bool has_feedback() const noexcept { return tpdo1_count_ > 0; }
+  double velocity_mps() const noexcept { return velocity_mps_; }
+  std::int32_t velocity_counts_per_s() const noexcept { return velocity_counts_; }
+  double position_m() const noexcept;          // 0x6064 in m, unwrapped across int32 wrap-around
+  std::int32_t position_counts() const noexcept { return position_counts_; }
+  bool target_reached() const noexcept { return (statusword_ & statusword::kTargetReached) != 0; }
+  bool speed_zero() const noexcept { return (statusword_ & statusword::kSpeedZero) != 0; }
+  double commanded_velocity_mps() const noexcept { return target_mps_; }
+  bool enable_requested() const noexcept { return enable_requested_; }
+  bool quick_stop_latched() const noexcept { return quick_stop_latched_; }
+  bool halt_requested() const noexcept { return halt_; }
+  bool has_fault() const noexcept {
+    return state_ == Cia402State::kFault || state_ == Cia402State::kFaultReactionActive;
+  }
+  // Set when the drive left Operation Enabled without being told to; cleared by request_enable().
+  bool dropped_out_of_operation() const noexcept { return dropped_out_; }
+  std::uint16_t last_emcy_code() const noexcept { return last_emcy_code_; }
+  std::uint8_t last_emcy_error_register() const noexcept { return last_emcy_register_; }
+  std::uint32_t emcy_count() const noexcept { return emcy_count_; }
+  NmtState nmt_state() const noexcept { return nmt_state_; }
+  bool heartbeat_seen() const noexcept { return heartbeat_rx_ns_ != 0; }
+  std::int64_t heartbeat_age_ns(std::int64_t now_ns) const noexcept;   // INT64_MAX if never seen
+  bool heartbeat_lost(std::int64_t now_ns) const noexcept;
+  std::int64_t feedback_age_ns(std::int64_t now_ns) const noexcept;    // since last TPDO1
+  std::uint32_t boot_up_count() const noexcept { return boot_up_count_; }  // drive (re)booted
+  std::uint32_t malformed_frames() const noexcept { return malformed_frames_; }
+  std::uint32_t tpdo1_count() const noexcept { return tpdo1_count_; }
+
+ private:
+  void on_statusword(std::uint16_t sw) noexcept;  // RT
+  std::uint16_t next_controlword() noexcept;     // RT
+  std::string describe(const char* what) const;
+  std::string sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
+                           std::uint8_t sub, SdoValue* upload_value, const std::string& what);
+
+  Cia402DriveConfig config_;
+  // Commands
+  double target_mps_ = 0.0;
+  bool halt_ = false;
+  bool enable_requested_ = false;
+  bool disable_requested_ = false;
+  bool quick_stop_latched_ = false;
+  int fault_reset_phase_ = 0;        // 0 idle, 1 zero cycle, 2.. holding bit 7
+  std::uint16_t last_controlword_ = 0;
+  // Feedback
+  Cia402State state_ = Cia402State::kUnknown;
+  std::uint16_t statusword_ = 0;
+  bool reached_operation_ = false;   // in OE since the last request_enable()
+  bool dropped_out_ = false;
+  std::int32_t velocity_counts_ = 0;
+  double velocity_mps_ = 0.0;
+  std::int32_t position_counts_ = 0;
+  std::int64_t position_unwrapped_ = 0;  // counts, first TPDO2 value + wrapped deltas
+  bool have_position_ = false;
+  std::uint32_t tpdo1_count_ = 0;
+  std::int64_t tpdo1_rx_ns_ = 0;
+  NmtState nmt_state_ = NmtState::kBootUp;
+  std::int64_t heartbeat_rx_ns_ = 0;
+  std::uint32_t boot_up_count_ = 0;
+  std::uint16_t last_emcy_code_ = 0;
+  std::uint8_t last_emcy_register_ = 0;
+  std::uint32_t emcy_count_ = 0;
+  std::uint32_t malformed_frames_ = 0;
+  // The latest SDO response, for the blocking SDO client of the start-up half.
+  bool sdo_response_pending_ = false;
+  SdoMessage sdo_response_{};
+};
+
+}  // namespace proxbase::firmware_if

@@ -1,0 +1,407 @@
+#include "proxbase/firmware_if/cia402_drive.hpp"
+
+#include <time.h>
+
+#include <array>
+#include <cinttypes>
+#include <cstdio>
+#include <limits>
+
+#include "proxbase/firmware_if/object_dictionary.hpp"
+
+namespace proxbase::firmware_if {
+namespace {
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::int64_t to_ns(std::chrono::milliseconds ms) noexcept { return static_cast<std::int64_t>(ms.count()) * 1'000'000; }
+
+std::string hex(std::uint32_t v, int digits) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%0*" PRIx32, digits, v);
+  return buf;
+}
+
+std::string object_text(std::uint16_t index, std::uint8_t sub) {
+  return hex(index, 4) + ":" + (sub < 16 ? "0" : "") + [&] {
+    char b[4];
+    std::snprintf(b, sizeof b, "%x", sub);
+    return std::string(b);
+  }() + " (" + od::object_name(index) + ")";
+}
+
+}  // namespace
+
+Cia402Drive::Cia402Drive(const Cia402DriveConfig& config) noexcept : config_(config) {}
+
+std::string Cia402Drive::validate_config() const {
+  if (!is_valid_node_id(config_.node_id)) return "node id must be 1..127, got " + std::to_string(config_.node_id);
+  if (!is_valid_node_id(config_.master_node_id) || config_.master_node_id == config_.node_id) {
+    return "master node id must be 1..127 and differ from the drive's";
+  }
+  if (!is_valid(config_.wheel)) return "wheel geometry needs positive gear ratio, encoder counts and radius";
+  if (!(config_.profile_acceleration_mps2 > 0) || !(config_.profile_deceleration_mps2 > 0) ||
+      !(config_.quick_stop_deceleration_mps2 > 0)) {
+    return "profile acceleration/deceleration and quick-stop deceleration must be > 0 m/s^2";
+  }
+  if (!(config_.max_velocity_mps > 0)) return "max velocity must be > 0 m/s";
+  if (config_.drive_heartbeat_period.count() <= 0 || config_.drive_heartbeat_period.count() > 0xFFFF) {
+    return "drive heartbeat period must be 1..65535 ms";
+  }
+  if (config_.drive_heartbeat_timeout <= config_.drive_heartbeat_period) {
+    return "drive heartbeat timeout must exceed the drive's heartbeat period";
+  }
+  if (config_.master_heartbeat_timeout.count() <= 0 || config_.master_heartbeat_timeout.count() > 0xFFFF) {
+    return "master heartbeat consumer timeout must be 1..65535 ms";
+  }
+  if (config_.sdo_timeout.count() <= 0 || config_.state_transition_timeout.count() <= 0 ||
+      config_.startup_cycle.count() <= 0) {
+    return "SDO timeout, state transition timeout and start-up cycle must be > 0";
+  }
+  return {};
+}
+
+std::string Cia402Drive::describe(const char* what) const {
+  return "node " + std::to_string(config_.node_id) + ": " + what;
+}
+
+// ---- RT half ------------------------------------------------------------------------------------
+
+bool Cia402Drive::handle_frame(const CanFrame& frame, std::int64_t now_ns) noexcept {
+  if (frame.is_error_frame || frame.is_rtr || frame.is_extended) return false;
+  const CobId cob = classify_cob_id(frame.id);
+  if (cob.node_id != config_.node_id) return false;
+  switch (cob.kind) {
+    case CobKind::kTpdo1: {
+      const auto m = decode_tpdo1(frame);
+      if (!m) break;
+      velocity_counts_ = m->velocity_actual;
+      velocity_mps_ = counts_per_s_to_mps(config_.wheel, velocity_counts_);
+      ++tpdo1_count_;
+      tpdo1_rx_ns_ = now_ns;
+      on_statusword(m->statusword);
+      return true;
+    }
+    case CobKind::kTpdo2: {
+      const auto m = decode_tpdo2(frame);
+      if (!m) break;
+      if (!have_position_) {
+        position_unwrapped_ = m->position_actual;
+        have_position_ = true;
+      } else {
+        // Difference in 32-bit two's complement: correct across the i32 wrap.
+        const auto delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(m->position_actual) -
+                                                     static_cast<std::uint32_t>(position_counts_));
+        position_unwrapped_ += delta;
+      }
+      position_counts_ = m->position_actual;
+      return true;
+    }
+    case CobKind::kHeartbeat: {
+      const auto m = decode_heartbeat(frame);
+      if (!m) break;
+      if (m->state == NmtState::kBootUp) ++boot_up_count_;
+      nmt_state_ = m->state;
+      heartbeat_rx_ns_ = now_ns != 0 ? now_ns : 1;
+      return true;
+    }
+    case CobKind::kEmcy: {
+      const auto m = decode_emcy(frame);
+      if (!m) break;
+      last_emcy_code_ = m->error_code;
+      last_emcy_register_ = m->error_register;
+      ++emcy_count_;
+      return true;
+    }
+    case CobKind::kSdoTx: {
+      const auto m = decode_sdo_response(frame);
+      if (!m) break;
+      sdo_response_ = *m;
+      sdo_response_pending_ = true;
+      return true;
+    }
+    default:
+      return false;  // RPDOs / SDO requests of this node are the master's own traffic
+  }
+  ++malformed_frames_;
+  return false;
+}
+
+void Cia402Drive::on_statusword(std::uint16_t sw) noexcept {
+  statusword_ = sw;
+  state_ = decode_statusword(sw);
+  if (state_ == Cia402State::kOperationEnabled) {
+    if (enable_requested_) reached_operation_ = true;
+    return;
+  }
+  if (has_fault()) {
+    enable_requested_ = false;  // a fault always needs reset + enable
+    reached_operation_ = false;
+    return;
+  }
+  if (reached_operation_ && enable_requested_) {
+    // Left Operation Enabled without being told (heartbeat consumer, local stop...).
+    dropped_out_ = true;
+    enable_requested_ = false;
+    reached_operation_ = false;
+  }
+}
+
+void Cia402Drive::set_target_velocity(double v_mps) noexcept {
+  if (!(v_mps == v_mps)) v_mps = 0.0;  // NaN
+  const double lim = config_.max_velocity_mps;
+  target_mps_ = v_mps > lim ? lim : (v_mps < -lim ? -lim : v_mps);
+}
+
+void Cia402Drive::request_quick_stop() noexcept {
+  quick_stop_latched_ = true;
+  enable_requested_ = false;
+  reached_operation_ = false;
+  target_mps_ = 0.0;
+}
+
+void Cia402Drive::request_enable() noexcept {
+  quick_stop_latched_ = false;
+  disable_requested_ = false;
+  dropped_out_ = false;
+  enable_requested_ = true;
+  reached_operation_ = state_ == Cia402State::kOperationEnabled;
+  target_mps_ = 0.0;
+}
+
+void Cia402Drive::request_disable() noexcept {
+  disable_requested_ = true;
+  enable_requested_ = false;
+  reached_operation_ = false;
+  target_mps_ = 0.0;
+}
+
+void Cia402Drive::request_fault_reset() noexcept {
+  target_mps_ = 0.0;
+  fault_reset_phase_ = 1;
+}
+
+std::uint16_t Cia402Drive::next_controlword() noexcept {
+  using namespace controlword;
+  if (fault_reset_phase_ > 0) {
+    if (fault_reset_phase_ == 1) {  // bit 7 low with zero target, so the next cycle is an edge
+      fault_reset_phase_ = 2;
+      return kCmdDisableVoltage;
+    }
+    if (has_fault() && fault_reset_phase_ < 2 + kFaultResetHoldCycles) {
+      ++fault_reset_phase_;
+      return kCmdFaultReset;
+    }
+    fault_reset_phase_ = 0;
+  }
+  if (quick_stop_latched_) return kCmdQuickStop;
+  if (enable_requested_) return next_controlword_toward(state_, Cia402State::kOperationEnabled);
+  if (disable_requested_) return kCmdDisableVoltage;
+  // Neither requested: hold the drive where it is, but never walk it up the state machine.
+  if (state_ == Cia402State::kOperationEnabled) return kCmdEnableOperation;
+  if (state_ == Cia402State::kSwitchedOn) return kCmdSwitchOn;
+  if (state_ == Cia402State::kReadyToSwitchOn) return kCmdShutdown;
+  return kCmdDisableVoltage;
+}
+
+void Cia402Drive::make_rpdo(CanFrame& out) noexcept {
+  std::uint16_t cw = next_controlword();
+  const bool moving_allowed = cw == controlword::kCmdEnableOperation &&
+                              state_ == Cia402State::kOperationEnabled && enable_requested_;
+  if (halt_ && cw != controlword::kCmdFaultReset) cw = static_cast<std::uint16_t>(cw | controlword::kHalt);
+  last_controlword_ = cw;
+  Rpdo1 r;
+  r.node_id = config_.node_id;
+  r.controlword = cw;
+  r.target_velocity = moving_allowed ? mps_to_counts_per_s(config_.wheel, target_mps_) : 0;
+  out = encode_rpdo1(r);
+}
+
+double Cia402Drive::position_m() const noexcept {
+  return static_cast<double>(position_unwrapped_) / counts_per_metre(config_.wheel);
+}
+
+std::int64_t Cia402Drive::heartbeat_age_ns(std::int64_t now_ns) const noexcept {
+  if (heartbeat_rx_ns_ == 0) return std::numeric_limits<std::int64_t>::max();
+  return now_ns - heartbeat_rx_ns_;
+}
+
+bool Cia402Drive::heartbeat_lost(std::int64_t now_ns) const noexcept {
+  return heartbeat_age_ns(now_ns) > to_ns(config_.drive_heartbeat_timeout);
+}
+
+std::int64_t Cia402Drive::feedback_age_ns(std::int64_t now_ns) const noexcept {
+  if (tpdo1_count_ == 0) return std::numeric_limits<std::int64_t>::max();
+  return now_ns - tpdo1_rx_ns_;
+}
+
+// ---- Start-up half (not RT) ---------------------------------------------------------------------
+
+namespace {
+
+// Reads everything pending and feeds the drive; returns when `done()` or the deadline passes.
+template <class Done>
+bool pump_until(CanBus& bus, Cia402Drive& drive, std::int64_t deadline_ns, Done done) {
+  std::array<CanFrame, 64> buf;
+  while (!done()) {
+    const std::int64_t now = monotonic_ns();
+    if (now >= deadline_ns) return false;
+    bus.wait_readable(std::chrono::nanoseconds(deadline_ns - now));
+    const int n = bus.receive(buf);
+    const std::int64_t t = monotonic_ns();
+    for (int i = 0; i < n; ++i) drive.handle_frame(buf[static_cast<std::size_t>(i)], t);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
+                                      std::uint8_t sub, SdoValue* upload_value, const std::string& what) {
+  sdo_response_pending_ = false;
+  if (!bus.send(request)) {
+    return describe(("SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
+                     std::to_string(bus.status().last_errno) + ")").c_str());
+  }
+  const std::int64_t deadline = monotonic_ns() + to_ns(config_.sdo_timeout);
+  const auto matches = [&] {
+    return sdo_response_pending_ && sdo_response_.index == index && sdo_response_.subindex == sub;
+  };
+  const auto done = [&] {
+    if (sdo_response_pending_ && !matches()) sdo_response_pending_ = false;  // stale answer
+    return matches();
+  };
+  if (!pump_until(bus, *this, deadline, done)) {
+    return describe(("SDO " + what + ": no response within " + std::to_string(config_.sdo_timeout.count()) +
+                     " ms (is the drive powered, on the bus, node id right?)").c_str());
+  }
+  sdo_response_pending_ = false;
+  if (sdo_response_.command == SdoCommand::kAbort) {
+    return describe(("SDO " + what + ": aborted " + hex(sdo_response_.abort_code, 8) + " (" +
+                     sdo_abort_description(sdo_response_.abort_code) + ")").c_str());
+  }
+  const SdoCommand expected = upload_value != nullptr ? SdoCommand::kUploadResponse : SdoCommand::kDownloadResponse;
+  if (sdo_response_.command != expected) {
+    return describe(("SDO " + what + ": unexpected " + to_string(sdo_response_.command)).c_str());
+  }
+  if (upload_value != nullptr) *upload_value = sdo_response_.value;
+  return {};
+}
+
+std::string Cia402Drive::sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value) {
+  const std::string what = "write " + object_text(index, sub) + " = " + hex(value.raw(), 2 * value.size());
+  return sdo_transfer(bus, encode_sdo_download_request(config_.node_id, index, sub, value), index, sub,
+                      nullptr, what);
+}
+
+std::string Cia402Drive::sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value) {
+  return sdo_transfer(bus, encode_sdo_upload_request(config_.node_id, index, sub), index, sub, &value,
+                      "read " + object_text(index, sub));
+}
+
+std::string Cia402Drive::configure(CanBus& bus) {
+  if (std::string e = validate_config(); !e.empty()) return describe(("bad configuration: " + e).c_str());
+  const std::uint8_t n = config_.node_id;
+  bus.send(encode_nmt({NmtCommand::kEnterPreOperational, n}));
+  const WheelGeometry& g = config_.wheel;
+  struct Write {
+    std::uint16_t index;
+    std::uint8_t sub;
+    SdoValue value;
+  };
+  const auto u32 = SdoValue::u32;
+  const std::uint32_t consumer = (static_cast<std::uint32_t>(config_.master_node_id) << 16) |
+                                 static_cast<std::uint32_t>(config_.master_heartbeat_timeout.count());
+  const Write writes[] = {
+      {od::kModesOfOperation, 0, SdoValue::i8(od::kModeProfileVelocity)},
+      {od::kProfileAcceleration, 0, u32(mps2_to_counts_per_s2(g, config_.profile_acceleration_mps2))},
+      {od::kProfileDeceleration, 0, u32(mps2_to_counts_per_s2(g, config_.profile_deceleration_mps2))},
+      {od::kQuickStopDeceleration, 0, u32(mps2_to_counts_per_s2(g, config_.quick_stop_deceleration_mps2))},
+      {od::kQuickStopOptionCode, 0, SdoValue::i16(config_.quick_stop_option_code)},
+      {od::kTargetVelocity, 0, SdoValue::i32(0)},
+      // RPDO1: disable, clear mapping, map, count, sync, enable (CiA 301 mapping procedure).
+      {od::kRpdo1Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobRpdo1Base + n))},
+      {od::kRpdo1Mapping, 0, SdoValue::u8(0)},
+      {od::kRpdo1Mapping, 1, u32(od::kRpdo1MappingEntries[0])},
+      {od::kRpdo1Mapping, 2, u32(od::kRpdo1MappingEntries[1])},
+      {od::kRpdo1Mapping, 0, SdoValue::u8(2)},
+      {od::kRpdo1Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
+      {od::kRpdo1Communication, od::kPdoCobIdSub, u32(kCobRpdo1Base + n)},
+      // TPDO1
+      {od::kTpdo1Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobTpdo1Base + n))},
+      {od::kTpdo1Mapping, 0, SdoValue::u8(0)},
+      {od::kTpdo1Mapping, 1, u32(od::kTpdo1MappingEntries[0])},
+      {od::kTpdo1Mapping, 2, u32(od::kTpdo1MappingEntries[1])},
+      {od::kTpdo1Mapping, 0, SdoValue::u8(2)},
+      {od::kTpdo1Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
+      {od::kTpdo1Communication, od::kPdoCobIdSub, u32(kCobTpdo1Base + n)},
+      // TPDO2
+      {od::kTpdo2Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobTpdo2Base + n))},
+      {od::kTpdo2Mapping, 0, SdoValue::u8(0)},
+      {od::kTpdo2Mapping, 1, u32(od::kTpdo2MappingEntries[0])},
+      {od::kTpdo2Mapping, 0, SdoValue::u8(1)},
+      {od::kTpdo2Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
+      {od::kTpdo2Communication, od::kPdoCobIdSub, u32(kCobTpdo2Base + n)},
+      // Heartbeats last: once the consumer runs, the master must already be producing.
+      {od::kProducerHeartbeatTime, 0, SdoValue::u16(static_cast<std::uint16_t>(config_.drive_heartbeat_period.count()))},
+      {od::kConsumerHeartbeatTime, 1, u32(consumer)},
+  };
+  for (const Write& w : writes) {
+    if (std::string e = sdo_write(bus, w.index, w.sub, w.value); !e.empty()) return e;
+  }
+  SdoValue mode;
+  if (std::string e = sdo_read(bus, od::kModesOfOperation, 0, mode); !e.empty()) return e;
+  if (mode.as_signed() != od::kModeProfileVelocity) {
+    return describe(("0x6060 (modes of operation) reads back " + std::to_string(mode.as_signed()) +
+                     " after writing 3 (profile velocity)").c_str());
+  }
+  return {};
+}
+
+std::string Cia402Drive::enable(CanBus& bus, std::chrono::milliseconds timeout) {
+  if (has_fault()) {
+    return describe(("in " + std::string(to_string(state_)) + " (statusword " + hex(statusword_, 4) +
+                     ", last EMCY " + hex(last_emcy_code_, 4) +
+                     "): fault reset must be requested explicitly before enabling").c_str());
+  }
+  if (nmt_state_ != NmtState::kOperational) bus.send(encode_nmt({NmtCommand::kStart, config_.node_id}));
+  request_enable();
+  const std::int64_t start = monotonic_ns();
+  const std::int64_t deadline = start + to_ns(timeout);
+  std::int64_t state_since = start;
+  Cia402State last_state = state_;
+  CanFrame rpdo;
+  while (true) {
+    const std::int64_t now = monotonic_ns();
+    if (state_ == Cia402State::kOperationEnabled && enable_requested_) return {};
+    if (has_fault() || dropped_out_ || !enable_requested_) {
+      return describe(("enable failed: drive went to " + std::string(to_string(state_)) + " (statusword " +
+                       hex(statusword_, 4) + ", last EMCY " + hex(last_emcy_code_, 4) + ")").c_str());
+    }
+    if (state_ != last_state) {
+      last_state = state_;
+      state_since = now;
+    }
+    const bool stuck = now - state_since > to_ns(config_.state_transition_timeout);
+    if (now >= deadline || stuck) {
+      if (tpdo1_count_ == 0) {
+        return describe(("no TPDO1 (statusword) received in " + std::to_string((now - start) / 1'000'000) +
+                         " ms; NMT state " + to_string(nmt_state_) +
+                         (heartbeat_seen() ? "" : ", no heartbeat seen") + " (configured? started?)").c_str());
+      }
+      return describe(("stuck in " + std::string(to_string(state_)) + " (statusword " + hex(statusword_, 4) +
+                       ") for " + std::to_string((now - state_since) / 1'000'000) + " ms").c_str());
+    }
+    make_rpdo(rpdo);
+    bus.send(rpdo);
+    bus.send(encode_sync());
+    const std::int64_t cycle_end = monotonic_ns() + to_ns(config_.startup_cycle);
+    pump_until(bus, *this, cycle_end, [] { return false; });
+  }
+}
+
+}  // namespace proxbase::firmware_if
