@@ -1,0 +1,380 @@
+// robot.yaml: the parameter table (each parameter declared once) and its validation.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "proxbase/control/config.hpp"
+
+namespace proxbase::control {
+namespace {
+
+constexpr double kInf = 1e300;
+
+// clang-format off
+constexpr ParamSpec kTable[] = {
+  {"geometry.wheel_radius", ParamType::kDouble, "0.05", "m", 0.01, 1.0, "", "wheel rim radius (Kuri-class: ~10 cm wheels)"},
+  {"geometry.track_width", ParamType::kDouble, "0.28", "m", 0.05, 2.0, "", "distance between the two wheel contact points"},
+  {"drives.left.node_id", ParamType::kInt, "1", "", 1, 127, "", "CANopen node id of the left wheel drive"},
+  {"drives.left.inverted", ParamType::kBool, "true", "", 0, 0, "", "left motor mounted mirrored: + motor velocity drives the wheel backward"},
+  {"drives.right.node_id", ParamType::kInt, "2", "", 1, 127, "", "CANopen node id of the right wheel drive"},
+  {"drives.right.inverted", ParamType::kBool, "false", "", 0, 0, "", "right motor mounted mirrored"},
+  {"drives.gear_ratio", ParamType::kDouble, "10.0", "motor rev / wheel rev", 0.01, 1000.0, "", "gearbox reduction between motor and wheel"},
+  {"drives.encoder_counts_per_rev", ParamType::kInt, "4096", "counts / motor rev", 1, 1e9, "", "position actual (0x6064) counts per motor turn"},
+  {"drives.velocity_unit", ParamType::kString, "counts_per_s", "", 0, 0, "counts_per_s|rpm", "unit of target velocity 0x60FF and velocity actual 0x606C (motor side)"},
+  {"drives.heartbeat_period_s", ParamType::kDouble, "0.05", "s", 0.005, 1.0, "", "drives' heartbeat producer period (0x1017)"},
+  {"drives.heartbeat_timeout_s", ParamType::kDouble, "0.2", "s", 0.01, 5.0, "", "heartbeat consumer timeout, master on drives and drives on master (0x1016)"},
+  {"limits.max_speed", ParamType::kDouble, "0.33", "m/s", 0.01, 1.0, "", "linear speed limit (approach commands may ask less)"},
+  {"limits.max_wheel_speed", ParamType::kDouble, "0.5", "m/s", 0.01, 2.0, "", "per-wheel rim speed limit"},
+  {"limits.accel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "speed-up limit (drives' 0x6083 gets max(accel, max_decel))"},
+  {"limits.decel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "deceleration the approach profile plans with"},
+  {"limits.max_decel", ParamType::kDouble, "0.8", "m/s^2", 0.05, 10.0, "", "hard deceleration bound; drives' profile deceleration 0x6084 (Halt bit ramp)"},
+  {"limits.quick_stop_decel", ParamType::kDouble, "1.5", "m/s^2", 0.1, 10.0, "", "category 1 quick-stop ramp (0x6085)"},
+  {"limits.max_angular_speed", ParamType::kDouble, "1.2", "rad/s", 0.05, 6.0, "", "yaw rate limit"},
+  {"limits.angular_accel", ParamType::kDouble, "3.0", "rad/s^2", 0.1, 20.0, "", "yaw acceleration limit"},
+  {"controller.heading_gain", ParamType::kDouble, "2.5", "1/s", 0.1, 20.0, "", "yaw rate per radian of bearing error"},
+  {"controller.turn_in_place_enter_deg", ParamType::kDouble, "20", "deg", 1.0, 180.0, "", "bearing error above which the base turns in place"},
+  {"controller.turn_in_place_exit_deg", ParamType::kDouble, "5", "deg", 0.1, 90.0, "", "bearing error below which translation resumes"},
+  {"controller.stop_margin", ParamType::kDouble, "0.0", "m", -0.2, 0.5, "", "halt this far outside the comfort distance"},
+  {"controller.lag_compensation_s", ParamType::kDouble, "0.03", "s", 0.0, 0.5, "", "drive velocity lag time constant the profile looks ahead by"},
+  {"controller.lookahead_periods", ParamType::kDouble, "1.0", "periods", 0.0, 10.0, "", "command pipeline delay (RPDO acts at the next SYNC)"},
+  {"controller.arrive_tolerance", ParamType::kDouble, "0.002", "m", 0.0001, 0.05, "", "remaining look-ahead error at which the halt is commanded"},
+  {"controller.creep_speed", ParamType::kDouble, "0.02", "m/s", 0.001, 0.1, "", "minimum speed while short of the comfort distance"},
+  {"controller.standstill_speed", ParamType::kDouble, "0.002", "m/s", 0.0001, 0.05, "", "all wheels below this = at rest (stop event)"},
+  {"loop.rate_hz", ParamType::kDouble, "200", "Hz", 1.0, 1000.0, "", "control loop and SYNC rate"},
+  {"loop.fifo_priority", ParamType::kInt, "80", "", 1, 99, "", "SCHED_FIFO priority of the RT thread (when permitted)"},
+  {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
+  {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
+  {"dds.domain", ParamType::kInt, "0", "", 0, 232, "", "DDS domain id"},
+  {"model.path", ParamType::kString, "../models/proxemics_default.pbm", "", 0, 0, "", "proxemics model file; relative paths are relative to this YAML file's folder"},
+  {"model.comfort_threshold", ParamType::kDouble, "50", "score 0..100", 0.0, 100.0, "", "tau: comfort distance = nearest distance whose score is still >= tau"},
+  {"watchdog.pose_max_age_s", ParamType::kDouble, "0.5", "s", 0.01, 10.0, "", "person pose older than this (own receive time) halts the base"},
+  {"watchdog.max_consecutive_overruns", ParamType::kInt, "5", "cycles", 0, 1000, "", "more overruns in a row than this quick-stops the base"},
+  {"watchdog.dead_man", ParamType::kBool, "false", "", 0, 0, "", "treat lost liveliness of the stop publisher as a stop"},
+  {"watchdog.stop_release_debounce_s", ParamType::kDouble, "0.1", "s", 0.0, 5.0, "", "stop signal must stay clear this long before a Reset counts"},
+};
+// clang-format on
+
+struct Value {
+  double number = 0.0;
+  bool flag = false;
+  std::string text;
+};
+
+using Values = std::map<std::string, Value, std::less<>>;
+
+const ParamSpec* find_spec(std::string_view key) {
+  for (const auto& spec : kTable) {
+    if (spec.key == key) return &spec;
+  }
+  return nullptr;
+}
+
+bool is_prefix_of_a_key(std::string_view prefix) {
+  for (const auto& spec : kTable) {
+    if (spec.key.size() > prefix.size() && spec.key.substr(0, prefix.size()) == prefix &&
+        spec.key[prefix.size()] == '.') {
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string key_error(std::string_view key, const std::string& what) {
+  return "key '" + std::string(key) + "': " + what;
+}
+
+std::string describe(const YAML::Node& node) {
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a mapping";
+  return "nothing";
+}
+
+std::string range_text(const ParamSpec& spec) {
+  std::ostringstream s;
+  s << "[" << spec.min << ", " << spec.max << "]" << (spec.unit.empty() ? "" : " ")
+    << spec.unit;
+  return s.str();
+}
+
+// Converts one scalar per its spec; returns an error message or "".
+std::string convert(const ParamSpec& spec, const YAML::Node& node, Value& out) {
+  if (!node.IsScalar()) {
+    return key_error(spec.key, std::string("expected ") + to_string(spec.type) + ", got " +
+                                   describe(node));
+  }
+  const std::string& text = node.Scalar();
+  switch (spec.type) {
+    case ParamType::kBool: {
+      bool b = false;
+      if (!YAML::convert<bool>::decode(node, b)) {
+        return key_error(spec.key, "expected true or false, got '" + text + "'");
+      }
+      out.flag = b;
+      return "";
+    }
+    case ParamType::kString: {
+      if (!spec.choices.empty()) {
+        const std::string bar = "|" + std::string(spec.choices) + "|";
+        if (bar.find("|" + text + "|") == std::string::npos) {
+          return key_error(spec.key, "'" + text + "' is not one of " + std::string(spec.choices));
+        }
+      }
+      if (text.empty()) return key_error(spec.key, "must not be empty");
+      out.text = text;
+      return "";
+    }
+    case ParamType::kDouble:
+    case ParamType::kInt: {
+      double d = 0.0;
+      if (!YAML::convert<double>::decode(node, d) || !std::isfinite(d)) {
+        return key_error(spec.key, std::string("expected ") + to_string(spec.type) + " (" +
+                                       std::string(spec.unit) + "), got '" + text + "'");
+      }
+      if (spec.type == ParamType::kInt && d != std::floor(d)) {
+        return key_error(spec.key, "expected an integer, got '" + text + "'");
+      }
+      if (d < spec.min || d > spec.max) {
+        return key_error(spec.key, text + " is out of range " + range_text(spec));
+      }
+      out.number = d;
+      return "";
+    }
+  }
+  return key_error(spec.key, "unsupported type");
+}
+
+void walk(const YAML::Node& map, const std::string& prefix, Values& values,
+          std::vector<std::string>& errors) {
+  for (const auto& item : map) {
+    const std::string name = item.first.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
+    if (const ParamSpec* spec = find_spec(key)) {
+      Value v;
+      const std::string err = convert(*spec, item.second, v);
+      if (err.empty()) {
+        values[key] = v;
+      } else {
+        errors.push_back(err);
+      }
+    } else if (is_prefix_of_a_key(key)) {
+      if (item.second.IsMap()) {
+        walk(item.second, key, values, errors);
+      } else if (!item.second.IsNull()) {
+        errors.push_back(key_error(key, "expected a mapping, got " + describe(item.second)));
+      }
+    } else {
+      errors.push_back(key_error(key, "unknown key"));
+    }
+  }
+}
+
+Values defaults() {
+  Values values;
+  for (const auto& spec : kTable) {
+    Value v;
+    const std::string err = convert(spec, YAML::Load(std::string(spec.default_value)), v);
+    if (!err.empty()) throw std::logic_error("parameter table default invalid: " + err);
+    values[std::string(spec.key)] = v;
+  }
+  return values;
+}
+
+double num(const Values& v, std::string_view key) { return v.find(key)->second.number; }
+int integer(const Values& v, std::string_view key) {
+  return static_cast<int>(v.find(key)->second.number);
+}
+bool flag(const Values& v, std::string_view key) { return v.find(key)->second.flag; }
+const std::string& text(const Values& v, std::string_view key) {
+  return v.find(key)->second.text;
+}
+
+RobotConfig build(const Values& v) {
+  RobotConfig c;
+  c.wheel_radius = num(v, "geometry.wheel_radius");
+  c.track_width = num(v, "geometry.track_width");
+  c.left = {integer(v, "drives.left.node_id"), flag(v, "drives.left.inverted")};
+  c.right = {integer(v, "drives.right.node_id"), flag(v, "drives.right.inverted")};
+  c.gear_ratio = num(v, "drives.gear_ratio");
+  c.encoder_counts_per_rev = integer(v, "drives.encoder_counts_per_rev");
+  c.velocity_unit = text(v, "drives.velocity_unit");
+  c.heartbeat_period_s = num(v, "drives.heartbeat_period_s");
+  c.heartbeat_timeout_s = num(v, "drives.heartbeat_timeout_s");
+  c.max_speed = num(v, "limits.max_speed");
+  c.max_wheel_speed = num(v, "limits.max_wheel_speed");
+  c.accel = num(v, "limits.accel");
+  c.decel = num(v, "limits.decel");
+  c.max_decel = num(v, "limits.max_decel");
+  c.quick_stop_decel = num(v, "limits.quick_stop_decel");
+  c.max_angular_speed = num(v, "limits.max_angular_speed");
+  c.angular_accel = num(v, "limits.angular_accel");
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  auto& k = c.controller;
+  k.heading_gain = num(v, "controller.heading_gain");
+  k.turn_in_place_enter_rad = num(v, "controller.turn_in_place_enter_deg") * kDeg;
+  k.turn_in_place_exit_rad = num(v, "controller.turn_in_place_exit_deg") * kDeg;
+  k.stop_margin = num(v, "controller.stop_margin");
+  k.lag_compensation_s = num(v, "controller.lag_compensation_s");
+  k.lookahead_periods = num(v, "controller.lookahead_periods");
+  k.arrive_tolerance = num(v, "controller.arrive_tolerance");
+  k.creep_speed = num(v, "controller.creep_speed");
+  k.standstill_speed = num(v, "controller.standstill_speed");
+  c.loop_rate_hz = num(v, "loop.rate_hz");
+  c.fifo_priority = integer(v, "loop.fifo_priority");
+  c.lock_memory = flag(v, "loop.lock_memory");
+  c.can_interface = text(v, "can.interface");
+  c.dds_domain = integer(v, "dds.domain");
+  c.model_path = text(v, "model.path");
+  c.comfort_threshold = num(v, "model.comfort_threshold");
+  c.watchdog.pose_max_age_s = num(v, "watchdog.pose_max_age_s");
+  c.watchdog.max_consecutive_overruns = integer(v, "watchdog.max_consecutive_overruns");
+  c.watchdog.dead_man = flag(v, "watchdog.dead_man");
+  c.stop_release_debounce_s = num(v, "watchdog.stop_release_debounce_s");
+  return c;
+}
+
+// Rules that tie two keys together; each error names the key to change.
+void cross_check(const RobotConfig& c, std::vector<std::string>& errors) {
+  auto require = [&errors](bool ok, std::string_view key, const std::string& why) {
+    if (!ok) errors.push_back(key_error(key, why));
+  };
+  require(c.left.node_id != c.right.node_id, "drives.right.node_id",
+          "must differ from drives.left.node_id");
+  require(c.decel <= c.max_decel, "limits.decel", "must not exceed limits.max_decel");
+  require(c.max_speed <= c.max_wheel_speed, "limits.max_speed",
+          "must not exceed limits.max_wheel_speed");
+  require(c.controller.turn_in_place_exit_rad < c.controller.turn_in_place_enter_rad,
+          "controller.turn_in_place_exit_deg", "must be below controller.turn_in_place_enter_deg");
+  require(c.controller.creep_speed < c.max_speed, "controller.creep_speed",
+          "must be below limits.max_speed");
+  require(c.heartbeat_timeout_s >= 2.0 * c.heartbeat_period_s, "drives.heartbeat_timeout_s",
+          "must be at least twice drives.heartbeat_period_s");
+  require(c.watchdog.pose_max_age_s >= 2.0 / c.loop_rate_hz, "watchdog.pose_max_age_s",
+          "must cover at least two loop periods (1 / loop.rate_hz)");
+}
+
+RobotConfig parse_node(const YAML::Node& root) {
+  std::vector<std::string> errors;
+  Values values = defaults();
+  if (root.IsMap()) {
+    walk(root, "", values, errors);
+  } else if (!root.IsNull()) {
+    errors.push_back("key '<root>': expected a mapping of sections, got " + describe(root));
+  }
+  if (!errors.empty()) throw ConfigError(std::move(errors));
+  RobotConfig config = build(values);
+  cross_check(config, errors);
+  if (!errors.empty()) throw ConfigError(std::move(errors));
+  return config;
+}
+
+std::string join(const std::vector<std::string>& errors) {
+  std::string s = "invalid configuration:";
+  for (const auto& e : errors) s += "\n  " + e;
+  return s;
+}
+
+}  // namespace
+
+const char* to_string(ParamType type) noexcept {
+  switch (type) {
+    case ParamType::kDouble: return "a number";
+    case ParamType::kInt: return "an integer";
+    case ParamType::kBool: return "a boolean";
+    case ParamType::kString: return "a string";
+  }
+  return "?";
+}
+
+std::span<const ParamSpec> parameter_table() noexcept { return kTable; }
+
+ConfigError::ConfigError(std::vector<std::string> errors)
+    : std::runtime_error(join(errors)), errors_(std::move(errors)) {}
+
+std::string parameter_table_markdown() {
+  std::ostringstream s;
+  s << "| key | type | default | unit | range / choices | description |\n"
+    << "| --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& p : kTable) {
+    const char* type = p.type == ParamType::kDouble ? "double"
+                       : p.type == ParamType::kInt  ? "int"
+                       : p.type == ParamType::kBool ? "bool"
+                                                    : "string";
+    std::string range;
+    if (p.type == ParamType::kDouble || p.type == ParamType::kInt) {
+      std::ostringstream r;
+      r << p.min << " .. " << p.max;
+      range = r.str();
+    } else if (!p.choices.empty()) {
+      range = std::string(p.choices);
+      for (auto& ch : range) {
+        if (ch == '|') ch = ',';
+      }
+    }
+    s << "| `" << p.key << "` | " << type << " | `" << p.default_value << "` | " << p.unit
+      << " | " << range << " | " << p.description << " |\n";
+  }
+  return s.str();
+}
+
+ApproachControllerParams RobotConfig::controller_params() const {
+  ApproachControllerParams p = controller;
+  p.track_width = track_width;
+  p.max_speed = max_speed;
+  p.max_wheel_speed = max_wheel_speed;
+  p.accel = accel;
+  p.decel = decel;
+  p.max_decel = max_decel;
+  p.max_angular_speed = max_angular_speed;
+  p.angular_accel = angular_accel;
+  return p;
+}
+
+RtLoopParams RobotConfig::loop_params() const {
+  RtLoopParams p;
+  p.rate_hz = loop_rate_hz;
+  p.fifo_priority = fifo_priority;
+  p.lock_memory = lock_memory;
+  return p;
+}
+
+double RobotConfig::metres_per_second_per_velocity_unit() const {
+  const double rim_per_motor_rev = 2.0 * std::numbers::pi * wheel_radius / gear_ratio;  // m
+  if (velocity_unit == "rpm") return rim_per_motor_rev / 60.0;
+  return rim_per_motor_rev / encoder_counts_per_rev;  // counts_per_s
+}
+
+double RobotConfig::metres_per_count() const {
+  return 2.0 * std::numbers::pi * wheel_radius / gear_ratio / encoder_counts_per_rev;
+}
+
+RobotConfig parse_robot_config(const std::string& yaml_text) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError({"key '<file>': YAML syntax error at line " +
+                       std::to_string(e.mark.line + 1) + ", column " +
+                       std::to_string(e.mark.column + 1) + ": " + e.msg});
+  }
+  return parse_node(root);
+}
+
+RobotConfig load_robot_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError({"key '<file>': cannot read config file '" + path + "'"});
+  std::ostringstream text;
+  text << in.rdbuf();
+  RobotConfig config = parse_robot_config(text.str());
+  const std::filesystem::path model(config.model_path);
+  if (model.is_relative()) {
+    config.model_path = (std::filesystem::path(path).parent_path() / model).lexically_normal();
+  }
+  return config;
+}
+
+}  // namespace proxbase::control

@@ -1,0 +1,109 @@
+// The robot configuration: one YAML file (config/robot.yaml), every parameter declared ONCE in a
+// table (key, type, default, unit, range, description; PX4 style) and validated at start-up.
+// Errors name the key: unknown key, wrong type, out of range, bad choice, inconsistent pair.
+// Non-RT (yaml-cpp, exceptions); the RT side only sees the plain parameter structs it produces.
+#pragma once
+
+#include <map>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "proxbase/control/approach_controller.hpp"
+#include "proxbase/control/odometry.hpp"
+#include "proxbase/control/rt_loop.hpp"
+#include "proxbase/control/stop_latch.hpp"
+#include "proxbase/control/watchdogs.hpp"
+
+namespace proxbase::control {
+
+enum class ParamType { kDouble, kInt, kBool, kString };
+
+struct ParamSpec {
+  std::string_view key;            // dotted path in the YAML file, e.g. "limits.max_speed"
+  ParamType type;
+  std::string_view default_value;  // YAML text, parsed like the file
+  std::string_view unit;           // "" for unitless
+  double min;                      // inclusive range for numbers (ignored otherwise)
+  double max;
+  std::string_view choices;        // '|'-separated allowed strings, "" = any
+  std::string_view description;
+};
+
+// The one declaration of every parameter.
+std::span<const ParamSpec> parameter_table() noexcept;
+const char* to_string(ParamType type) noexcept;
+
+// The table as Markdown (for config/README.md and `proxbase run --print-params`).
+std::string parameter_table_markdown();
+
+// All problems found in one file, each message starting with "key '<dotted.key>': ".
+class ConfigError : public std::runtime_error {
+ public:
+  explicit ConfigError(std::vector<std::string> errors);
+  const std::vector<std::string>& errors() const noexcept { return errors_; }
+
+ private:
+  std::vector<std::string> errors_;
+};
+
+struct WheelDriveConfig {
+  int node_id = 1;        // CANopen node id 1..127
+  bool inverted = false;  // true: positive motor velocity drives the wheel backward
+};
+
+struct RobotConfig {
+  // geometry
+  double wheel_radius = 0.1;   // m
+  double track_width = 0.30;   // m
+  // drives
+  WheelDriveConfig left{1, true};
+  WheelDriveConfig right{2, false};
+  double gear_ratio = 1.0;               // motor turns per wheel turn
+  int encoder_counts_per_rev = 4096;     // counts per motor turn (position actual 0x6064)
+  std::string velocity_unit = "counts_per_s";  // unit of 0x60FF/0x606C: counts_per_s | rpm
+  double heartbeat_period_s = 0.05;      // s, drives' producer period (0x1017)
+  double heartbeat_timeout_s = 0.2;      // s, consumer timeout both ways (0x1016)
+  // limits
+  double max_speed = 0.33;               // m/s
+  double max_wheel_speed = 0.5;          // m/s
+  double accel = 0.5;                    // m/s^2
+  double decel = 0.5;                    // m/s^2
+  double max_decel = 0.8;                // m/s^2 (0x6084)
+  double quick_stop_decel = 1.5;         // m/s^2 (0x6085)
+  double max_angular_speed = 1.2;        // rad/s
+  double angular_accel = 3.0;            // rad/s^2
+  // controller
+  ApproachControllerParams controller{};  // the remaining controller fields
+  // loop
+  double loop_rate_hz = 200.0;
+  int fifo_priority = 80;
+  bool lock_memory = true;
+  // can / dds / model
+  std::string can_interface = "vcan0";
+  int dds_domain = 0;
+  std::string model_path = "models/proxemics_default.pbm";
+  double comfort_threshold = 50.0;       // tau, score 0..100
+  // watchdogs
+  WatchdogParams watchdog{};
+  double stop_release_debounce_s = 0.1;  // s
+
+  // Derived parameter structs for the RT parts.
+  ApproachControllerParams controller_params() const;
+  WatchdogParams watchdog_params() const { return watchdog; }
+  StopLatchParams stop_latch_params() const { return {stop_release_debounce_s}; }
+  OdometryParams odometry_params() const { return {track_width}; }
+  RtLoopParams loop_params() const;
+  // Wheel rim speed (m/s) per drive velocity unit, and rim metres per position count.
+  double metres_per_second_per_velocity_unit() const;
+  double metres_per_count() const;
+};
+
+// Parses YAML text (an empty document gives all defaults). Throws ConfigError.
+RobotConfig parse_robot_config(const std::string& yaml_text);
+// Reads and parses a file; a missing or unreadable file is a ConfigError too.
+RobotConfig load_robot_config(const std::string& path);
+
+}  // namespace proxbase::control

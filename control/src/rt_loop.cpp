@@ -1,0 +1,132 @@
+#include "proxbase/control/rt_loop.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+namespace proxbase::control {
+namespace {
+
+timespec to_timespec(TimeNs t) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t / kNsPerSecond);
+  ts.tv_nsec = static_cast<long>(t % kNsPerSecond);
+  return ts;
+}
+
+// Touches the stack so the loop's own frames never page-fault; noinline keeps the array real.
+[[gnu::noinline]] void prefault_stack(std::size_t bytes) {
+  constexpr std::size_t kChunk = 16 * 1024;
+  volatile unsigned char chunk[kChunk];
+  for (std::size_t i = 0; i < kChunk; i += 64) chunk[i] = 0;
+  asm volatile("" : : "r"(chunk) : "memory");  // the writes must happen
+  if (bytes > kChunk) prefault_stack(bytes - kChunk);
+}
+
+}  // namespace
+
+TimeNs monotonic_now() noexcept {  // RT
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<TimeNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
+}
+
+RtLoop::RtLoop(RtLoopParams params) : params_(params) {
+  if (!(params_.rate_hz >= 1.0 && params_.rate_hz <= 1000.0)) {
+    throw std::invalid_argument("RtLoop: rate_hz must be in [1, 1000] Hz");
+  }
+  period_ns_ = static_cast<TimeNs>(1e9 / params_.rate_hz + 0.5);
+}
+
+RtLoop::~RtLoop() { stop(); }
+
+RtSetupReport RtLoop::configure_current_thread() const {
+  RtSetupReport report;
+  sched_param sp{};
+  sp.sched_priority = params_.fifo_priority;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  report.sched_fifo = rc == 0;
+  if (rc != 0) {
+    report.warnings += std::string("SCHED_FIFO priority ") + std::to_string(sp.sched_priority) +
+                       " refused (" + std::strerror(rc) +
+                       "): running with the default scheduler, timing is best effort "
+                       "(grant CAP_SYS_NICE or an rtprio limit). ";
+  }
+  if (params_.lock_memory) {
+    report.memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    if (!report.memory_locked) {
+      report.warnings += std::string("mlockall refused (") + std::strerror(errno) +
+                         "): pages may be swapped out or faulted in during the loop "
+                         "(grant CAP_IPC_LOCK or raise RLIMIT_MEMLOCK). ";
+    }
+  }
+  if (params_.prefault_stack_bytes > 0) {
+    prefault_stack(params_.prefault_stack_bytes);
+    report.stack_prefaulted = true;
+  }
+  return report;
+}
+
+void RtLoop::run(RtLoopBody& body, std::uint64_t max_cycles) {
+  running_.store(true, std::memory_order_release);
+  const double period_s = 1.0 / params_.rate_hz;
+  TimeNs deadline = monotonic_now() + period_ns_;
+  std::uint32_t consecutive = 0;
+  for (std::uint64_t i = 0; max_cycles == 0 || i < max_cycles; ++i) {
+    if (stop_requested_.load(std::memory_order_acquire)) break;
+    const timespec ts = to_timespec(deadline);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    const TimeNs wake = monotonic_now();
+    body.cycle(CycleInfo{i, deadline, wake, period_s, consecutive});
+    const TimeNs end = monotonic_now();
+
+    const TimeNs latency = wake - deadline;
+    stats_.wake_latency.record(latency);
+    stats_.cycle_time.record(end - wake);
+    stats_.last_wake_latency_ns.store(latency, std::memory_order_relaxed);
+    stats_.last_cycle_time_ns.store(end - wake, std::memory_order_relaxed);
+    deadline += period_ns_;
+    if (end > deadline) {
+      // Missed the next deadline: count it and skip the missed slots instead of bursting.
+      stats_.overruns.store(stats_.overruns.load(std::memory_order_relaxed) + 1,
+                            std::memory_order_relaxed);
+      ++consecutive;
+      const TimeNs missed = (end - deadline) / period_ns_ + 1;
+      deadline += missed * period_ns_;
+    } else {
+      consecutive = 0;
+    }
+    stats_.consecutive_overruns.store(consecutive, std::memory_order_relaxed);
+    stats_.cycles.store(i + 1, std::memory_order_release);
+  }
+  running_.store(false, std::memory_order_release);
+}
+
+void RtLoop::start(RtLoopBody& body, std::uint64_t max_cycles) {
+  if (thread_.joinable()) throw std::logic_error("RtLoop: already started");
+  stop_requested_.store(false);
+  std::atomic<bool> configured{false};
+  thread_ = std::thread([this, &body, &configured, max_cycles] {
+    report_ = configure_current_thread();
+    if (!report_.warnings.empty()) {
+      std::fprintf(stderr, "proxbase: warning: RT loop: %s\n", report_.warnings.c_str());
+    }
+    configured.store(true, std::memory_order_release);
+    run(body, max_cycles);
+  });
+  while (!configured.load(std::memory_order_acquire)) std::this_thread::yield();
+}
+
+void RtLoop::stop() {
+  stop_requested_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace proxbase::control

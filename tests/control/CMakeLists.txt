@@ -1,0 +1,2 @@
+proxbase_add_unit_test(control_approach_controller_test
+  SOURCES approach_controller_test.cpp LIBS proxbase_control_rt)
