@@ -7,6 +7,7 @@ set(firmware_if_sources
   src/socket_can_bus.cpp
   src/cia402_drive.cpp
   src/canopen_master.cpp
+  src/can_log.cpp
 )
 add_library(proxbase_firmware_if STATIC ${firmware_if_sources})
 target_include_directories(proxbase_firmware_if PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
