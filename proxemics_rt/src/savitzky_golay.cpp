@@ -1,6 +1,7 @@
 #include "proxbase/proxemics/savitzky_golay.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace proxbase::proxemics {
@@ -67,26 +68,50 @@ void SavitzkyGolay::apply(const float* in, float* out, int n) const noexcept {
   for (int i = 0; i < n; ++i) out[i] = tmp[static_cast<std::size_t>(i)];
 }
 
+void SavitzkyGolay::expectation_weights(int n, double* mass, double* moment) const noexcept {
+  for (int j = 0; j < n; ++j) mass[j] = moment[j] = 0.0;
+  if (n < window_ || window_ == 1) {
+    for (int j = 0; j < n; ++j) {
+      mass[j] = 1.0;
+      moment[j] = j;
+    }
+    return;
+  }
+  const int w = window_;
+  const int half = (w - 1) / 2;
+  for (int k = 0; k < n; ++k) {
+    int position = half;
+    int first = k - half;
+    if (k < half) {
+      position = k;
+      first = 0;
+    } else if (k >= n - half) {
+      position = k - (n - w);
+      first = n - w;
+    }
+    for (int j = 0; j < w; ++j) {
+      const double c = coefficient(position, j);
+      mass[first + j] += c;
+      moment[first + j] += c * k;
+    }
+  }
+}
+
 // RT
 float score_from_distribution(const std::array<float, kScoreClasses>& p, ScoreMode mode) noexcept {
   double mass = 0.0;
   double moment = 0.0;
-  int best = -1;
-  float best_p = 0.0f;
+  int best = 0;
   for (int k = 0; k < kScoreClasses; ++k) {
     const float v = p[static_cast<std::size_t>(k)];
     if (!std::isfinite(v)) return std::nanf("");
-    if (v <= 0.0f) continue;
     mass += v;
     moment += static_cast<double>(k) * v;
-    if (v > best_p) {
-      best_p = v;
-      best = k;
-    }
+    if (v > p[static_cast<std::size_t>(best)]) best = k;
   }
-  if (mass <= 0.0) return std::nanf("");
+  if (!(mass > 0.0)) return std::nanf("");
   if (mode == ScoreMode::kArgmax) return static_cast<float>(best);
-  return static_cast<float>(moment / mass);
+  return static_cast<float>(std::clamp(moment / mass, 0.0, 100.0));
 }
 
 }  // namespace proxbase::proxemics

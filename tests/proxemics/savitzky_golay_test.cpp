@@ -112,18 +112,42 @@ TEST(SavitzkyGolay, shorter_input_than_window_passes_through_and_apply_does_not_
   EXPECT_EQ(x, y);
 }
 
-TEST(ScoreFromDistribution, expectation_argmax_and_clamping_of_negative_mass) {
+TEST(ScoreFromDistribution, expectation_is_the_signed_mean_clamped_and_argmax_the_first_peak) {
   std::array<float, kScoreClasses> p{};
   p[20] = 0.5f;
   p[80] = 0.5f;
   EXPECT_FLOAT_EQ(score_from_distribution(p, ScoreMode::kExpectation), 50.0f);
   EXPECT_FLOAT_EQ(score_from_distribution(p, ScoreMode::kArgmax), 20.0f);  // first maximum
-  p[100] = -0.3f;  // an SG undershoot is not negative probability
-  EXPECT_FLOAT_EQ(score_from_distribution(p, ScoreMode::kExpectation), 50.0f);
+  p[100] = -0.2f;  // an SG undershoot counts as it is: (10 + 40 - 20) / 0.8
+  EXPECT_NEAR(score_from_distribution(p, ScoreMode::kExpectation), 37.5f, 1e-4);
+  p[100] = 0.0f;
+  p[0] = -0.9f;  // the signed mean leaves [0, 100]: clamped
+  EXPECT_FLOAT_EQ(score_from_distribution(p, ScoreMode::kExpectation), 100.0f);
   std::array<float, kScoreClasses> empty{};
   EXPECT_TRUE(std::isnan(score_from_distribution(empty, ScoreMode::kExpectation)));
   p[3] = std::nanf("");
   EXPECT_TRUE(std::isnan(score_from_distribution(p, ScoreMode::kArgmax)));
+}
+
+TEST(SavitzkyGolay, expectation_weights_give_the_mass_and_mean_of_the_smoothed_distribution) {
+  SavitzkyGolay sg;
+  ASSERT_TRUE(sg.configure(61, 1));
+  std::array<float, kScoreClasses> p{}, s{};
+  for (int k = 0; k < kScoreClasses; ++k) {
+    p[static_cast<std::size_t>(k)] = std::exp(-0.01f * static_cast<float>((k - 85) * (k - 85)));
+  }
+  sg.apply(p.data(), s.data(), kScoreClasses);
+  std::array<double, kScoreClasses> mass{}, moment{};
+  sg.expectation_weights(kScoreClasses, mass.data(), moment.data());
+  double m0 = 0, m1 = 0, s0 = 0, s1 = 0;
+  for (int k = 0; k < kScoreClasses; ++k) {
+    m0 += mass[k] * p[k];
+    m1 += moment[k] * p[k];
+    s0 += s[k];
+    s1 += k * s[k];
+  }
+  EXPECT_NEAR(m0, s0, 1e-4);
+  EXPECT_NEAR(m1, s1, 1e-3);
 }
 
 }  // namespace

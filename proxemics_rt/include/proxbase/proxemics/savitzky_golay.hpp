@@ -44,6 +44,9 @@ class SavitzkyGolay {
   float coefficient(int position, int tap) const noexcept {
     return coefficients_[static_cast<std::size_t>(position * window_ + tap)];
   }
+  // Non-RT. Column sums of the full n x n smoothing matrix: mass[j] = sum_k H_kj and
+  // moment[j] = sum_k k H_kj, so sum_k s_k = mass . p and sum_k k s_k = moment . p.
+  void expectation_weights(int n, double* mass, double* moment) const noexcept;
 
  private:
   int window_ = 1;
@@ -51,10 +54,12 @@ class SavitzkyGolay {
   std::array<float, static_cast<std::size_t>(kSgMaxWindow) * kSgMaxWindow> coefficients_{};
 };
 
-// RT. The score (0..100) of a distribution over the kScoreClasses classes, possibly smoothed:
-// negative entries (SG can undershoot) are clamped to 0 and the rest renormalised; expectation
-// = sum k p_k / sum p_k, argmax = the first class of maximal p. A distribution with no positive
-// mass or non-finite entries yields NaN (callers treat it as "unknown").
+// RT. The score (0..100) of a (possibly smoothed) distribution s over the kScoreClasses classes:
+//   expectation = sum_k k s_k / sum_k s_k, clamped to [0, 100];  argmax = the first maximal k.
+// s is used as it is, negative SG undershoots included: the expectation is then LINEAR in the
+// unsmoothed distribution p (s = H p), which lets the engine fold the filter into two dot
+// products (Engine computes exactly this, to float rounding). Non-finite entries or
+// sum_k s_k <= 0 yield NaN (callers treat it as "unknown").
 float score_from_distribution(const std::array<float, kScoreClasses>& p, ScoreMode mode) noexcept;
 
 }  // namespace proxbase::proxemics

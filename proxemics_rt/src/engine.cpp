@@ -1,0 +1,37 @@
+// GCC reports -Wpsabi for the always-inlined vector helpers at the end of the TU, after any
+// push/pop would have ended (see engine.hpp): silenced for this file.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#include "proxbase/proxemics/engine.hpp"
+
+namespace proxbase::proxemics {
+
+const char* to_string(EngineIsa isa) noexcept {
+  switch (isa) {
+    case EngineIsa::kPortable: return "portable";
+    case EngineIsa::kAvx2: return "avx2+fma";
+    case EngineIsa::kAvx512: return "avx512";
+  }
+  return "unknown";
+}
+
+bool isa_supported(EngineIsa isa) noexcept {
+  switch (isa) {
+    case EngineIsa::kPortable: return true;
+    case EngineIsa::kAvx2:
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    case EngineIsa::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+             __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }
+  return false;
+}
+
+EngineIsa best_supported_isa() noexcept {
+  if (isa_supported(EngineIsa::kAvx512)) return EngineIsa::kAvx512;
+  if (isa_supported(EngineIsa::kAvx2)) return EngineIsa::kAvx2;
+  return EngineIsa::kPortable;
+}
+
+template class Engine<kFeatureCount, 64, 64, 64, kScoreClasses>;
+
+}  // namespace proxbase::proxemics

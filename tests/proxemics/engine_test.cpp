@@ -1,0 +1,180 @@
+// Engine<14, 16, 101> is instantiated here: GCC notes -Wpsabi for the inlined vector helpers.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#include "proxbase/proxemics/engine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+
+#include "limit_malloc.hpp"
+#include "random_model.hpp"
+
+namespace proxbase::proxemics {
+namespace {
+
+using testing::random_features;
+using testing::random_model;
+using testing::reference_predict;
+
+const std::vector<int> kDefaultDims = {14, 64, 64, 64, 101};
+
+std::vector<EngineIsa> supported_isas() {
+  std::vector<EngineIsa> out;
+  for (EngineIsa isa : {EngineIsa::kPortable, EngineIsa::kAvx2, EngineIsa::kAvx512}) {
+    if (isa_supported(isa)) out.push_back(isa);
+  }
+  return out;
+}
+
+struct SmoothingCase {
+  int window;
+  int order;
+  ScoreMode mode;
+};
+
+TEST(Engine, agrees_with_a_double_precision_reference_forward_to_1e_5_on_every_kernel_set) {
+  for (SmoothingCase c : {SmoothingCase{1, 0, ScoreMode::kExpectation},
+                          SmoothingCase{61, 1, ScoreMode::kExpectation},
+                          SmoothingCase{11, 3, ScoreMode::kExpectation},
+                          SmoothingCase{21, 2, ScoreMode::kArgmax}}) {
+    const ModelData model = random_model(kDefaultDims, 7, c.window, c.order, c.mode);
+    auto engine = std::make_unique<DefaultEngine>();
+    std::string error;
+    ASSERT_TRUE(engine->load(model, &error)) << error;
+    for (EngineIsa isa : supported_isas()) {
+      ASSERT_TRUE(engine->force_isa(isa));
+      std::mt19937 rng(3);
+      double worst_p = 0.0, worst_score = 0.0;
+      for (int trial = 0; trial < 200; ++trial) {
+        const FeatureVector x = random_features(rng);
+        std::vector<double> ref_p;
+        const double ref = reference_predict(model, x, &ref_p);
+        std::array<float, kScoreClasses> p{};
+        const Prediction with_p = engine->predict(x, &p);
+        const Prediction plain = engine->predict(x);
+        ASSERT_TRUE(with_p.ok && plain.ok);
+        for (int k = 0; k < kScoreClasses; ++k) {
+          worst_p = std::max(worst_p, std::abs(p[k] - ref_p[k]));
+        }
+        if (c.mode == ScoreMode::kExpectation) {
+          worst_score = std::max(worst_score, std::abs(plain.score - ref) / 100.0);
+          worst_score = std::max(worst_score, std::abs(with_p.score - ref) / 100.0);
+        } else {
+          EXPECT_EQ(with_p.score, plain.score);
+        }
+      }
+      EXPECT_LT(worst_p, 1e-5) << to_string(isa) << " window " << c.window;
+      EXPECT_LT(worst_score, 1e-5) << to_string(isa) << " window " << c.window;
+    }
+  }
+}
+
+TEST(Engine, batched_sweep_equals_one_by_one_for_any_length_and_marks_non_finite_rows) {
+  const ModelData model = random_model(kDefaultDims, 11, 61, 1);
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(model));
+  std::mt19937 rng(5);
+  std::vector<FeatureVector> xs(300);
+  for (auto& x : xs) x = random_features(rng);
+  xs[17][4] = std::numeric_limits<float>::quiet_NaN();
+  xs[40][0] = std::numeric_limits<float>::infinity();
+  for (EngineIsa isa : supported_isas()) {
+    ASSERT_TRUE(engine->force_isa(isa));
+    for (int n : {0, 1, 15, 16, 17, 226, 300}) {
+      std::vector<float> scores(static_cast<std::size_t>(n) + 1, -7.0f);
+      engine->predict_batch(xs.data(), n, scores.data());
+      for (int i = 0; i < n; ++i) {
+        const Prediction one = engine->predict(xs[static_cast<std::size_t>(i)]);
+        if (!one.ok) {
+          EXPECT_TRUE(std::isnan(scores[i])) << i;
+        } else {
+          EXPECT_NEAR(scores[i], one.score, 1e-4) << to_string(isa) << " row " << i;
+        }
+      }
+      EXPECT_EQ(scores[static_cast<std::size_t>(n)], -7.0f) << "wrote past n";
+    }
+  }
+}
+
+TEST(Engine, predict_and_sweep_make_no_heap_allocation_after_load) {
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 1, 61, 1)));
+  std::mt19937 rng(1);
+  std::vector<FeatureVector> xs(226);
+  for (auto& x : xs) x = random_features(rng);
+  std::vector<float> scores(xs.size());
+  std::array<float, kScoreClasses> p{};
+  engine->predict_batch(xs.data(), 226, scores.data());  // warm the stack pages
+  ::proxbase::testing::AllocationGuard guard;
+  float sink = 0.0f;
+  for (int i = 0; i < 1000; ++i) {
+    sink += engine->predict(xs[static_cast<std::size_t>(i % 226)]).score;
+    sink += engine->predict(xs[0], &p).score;
+    if (i % 50 == 0) engine->predict_batch(xs.data(), 226, scores.data());
+  }
+  EXPECT_EQ(guard.counts().allocations, 0);
+  EXPECT_EQ(guard.counts().minor_page_faults, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(Engine, non_finite_features_or_no_model_give_not_ok_and_nan) {
+  auto engine = std::make_unique<DefaultEngine>();
+  FeatureVector x{};
+  EXPECT_FALSE(engine->predict(x).ok);
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 2)));
+  EXPECT_TRUE(engine->predict(x).ok);
+  x[6] = std::numeric_limits<float>::quiet_NaN();
+  const Prediction p = engine->predict(x);
+  EXPECT_FALSE(p.ok);
+  EXPECT_TRUE(std::isnan(p.score));
+}
+
+TEST(Engine, load_refuses_mismatched_models_with_a_reason_and_keeps_the_previous_one) {
+  auto engine = std::make_unique<DefaultEngine>();
+  ModelData good = random_model(kDefaultDims, 3);
+  good.model_version_id = 42;
+  ASSERT_TRUE(engine->load(good));
+  const FeatureVector x = [] { std::mt19937 r(9); return random_features(r); }();
+  const float before = engine->predict(x).score;
+
+  auto expect_refused = [&](ModelData m, const std::string& needle) {
+    std::string error;
+    EXPECT_FALSE(engine->load(m, &error));
+    EXPECT_NE(error.find(needle), std::string::npos) << error;
+    EXPECT_EQ(engine->model_version_id(), 42u);
+    EXPECT_EQ(engine->predict(x).score, before);
+  };
+  expect_refused(random_model({14, 32, 64, 64, 101}, 3), "layer 0 is 14->32");
+  expect_refused(random_model({14, 64, 64, 101}, 3), "3 layers");
+  ModelData m = good;
+  m.layers[3].activation = Activation::kRelu;
+  expect_refused(m, "identity");
+  m = good;
+  m.layers[1].weight[5] = std::numeric_limits<float>::infinity();
+  expect_refused(m, "non-finite weight");
+  m = good;
+  m.feature_std[13] = 0.0f;
+  expect_refused(m, "feature a");
+  m = good;
+  m.sg_window = 60;
+  expect_refused(m, "odd");
+  m = good;
+  m.layers[2].bias.pop_back();
+  expect_refused(m, "sizes");
+}
+
+TEST(Engine, a_smaller_compile_time_network_loads_a_model_of_its_own_shape) {
+  auto engine = std::make_unique<Engine<14, 16, 101>>();
+  const ModelData m = random_model({14, 16, 101}, 4, 5, 2);
+  std::string error;
+  ASSERT_TRUE(engine->load(m, &error)) << error;
+  std::mt19937 rng(2);
+  for (int i = 0; i < 20; ++i) {
+    const FeatureVector x = random_features(rng);
+    EXPECT_NEAR(engine->predict(x).score, reference_predict(m, x), 1e-3);
+  }
+}
+
+}  // namespace
+}  // namespace proxbase::proxemics
