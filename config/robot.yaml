@@ -1,0 +1,63 @@
+# proxbase robot configuration (Kuri-class differential-drive base, two CiA 402 wheel drives).
+# Every key, its type, unit and range is declared once in control/config/robot_config.cpp and
+# listed in config/README.md; unknown keys, wrong types and out-of-range values refuse start-up
+# with the key named. Values here are the documented defaults.
+
+geometry:
+  wheel_radius: 0.05        # m; Kuri-class base: ~10 cm wheels
+  track_width: 0.28         # m; wheel contact points, ~30 cm wide base
+
+drives:
+  left:
+    node_id: 1              # CANopen node id
+    inverted: true          # mirrored motor: + motor velocity = wheel backward
+  right:
+    node_id: 2
+    inverted: false
+  gear_ratio: 10.0          # motor rev per wheel rev
+  encoder_counts_per_rev: 4096   # counts per motor rev (0x6064)
+  velocity_unit: counts_per_s    # unit of 0x60FF / 0x606C: counts_per_s | rpm
+  heartbeat_period_s: 0.05  # s, drives' producer period (0x1017)
+  heartbeat_timeout_s: 0.2  # s, consumer timeout both ways (0x1016)
+
+limits:
+  max_speed: 0.33           # m/s, the study's approach speed
+  max_wheel_speed: 0.5      # m/s per wheel
+  accel: 0.5                # m/s^2
+  decel: 0.5                # m/s^2, planned deceleration of the approach
+  max_decel: 0.8            # m/s^2, hard bound; drives' profile deceleration 0x6084 (Halt ramp)
+  quick_stop_decel: 1.5     # m/s^2, category 1 ramp (0x6085)
+  max_angular_speed: 1.2    # rad/s
+  angular_accel: 3.0        # rad/s^2
+
+controller:
+  heading_gain: 2.5         # 1/s
+  turn_in_place_enter_deg: 20
+  turn_in_place_exit_deg: 5
+  stop_margin: 0.0          # m beyond the comfort distance
+  lag_compensation_s: 0.03  # s, drive velocity lag the profile looks ahead by
+  lookahead_periods: 1.0    # RPDO acts at the next SYNC
+  arrive_tolerance: 0.002   # m
+  creep_speed: 0.02         # m/s
+  standstill_speed: 0.002   # m/s
+
+loop:
+  rate_hz: 200              # Hz, 1..1000; SYNC at the same rate
+  fifo_priority: 80
+  lock_memory: true
+
+can:
+  interface: vcan0
+
+dds:
+  domain: 0
+
+model:
+  path: ../models/proxemics_default.pbm   # relative to this file
+  comfort_threshold: 50     # tau, score 0..100
+
+watchdog:
+  pose_max_age_s: 0.5       # s, by the controller's own receive time
+  max_consecutive_overruns: 5
+  dead_man: false           # true: lost stop-publisher liveliness = stop
+  stop_release_debounce_s: 0.1   # s

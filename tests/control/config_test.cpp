@@ -1,0 +1,121 @@
+#include "proxbase/control/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <string>
+
+namespace proxbase::control {
+namespace {
+
+// Parses and expects exactly one error that names `key` and contains `what`.
+void expect_error(const std::string& yaml, const std::string& key, const std::string& what) {
+  try {
+    parse_robot_config(yaml);
+    FAIL() << "accepted: " << yaml;
+  } catch (const ConfigError& e) {
+    ASSERT_EQ(e.errors().size(), 1u) << e.what();
+    EXPECT_NE(e.errors()[0].find("key '" + key + "'"), std::string::npos) << e.what();
+    EXPECT_NE(e.errors()[0].find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(RobotConfig, empty_file_gives_the_documented_defaults) {
+  const RobotConfig c = parse_robot_config("");
+  EXPECT_DOUBLE_EQ(c.max_speed, 0.33);
+  EXPECT_DOUBLE_EQ(c.loop_rate_hz, 200.0);
+  EXPECT_EQ(c.left.node_id, 1);
+  EXPECT_EQ(c.right.node_id, 2);
+  EXPECT_EQ(c.can_interface, "vcan0");
+  EXPECT_DOUBLE_EQ(c.comfort_threshold, 50.0);
+  EXPECT_FALSE(c.watchdog.dead_man);
+}
+
+TEST(RobotConfig, every_key_is_declared_once) {
+  std::set<std::string> keys;
+  for (const auto& p : parameter_table()) {
+    EXPECT_TRUE(keys.insert(std::string(p.key)).second) << p.key;
+    EXPECT_FALSE(p.description.empty()) << p.key;
+  }
+}
+
+TEST(RobotConfig, committed_robot_yaml_loads_and_matches_the_table_defaults) {
+  const RobotConfig file = load_robot_config(PROXBASE_SOURCE_DIR "/config/robot.yaml");
+  const RobotConfig defaults = parse_robot_config("");
+  EXPECT_DOUBLE_EQ(file.wheel_radius, defaults.wheel_radius);
+  EXPECT_DOUBLE_EQ(file.max_decel, defaults.max_decel);
+  EXPECT_EQ(file.can_interface, defaults.can_interface);
+  EXPECT_EQ(file.fifo_priority, defaults.fifo_priority);
+}
+
+TEST(RobotConfig, overrides_apply) {
+  const RobotConfig c = parse_robot_config(
+      "limits:\n  max_speed: 0.2\nloop:\n  rate_hz: 1000\nwatchdog:\n  dead_man: true\n"
+      "drives:\n  left:\n    node_id: 5\ncan:\n  interface: can1\n");
+  EXPECT_DOUBLE_EQ(c.max_speed, 0.2);
+  EXPECT_DOUBLE_EQ(c.loop_rate_hz, 1000.0);
+  EXPECT_TRUE(c.watchdog.dead_man);
+  EXPECT_EQ(c.left.node_id, 5);
+  EXPECT_EQ(c.can_interface, "can1");
+  EXPECT_DOUBLE_EQ(c.controller_params().max_speed, 0.2);
+  EXPECT_DOUBLE_EQ(c.loop_params().rate_hz, 1000.0);
+}
+
+TEST(RobotConfig, unknown_key_is_named) {
+  expect_error("limits:\n  max_sped: 0.2\n", "limits.max_sped", "unknown key");
+  expect_error("lmits:\n  max_speed: 0.2\n", "lmits", "unknown key");
+}
+
+TEST(RobotConfig, wrong_type_is_named) {
+  expect_error("limits:\n  max_speed: fast\n", "limits.max_speed", "expected a number");
+  expect_error("watchdog:\n  dead_man: maybe\n", "watchdog.dead_man", "true or false");
+  expect_error("drives:\n  left:\n    node_id: 1.5\n", "drives.left.node_id", "integer");
+  expect_error("limits: 3\n", "limits", "expected a mapping");
+  expect_error("limits:\n  max_speed: [1, 2]\n", "limits.max_speed", "a list");
+}
+
+TEST(RobotConfig, out_of_range_is_named_with_the_range_and_unit) {
+  expect_error("limits:\n  max_speed: 5\n", "limits.max_speed", "out of range [0.01, 1] m/s");
+  expect_error("loop:\n  rate_hz: 2000\n", "loop.rate_hz", "out of range");
+  expect_error("drives:\n  right:\n    node_id: 128\n", "drives.right.node_id", "out of range");
+}
+
+TEST(RobotConfig, bad_choice_is_named) {
+  expect_error("drives:\n  velocity_unit: furlongs\n", "drives.velocity_unit", "not one of");
+}
+
+TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {
+  expect_error("drives:\n  right:\n    node_id: 1\n", "drives.right.node_id", "must differ");
+  expect_error("limits:\n  decel: 2.0\n", "limits.decel", "limits.max_decel");
+}
+
+TEST(RobotConfig, all_errors_are_reported_together) {
+  try {
+    parse_robot_config("limits:\n  max_speed: x\n  bogus: 1\nloop:\n  rate_hz: 0\n");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.errors().size(), 3u) << e.what();
+  }
+}
+
+TEST(RobotConfig, yaml_syntax_error_and_missing_file_are_config_errors) {
+  EXPECT_THROW(parse_robot_config("limits: [\n"), ConfigError);
+  EXPECT_THROW(load_robot_config("/nonexistent/robot.yaml"), ConfigError);
+}
+
+TEST(RobotConfig, relative_model_path_resolves_against_the_file) {
+  const RobotConfig c = load_robot_config(PROXBASE_SOURCE_DIR "/config/robot.yaml");
+  EXPECT_EQ(c.model_path.front(), '/');
+}
+
+TEST(RobotConfig, unit_conversions) {
+  const RobotConfig c = parse_robot_config(
+      "geometry:\n  wheel_radius: 0.1\ndrives:\n  gear_ratio: 2\n  encoder_counts_per_rev: 1000\n");
+  EXPECT_NEAR(c.metres_per_count(), 2 * std::numbers::pi * 0.1 / 2 / 1000, 1e-15);
+  EXPECT_NEAR(c.metres_per_second_per_velocity_unit(), c.metres_per_count(), 1e-15);
+}
+
+}  // namespace
+}  // namespace proxbase::control
