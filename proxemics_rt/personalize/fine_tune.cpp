@@ -1,0 +1,167 @@
+#include "proxbase/personalize/fine_tune.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "proxbase/personalize/offline_model.hpp"
+
+namespace proxbase::personalize {
+
+namespace pr = proxbase::proxemics;
+
+std::vector<float> sord_target(float score, double width) {
+  std::vector<float> t(pr::kScoreClasses);
+  double sum = 0;
+  for (int k = 0; k < pr::kScoreClasses; ++k) {
+    const double z = (static_cast<double>(k) - score) / width;
+    t[static_cast<std::size_t>(k)] = static_cast<float>(std::exp(-0.5 * z * z));
+    sum += t[static_cast<std::size_t>(k)];
+  }
+  for (float& v : t) v = static_cast<float>(v / sum);
+  return t;
+}
+
+double mean_absolute_error(const std::vector<float>& predicted,
+                           const std::vector<LabelledExample>& examples) {
+  if (examples.empty()) return 0.0;
+  double sum = 0;
+  for (std::size_t i = 0; i < examples.size(); ++i)
+    sum += std::abs(static_cast<double>(predicted[i]) - examples[i].score);
+  return sum / static_cast<double>(examples.size());
+}
+
+namespace {
+
+std::vector<pr::FeatureVector> features_of(const std::vector<LabelledExample>& e) {
+  std::vector<pr::FeatureVector> f;
+  f.reserve(e.size());
+  for (const auto& x : e) f.push_back(x.features);
+  return f;
+}
+
+// Scores of the examples (penultimate activations H) under output layer (W, b).
+std::vector<float> scores_with(const OfflineModel& model, const RowMatrix& h, const RowMatrix& w,
+                               const Eigen::VectorXf& b) {
+  if (h.rows() == 0) return {};
+  RowMatrix logits = h * w.transpose();
+  logits.rowwise() += b.transpose();
+  return model.scores_from_logits(logits);
+}
+
+void write_output_layer(pr::ModelData& m, const RowMatrix& w, const Eigen::VectorXf& b) {
+  auto& layer = m.layers.back();
+  std::copy(w.data(), w.data() + w.size(), layer.weight.begin());
+  std::copy(b.data(), b.data() + b.size(), layer.bias.begin());
+}
+
+}  // namespace
+
+FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
+                                      const std::vector<LabelledExample>& train,
+                                      const std::vector<LabelledExample>& validation,
+                                      const FineTuneOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (train.empty()) throw std::invalid_argument("fine_tune_output_layer: no training examples");
+  if (options.batch_size < 1 || options.epochs < 0)
+    throw std::invalid_argument("fine_tune_output_layer: bad batch size or epochs");
+  const OfflineModel model(base);
+  const RowMatrix h_train = model.penultimate(features_of(train));  // frozen: computed once
+  const RowMatrix h_val = model.penultimate(features_of(validation));
+  const auto n = static_cast<Eigen::Index>(train.size());
+  RowMatrix targets(n, pr::kScoreClasses);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto t = sord_target(train[static_cast<std::size_t>(i)].score, options.sord_width);
+    for (int k = 0; k < pr::kScoreClasses; ++k) targets(i, k) = t[static_cast<std::size_t>(k)];
+  }
+
+  RowMatrix w = output_weights(base);
+  Eigen::VectorXf b = output_bias(base);
+  RowMatrix vw = RowMatrix::Zero(w.rows(), w.cols());
+  Eigen::VectorXf vb = Eigen::VectorXf::Zero(b.size());
+  RowMatrix best_w = w;
+  Eigen::VectorXf best_b = b;
+
+  FineTuneReport report;
+  report.train_examples = static_cast<int>(train.size());
+  report.validation_examples = static_cast<int>(validation.size());
+  report.train_mae_before = mean_absolute_error(scores_with(model, h_train, w, b), train);
+  report.validation_mae_before = mean_absolute_error(scores_with(model, h_val, w, b), validation);
+  report.validation_mae.push_back(report.validation_mae_before);
+  double best = report.validation_mae_before;
+
+  std::mt19937_64 rng(options.seed);
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), Eigen::Index{0});
+  const auto lr = static_cast<float>(options.learning_rate);
+  const auto mu = static_cast<float>(options.momentum);
+  const auto wd = static_cast<float>(options.weight_decay);
+  for (int epoch = 1; epoch <= options.epochs; ++epoch) {
+    std::shuffle(order.begin(), order.end(), rng);
+    for (Eigen::Index s = 0; s < n; s += options.batch_size) {
+      const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, n - s);
+      RowMatrix hb(m, h_train.cols()), tb(m, pr::kScoreClasses);
+      for (Eigen::Index r = 0; r < m; ++r) {
+        hb.row(r) = h_train.row(order[static_cast<std::size_t>(s + r)]);
+        tb.row(r) = targets.row(order[static_cast<std::size_t>(s + r)]);
+      }
+      RowMatrix g = hb * w.transpose();  // logits, then softmax - target
+      g.rowwise() += b.transpose();
+      for (Eigen::Index r = 0; r < m; ++r) {
+        g.row(r).array() -= g.row(r).maxCoeff();
+        g.row(r) = g.row(r).array().exp().matrix();
+        g.row(r) /= g.row(r).sum();
+      }
+      g -= tb;
+      const RowMatrix gw = g.transpose() * hb + wd * w;  // summed over the batch
+      const Eigen::VectorXf gb = g.colwise().sum().transpose();
+      vw = mu * vw + gw;
+      vb = mu * vb + gb;
+      w -= lr * vw;
+      b -= lr * vb;
+    }
+    const double val_mae = validation.empty()
+                               ? mean_absolute_error(scores_with(model, h_train, w, b), train)
+                               : mean_absolute_error(scores_with(model, h_val, w, b), validation);
+    report.validation_mae.push_back(val_mae);
+    if (!options.keep_best_on_validation || val_mae < best) {
+      best = val_mae;
+      best_w = w;
+      best_b = b;
+      report.best_epoch = epoch;
+    }
+  }
+
+  FineTuneResult result{base, report};
+  write_output_layer(result.model, best_w, best_b);
+  result.model.model_version_id = options.new_model_version_id != 0
+                                      ? options.new_model_version_id
+                                      : base.model_version_id + 1;
+  result.report.train_mae_after =
+      mean_absolute_error(scores_with(model, h_train, best_w, best_b), train);
+  result.report.validation_mae_after =
+      mean_absolute_error(scores_with(model, h_val, best_w, best_b), validation);
+  result.report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string to_json(const FineTuneReport& r) {
+  nlohmann::json j;
+  j["train_examples"] = r.train_examples;
+  j["validation_examples"] = r.validation_examples;
+  j["train_mae_before"] = r.train_mae_before;
+  j["train_mae_after"] = r.train_mae_after;
+  j["validation_mae_before"] = r.validation_mae_before;
+  j["validation_mae_after"] = r.validation_mae_after;
+  j["best_epoch"] = r.best_epoch;
+  j["validation_mae_per_epoch"] = r.validation_mae;
+  j["seconds"] = r.seconds;
+  return j.dump();
+}
+
+}  // namespace proxbase::personalize

@@ -1,0 +1,37 @@
+// Approach-ray geometry and scene (de)serialisation for preference trials.
+//
+// Bearing convention (used by sessions, samplers, labels and the simulated person alike): the
+// bearing theta of the robot is measured from the person's facing direction, in the same sense
+// as the scene-frame orientation (features.hpp): a person with orientation phi faces
+// (sin phi, -cos phi); the robot at bearing theta and distance d stands at
+//   person + d * (sin(phi + theta), -cos(phi + theta)),
+// facing the person (orientation phi + theta + pi). theta = 0: straight ahead. The feature
+// hr_sin/hr_cos of such a scene is (sin theta, cos theta) up to the feature code's own sign
+// convention (checked in labels_test).
+#pragma once
+
+#include <string>
+
+#include "proxbase/proxemics/features.hpp"
+
+namespace proxbase::personalize {
+
+// The scene with the robot placed on the ray (bearing_rad, distance_m) of base's person.
+proxemics::Scene scene_on_ray(const proxemics::Scene& base, double bearing_rad,
+                              double distance_m) noexcept;
+
+// A rectangular room [x0, x1] x [y0, y1] (m, scene frame) with the person at `person` facing
+// orientation_rad: the usual set-up of a preference session.
+proxemics::Scene rectangular_room_scene(double x0, double y0, double x1, double y1,
+                                        proxemics::Vec2 person, double orientation_rad);
+
+// JSON form kept in the preference store: {"person":{"x","y","orientation_rad"},
+// "robot":{"x","y","orientation_rad"},"room":[[x,y],...]} in metres / radians, scene frame.
+std::string scene_to_json(const proxemics::Scene& scene);
+proxemics::Scene scene_from_json(const std::string& text);  // throws std::runtime_error
+
+double wrap_angle(double rad) noexcept;  // to (-pi, pi]
+double deg_to_rad(double deg) noexcept;
+double rad_to_deg(double rad) noexcept;
+
+}  // namespace proxbase::personalize

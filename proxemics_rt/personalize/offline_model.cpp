@@ -1,0 +1,121 @@
+#include "proxbase/personalize/offline_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "proxbase/personalize/scenario.hpp"
+
+namespace proxbase::personalize {
+
+namespace pr = proxbase::proxemics;
+
+namespace {
+Eigen::Map<const RowMatrix> weights_of(const pr::LayerData& layer) {
+  return Eigen::Map<const RowMatrix>(layer.weight.data(), layer.out, layer.in);
+}
+}  // namespace
+
+RowMatrix output_weights(const pr::ModelData& model) { return weights_of(model.layers.back()); }
+
+Eigen::VectorXf output_bias(const pr::ModelData& model) {
+  const auto& b = model.layers.back().bias;
+  return Eigen::Map<const Eigen::VectorXf>(b.data(), static_cast<Eigen::Index>(b.size()));
+}
+
+OfflineModel::OfflineModel(pr::ModelData model) : model_(std::move(model)) {
+  if (model_.layers.empty()) throw std::invalid_argument("OfflineModel: model has no layers");
+  int in = pr::kFeatureCount;
+  for (const auto& l : model_.layers) {
+    if (l.in != in || l.weight.size() != static_cast<std::size_t>(l.in) * l.out ||
+        l.bias.size() != static_cast<std::size_t>(l.out))
+      throw std::invalid_argument("OfflineModel: layer chain broken");
+    in = l.out;
+  }
+  if (in != pr::kScoreClasses) throw std::invalid_argument("OfflineModel: output is not 101");
+  std::string error;
+  if (!sg_.configure(model_.sg_window, model_.sg_order, &error))
+    throw std::invalid_argument("OfflineModel: " + error);
+}
+
+RowMatrix OfflineModel::penultimate(const std::vector<pr::FeatureVector>& features) const {
+  const auto n = static_cast<Eigen::Index>(features.size());
+  RowMatrix x(n, pr::kFeatureCount);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int f = 0; f < pr::kFeatureCount; ++f)
+      x(i, f) = (features[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] -
+                 model_.feature_mean[static_cast<std::size_t>(f)]) /
+                model_.feature_std[static_cast<std::size_t>(f)];
+  for (std::size_t k = 0; k + 1 < model_.layers.size(); ++k) {
+    const auto& l = model_.layers[k];
+    const Eigen::Map<const Eigen::RowVectorXf> b(l.bias.data(), l.out);
+    RowMatrix y = x * weights_of(l).transpose();
+    y.rowwise() += b;
+    if (l.activation == pr::Activation::kRelu) y = y.cwiseMax(0.0f);
+    x = std::move(y);
+  }
+  return x;
+}
+
+std::vector<float> OfflineModel::scores_from_logits(const RowMatrix& logits) const {
+  std::vector<float> out(static_cast<std::size_t>(logits.rows()));
+  std::array<float, pr::kScoreClasses> p{};
+  for (Eigen::Index i = 0; i < logits.rows(); ++i) {
+    const float mx = logits.row(i).maxCoeff();
+    float sum = 0;
+    for (int k = 0; k < pr::kScoreClasses; ++k) {
+      p[static_cast<std::size_t>(k)] = std::exp(logits(i, k) - mx);
+      sum += p[static_cast<std::size_t>(k)];
+    }
+    for (float& v : p) v /= sum;
+    sg_.apply(p.data(), p.data(), pr::kScoreClasses);
+    out[static_cast<std::size_t>(i)] = pr::score_from_distribution(p, model_.score_mode);
+  }
+  return out;
+}
+
+std::vector<float> OfflineModel::scores(const std::vector<pr::FeatureVector>& features) const {
+  const RowMatrix h = penultimate(features);
+  RowMatrix logits = h * weights_of(model_.layers.back()).transpose();
+  logits.rowwise() += output_bias(model_).transpose();
+  return scores_from_logits(logits);
+}
+
+float OfflineModel::score(const pr::FeatureVector& features) const {
+  return scores(std::vector<pr::FeatureVector>{features}).front();
+}
+
+double comfort_distance(const OfflineModel& model, const pr::Scene& base, double bearing_rad,
+                        const ComfortOptions& options) {
+  std::vector<double> distances;
+  std::vector<pr::FeatureVector> features;
+  const int n = static_cast<int>(std::floor((options.far_m - options.near_m) / options.step_m + 1e-9));
+  for (int i = 0; i <= n; ++i) {  // far to near
+    const double d = options.far_m - i * options.step_m;
+    pr::FeatureVector f{};
+    if (pr::compute_features(scene_on_ray(base, bearing_rad, d), f) != pr::FeatureStatus::kOk)
+      continue;  // outside the room: not a candidate
+    distances.push_back(d);
+    features.push_back(f);
+  }
+  if (distances.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto raw = model.scores(features);
+  const int half = std::max(0, static_cast<int>(std::lround(options.smooth_m / options.step_m / 2)));
+  const int m = static_cast<int>(raw.size());
+  double comfort = distances.front();
+  for (int i = 0; i < m; ++i) {
+    double sum = 0;
+    int count = 0;
+    for (int j = std::max(0, i - half); j <= std::min(m - 1, i + half); ++j) {
+      sum += raw[static_cast<std::size_t>(j)];
+      ++count;
+    }
+    if (sum / count < options.tau) return i == 0 ? distances.front() : comfort;
+    comfort = distances[static_cast<std::size_t>(i)];
+  }
+  return comfort;
+}
+
+}  // namespace proxbase::personalize

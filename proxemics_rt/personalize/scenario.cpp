@@ -1,0 +1,70 @@
+#include "proxbase/personalize/scenario.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <stdexcept>
+
+namespace proxbase::personalize {
+
+double wrap_angle(double rad) noexcept {
+  double a = std::remainder(rad, 2.0 * std::numbers::pi);
+  if (a <= -std::numbers::pi) a += 2.0 * std::numbers::pi;
+  return a;
+}
+double deg_to_rad(double deg) noexcept { return deg * std::numbers::pi / 180.0; }
+double rad_to_deg(double rad) noexcept { return rad * 180.0 / std::numbers::pi; }
+
+proxemics::Scene scene_on_ray(const proxemics::Scene& base, double bearing_rad,
+                              double distance_m) noexcept {
+  proxemics::Scene s = base;
+  const double a = base.person_orientation + bearing_rad;
+  s.robot = {base.person.x + distance_m * std::sin(a), base.person.y - distance_m * std::cos(a)};
+  s.robot_orientation = wrap_angle(a + std::numbers::pi);
+  return s;
+}
+
+proxemics::Scene rectangular_room_scene(double x0, double y0, double x1, double y1,
+                                        proxemics::Vec2 person, double orientation_rad) {
+  proxemics::Scene s;
+  s.person = person;
+  s.person_orientation = orientation_rad;
+  s.room.vertices[0] = {x0, y0};
+  s.room.vertices[1] = {x1, y0};
+  s.room.vertices[2] = {x1, y1};
+  s.room.vertices[3] = {x0, y1};
+  s.room.count = 4;
+  s.robot = person;
+  return s;
+}
+
+std::string scene_to_json(const proxemics::Scene& scene) {
+  nlohmann::json j;
+  j["person"] = {{"x", scene.person.x}, {"y", scene.person.y},
+                 {"orientation_rad", scene.person_orientation}};
+  j["robot"] = {{"x", scene.robot.x}, {"y", scene.robot.y},
+                {"orientation_rad", scene.robot_orientation}};
+  nlohmann::json room = nlohmann::json::array();
+  for (int i = 0; i < scene.room.count; ++i)
+    room.push_back({scene.room.vertices[i].x, scene.room.vertices[i].y});
+  j["room"] = room;
+  return j.dump();
+}
+
+proxemics::Scene scene_from_json(const std::string& text) {
+  const auto j = nlohmann::json::parse(text);
+  proxemics::Scene s;
+  s.person = {j.at("person").at("x").get<double>(), j.at("person").at("y").get<double>()};
+  s.person_orientation = j.at("person").at("orientation_rad").get<double>();
+  s.robot = {j.at("robot").at("x").get<double>(), j.at("robot").at("y").get<double>()};
+  s.robot_orientation = j.at("robot").at("orientation_rad").get<double>();
+  const auto& room = j.at("room");
+  if (room.size() > static_cast<std::size_t>(proxemics::kMaxRoomVertices))
+    throw std::runtime_error("scene_from_json: room has too many vertices");
+  s.room.count = static_cast<int>(room.size());
+  for (std::size_t i = 0; i < room.size(); ++i)
+    s.room.vertices[i] = {room[i].at(0).get<double>(), room[i].at(1).get<double>()};
+  return s;
+}
+
+}  // namespace proxbase::personalize

@@ -1,0 +1,100 @@
+#include "proxbase/personalize/fine_tune.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "proxbase/personalize/offline_model.hpp"
+#include "test_models.hpp"
+
+namespace pp = proxbase::personalize;
+namespace pt = proxbase::personalize::testing;
+
+namespace {
+
+double comfort_error_m(const pp::OfflineModel& model, double (*preferred)(double)) {
+  double sum = 0;
+  int n = 0;
+  for (double deg = -90; deg <= 90; deg += 15) {
+    const double b = pp::deg_to_rad(deg);
+    sum += std::abs(pp::comfort_distance(model, pt::test_room(), b) - preferred(b));
+    ++n;
+  }
+  return sum / n;
+}
+
+pp::FineTuneOptions tuned() {
+  pp::FineTuneOptions o;
+  o.learning_rate = 1e-3;
+  o.epochs = 50;
+  return o;
+}
+
+}  // namespace
+
+TEST(FineTune, sord_target_peaks_at_the_score_and_sums_to_one) {
+  const auto t = pp::sord_target(37.0f, 5.0);
+  double sum = 0;
+  for (float v : t) sum += v;
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+  EXPECT_EQ(std::max_element(t.begin(), t.end()) - t.begin(), 37);
+}
+
+TEST(FineTune, planted_preference_of_1_2_m_is_learnt_from_18_trials) {
+  const auto general = pt::random_hidden_model(32, 5);
+  const auto train = pt::person_examples(&pt::planted_person, 18, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  const auto test = pt::person_examples(&pt::planted_person, 10, 300, 3000);
+
+  const auto result = pp::fine_tune_output_layer(general, train, val, tuned());
+  const pp::OfflineModel before(general), after(result.model);
+  const double mae_before = pp::mean_absolute_error(before.scores([&] {
+    std::vector<proxbase::proxemics::FeatureVector> f;
+    for (const auto& e : test) f.push_back(e.features);
+    return f;
+  }()), test);
+  std::vector<proxbase::proxemics::FeatureVector> f;
+  for (const auto& e : test) f.push_back(e.features);
+  const double mae_after = pp::mean_absolute_error(after.scores(f), test);
+  const double cm_before = 100 * comfort_error_m(before, &pt::planted_person);
+  const double cm_after = 100 * comfort_error_m(after, &pt::planted_person);
+  std::printf("[figures] test MAE %.2f -> %.2f; comfort-distance error %.1f -> %.1f cm; "
+              "best epoch %d; %.3f s\n",
+              mae_before, mae_after, cm_before, cm_after, result.report.best_epoch,
+              result.report.seconds);
+  EXPECT_LT(mae_after, 0.5 * mae_before);
+  EXPECT_LT(cm_after, 0.5 * cm_before);
+  EXPECT_EQ(result.model.model_version_id, general.model_version_id + 1);
+  // Only the output layer moved.
+  for (std::size_t l = 0; l + 1 < general.layers.size(); ++l)
+    EXPECT_EQ(result.model.layers[l].weight, general.layers[l].weight);
+  EXPECT_NE(result.model.layers.back().weight, general.layers.back().weight);
+}
+
+TEST(FineTune, never_returns_a_model_worse_on_validation_than_the_base) {
+  const auto general = pt::random_hidden_model(16, 8);
+  const auto train = pt::person_examples(&pt::planted_person, 5, 1, 0);
+  const auto val = pt::person_examples(&pt::general_person, 5, 2, 100);  // contradicts training
+  pp::FineTuneOptions o = tuned();
+  const auto result = pp::fine_tune_output_layer(general, train, val, o);
+  EXPECT_LE(result.report.validation_mae_after, result.report.validation_mae_before + 1e-9);
+}
+
+// The study's 50 epochs at 5e-5: a measurement, printed; the assertion is only that the call
+// works and keeps the best validation epoch.
+TEST(FineTune, study_defaults_measured_on_the_planted_preference) {
+  const auto general = pt::random_hidden_model(32, 5);
+  const auto train = pt::person_examples(&pt::planted_person, 50, 400, 0);
+  const auto val = pt::person_examples(&pt::planted_person, 10, 500, 100);
+  const auto study = pp::fine_tune_output_layer(general, train, val, pp::FineTuneOptions{});
+  const auto ours = pp::fine_tune_output_layer(general, train, val, tuned());
+  std::printf("[figures] 50 trials (%d examples): study lr 5e-5 val MAE %.2f -> %.2f (%.3f s); "
+              "lr 1e-3 %.2f -> %.2f (%.3f s)\n",
+              study.report.train_examples, study.report.validation_mae_before,
+              study.report.validation_mae_after, study.report.seconds,
+              ours.report.validation_mae_before, ours.report.validation_mae_after,
+              ours.report.seconds);
+  EXPECT_LE(study.report.validation_mae_after, study.report.validation_mae_before);
+  EXPECT_EQ(static_cast<int>(study.report.validation_mae.size()), 51);
+}
