@@ -28,9 +28,12 @@ void ApproachController::fill_geometry(const ControllerInputs& in,
   }
   out.distance_to_person = distance_;
   out.bearing_error = bearing_error_;
-  out.distance_error = in.person.valid && in.comfort.valid
-                           ? distance_ - in.comfort.distance - params_.stop_margin
-                           : 0.0;
+  const bool at_comfort = !approach_active_ || halt_at_comfort_;
+  out.distance_error = !in.person.valid               ? 0.0
+                       : !at_comfort                  ? distance_ - min_distance_
+                       : in.comfort.valid             ? distance_ - in.comfort.distance -
+                                                 params_.stop_margin
+                                                      : 0.0;
 }
 
 ApproachController::Halt ApproachController::pending_halt(
@@ -140,7 +143,10 @@ void ApproachController::update(TimeNs now, double period_s, const ControllerInp
       stopping_ = false;
       turning_ = false;
       speed_limit_ = std::clamp(in.approach.speed_limit, 0.0, params_.max_speed);
+      halt_at_comfort_ = in.approach.halt_at_comfort;
+      min_distance_ = std::max(0.0, in.approach.min_distance);
       last_halt_ = {};
+      fill_geometry(in, out);  // the error now refers to this approach's target
     } else if (!in.approach.active && approach_active_) {
       halt = {StopReason::kApproachCancelled, StopCategory::kCategory2};
     }
@@ -149,11 +155,13 @@ void ApproachController::update(TimeNs now, double period_s, const ControllerInp
   const double lead_s = params_.lag_compensation_s + params_.lookahead_periods * period_s;
   const double ahead = out.distance_error - std::max(0.0, measured_speed(in)) * lead_s;
   if (approach_active_ && halt.reason == StopReason::kNone) {
-    if (!in.comfort.valid || !in.person.valid) {
+    if (!in.person.valid || (halt_at_comfort_ && !in.comfort.valid)) {
       halt = {StopReason::kNoComfortPrediction, StopCategory::kCategory2};
     } else if (drives_enabled(in) && ahead <= params_.arrive_tolerance) {
-      // Also a person already inside the comfort distance: the base never backs away.
-      halt = {StopReason::kComfortDistanceReached, StopCategory::kCategory2};
+      // Also a person already inside the target distance: the base never backs away.
+      halt = {halt_at_comfort_ ? StopReason::kComfortDistanceReached
+                               : StopReason::kMinDistanceReached,
+              StopCategory::kCategory2};
     }
   }
   if (approach_active_ && halt.reason != StopReason::kNone) begin_stop(now, in, halt);

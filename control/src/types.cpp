@@ -27,6 +27,7 @@ const char* to_string(StopReason reason) noexcept {
     case StopReason::kNoComfortPrediction: return "no comfort-distance prediction";
     case StopReason::kApproachCancelled: return "approach cancelled";
     case StopReason::kDrivesNotEnabled: return "drives left operation enabled";
+    case StopReason::kMinDistanceReached: return "minimum approach distance reached";
   }
   return "unknown";
 }

@@ -10,6 +10,7 @@ StopCategory Watchdogs::category_of(StopReason reason) noexcept {
     case StopReason::kNoComfortPrediction:
     case StopReason::kApproachCancelled:
     case StopReason::kComfortDistanceReached:
+    case StopReason::kMinDistanceReached:
       return StopCategory::kCategory2;
     default:
       return StopCategory::kCategory1;

@@ -187,6 +187,28 @@ TEST(ApproachController, drive_fault_quick_stops_and_recovers_only_after_reset) 
   EXPECT_TRUE(h.watchdogs.status().ok());
 }
 
+TEST(ApproachController, halt_on_user_stop_drives_past_comfort_until_stopped) {
+  Harness h = make_harness(0.0, 0.0);
+  h.approach();
+  h.in.approach.halt_at_comfort = false;
+  h.in.approach.min_distance = 0.3;
+  int cycles = 0;
+  while (h.distance() > 0.6 && cycles++ < 4000) h.cycle();  // well inside comfort (0.8 m)
+  EXPECT_EQ(h.events, 0);
+  EXPECT_EQ(h.out.mode, ControllerMode::kApproaching);
+  h.signals.stop_sequence++;  // the person presses stop
+  h.run_until_event(5.0);
+  EXPECT_EQ(h.last_event.reason, StopReason::kStopSignal);
+  // Without a stop it halts by itself at the minimum distance.
+  Harness g = make_harness(0.0, 0.0);
+  g.approach();
+  g.in.approach.halt_at_comfort = false;
+  g.in.approach.min_distance = 0.3;
+  g.run_until_event();
+  EXPECT_EQ(g.last_event.reason, StopReason::kMinDistanceReached);
+  EXPECT_LT(std::abs(g.distance() - 0.3), 0.02);
+}
+
 TEST(ApproachController, withdrawn_approach_halts_on_the_ramp) {
   Harness h = make_harness(0.0, 0.0);
   h.approach();

@@ -105,10 +105,10 @@ TEST(Watchdogs, overruns_up_to_the_configured_count_are_tolerated) {
 
 TEST(Watchdogs, every_reason_has_a_distinct_name) {
   std::set<std::string> names;
-  for (int r = 0; r <= static_cast<int>(StopReason::kDrivesNotEnabled); ++r) {
+  for (int r = 0; r <= static_cast<int>(kLastStopReason); ++r) {
     names.insert(to_string(static_cast<StopReason>(r)));
   }
-  EXPECT_EQ(names.size(), static_cast<std::size_t>(StopReason::kDrivesNotEnabled) + 1);
+  EXPECT_EQ(names.size(), static_cast<std::size_t>(kLastStopReason) + 1);
 }
 
 }  // namespace

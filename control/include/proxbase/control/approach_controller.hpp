@@ -69,6 +69,10 @@ struct ApproachRequest {
   std::uint32_t sequence = 0;  // increments per ApproachCommand; 0 = none yet
   bool active = false;         // false withdraws the current approach (cat 2 halt)
   double speed_limit = 0.33;   // m/s, clamped to max_speed
+  // false: the person stops the base (preference trial); it then drives on past the comfort
+  // distance and halts by itself only at min_distance (cat 2, kMinDistanceReached).
+  bool halt_at_comfort = true;
+  double min_distance = 0.25;  // m, centre to centre
 };
 
 struct ControllerInputs {
@@ -146,6 +150,8 @@ class ApproachController {
   bool stopping_ = false;           // a halt/stop ended an approach; event pending at rest
   bool turning_ = false;
   double speed_limit_ = 0.0;        // m/s, of the current approach
+  bool halt_at_comfort_ = true;
+  double min_distance_ = 0.25;      // m
   double v_cmd_ = 0.0;              // m/s, slew-limited linear command
   double w_cmd_ = 0.0;              // rad/s, slew-limited angular command
   double distance_ = 0.0;

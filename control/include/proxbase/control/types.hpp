@@ -45,7 +45,9 @@ enum class StopReason : std::uint8_t {
   kNoComfortPrediction = 11,    // predictor gave no valid distance (bad geometry / no model)
   kApproachCancelled = 12,      // approach command withdrawn
   kDrivesNotEnabled = 13,       // drives left Operation Enabled during an approach
+  kMinDistanceReached = 14,     // cat 2: halt-on-user-stop approach reached its minimum distance
 };
+inline constexpr StopReason kLastStopReason = StopReason::kMinDistanceReached;
 
 const char* to_string(StopReason reason) noexcept;
 
