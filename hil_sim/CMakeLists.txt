@@ -4,12 +4,21 @@ add_library(proxbase_hil_sim STATIC
   src/drive_object_dictionary.cpp
   src/simulated_drive.cpp
   src/diff_drive_base.cpp
+  src/sim_command.cpp
+  src/drive_simulator.cpp
+  src/sim_bus.cpp
 )
 target_include_directories(proxbase_hil_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if)
+target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 proxbase_target_warnings(proxbase_hil_sim)
 
 # Simulated person / population model lives in person/ (its own library).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/person/CMakeLists.txt)
   add_subdirectory(person)
 endif()
+
+# The simulator process (not linked into the proxbase executable: it is a separate process).
+add_executable(proxbase_hil_sim_process src/main.cpp)
+set_target_properties(proxbase_hil_sim_process PROPERTIES OUTPUT_NAME proxbase_hil_sim)
+target_link_libraries(proxbase_hil_sim_process PRIVATE proxbase_hil_sim CLI11::CLI11)
+proxbase_target_warnings(proxbase_hil_sim_process)

@@ -32,16 +32,13 @@ void DiffDriveBase::integrate_wheel_distances(double left_m, double right_m) {
   travelled_m_ += std::fabs(ds);
 }
 
-double DiffDriveBase::counts_to_wheel_m(double counts) const {
-  return counts / geometry_.counts_per_wheel_rev * 2.0 * std::numbers::pi * geometry_.wheel_radius_m;
-}
-
 void DiffDriveBase::update_from_encoders(double left_counts, double right_counts) {
   if (!have_reference_) {
     have_reference_ = true;
   } else {
-    integrate_wheel_distances(geometry_.left_sign * counts_to_wheel_m(left_counts - last_left_counts_),
-                              geometry_.right_sign * counts_to_wheel_m(right_counts - last_right_counts_));
+    integrate_wheel_distances(
+        (left_counts - last_left_counts_) / firmware_if::counts_per_metre(geometry_.left_wheel),
+        (right_counts - last_right_counts_) / firmware_if::counts_per_metre(geometry_.right_wheel));
   }
   last_left_counts_ = left_counts;
   last_right_counts_ = right_counts;

@@ -6,15 +6,16 @@
 
 #include <cstdint>
 
+#include <proxbase/firmware_if/wheel_units.hpp>
+
 namespace proxbase::hil_sim {
 
+// The same wheel description the master's drivers use (firmware_if::WheelGeometry: gear ratio,
+// encoder resolution, radius, mirrored mounting), so both sides convert counts identically.
 struct BaseGeometry {
-  double wheel_radius_m = 0.05;
-  double track_width_m = 0.30;     // distance between the wheel contact points
-  double counts_per_wheel_rev = 4096.0 * 10.0;  // encoder counts per rev × gear ratio
-  // +1 when positive drive counts move that wheel forward; a mirrored right motor is -1.
-  int left_sign = 1;
-  int right_sign = 1;
+  firmware_if::WheelGeometry left_wheel;
+  firmware_if::WheelGeometry right_wheel;
+  double track_width_m = 0.30;  // distance between the wheel contact points
 };
 
 struct BasePose {
@@ -33,7 +34,6 @@ class DiffDriveBase {
   // call only latches the reference.
   void update_from_encoders(double left_counts, double right_counts);
 
-  double counts_to_wheel_m(double counts) const;  // signed as on the drive, no wheel sign
   const BasePose& pose() const { return pose_; }
   double travelled_m() const { return travelled_m_; }  // path length of the base centre
   void set_pose(const BasePose& pose) { pose_ = pose; }
