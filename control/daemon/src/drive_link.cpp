@@ -1,0 +1,79 @@
+#include "proxbase/daemon/drive_link.hpp"
+
+namespace proxbase::daemon {
+
+using control::DriveCommand;
+
+void DriveLink::handle_frames(std::span<const firmware_if::CanFrame> frames, int receive_result,
+                              control::TimeNs now) noexcept {  // RT
+  can_error_ = receive_result < 0;
+  for (const auto& f : frames) {
+    if (f.is_error_frame) {
+      can_error_ = true;
+      continue;
+    }
+    for (auto* d : drives_) d->handle_frame(f, now);
+  }
+}
+
+void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
+                         control::ControllerInputs& in,
+                         control::WatchdogInputs& wd) const noexcept {  // RT
+  for (int i = 0; i < 2; ++i) {
+    const auto& d = *drives_[i];
+    in.drives[i].operation_enabled = d.state() == firmware_if::Cia402State::kOperationEnabled;
+    in.drives[i].fault = d.has_fault();
+    in.drives[i].quick_stop_active = d.state() == firmware_if::Cia402State::kQuickStopActive;
+    in.drives[i].velocity = d.velocity_mps();
+    wd.drive_heartbeat_ok[i] = !d.heartbeat_lost(now);
+    wd.drive_fault[i] = d.has_fault();
+    wd.drive_emergency[i] = d.emcy_count() != emcy_acknowledged_[i];
+  }
+  wd.can_error = can_error_;
+  wd.can_bus_off = bus.state == firmware_if::BusState::kBusOff ||
+                   bus.state == firmware_if::BusState::kDown;
+}
+
+void DriveLink::apply(const control::ControllerOutputs& out) noexcept {  // RT
+  const double targets[2] = {out.left_velocity, out.right_velocity};
+  for (int i = 0; i < 2; ++i) {
+    auto& d = *drives_[i];
+    switch (out.command) {
+      case DriveCommand::kEnable:
+      case DriveCommand::kHold:
+      case DriveCommand::kHalt:
+        if (!d.enable_requested() && !d.has_fault()) d.request_enable();  // zeroes the target
+        d.request_halt(out.command == DriveCommand::kHalt);
+        d.set_target_velocity(out.command == DriveCommand::kEnable ? targets[i] : 0.0);
+        break;
+      case DriveCommand::kQuickStop:
+        if (!d.quick_stop_latched()) d.request_quick_stop();
+        d.set_target_velocity(0.0);
+        break;
+      case DriveCommand::kDisable:
+        // Reset accepted: a faulted drive gets its fault-reset edge (zero target first).
+        if (d.has_fault()) {
+          d.request_fault_reset();
+        } else if (d.enable_requested() || d.quick_stop_latched()) {
+          d.request_disable();
+        }
+        d.set_target_velocity(0.0);
+        break;
+    }
+  }
+}
+
+bool DriveLink::write(firmware_if::CanBus& bus) noexcept {  // RT
+  bool ok = true;
+  zero_written_ = true;
+  for (auto* d : drives_) {
+    firmware_if::CanFrame frame{};
+    d->make_rpdo(frame);
+    ok = bus.send(frame) && ok;
+    zero_written_ = zero_written_ && d->commanded_velocity_mps() == 0.0;
+  }
+  zero_written_ = zero_written_ && ok;
+  return ok;
+}
+
+}  // namespace proxbase::daemon
