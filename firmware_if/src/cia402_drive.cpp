@@ -6,6 +6,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "proxbase/firmware_if/object_dictionary.hpp"
 
@@ -362,45 +363,78 @@ std::string Cia402Drive::configure(CanBus& bus) {
   return {};
 }
 
-std::string Cia402Drive::enable(CanBus& bus, std::chrono::milliseconds timeout) {
-  if (has_fault()) {
-    return describe(("in " + std::string(to_string(state_)) + " (statusword " + hex(statusword_, 4) +
-                     ", last EMCY " + hex(last_emcy_code_, 4) +
-                     "): fault reset must be requested explicitly before enabling").c_str());
+std::string Cia402Drive::enable_failure(std::int64_t now, std::int64_t start, std::int64_t state_since) const {
+  if (tpdo1_count_ == 0) {
+    return describe(("no TPDO1 (statusword) received in " + std::to_string((now - start) / 1'000'000) +
+                     " ms; NMT state " + to_string(nmt_state_) + (heartbeat_seen() ? "" : ", no heartbeat seen") +
+                     " (configured? started?)").c_str());
   }
-  if (nmt_state_ != NmtState::kOperational) bus.send(encode_nmt({NmtCommand::kStart, config_.node_id}));
-  request_enable();
+  return describe(("stuck in " + std::string(to_string(state_)) + " (statusword " + hex(statusword_, 4) + ") for " +
+                   std::to_string((now - state_since) / 1'000'000) + " ms").c_str());
+}
+
+std::string Cia402Drive::enable(CanBus& bus, std::chrono::milliseconds timeout, CanopenMaster* master) {
+  Cia402Drive* self[] = {this};
+  return enable_all(bus, self, timeout, master);
+}
+
+std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> drives,
+                                    std::chrono::milliseconds timeout, CanopenMaster* master) {
+  for (Cia402Drive* d : drives) {
+    if (d->has_fault()) {
+      return d->describe(("in " + std::string(to_string(d->state_)) + " (statusword " + hex(d->statusword_, 4) +
+                          ", last EMCY " + hex(d->last_emcy_code_, 4) +
+                          "): fault reset must be requested explicitly before enabling").c_str());
+    }
+    if (d->nmt_state_ != NmtState::kOperational) bus.send(encode_nmt({NmtCommand::kStart, d->config_.node_id}));
+    d->request_enable();
+  }
   const std::int64_t start = monotonic_ns();
   const std::int64_t deadline = start + to_ns(timeout);
-  std::int64_t state_since = start;
-  Cia402State last_state = state_;
-  CanFrame rpdo;
+  std::vector<std::int64_t> state_since(drives.size(), start);
+  std::vector<Cia402State> last_state(drives.size());
+  for (std::size_t i = 0; i < drives.size(); ++i) last_state[i] = drives[i]->state_;
+  std::int64_t cycle = to_ns(drives.empty() ? std::chrono::milliseconds(10) : drives[0]->config_.startup_cycle);
+  std::array<CanFrame, 64> buf;
   while (true) {
     const std::int64_t now = monotonic_ns();
-    if (state_ == Cia402State::kOperationEnabled && enable_requested_) return {};
-    if (has_fault() || dropped_out_ || !enable_requested_) {
-      return describe(("enable failed: drive went to " + std::string(to_string(state_)) + " (statusword " +
-                       hex(statusword_, 4) + ", last EMCY " + hex(last_emcy_code_, 4) + ")").c_str());
-    }
-    if (state_ != last_state) {
-      last_state = state_;
-      state_since = now;
-    }
-    const bool stuck = now - state_since > to_ns(config_.state_transition_timeout);
-    if (now >= deadline || stuck) {
-      if (tpdo1_count_ == 0) {
-        return describe(("no TPDO1 (statusword) received in " + std::to_string((now - start) / 1'000'000) +
-                         " ms; NMT state " + to_string(nmt_state_) +
-                         (heartbeat_seen() ? "" : ", no heartbeat seen") + " (configured? started?)").c_str());
+    bool all_enabled = true;
+    for (std::size_t i = 0; i < drives.size(); ++i) {
+      Cia402Drive& d = *drives[i];
+      if (d.state_ == Cia402State::kOperationEnabled && d.enable_requested_) continue;
+      all_enabled = false;
+      if (d.has_fault() || d.dropped_out_ || !d.enable_requested_) {
+        return d.describe(("enable failed: drive went to " + std::string(to_string(d.state_)) + " (statusword " +
+                           hex(d.statusword_, 4) + ", last EMCY " + hex(d.last_emcy_code_, 4) + ")").c_str());
       }
-      return describe(("stuck in " + std::string(to_string(state_)) + " (statusword " + hex(statusword_, 4) +
-                       ") for " + std::to_string((now - state_since) / 1'000'000) + " ms").c_str());
+      if (d.state_ != last_state[i]) {
+        last_state[i] = d.state_;
+        state_since[i] = now;
+      }
+      if (now >= deadline || now - state_since[i] > to_ns(d.config_.state_transition_timeout)) {
+        return d.enable_failure(now, start, state_since[i]);
+      }
     }
-    make_rpdo(rpdo);
-    bus.send(rpdo);
-    bus.send(encode_sync());
-    const std::int64_t cycle_end = monotonic_ns() + to_ns(config_.startup_cycle);
-    pump_until(bus, *this, cycle_end, [] { return false; });
+    if (all_enabled) return {};
+    CanFrame rpdo;
+    for (Cia402Drive* d : drives) {
+      d->make_rpdo(rpdo);
+      bus.send(rpdo);
+    }
+    if (master != nullptr) {
+      master->cycle(bus, now);
+    } else {
+      bus.send(encode_sync());
+    }
+    const std::int64_t cycle_end = monotonic_ns() + cycle;
+    for (std::int64_t t = monotonic_ns(); t < cycle_end; t = monotonic_ns()) {
+      bus.wait_readable(std::chrono::nanoseconds(cycle_end - t));
+      const int n = bus.receive(buf);
+      const std::int64_t rx = monotonic_ns();
+      for (int k = 0; k < n; ++k) {
+        for (Cia402Drive* d : drives) d->handle_frame(buf[static_cast<std::size_t>(k)], rx);
+      }
+    }
   }
 }
 

@@ -192,8 +192,12 @@ TEST(Cia402Drive, feedback_converts_to_metres_and_position_unwraps) {
 // from what was written, aborts objects listed in `abort`, answers SYNC with a fixed statusword.
 class ScriptedPeer {
  public:
-  ScriptedPeer(CanBus& bus, std::uint16_t statusword, std::uint16_t abort_index = 0)
-      : bus_(bus), statusword_(statusword), abort_index_(abort_index), thread_([this] { run(); }) {}
+  // follow: the statusword follows the RPDO1 controlword (06 -> ready, 07 -> switched on,
+  // 0F -> operation enabled), for nodes 1 and 2; otherwise node 1 reports `statusword` forever.
+  ScriptedPeer(CanBus& bus, std::uint16_t statusword, std::uint16_t abort_index = 0, bool follow = false)
+      : bus_(bus), abort_index_(abort_index), follow_(follow), thread_([this] { run(); }) {
+    statusword_[1] = statusword_[2] = statusword;
+  }
   ~ScriptedPeer() {
     stop_ = true;
     thread_.join();
@@ -214,7 +218,12 @@ class ScriptedPeer {
   }
   void handle(const CanFrame& f) {
     if (f.id == kCobSync) {
-      bus_.send(encode_tpdo1({1, statusword_, 0}));
+      for (std::uint8_t node = 1; node <= (follow_ ? 2 : 1); ++node) bus_.send(encode_tpdo1({node, statusword_[node], 0}));
+      return;
+    }
+    if (const auto r = decode_rpdo1(f); r && follow_ && r->node_id <= 2) {
+      const std::uint16_t cw = r->controlword & 0x0F;
+      statusword_[r->node_id] = cw == 0x06 ? 0x0231 : cw == 0x07 ? 0x0233 : cw == 0x0F ? 0x0237 : 0x0250;
       return;
     }
     const auto req = decode_sdo_request(f);
@@ -235,8 +244,9 @@ class ScriptedPeer {
     }
   }
   CanBus& bus_;
-  std::uint16_t statusword_;
+  std::uint16_t statusword_[3] = {};
   std::uint16_t abort_index_;
+  bool follow_;
   std::atomic<bool> stop_{false};
   std::mutex mutex_;
   std::vector<SdoMessage> writes_;
@@ -300,6 +310,21 @@ TEST(Cia402Drive, enable_reports_the_state_it_is_stuck_in) {
   Cia402Drive d(test_config());
   const std::string e = d.enable(hub.endpoint(0), 2s);
   EXPECT_NE(e.find("stuck in Switch On Disabled (statusword 0x0250)"), std::string::npos) << e;
+}
+
+TEST(Cia402Drive, enable_all_brings_two_drives_to_operation_enabled_with_zero_target) {
+  InProcessHub hub(2);
+  ScriptedPeer peer(hub.endpoint(1), 0x0250, 0, /*follow=*/true);
+  Cia402DriveConfig c2 = test_config();
+  c2.node_id = 2;
+  Cia402Drive left(test_config()), right(c2);
+  CanopenMaster master;
+  Cia402Drive* drives[] = {&left, &right};
+  ASSERT_EQ(Cia402Drive::enable_all(hub.endpoint(0), drives, 2s, &master), "");
+  EXPECT_EQ(left.state(), Cia402State::kOperationEnabled);
+  EXPECT_EQ(right.state(), Cia402State::kOperationEnabled);
+  EXPECT_EQ(left.commanded_velocity_mps(), 0.0);
+  EXPECT_GT(master.sync_count(), 2u);
 }
 
 TEST(Cia402Drive, enable_without_feedback_says_no_tpdo) {

@@ -31,10 +31,12 @@
 
 #include <chrono>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "proxbase/firmware_if/can_bus.hpp"
 #include "proxbase/firmware_if/canopen_codec.hpp"
+#include "proxbase/firmware_if/canopen_master.hpp"
 #include "proxbase/firmware_if/wheel_units.hpp"
 
 namespace proxbase::firmware_if {
@@ -79,7 +81,15 @@ class Cia402Drive {
   // config.startup_cycle until the drive reports Operation Enabled. Returns "" or e.g.
   // "node 1: stuck in Switch On Disabled (statusword 0x0040) for 500 ms". Refuses a faulted
   // drive (reset it explicitly first). Sends SYNC itself: call it before the RT loop runs.
-  [[nodiscard]] std::string enable(CanBus& bus, std::chrono::milliseconds timeout);
+  // With `master`, each start-up cycle uses master->cycle() (SYNC + master heartbeat), so drives
+  // whose heartbeat consumer already runs do not trip while being enabled.
+  [[nodiscard]] std::string enable(CanBus& bus, std::chrono::milliseconds timeout,
+                                   CanopenMaster* master = nullptr);
+  // Enables several drives on one bus together (one SYNC per cycle for all). "" or the first
+  // drive's diagnostic.
+  [[nodiscard]] static std::string enable_all(CanBus& bus, std::span<Cia402Drive* const> drives,
+                                              std::chrono::milliseconds timeout,
+                                              CanopenMaster* master = nullptr);
 
   // ---- Cycle (RT) -------------------------------------------------------------------------------
   // Consumes TPDO1/TPDO2, heartbeat, EMCY and SDO responses of this node; false if the frame is
@@ -137,6 +147,7 @@ class Cia402Drive {
   void on_statusword(std::uint16_t sw) noexcept;  // RT
   std::uint16_t next_controlword() noexcept;     // RT
   std::string describe(const char* what) const;
+  std::string enable_failure(std::int64_t now, std::int64_t start, std::int64_t state_since) const;
   std::string sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
                            std::uint8_t sub, SdoValue* upload_value, const std::string& what);
 
