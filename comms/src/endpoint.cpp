@@ -150,4 +150,35 @@ std::int32_t ReaderCore::matched_writers() const noexcept {
 }
 
 }  // namespace detail
+
+WaitSet::WaitSet(const Participant& participant)
+    : waitset_(check_dds(dds_create_waitset(participant.handle()), "dds_create_waitset")) {
+  // A waitset's own trigger only wakes it when it is attached to itself (attach arg 0).
+  check_dds(dds_waitset_attach(waitset_.get(), waitset_.get(), 0), "dds_waitset_attach(self)");
+}
+
+void WaitSet::attach_condition(dds_entity_t condition) {
+  check_dds(dds_waitset_attach(waitset_.get(), condition, condition), "dds_waitset_attach");
+}
+
+WaitSet::Result WaitSet::wait(std::chrono::nanoseconds timeout) noexcept {
+  constexpr int kMax = 33;  // 32 readers + the waitset itself
+  dds_attach_t triggered[kMax];
+  const dds_return_t n = dds_waitset_wait(waitset_.get(), triggered, kMax, to_dds(timeout));
+  Result result;
+  for (int i = 0; i < n && i < kMax; ++i) {
+    if (triggered[i] == 0) {
+      result.woken = true;
+    } else {
+      ++result.readers;
+    }
+  }
+  if (result.woken) {
+    dds_waitset_set_trigger(waitset_.get(), false);
+  }
+  return result;
+}
+
+void WaitSet::wake() noexcept { dds_waitset_set_trigger(waitset_.get(), true); }
+
 }  // namespace proxbase::comms

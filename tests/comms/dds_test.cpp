@@ -250,6 +250,34 @@ TEST_F(DdsTest, a_volatile_approach_command_is_not_replayed_to_a_late_joiner) {
   EXPECT_FALSE(take_within(late, got, 500ms));
 }
 
+TEST_F(DdsTest, one_waitset_wakes_for_any_attached_reader_and_on_wake) {
+  Participant p(domain_);
+  Reader<msg::PersonPose> poses(p);
+  Reader<msg::Room> rooms(p);
+  WaitSet ws(p);
+  ws.attach(poses);
+  ws.attach(rooms);
+  Writer<msg::Room> room_writer(p);
+  ASSERT_TRUE(room_writer.wait_for_readers(1, 5s));
+  msg::Room room{};
+  room.vertex_count = 3;
+  room_writer.write(room);
+  const WaitSet::Result data = ws.wait(5s);
+  EXPECT_EQ(data.readers, 1);
+  EXPECT_FALSE(data.woken);
+  msg::Room got{};
+  EXPECT_TRUE(rooms.take(got));
+  EXPECT_EQ(got.vertex_count, 3u);
+  std::thread waker([&] {
+    std::this_thread::sleep_for(50ms);
+    ws.wake();
+  });
+  const WaitSet::Result woken = ws.wait(30s);
+  waker.join();
+  EXPECT_TRUE(woken.woken);
+  EXPECT_EQ(woken.readers, 0);
+}
+
 TEST(DdsConfig, bounded_strings_are_truncated_and_terminated) {
   msg::Stop s{};
   set_string(s.source, std::string(100, 'x'));

@@ -61,6 +61,7 @@ class ReaderCore {
   bool wait(std::chrono::nanoseconds timeout) const noexcept;
   std::int32_t matched_writers() const noexcept;
   dds_entity_t handle() const { return reader_.get(); }
+  dds_entity_t read_condition() const { return read_condition_.get(); }
 
  private:
   Entity topic_;
@@ -110,9 +111,36 @@ class Reader {
   bool wait(std::chrono::nanoseconds timeout) const noexcept { return core_.wait(timeout); }
   std::int32_t matched_writers() const noexcept { return core_.matched_writers(); }
   dds_entity_t handle() const { return core_.handle(); }
+  // "has unread samples" condition, for WaitSet::attach.
+  dds_entity_t read_condition() const { return core_.read_condition(); }
 
  private:
   detail::ReaderCore core_;
+};
+
+// One wait for many readers (the daemon's comms thread):
+//   WaitSet ws(dds); ws.attach(stops); ws.attach(poses);
+//   while (running) { ws.wait(10ms); while (stops.take(s)) ...; while (poses.take(p)) ...; }
+// wake() (any thread) makes a blocked wait() return, e.g. for shutdown.
+class WaitSet {
+ public:
+  explicit WaitSet(const Participant& participant);
+  template <class T>
+  void attach(const Reader<T>& reader) {
+    attach_condition(reader.read_condition());
+  }
+  struct Result {
+    int readers = 0;     // attached readers with unread samples
+    bool woken = false;  // wake() was called
+  };
+  // Blocks until a sample is available on an attached reader, wake() or the timeout
+  // (then readers == 0 and woken == false). Up to 32 readers.
+  Result wait(std::chrono::nanoseconds timeout) noexcept;
+  void wake() noexcept;
+
+ private:
+  void attach_condition(dds_entity_t condition);
+  Entity waitset_;
 };
 
 }  // namespace proxbase::comms
