@@ -2,7 +2,7 @@
 # any of them may use AllocationGuard.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(libs proxbase_proxemics_rt proxbase_limit_malloc)
-foreach(lib proxbase_proxemics_learn proxbase_personalize)
+foreach(lib proxbase_proxemics_learn proxbase_personalize proxbase_sim_person)
   if(TARGET ${lib})
     list(APPEND libs ${lib})
   endif()

@@ -90,7 +90,9 @@ TEST(AtlSampler, deterministic_with_seed_and_retrains_on_observe) {
   for (const auto& c : a.pool())
     if (std::abs(c.bearing_rad - first[0]) < 0.2) labelled.push_back({c.bearing_rad, 1.0, c.features});
   const double p_before = [&] {
-    for (const auto& c : a.pool()) if (c.bearing_rad == first[0]) return c.p_application;
+    for (const auto& c : a.pool()) {
+      if (c.bearing_rad == first[0]) return c.p_application;
+    }
     return -1.0;
   }();
   a.observe(labelled);

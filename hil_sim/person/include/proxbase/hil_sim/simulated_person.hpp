@@ -1,0 +1,100 @@
+// Simulated people for preference sessions (documented in docs/personalization.md).
+//
+// Population model: each person has a preferred stop distance by approach bearing theta
+// (measured from the person's facing direction, positive towards the side the scene-frame
+// orientation increases, see proxbase/personalize/scenario.hpp):
+//   c(theta) = |cos theta|^shape for |theta| <= 90 deg, 0 behind;
+//   d(theta) = side + (front - side) * c(theta) + asymmetry * sin(theta), clamped to the
+//              population's [0.45, 1.5] m.
+// So people want more room in front ("wider front"), and one side more than the other. On each
+// trial the person *intends* to stop at d(theta) + N(0, stop_noise_sd) (or, with probability
+// outlier_probability, at a uniform random distance: a distracted or accidental press), and the
+// Stop reaches the robot reaction_delay later (per-trial delay ~ N(mean, sd), >= 0.05 s).
+// Everything is seeded: the same seed draws the same population and the same trials.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace proxbase::hil_sim {
+
+struct PersonProfile {
+  int id = 0;
+  double front_m = 1.0;          // preferred distance straight ahead
+  double side_m = 0.7;           // at +-90 deg (before asymmetry)
+  double asymmetry_m = 0.0;      // added * sin(theta): > 0 wants more room at positive bearings
+  double shape = 1.0;            // exponent of |cos theta|; larger = narrower front lobe
+  double stop_noise_sd_m = 0.05; // trial-to-trial spread of the intended stop
+  double reaction_delay_mean_s = 0.3;
+  double reaction_delay_sd_s = 0.07;
+  double outlier_probability = 0.05;
+  double min_m = 0.45;           // clamp of the preferred distance
+  double max_m = 1.5;
+
+  double preferred_distance_m(double bearing_rad) const noexcept;
+};
+
+struct PopulationOptions {
+  double front_min_m = 0.6, front_max_m = 1.5;
+  double side_ratio_min = 0.55, side_ratio_max = 0.95;  // side = front * ratio
+  double asymmetry_sd_m = 0.08, asymmetry_max_m = 0.2;
+  double shape_min = 0.5, shape_max = 2.0;
+  double noise_sd_min_m = 0.02, noise_sd_max_m = 0.08;
+  double delay_mean_min_s = 0.15, delay_mean_max_s = 0.45;
+  double delay_sd_min_s = 0.03, delay_sd_max_s = 0.10;
+  double outlier_probability_max = 0.10;  // per person ~ U(0, max)
+};
+
+std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
+                                           const PopulationOptions& options = {});
+
+// Decides when a person presses Stop while the robot approaches. Feed it the robot's distance
+// over time (any rate); it answers "send Stop now" once, after the reaction delay.
+class VirtualUser {
+ public:
+  VirtualUser(PersonProfile profile, std::uint64_t seed);
+
+  // Starts a trial at this bearing: draws the intended stop distance and the reaction delay.
+  void begin_trial(double bearing_rad);
+  // t_s: monotonic time; distance_m: current person-robot distance. True exactly once per trial,
+  // at the first update at or after (time the robot crossed the intended distance + delay).
+  bool update(double t_s, double distance_m);
+
+  const PersonProfile& profile() const noexcept { return profile_; }
+  double intended_stop_m() const noexcept { return intended_m_; }
+  double reaction_delay_s() const noexcept { return delay_s_; }
+  bool outlier_trial() const noexcept { return outlier_; }
+  bool decided() const noexcept { return decided_at_s_ >= 0; }
+
+ private:
+  PersonProfile profile_;
+  std::mt19937_64 rng_;
+  double intended_m_ = 0;
+  double delay_s_ = 0;
+  bool outlier_ = false;
+  double decided_at_s_ = -1;
+  bool sent_ = false;
+};
+
+// In-process approach for fast studies: the robot drives straight in from start_m at speed_mps
+// (stepping dt_s), the user's Stop starts a constant deceleration ramp (the drives' quick-stop
+// deceleration); the robot never goes closer than min_m (it halts there by itself: not a
+// preference, stopped_by_person = false).
+struct ApproachOptions {
+  double start_m = 2.0;
+  double speed_mps = 0.3;
+  double decel_mps2 = 1.0;
+  double min_m = 0.25;
+  double dt_s = 0.005;
+};
+struct ApproachOutcome {
+  double stop_distance_m = 0;   // where the robot came to rest
+  double stop_command_m = 0;    // distance when the Stop arrived
+  double duration_s = 0;
+  bool stopped_by_person = false;
+};
+ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
+                                  const ApproachOptions& options = {});
+
+}  // namespace proxbase::hil_sim

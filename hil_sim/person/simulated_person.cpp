@@ -1,0 +1,93 @@
+#include "proxbase/hil_sim/simulated_person.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace proxbase::hil_sim {
+
+double PersonProfile::preferred_distance_m(double bearing_rad) const noexcept {
+  const double b = std::remainder(bearing_rad, 2.0 * std::numbers::pi);
+  const double c = std::abs(b) <= std::numbers::pi / 2 ? std::pow(std::abs(std::cos(b)), shape) : 0.0;
+  const double d = side_m + (front_m - side_m) * c + asymmetry_m * std::sin(b);
+  return std::clamp(d, min_m, max_m);
+}
+
+std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
+                                           const PopulationOptions& o) {
+  std::mt19937_64 rng(seed);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  std::vector<PersonProfile> out;
+  for (int i = 0; i < people; ++i) {
+    PersonProfile p;
+    p.id = i;
+    p.front_m = uniform(o.front_min_m, o.front_max_m);
+    p.side_m = p.front_m * uniform(o.side_ratio_min, o.side_ratio_max);
+    p.asymmetry_m = std::clamp(std::normal_distribution<double>(0.0, o.asymmetry_sd_m)(rng),
+                               -o.asymmetry_max_m, o.asymmetry_max_m);
+    p.shape = uniform(o.shape_min, o.shape_max);
+    p.stop_noise_sd_m = uniform(o.noise_sd_min_m, o.noise_sd_max_m);
+    p.reaction_delay_mean_s = uniform(o.delay_mean_min_s, o.delay_mean_max_s);
+    p.reaction_delay_sd_s = uniform(o.delay_sd_min_s, o.delay_sd_max_s);
+    p.outlier_probability = uniform(0.0, o.outlier_probability_max);
+    out.push_back(p);
+  }
+  return out;
+}
+
+VirtualUser::VirtualUser(PersonProfile profile, std::uint64_t seed)
+    : profile_(profile), rng_(seed) {}
+
+void VirtualUser::begin_trial(double bearing_rad) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  outlier_ = unit(rng_) < profile_.outlier_probability;
+  if (outlier_) {
+    intended_m_ = 0.3 + 1.7 * unit(rng_);  // anywhere 0.3..2.0 m
+  } else {
+    std::normal_distribution<double> noise(0.0, profile_.stop_noise_sd_m);
+    intended_m_ = profile_.preferred_distance_m(bearing_rad) + noise(rng_);
+  }
+  std::normal_distribution<double> delay(profile_.reaction_delay_mean_s,
+                                         profile_.reaction_delay_sd_s);
+  delay_s_ = std::max(0.05, delay(rng_));
+  decided_at_s_ = -1;
+  sent_ = false;
+}
+
+bool VirtualUser::update(double t_s, double distance_m) {
+  if (sent_) return false;
+  if (decided_at_s_ < 0 && distance_m <= intended_m_) decided_at_s_ = t_s;
+  if (decided_at_s_ >= 0 && t_s >= decided_at_s_ + delay_s_) {
+    sent_ = true;
+    return true;
+  }
+  return false;
+}
+
+ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
+                                  const ApproachOptions& o) {
+  user.begin_trial(bearing_rad);
+  ApproachOutcome out;
+  double d = o.start_m, v = o.speed_mps, t = 0;
+  bool braking = false;
+  while (v > 0) {
+    if (!braking && user.update(t, d)) {
+      braking = true;
+      out.stopped_by_person = true;
+      out.stop_command_m = d;
+    }
+    if (braking) v = std::max(0.0, v - o.decel_mps2 * o.dt_s);
+    d -= v * o.dt_s;
+    t += o.dt_s;
+    if (d <= o.min_m) {  // the robot's own halt: the person never pressed (or too late)
+      d = o.min_m;
+      if (!braking) out.stop_command_m = d;
+      break;
+    }
+  }
+  out.stop_distance_m = d;
+  out.duration_s = t;
+  return out;
+}
+
+}  // namespace proxbase::hil_sim
