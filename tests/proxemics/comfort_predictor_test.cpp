@@ -1,0 +1,215 @@
+#pragma GCC diagnostic ignored "-Wpsabi"  // engine.hpp vector helpers
+#include "proxbase/proxemics/comfort_predictor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "limit_malloc.hpp"
+
+namespace proxbase::proxemics {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// A hand-built network whose score depends only on hr_dist: the expected score rises with d and
+// is exactly 50 at d = d0 (logit_k = beta * (k - 50) * (d - d0), uniform at d0).
+ModelData distance_only_model(double d0, float beta = 0.2f) {
+  ModelData m;
+  m.model_version_id = 9;
+  m.feature_mean.fill(0.0f);
+  m.feature_std.fill(1.0f);
+  const int dims[] = {14, 64, 64, 64, 101};
+  for (int l = 0; l < 4; ++l) {
+    LayerData layer;
+    layer.in = dims[l];
+    layer.out = dims[l + 1];
+    layer.activation = l < 3 ? Activation::kRelu : Activation::kIdentity;
+    layer.weight.assign(static_cast<std::size_t>(layer.in * layer.out), 0.0f);
+    layer.bias.assign(static_cast<std::size_t>(layer.out), 0.0f);
+    if (l < 3) {
+      layer.weight[0] = 1.0f;  // unit 0 carries hr_dist (> 0) through the ReLUs
+    } else {
+      for (int k = 0; k < 101; ++k) {
+        layer.weight[static_cast<std::size_t>(k * 64)] = beta * static_cast<float>(k - 50);
+        layer.bias[static_cast<std::size_t>(k)] =
+            -beta * static_cast<float>(k - 50) * static_cast<float>(d0);
+      }
+    }
+    m.layers.push_back(std::move(layer));
+  }
+  return m;
+}
+
+RoomPolygon square_room(double x0, double y0, double x1, double y1) {
+  RoomPolygon r;
+  r.vertices[0] = {x0, y0};
+  r.vertices[1] = {x1, y0};
+  r.vertices[2] = {x1, y1};
+  r.vertices[3] = {x0, y1};
+  r.count = 4;
+  return r;
+}
+
+class ComfortPredictorTest : public ::testing::Test {
+ protected:
+  void load(double d0) { ASSERT_TRUE(engine_->load(distance_only_model(d0))); }
+  std::unique_ptr<DefaultEngine> engine_ = std::make_unique<DefaultEngine>();
+  std::unique_ptr<ComfortPredictor> predictor_ = std::make_unique<ComfortPredictor>();
+  RoomPolygon big_room_ = square_room(-5, -5, 5, 5);
+};
+
+TEST_F(ComfortPredictorTest, comfort_distance_is_where_a_monotone_score_crosses_tau) {
+  for (double d0 : {0.6, 1.2, 1.9}) {
+    load(d0);
+    const ComfortResult r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+    EXPECT_EQ(r.flag, ComfortFlag::kOk);
+    EXPECT_NEAR(r.distance_m, d0, 0.015) << "d0 " << d0;
+    EXPECT_EQ(r.candidates_in_room, 226);
+    EXPECT_EQ(r.candidates_skipped, 0);
+    EXPECT_FALSE(r.reached_near_limit);
+  }
+}
+
+TEST_F(ComfortPredictorTest, a_higher_tau_keeps_the_robot_farther) {
+  load(1.0);
+  double previous = 0.0;
+  for (float tau : {30.0f, 50.0f, 70.0f, 90.0f}) {
+    ComfortConfig c;
+    c.tau = tau;
+    ASSERT_TRUE(predictor_->configure(c));
+    const ComfortResult r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+    ASSERT_EQ(r.flag, ComfortFlag::kOk);
+    EXPECT_GT(r.distance_m, previous) << "tau " << tau;
+    previous = r.distance_m;
+  }
+}
+
+TEST_F(ComfortPredictorTest, always_and_never_comfortable_give_the_near_limit_and_the_far_fallback) {
+  load(0.1);
+  ComfortResult r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kOk);
+  EXPECT_NEAR(r.distance_m, 0.25, 1e-9);
+  EXPECT_TRUE(r.reached_near_limit);
+  load(3.0);
+  r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kNeverComfortable);
+  EXPECT_EQ(r.distance_m, 2.5);
+}
+
+TEST_F(ComfortPredictorTest, non_finite_inputs_give_the_far_fallback_and_a_flag) {
+  load(1.0);
+  const double nan = std::nan("");
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(predictor_->comfort_distance(*engine_, {nan, 0}, 0.0, big_room_, 0.0).flag,
+            ComfortFlag::kNonFinite);
+  EXPECT_EQ(predictor_->comfort_distance(*engine_, {0, 0}, inf, big_room_, 0.0).flag,
+            ComfortFlag::kNonFinite);
+  const ComfortResult r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, nan);
+  EXPECT_EQ(r.flag, ComfortFlag::kNonFinite);
+  EXPECT_EQ(r.distance_m, 2.5);
+  RoomPolygon bad = big_room_;
+  bad.vertices[2].x = nan;
+  EXPECT_EQ(predictor_->comfort_distance(*engine_, {0, 0}, 0.0, bad, 0.0).flag,
+            ComfortFlag::kNonFinite);
+  RoomPolygon line = big_room_;
+  line.count = 2;
+  EXPECT_EQ(predictor_->comfort_distance(*engine_, {0, 0}, 0.0, line, 0.0).flag,
+            ComfortFlag::kDegenerateRoom);
+}
+
+TEST_F(ComfortPredictorTest, person_outside_the_room_or_no_model_gives_the_far_fallback) {
+  load(1.0);
+  ComfortResult r = predictor_->comfort_distance(*engine_, {7, 0}, 0.0, big_room_, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kPersonOutsideRoom);
+  EXPECT_EQ(r.distance_m, 2.5);
+  auto empty = std::make_unique<DefaultEngine>();
+  r = predictor_->comfort_distance(*empty, {0, 0}, 0.0, big_room_, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kNoModel);
+  EXPECT_EQ(r.distance_m, 2.5);
+}
+
+TEST_F(ComfortPredictorTest, candidates_beyond_a_wall_are_skipped_and_a_near_wall_is_not_crossed) {
+  load(0.5);
+  // Person 1 m from the south wall (-y), facing it (orientation 0 faces -y): bearing 0 runs
+  // through the wall; candidates from 2.5 m to just over 1 m are outside the room.
+  const RoomPolygon room = square_room(-3, -1, 3, 3);
+  ComfortResult r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, room, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kOk);
+  EXPECT_NEAR(r.distance_m, 0.5, 0.015);
+  EXPECT_GT(r.candidates_skipped, 140);
+  EXPECT_EQ(r.candidates_in_room + r.candidates_skipped, 226);
+  EXPECT_TRUE(std::isnan(predictor_->raw_score(0)));
+  // The wall is nearer than the comfort distance: no admissible position on this ray.
+  load(1.5);
+  r = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, room, 0.0);
+  EXPECT_EQ(r.flag, ComfortFlag::kNeverComfortable);
+  EXPECT_EQ(r.distance_m, 2.5);
+  // A concave (U-shaped) room: the ray leaves the room and re-enters; the far part is not used.
+  RoomPolygon u;
+  const Vec2 pts[] = {{-3, -3}, {3, -3}, {3, 3}, {1, 3}, {1, -1}, {-1, -1}, {-1, 3}, {-3, 3}};
+  for (int i = 0; i < 8; ++i) u.vertices[static_cast<std::size_t>(i)] = pts[i];
+  u.count = 8;
+  load(0.5);
+  // Person at (2, 1) in the right arm, bearing towards -x (orientation +90 deg faces +x, so
+  // bearing 180 deg faces -x): the ray crosses the notch between x = 1 and x = -1.
+  r = predictor_->comfort_distance(*engine_, {2, 1}, 90 * kDeg, u, 180 * kDeg);
+  EXPECT_EQ(r.flag, ComfortFlag::kOk);
+  EXPECT_NEAR(r.distance_m, 0.5, 0.015);
+  EXPECT_GE(r.candidates_skipped, 226 - 101);  // only d <= 1 m is reachable
+  EXPECT_LE(r.candidates_in_room, 76);
+}
+
+TEST_F(ComfortPredictorTest, profile_covers_36_bearings_every_10_degrees) {
+  load(1.0);
+  ComfortProfile profile;
+  predictor_->profile(*engine_, {0, 0}, 30 * kDeg, big_room_, profile);
+  for (int k = 0; k < kProfileBearings; ++k) {
+    EXPECT_NEAR(profile.rays[k].bearing_rad, k * 10 * kDeg, 1e-12);
+    EXPECT_EQ(profile.rays[k].flag, ComfortFlag::kOk);
+    EXPECT_NEAR(profile.rays[k].distance_m, 1.0, 0.015);
+  }
+}
+
+TEST_F(ComfortPredictorTest, the_robot_faces_the_person_and_the_bearing_is_the_feature_bearing) {
+  const Scene s = ComfortPredictor::scene_on_ray({1, 2}, 40 * kDeg, big_room_, 70 * kDeg, 1.3);
+  FeatureVector f{};
+  ASSERT_EQ(compute_features(s, f), FeatureStatus::kOk);
+  EXPECT_NEAR(f[0], 1.3, 1e-6);
+  EXPECT_NEAR(f[1], std::sin(70 * kDeg), 1e-6);
+  EXPECT_NEAR(f[2], std::cos(70 * kDeg), 1e-6);
+}
+
+TEST_F(ComfortPredictorTest, rays_and_profiles_make_no_heap_allocation) {
+  load(1.0);
+  ComfortProfile profile;
+  predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);  // warm-up
+  ::proxbase::testing::AllocationGuard guard;
+  for (int i = 0; i < 20; ++i) {
+    (void)predictor_->comfort_distance(*engine_, {0.1 * i, 0}, 0.0, big_room_, 0.3 * i);
+    predictor_->profile(*engine_, {0, 0}, 0.1 * i, big_room_, profile);
+  }
+  EXPECT_EQ(guard.counts().allocations, 0);
+  EXPECT_EQ(guard.counts().minor_page_faults, 0);
+}
+
+TEST(ComfortConfig, refuses_inverted_or_oversized_rays) {
+  ComfortPredictor p;
+  ComfortConfig c;
+  c.far_m = 0.2;
+  EXPECT_FALSE(p.configure(c));
+  c = {};
+  c.step_m = 0.001;
+  std::string why;
+  EXPECT_FALSE(p.configure(c, &why));
+  EXPECT_NE(why.find("kMaxRayCandidates"), std::string::npos);
+  c = {};
+  c.tau = std::nanf("");
+  EXPECT_FALSE(p.configure(c));
+  EXPECT_EQ(p.candidate_count(), 226);
+}
+
+}  // namespace
+}  // namespace proxbase::proxemics
