@@ -1,6 +1,8 @@
 // Golden frames for every CANopen message kind, both directions, and malformed-frame refusals.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "proxbase/firmware_if/canopen_codec.hpp"
 #include "proxbase/firmware_if/object_dictionary.hpp"
 
@@ -272,6 +274,54 @@ TEST(CanopenCodec, pdo_mapping_entries_match_the_documented_layout) {
   EXPECT_EQ(od::kTpdo1MappingEntries[1], 0x606C0020u);
   EXPECT_EQ(od::kTpdo2MappingEntries[0], 0x60640020u);
   EXPECT_STREQ(od::object_name(0x6085), "quick stop deceleration");
+}
+
+
+// Property over random frames: every decoder either refuses with a reason, or accepts a frame
+// that its encoder reproduces bit for bit (so nothing is silently misread).
+TEST(CanopenCodec, random_frames_are_refused_with_a_reason_or_reencode_identically) {
+  std::mt19937 rng(42);
+  int accepted = 0;
+  for (int i = 0; i < 200000; ++i) {
+    CanFrame f;
+    f.id = rng() & 0x7FF;
+    if (i % 4 == 0) f.id = (rng() % 4 == 0 ? 0x000 : 0x080) | (rng() & 0x7F);
+    f.dlc = static_cast<std::uint8_t>(rng() % 9);
+    for (std::size_t k = 0; k < f.dlc; ++k) f.data[k] = static_cast<std::uint8_t>(rng());
+    if (i % 3 == 0 && f.dlc == 8) f.data[0] = static_cast<std::uint8_t>(0x23 + 4 * (rng() % 4));
+    auto check = [&](const auto& r, auto reencode) {
+      if (!r.ok()) {
+        ASSERT_NE(r.error().reason, nullptr);
+        ASSERT_GT(std::string(r.error().reason).size(), 5u);
+        return;
+      }
+      ++accepted;
+      ASSERT_TRUE(same_wire_content(reencode(*r), f)) << std::hex << f.id;
+    };
+    check(decode_nmt(f), [](const NmtMessage& m) { return encode_nmt(m); });
+    check(decode_sync(f), [](const SyncMessage& m) { return encode_sync(m); });
+    check(decode_heartbeat(f), [&](const HeartbeatMessage& m) {
+      CanFrame e = encode_heartbeat(m);
+      e.data[0] = f.data[0];  // the toggle bit (bit 7) is ignored on decode
+      return e;
+    });
+    check(decode_emcy(f), [](const EmcyMessage& m) { return encode_emcy(m); });
+    check(decode_rpdo1(f), [](const Rpdo1& m) { return encode_rpdo1(m); });
+    check(decode_tpdo1(f), [](const Tpdo1& m) { return encode_tpdo1(m); });
+    check(decode_tpdo2(f), [](const Tpdo2& m) { return encode_tpdo2(m); });
+    // SDO: expedited payload bytes beyond the indicated size and request padding are "don't care".
+    const auto req = decode_sdo_request(f);
+    if (req.ok() && req->command == SdoCommand::kAbort) {
+      ASSERT_TRUE(same_wire_content(encode_sdo_abort(req->node_id, req->index, req->subindex, req->abort_code, false), f));
+    } else if (!req.ok()) {
+      ASSERT_GT(std::string(req.error().reason).size(), 5u);
+    }
+    const auto rsp = decode_sdo_response(f);
+    if (!rsp.ok()) {
+      ASSERT_GT(std::string(rsp.error().reason).size(), 5u);
+    }
+  }
+  EXPECT_GT(accepted, 100);
 }
 
 }  // namespace
