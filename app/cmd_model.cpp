@@ -1,0 +1,275 @@
+// proxbase train | search | eval | model export | model inspect: the offline model side.
+// Only argument wiring here; the logic lives in proxemics_rt/learn.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <numeric>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "command_registry.hpp"
+#include "proxbase/proxemics/learn/evaluate.hpp"
+#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/proxemics/model_file.hpp"
+
+namespace proxbase::app {
+namespace {
+
+namespace pl = proxemics::learn;
+namespace pp = proxemics;
+
+struct HyperFlags {
+  std::string hidden = "64,64,64";
+  std::string optimizer = "adamw";
+  std::string reduction = "mean";
+  std::string sord = "squared";
+  std::string score = "expectation";
+  pl::TrainConfig config;
+};
+
+void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
+  auto& c = h.config;
+  cmd->add_option("--hidden", h.hidden, "hidden layer widths, comma separated")->capture_default_str();
+  cmd->add_option("--optimizer", h.optimizer, "adamw | sgd")->capture_default_str();
+  cmd->add_option("--lr", c.learning_rate, "learning rate")->capture_default_str();
+  cmd->add_option("--momentum", c.momentum, "SGD momentum")->capture_default_str();
+  cmd->add_option("--weight-decay", c.weight_decay, "weight decay")->capture_default_str();
+  cmd->add_option("--reduction", h.reduction, "KL over a batch: mean | sum")->capture_default_str();
+  cmd->add_option("--batch", c.batch_size, "batch size")->capture_default_str();
+  cmd->add_option("--epochs", c.max_epochs, "maximum epochs")->capture_default_str();
+  cmd->add_option("--patience", c.patience, "early-stopping patience on dev, epochs")->capture_default_str();
+  cmd->add_option("--sord", h.sord, "SORD distance: squared | absolute")->capture_default_str();
+  cmd->add_option("--sord-scale", c.sord_scale, "SORD scale")->capture_default_str();
+  cmd->add_option("--sg-window", c.sg_window, "Savitzky-Golay window (odd, 1 = none)")->capture_default_str();
+  cmd->add_option("--sg-order", c.sg_order, "Savitzky-Golay order")->capture_default_str();
+  cmd->add_option("--score", h.score, "expectation | argmax")->capture_default_str();
+  cmd->add_option("--seed", c.seed, "random seed")->capture_default_str();
+}
+
+pl::TrainConfig resolve(const HyperFlags& h, bool study) {
+  pl::TrainConfig c = study ? pl::TrainConfig::study() : h.config;
+  if (study) return c;
+  c.hidden.clear();
+  std::stringstream ss(h.hidden);
+  for (std::string tok; std::getline(ss, tok, ',');) c.hidden.push_back(std::stoi(tok));
+  if (h.optimizer == "adamw") c.optimizer = pl::OptimizerKind::kAdamW;
+  else if (h.optimizer == "sgd") c.optimizer = pl::OptimizerKind::kSgd;
+  else throw std::invalid_argument("--optimizer must be adamw or sgd");
+  if (h.reduction == "mean") c.reduction = pl::Reduction::kMean;
+  else if (h.reduction == "sum") c.reduction = pl::Reduction::kSum;
+  else throw std::invalid_argument("--reduction must be mean or sum");
+  if (h.sord == "squared") c.sord_metric = pl::SordMetric::kSquared;
+  else if (h.sord == "absolute") c.sord_metric = pl::SordMetric::kAbsolute;
+  else throw std::invalid_argument("--sord must be squared or absolute");
+  if (h.score == "expectation") c.score_mode = pp::ScoreMode::kExpectation;
+  else if (h.score == "argmax") c.score_mode = pp::ScoreMode::kArgmax;
+  else throw std::invalid_argument("--score must be expectation or argmax");
+  return c;
+}
+
+pl::SocNavDataset load(const std::string& dir) {
+  const auto root = pl::resolve_socnav1_dir(dir);
+  pl::SocNavDataset ds = pl::load_socnav1(root);
+  std::fprintf(stderr, "%s\n", pl::describe(ds.counts).c_str());
+  return ds;
+}
+
+nlohmann::json model_json(const pp::ModelData& m) {
+  nlohmann::json j;
+  j["format"] = "proxbase proxemics model";
+  j["file_version"] = pp::kModelFileVersion;
+  j["model_version_id"] = m.model_version_id;
+  j["feature_order"] = std::vector<std::string>(pp::kFeatureNames.begin(), pp::kFeatureNames.end());
+  j["normalisation"] = {{"mean", m.feature_mean}, {"std", m.feature_std},
+                        {"formula", "x_normalised = (x - mean) / std"}};
+  j["output"] = {{"classes", pp::kScoreClasses}, {"meaning", "softmax over scores 0..100"}};
+  j["smoothing"] = {{"method", "savitzky-golay, scipy mode=interp"}, {"window", m.sg_window}, {"order", m.sg_order}};
+  j["score_mode"] = m.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax";
+  j["tau_default"] = m.tau_default;
+  nlohmann::json layers = nlohmann::json::array();
+  for (const auto& l : m.layers) {
+    layers.push_back({{"in", l.in}, {"out", l.out},
+                      {"activation", l.activation == pp::Activation::kRelu ? "relu" : "identity"},
+                      {"weight_layout", "out x in, row-major"}, {"weight", l.weight}, {"bias", l.bias}});
+  }
+  j["layers"] = layers;
+  return j;
+}
+
+void write_predictions(const std::string& path, const pl::Examples& e, const Eigen::VectorXd& pred) {
+  std::ofstream o(path);
+  if (!o) throw std::runtime_error("cannot write " + path);
+  o << "identifier,score,prediction\n";
+  for (int i = 0; i < e.size(); ++i) {
+    o << '"' << e.identifiers[static_cast<std::size_t>(i)] << "\"," << e.y(i) << ',' << pred(i) << '\n';
+  }
+}
+
+const CommandRegistrar train_cmd([](CLI::App& root) {
+  auto* cmd = root.add_subcommand("train", "train the proxemics network on SocNav1 (early stopping on dev)");
+  struct Opts {
+    std::string data, out = "models/default.pxbm", json;
+    bool study = false;
+    std::uint32_t version_id = 1;
+    HyperFlags h;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--data", o->data, "SocNav1 directory (default: $SOCNAV1_DIR, then the build default)");
+  cmd->add_option("--out", o->out, "model file to write")->capture_default_str();
+  cmd->add_option("--json", o->json, "also write the JSON export here");
+  cmd->add_option("--model-version", o->version_id, "model_version_id stored in the file")->capture_default_str();
+  cmd->add_flag("--study", o->study, "use the study's recipe (SGD 0.6, lr 0.5e-3, wd 1e-1, sum, SG 61/1)");
+  add_hyper_flags(cmd, o->h);
+  cmd->callback([o] {
+    const pl::TrainConfig c = resolve(o->h, o->study);
+    const pl::SocNavDataset ds = load(o->data);
+    const pl::TuningData data = pl::tuning_data(ds);  // train + dev only
+    std::fprintf(stderr, "training: %s\n", c.describe().c_str());
+    pl::TrainResult r = pl::train_model(data.train, data.dev, c);
+    r.model.model_version_id = o->version_id;
+    pp::save_model_file(r.model, o->out);
+    if (!o->json.empty()) std::ofstream(o->json) << model_json(r.model).dump(1) << '\n';
+    std::printf("wrote %s: best epoch %d of %d, dev MAE %.3f, %.1f s\n", o->out.c_str(), r.best_epoch,
+                r.epochs_run, r.dev_mae, r.seconds);
+  });
+});
+
+const CommandRegistrar search_cmd([](CLI::App& root) {
+  auto* cmd = root.add_subcommand("search", "random hyper-parameter search, scored on dev only");
+  struct Opts {
+    std::string data;
+    int trials = 20;
+    std::uint64_t seed = 1;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--data", o->data, "SocNav1 directory");
+  cmd->add_option("--trials", o->trials, "number of trials")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "search seed")->capture_default_str();
+  cmd->callback([o] {
+    const pl::SocNavDataset ds = load(o->data);
+    const pl::TuningData data = pl::tuning_data(ds);  // the test split is not passed on
+    const auto trials = pl::random_search(data, o->trials, o->seed, [](const pl::SearchTrial& t, int i) {
+      std::printf("trial %3d dev MAE %6.3f epoch %3d %5.1f s  %s\n", i, t.dev_mae, t.best_epoch, t.seconds,
+                  pl::to_command_line(t.config).c_str());
+      std::fflush(stdout);
+    });
+    std::printf("\nbest (dev MAE %.3f):\n  proxbase train %s\n", trials.front().dev_mae,
+                pl::to_command_line(trials.front().config).c_str());
+  });
+});
+
+const CommandRegistrar eval_cmd([](CLI::App& root) {
+  auto* cmd = root.add_subcommand("eval", "mean absolute error of a model on dev, test or grouped 10-fold CV");
+  struct Opts {
+    std::string data, split = "test", predictions;
+    std::vector<std::string> models;
+    bool json = false, study = false;
+    int ensemble = 1;
+    HyperFlags h;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--model", o->models, "model file(s); several = ensemble (distributions averaged)");
+  cmd->add_option("--split", o->split, "test | dev | cv10")->capture_default_str()->check(
+      CLI::IsMember({"test", "dev", "cv10"}));
+  cmd->add_option("--predictions", o->predictions, "write identifier,score,prediction CSV");
+  cmd->add_option("--data", o->data, "SocNav1 directory");
+  cmd->add_flag("--json", o->json, "print the result as JSON");
+  cmd->add_option("--ensemble", o->ensemble, "cv10: networks per fold")->capture_default_str();
+  cmd->add_flag("--study", o->study, "cv10: the study's recipe");
+  add_hyper_flags(cmd, o->h);
+  cmd->footer("cv10 retrains from the hyper-parameter flags (the defaults reproduce the default model); "
+              "with --model, the model's smoothing and score mode are used.");
+  cmd->callback([o] {
+    const pl::SocNavDataset ds = load(o->data);
+    std::vector<pp::ModelData> models;
+    for (const auto& m : o->models) models.push_back(pp::load_model_file(m));
+    nlohmann::json out{{"split", o->split}, {"models", o->models}};
+    pl::Examples ex;
+    Eigen::VectorXd pred;
+    if (o->split == "cv10") {
+      pl::TrainConfig c = resolve(o->h, o->study);
+      if (!models.empty()) {
+        c.sg_window = models.front().sg_window;
+        c.sg_order = models.front().sg_order;
+        c.score_mode = models.front().score_mode;
+      }
+      const pl::CvResult r = pl::cross_validate(ds, c, 10, o->ensemble);
+      ex = r.examples;
+      pred = r.predictions;
+      out["fold_mae"] = r.fold_mae;
+      out["config"] = c.describe();
+      out["ensemble"] = o->ensemble;
+    } else {
+      if (models.empty()) throw std::invalid_argument("--model is required for --split dev|test");
+      ex = pl::make_examples(o->split == "dev" ? ds.dev : ds.test);
+      const auto& m0 = models.front();
+      pred = pl::ensemble_scores(models, ex.x, m0.sg_window, m0.sg_order, m0.score_mode);
+      Eigen::VectorXd raw = pl::ensemble_scores(models, ex.x, 1, 0, pp::ScoreMode::kExpectation);
+      out["mae_unsmoothed_expectation"] = pl::mean_absolute_error(raw, ex.y);
+      out["smoothing"] = {{"window", m0.sg_window}, {"order", m0.sg_order},
+                          {"score_mode", m0.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax"}};
+    }
+    const double mae = pl::mean_absolute_error(pred, ex.y);
+    const double mean_baseline = (ex.y.array() -
+                                  pl::make_examples(ds.train).y.mean()).abs().mean();
+    out["n"] = ex.size();
+    out["mae"] = mae;
+    out["mae_predicting_training_mean"] = mean_baseline;
+    if (!o->predictions.empty()) write_predictions(o->predictions, ex, pred);
+    if (o->json) {
+      std::printf("%s\n", out.dump().c_str());
+    } else {
+      std::printf("%s: n = %d, MAE = %.3f (predicting the training mean: %.3f)\n", o->split.c_str(),
+                  ex.size(), mae, mean_baseline);
+    }
+  });
+});
+
+const CommandRegistrar model_cmd([](CLI::App& root) {
+  auto* cmd = root.add_subcommand("model", "inspect or export a model file");
+  cmd->require_subcommand(1);
+  auto* exp = cmd->add_subcommand("export", "write the model as JSON (feature order, normalisation, layers)");
+  auto* ins = cmd->add_subcommand("inspect", "print a model file's header and shapes");
+  struct Opts {
+    std::string model, json;
+  };
+  auto o = std::make_shared<Opts>();
+  exp->add_option("--model", o->model, "model file")->required();
+  exp->add_option("--json", o->json, "output JSON file ('-' = stdout)")->required();
+  ins->add_option("--model", o->model, "model file")->required();
+  exp->callback([o] {
+    const auto j = model_json(pp::load_model_file(o->model)).dump(1);
+    if (o->json == "-") {
+      std::printf("%s\n", j.c_str());
+    } else {
+      std::ofstream f(o->json);
+      if (!f) throw std::runtime_error("cannot write " + o->json);
+      f << j << '\n';
+    }
+  });
+  ins->callback([o] {
+    const pp::ModelData m = pp::load_model_file(o->model);
+    std::printf("%s: proxbase model file v%u, model_version_id %u, CRC ok\n", o->model.c_str(),
+                pp::kModelFileVersion, m.model_version_id);
+    std::printf("  smoothing: Savitzky-Golay window %d order %d; score: %s; tau default %.1f\n", m.sg_window,
+                m.sg_order, m.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax",
+                static_cast<double>(m.tau_default));
+    std::size_t params = 0;
+    for (std::size_t i = 0; i < m.layers.size(); ++i) {
+      const auto& l = m.layers[i];
+      params += l.weight.size() + l.bias.size();
+      std::printf("  layer %zu: %d -> %d %s\n", i, l.in, l.out, l.activation == pp::Activation::kRelu ? "relu" : "identity");
+    }
+    std::printf("  %zu parameters\n  features (mean / std):\n", params);
+    for (int k = 0; k < pp::kFeatureCount; ++k) {
+      std::printf("    %-8s %10.4f %10.4f\n", pp::kFeatureNames[k], static_cast<double>(m.feature_mean[k]),
+                  static_cast<double>(m.feature_std[k]));
+    }
+  });
+});
+
+}  // namespace
+}  // namespace proxbase::app

@@ -1,0 +1,108 @@
+// Offline trainer (not RT): an MLP over the 14 features with soft ordinal labels (SORD) and the
+// KL-divergence loss, on the CPU with Eigen, single thread, deterministic given the seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "proxbase/proxemics/model_file.hpp"
+#include "proxbase/proxemics/learn/socnav1.hpp"
+
+namespace proxbase::proxemics::learn {
+
+// Raw (unnormalised) features and labels of a set of items.
+struct Examples {
+  Eigen::MatrixXd x;  // kFeatureCount x N
+  Eigen::VectorXd y;  // N scores, 0..100
+  std::vector<std::string> identifiers;
+  int size() const { return static_cast<int>(y.size()); }
+};
+Examples make_examples(const std::vector<SocNavItem>& items);
+Examples select(const Examples& e, const std::vector<int>& columns);
+
+enum class OptimizerKind { kSgd, kAdamW };
+enum class Reduction { kMean, kSum };    // of the per-sample KL over a batch
+enum class SordMetric { kAbsolute, kSquared };
+
+struct TrainConfig {
+  std::vector<int> hidden{64, 64, 64};  // widths of the ReLU hidden layers
+  OptimizerKind optimizer = OptimizerKind::kAdamW;
+  double learning_rate = 1e-3;
+  double momentum = 0.6;                // SGD only (the study: 0.6)
+  double beta1 = 0.9;                   // AdamW only
+  double beta2 = 0.999;
+  double weight_decay = 1e-4;           // SGD: L2 in the gradient; AdamW: decoupled
+  Reduction reduction = Reduction::kMean;
+  int batch_size = 32;
+  int max_epochs = 300;
+  int patience = 60;                    // early stopping on dev MAE (epochs without improvement)
+  SordMetric sord_metric = SordMetric::kSquared;
+  double sord_scale = 0.01;             // phi(y, k) = scale * |y - k| (or (y - k)^2)
+  int sg_window = 1;                    // Savitzky-Golay smoothing written into the model
+  int sg_order = 0;
+  ScoreMode score_mode = ScoreMode::kExpectation;
+  std::uint64_t seed = 1;
+  bool verbose = false;
+
+  static TrainConfig study();  // SGD, momentum 0.6, lr 0.5e-3, wd 1e-1, SG 61/1, sum reduction
+  std::string describe() const;
+};
+
+// SORD targets, kScoreClasses x N: p_k proportional to exp(-phi(y, k)), each column sums to 1.
+Eigen::MatrixXd sord_labels(const Eigen::VectorXd& y, SordMetric metric, double scale);
+
+struct MlpGradients {
+  std::vector<Eigen::MatrixXd> dw;
+  std::vector<Eigen::VectorXd> db;
+};
+
+class Mlp {
+ public:
+  Mlp() = default;
+  Mlp(int inputs, const std::vector<int>& hidden, int outputs, std::uint64_t seed);  // He init
+
+  Eigen::MatrixXd logits(const Eigen::MatrixXd& x) const;         // x: normalised features
+  Eigen::MatrixXd distributions(const Eigen::MatrixXd& x) const;  // softmax of logits
+  // KL(target || softmax(logits)) reduced over the batch; fills the analytical gradient.
+  double loss_and_gradient(const Eigen::MatrixXd& x, const Eigen::MatrixXd& target,
+                           Reduction reduction, MlpGradients& grad) const;
+  double loss(const Eigen::MatrixXd& x, const Eigen::MatrixXd& target, Reduction reduction) const;
+
+  std::vector<Eigen::MatrixXd> w;  // out x in
+  std::vector<Eigen::VectorXd> b;
+};
+
+struct Standardiser {
+  Eigen::VectorXd mean;
+  Eigen::VectorXd std;
+  static Standardiser fit(const Eigen::MatrixXd& x);  // std floored at 1e-6
+  Eigen::MatrixXd apply(const Eigen::MatrixXd& x) const;
+};
+
+struct TrainResult {
+  ModelData model;
+  Mlp network;
+  Standardiser standardiser;
+  int best_epoch = 0;
+  int epochs_run = 0;
+  double dev_mae = 0.0;  // at best_epoch, with the config's smoothing and score mode
+  double seconds = 0.0;  // wall-clock
+};
+
+// dev drives early stopping only; it must never be the test split (see search.hpp).
+TrainResult train_model(const Examples& train, const Examples& dev, const TrainConfig& config);
+
+ModelData to_model_data(const Mlp& net, const Standardiser& s, const TrainConfig& config);
+
+// Class distributions of a stored model (float weights, as the engine has them), 101 x N.
+Eigen::MatrixXd model_distributions(const ModelData& model, const Eigen::MatrixXd& x_raw);
+// Scores after the model's (or the given) Savitzky-Golay smoothing and score mode.
+Eigen::VectorXd scores_from_distributions(const Eigen::MatrixXd& p, int sg_window, int sg_order,
+                                          ScoreMode mode);
+Eigen::VectorXd model_scores(const ModelData& model, const Eigen::MatrixXd& x_raw);
+double mean_absolute_error(const Eigen::VectorXd& prediction, const Eigen::VectorXd& truth);
+
+}  // namespace proxbase::proxemics::learn
