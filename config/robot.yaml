@@ -53,7 +53,7 @@ dds:
   domain: 0
 
 model:
-  path: ../models/proxemics_default.pbm   # relative to this file
+  path: ../models/default.pxbm   # relative to this file
   comfort_threshold: 50     # tau, score 0..100
 
 watchdog:

@@ -22,3 +22,8 @@ add_executable(proxbase_hil_sim_process src/main.cpp)
 set_target_properties(proxbase_hil_sim_process PROPERTIES OUTPUT_NAME proxbase_hil_sim)
 target_link_libraries(proxbase_hil_sim_process PRIVATE proxbase_hil_sim CLI11::CLI11)
 proxbase_target_warnings(proxbase_hil_sim_process)
+
+# Whole-process HIL scenarios (the demo) live in scenario/ (their own library).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenario/CMakeLists.txt)
+  add_subdirectory(scenario)
+endif()

@@ -49,7 +49,7 @@ constexpr ParamSpec kTable[] = {
   {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
   {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
   {"dds.domain", ParamType::kInt, "0", "", 0, 232, "", "DDS domain id"},
-  {"model.path", ParamType::kString, "../models/proxemics_default.pbm", "", 0, 0, "", "proxemics model file; relative paths are relative to this YAML file's folder"},
+  {"model.path", ParamType::kString, "../models/default.pxbm", "", 0, 0, "", "proxemics model file; relative paths are relative to this YAML file's folder"},
   {"model.comfort_threshold", ParamType::kDouble, "50", "score 0..100", 0.0, 100.0, "", "tau: comfort distance = nearest distance whose score is still >= tau"},
   {"watchdog.pose_max_age_s", ParamType::kDouble, "0.5", "s", 0.01, 10.0, "", "person pose older than this (own receive time) halts the base"},
   {"watchdog.max_consecutive_overruns", ParamType::kInt, "5", "cycles", 0, 1000, "", "more overruns in a row than this quick-stops the base"},

@@ -84,7 +84,7 @@ struct RobotConfig {
   // can / dds / model
   std::string can_interface = "vcan0";
   int dds_domain = 0;
-  std::string model_path = "models/proxemics_default.pbm";
+  std::string model_path = "../models/default.pxbm";  // relative to the YAML file
   double comfort_threshold = 50.0;       // tau, score 0..100
   // watchdogs
   WatchdogParams watchdog{};
