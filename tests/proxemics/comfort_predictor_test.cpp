@@ -182,6 +182,33 @@ TEST_F(ComfortPredictorTest, the_robot_faces_the_person_and_the_bearing_is_the_f
   EXPECT_NEAR(f[2], std::cos(70 * kDeg), 1e-6);
 }
 
+TEST_F(ComfortPredictorTest, ray_features_equal_compute_features_at_every_candidate) {
+  load(1.0);
+  RoomPolygon u;  // concave, with slanted walls
+  const Vec2 pts[] = {{-3, -3}, {3.2, -2.7}, {3, 3}, {1, 3.3}, {0.8, -1}, {-1, -1.2}, {-1, 3}, {-3.1, 2.9}};
+  for (int i = 0; i < 8; ++i) u.vertices[static_cast<std::size_t>(i)] = pts[i];
+  u.count = 8;
+  int compared = 0;
+  for (double bearing = 0.0; bearing < 6.28; bearing += 0.37) {
+    const Vec2 person{2.0, 0.7};
+    const double orientation = 1.1;
+    (void)predictor_->comfort_distance(*engine_, person, orientation, u, bearing);
+    for (int i = 0; i < predictor_->candidate_count(); ++i) {
+      const Scene s = ComfortPredictor::scene_on_ray(person, orientation, u, bearing,
+                                                     predictor_->candidate_distance(i));
+      FeatureVector ref{}, got{};
+      const bool in = compute_features(s, ref) == FeatureStatus::kOk;
+      if (!predictor_->candidate_features(i, got)) continue;  // skipped (or beyond a wall)
+      ASSERT_TRUE(in) << "bearing " << bearing << " candidate " << i;
+      for (int f = 0; f < kFeatureCount; ++f) {
+        EXPECT_NEAR(got[f], ref[f], 1e-5 * (1 + std::abs(ref[f]))) << kFeatureNames[f];
+      }
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 1000);
+}
+
 TEST_F(ComfortPredictorTest, rays_and_profiles_make_no_heap_allocation) {
   load(1.0);
   ComfortProfile profile;

@@ -7,8 +7,12 @@
 // it). The features then have hr_sin = sin theta, hr_cos = cos theta.
 //
 // Algorithm, per ray: candidates d = far, far - step, ... down to near (default 2.5 m to 0.25 m at
-// 1 cm: 226 points), features by compute_features (the one implementation), scores by ONE batched
-// engine call. Candidates whose robot position is outside the room are skipped; the scan starts
+// 1 cm: 226 points), scores by ONE batched engine call. Features: along a ray the robot faces
+// the person from a fixed bearing, so its orientation, and with it the robot-centred frame's
+// rotation, is constant: only hr_dist and r_n/r_s/r_w/r_e change. The farthest candidate goes
+// through compute_features (the one implementation); the others reuse its constant features and
+// cast the 4 robot rays in the once-rotated room with features.cpp's formulas and tolerances
+// (tested equal to compute_features; ~15x cheaper than calling it per candidate). Candidates whose robot position is outside the room are skipped; the scan starts
 // at the farthest in-room candidate and ends at the first out-of-room candidate after it (the base
 // cannot drive through a wall). The scores of that contiguous run are smoothed along d by a
 // centred moving average of 2 * smooth_half_window + 1 candidates (default 5 = 5 cm), truncated at
@@ -88,6 +92,8 @@ class ComfortPredictor {
   double candidate_distance(int i) const noexcept { return config_.far_m - i * config_.step_m; }
   float raw_score(int i) const noexcept { return raw_[static_cast<std::size_t>(i)]; }
   float smoothed_score(int i) const noexcept { return smoothed_[static_cast<std::size_t>(i)]; }
+  // Features the last ray used for candidate i; false when it was skipped.
+  bool candidate_features(int i, FeatureVector& out) const noexcept;
 
   // RT. Scene with the robot on the ray at distance d, facing the person.
   static Scene scene_on_ray(Vec2 person, double person_orientation_rad, const RoomPolygon& room,
@@ -96,6 +102,7 @@ class ComfortPredictor {
  private:
   ComfortConfig config_{};
   int count_ = 226;
+  int rows_ = 0;
   std::array<FeatureVector, kMaxRayCandidates> features_{};
   std::array<int, kMaxRayCandidates> index_{};  // candidate index of each evaluated row
   std::array<float, kMaxRayCandidates> batch_scores_{};

@@ -1,0 +1,12 @@
+# Benchmarks (Google Benchmark): built, never registered with ctest. Same -O3 and default arch
+# as the proxemics_rt library, so every row of a table is built with the same flags.
+if(NOT TARGET proxbase_proxemics_rt)
+  return()
+endif()
+add_executable(proxemics_bench proxemics_bench.cpp)
+target_include_directories(proxemics_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/proxemics)
+target_link_libraries(proxemics_bench PRIVATE proxbase_proxemics_rt benchmark::benchmark
+  Eigen3::Eigen)
+target_compile_options(proxemics_bench PRIVATE -O3)
+target_compile_definitions(proxemics_bench PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(proxemics_bench)

@@ -1,0 +1,281 @@
+// Proxemics speed table (issue 3 goals). Run:
+//   build/tests/bench/proxemics_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// Every row is built with the same flags (-O3, the compiler's default arch); the engine picks its
+// kernel set at run time. After the Google Benchmark output a summary prints each median beside
+// its floor: FLOPs / the single-core peak FLOP rate measured by BM_PeakFlops in this binary.
+#pragma GCC diagnostic ignored "-Wpsabi"  // engine.hpp vector helpers
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "proxbase/proxemics/comfort_predictor.hpp"
+#include "proxbase/proxemics/engine.hpp"
+#include "proxbase/proxemics/model_file.hpp"
+#include "random_model.hpp"
+
+namespace pr = proxbase::proxemics;
+
+namespace {
+
+constexpr double kNetFlops = 2.0 * (14 * 64 + 64 * 64 + 64 * 64 + 64 * 101);  // multiply-adds x2
+constexpr int kRay = 226;
+
+const pr::ModelData& model() {
+  static const pr::ModelData m = [] {
+    const std::filesystem::path file = std::filesystem::path(PROXBASE_SOURCE_DIR) / "models/default.pxbm";
+    if (std::filesystem::exists(file)) {
+      std::printf("model: %s\n", file.c_str());
+      return pr::load_model_file(file);
+    }
+    std::printf("model: random 14-64-64-64-101 (models/default.pxbm not found; speed does not "
+                "depend on the weights)\n");
+    return pr::testing::random_model({14, 64, 64, 64, 101}, 1, 61, 1);
+  }();
+  return m;
+}
+
+std::vector<pr::FeatureVector> inputs(int n) {
+  std::mt19937 rng(3);
+  std::vector<pr::FeatureVector> v(static_cast<std::size_t>(n));
+  for (auto& x : v) x = pr::testing::random_features(rng);
+  return v;
+}
+
+// ---- Peak: 16 independent FMA chains per ISA (latency x pipes covered).
+template <int W>
+[[gnu::always_inline]] inline float fma_chains(long iters) {
+  using V = pr::engine_detail::Vec<W>;
+  V acc[16];
+  for (int i = 0; i < 16; ++i) acc[i] = pr::engine_detail::splat<W>(1.0f + 0.001f * static_cast<float>(i));
+  const V a = pr::engine_detail::splat<W>(0.999999f);
+  const V b = pr::engine_detail::splat<W>(1e-7f);
+  for (long it = 0; it < iters; ++it) {
+#pragma GCC unroll 16
+    for (int i = 0; i < 16; ++i) acc[i] = acc[i] * a + b;
+    asm volatile("" ::: "memory");
+  }
+  V s = acc[0];
+  for (int i = 1; i < 16; ++i) s += acc[i];
+  return s[0];
+}
+__attribute__((target("avx512f,avx512vl,avx2,fma"))) float peak_avx512(long n) { return fma_chains<16>(n); }
+__attribute__((target("avx2,fma"))) float peak_avx2(long n) { return fma_chains<8>(n); }
+
+int peak_width() {
+  if (pr::isa_supported(pr::EngineIsa::kAvx512)) return 16;
+  if (pr::isa_supported(pr::EngineIsa::kAvx2)) return 8;
+  return 0;
+}
+
+void BM_PeakFlops(benchmark::State& state) {
+  const int w = peak_width();
+  constexpr long kIters = 1 << 16;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(w == 16 ? peak_avx512(kIters) : peak_avx2(kIters));
+  }
+  const double flops = 16.0 * w * 2.0 * kIters;
+  state.counters["FLOP/s"] = benchmark::Counter(flops, benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(w == 16 ? "avx512 fma" : "avx2 fma");
+}
+BENCHMARK(BM_PeakFlops);
+
+// ---- Plain fixed-size Eigen implementation of the same network (standardise, 3 ReLU layers,
+// logits, softmax, expectation).
+struct EigenNet {
+  Eigen::Matrix<float, 14, 1> mean, inv_std;
+  Eigen::Matrix<float, 64, 14> w1;
+  Eigen::Matrix<float, 64, 64> w2, w3;
+  Eigen::Matrix<float, 101, 64> w4;
+  Eigen::Matrix<float, 64, 1> b1, b2, b3;
+  Eigen::Matrix<float, 101, 1> b4, k;
+  explicit EigenNet(const pr::ModelData& m) {
+    for (int f = 0; f < 14; ++f) { mean(f) = m.feature_mean[f]; inv_std(f) = 1.0f / m.feature_std[f]; }
+    auto fill = [&](auto& w, auto& b, int l) {
+      const auto& L = m.layers[static_cast<std::size_t>(l)];
+      for (int o = 0; o < L.out; ++o) {
+        b(o) = L.bias[static_cast<std::size_t>(o)];
+        for (int i = 0; i < L.in; ++i) w(o, i) = L.weight[static_cast<std::size_t>(o * L.in + i)];
+      }
+    };
+    fill(w1, b1, 0); fill(w2, b2, 1); fill(w3, b3, 2); fill(w4, b4, 3);
+    for (int i = 0; i < 101; ++i) k(i) = static_cast<float>(i);
+  }
+  float score(const pr::FeatureVector& x) const {
+    const Eigen::Matrix<float, 14, 1> z =
+        (Eigen::Map<const Eigen::Matrix<float, 14, 1>>(x.data()) - mean).cwiseProduct(inv_std);
+    const Eigen::Matrix<float, 64, 1> h1 = (w1 * z + b1).cwiseMax(0.0f);
+    const Eigen::Matrix<float, 64, 1> h2 = (w2 * h1 + b2).cwiseMax(0.0f);
+    const Eigen::Matrix<float, 64, 1> h3 = (w3 * h2 + b3).cwiseMax(0.0f);
+    Eigen::Matrix<float, 101, 1> l = w4 * h3 + b4;
+    const Eigen::Matrix<float, 101, 1> e = (l.array() - l.maxCoeff()).exp().matrix();
+    return k.dot(e) / e.sum();
+  }
+};
+
+void BM_EigenPlain_Batch1(benchmark::State& state) {
+  auto net = std::make_unique<EigenNet>(model());
+  const auto xs = inputs(64);
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(net->score(xs[i++ & 63]));
+  state.counters["FLOP"] = kNetFlops;
+}
+BENCHMARK(BM_EigenPlain_Batch1);
+
+void BM_Engine_Batch1(benchmark::State& state) {
+  const auto isa = static_cast<pr::EngineIsa>(state.range(0));
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  if (!engine->force_isa(isa)) {
+    state.SkipWithError("ISA not supported on this CPU");
+    return;
+  }
+  const auto xs = inputs(64);
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(engine->predict(xs[i++ & 63]).score);
+  state.SetLabel(pr::to_string(isa));
+  state.counters["FLOP"] = kNetFlops;
+}
+BENCHMARK(BM_Engine_Batch1)->Arg(0)->Arg(1)->Arg(2);
+
+void BM_Engine_Sweep226(benchmark::State& state) {
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  engine->force_isa(static_cast<pr::EngineIsa>(state.range(0)));
+  const auto xs = inputs(kRay);
+  std::vector<float> scores(kRay);
+  for (auto _ : state) {
+    engine->predict_batch(xs.data(), kRay, scores.data());
+    benchmark::DoNotOptimize(scores.data());
+  }
+  state.SetLabel(pr::to_string(engine->isa()));
+  state.counters["FLOP"] = kNetFlops * kRay;
+}
+BENCHMARK(BM_Engine_Sweep226)->Arg(1)->Arg(2);
+
+pr::RoomPolygon room() {
+  pr::RoomPolygon r;
+  const pr::Vec2 v[] = {{-3, -2.5}, {3.5, -2.5}, {3.5, 3}, {0.5, 3}, {0.5, 4}, {-3, 4}};
+  for (int i = 0; i < 6; ++i) r.vertices[static_cast<std::size_t>(i)] = v[i];
+  r.count = 6;
+  return r;
+}
+
+void BM_Features226(benchmark::State& state) {
+  const pr::RoomPolygon r = room();
+  pr::FeatureVector f{};
+  for (auto _ : state) {
+    for (int i = 0; i < kRay; ++i) {
+      const pr::Scene s = pr::ComfortPredictor::scene_on_ray({0.2, 0.5}, 0.3, r, 0.7, 2.5 - 0.01 * i);
+      benchmark::DoNotOptimize(pr::compute_features(s, f));
+    }
+  }
+  state.counters["FLOP"] = 0;
+}
+BENCHMARK(BM_Features226);
+
+void BM_ComfortRay(benchmark::State& state) {
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  const pr::RoomPolygon r = room();
+  double bearing = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(predictor->comfort_distance(*engine, {0.2, 0.5}, 0.3, r, bearing));
+    bearing += 0.1;
+  }
+  state.SetLabel(pr::to_string(engine->isa()));
+  state.counters["FLOP"] = kNetFlops * kRay;
+}
+BENCHMARK(BM_ComfortRay);
+
+void BM_ComfortProfile36(benchmark::State& state) {
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  auto profile = std::make_unique<pr::ComfortProfile>();
+  const pr::RoomPolygon r = room();
+  for (auto _ : state) {
+    predictor->profile(*engine, {0.2, 0.5}, 0.3, r, *profile);
+    benchmark::DoNotOptimize(profile->rays[0].distance_m);
+  }
+  state.SetLabel(pr::to_string(engine->isa()));
+  state.counters["FLOP"] = kNetFlops * kRay * 36;
+}
+BENCHMARK(BM_ComfortProfile36)->Unit(benchmark::kMicrosecond);
+
+// Collects the median (or single-run) time of each row for the summary.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& run : runs) {
+      if (run.error_occurred) continue;
+      const bool aggregate = run.run_type == Run::RT_Aggregate;
+      if (aggregate && run.aggregate_name != "median") continue;
+      const std::string name = run.run_name.str();
+      Row& row = rows_[name];
+      if (!aggregate && row.from_median) continue;
+      row.from_median = aggregate;
+      row.seconds = run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
+      const auto flop = run.counters.find("FLOP");
+      row.flop = flop != run.counters.end() ? flop->second.value : 0.0;
+      const auto rate = run.counters.find("FLOP/s");
+      if (rate != run.counters.end()) peak_ = rate->second.value;
+      if (order_.empty() || std::find(order_.begin(), order_.end(), name) == order_.end()) {
+        order_.push_back(name);
+      }
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    std::printf("\nSummary (medians when repeated). Peak: %.1f GFLOP/s single core.\n", peak_ / 1e9);
+    std::printf("%-28s %12s %12s %8s %s\n", "row", "time", "floor", "x floor", "goal");
+    const double eigen = rows_.count("BM_EigenPlain_Batch1") ? rows_["BM_EigenPlain_Batch1"].seconds : 0;
+    for (const std::string& name : order_) {
+      const Row& r = rows_[name];
+      if (name == "BM_PeakFlops") continue;
+      const double floor = peak_ > 0 && r.flop > 0 ? r.flop / peak_ : 0.0;
+      std::string goal;
+      if (name.rfind("BM_Engine_Batch1", 0) == 0 && eigen > 0) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.2fx Eigen (goal <= 0.6x)", r.seconds / eigen);
+        goal = b;
+      } else if (name == "BM_ComfortRay") {
+        goal = r.seconds <= 50e-6 ? "<= 50 us: met" : "<= 50 us: NOT met";
+      } else if (name == "BM_ComfortProfile36") {
+        goal = r.seconds <= 2e-3 ? "<= 2 ms: met" : "<= 2 ms: NOT met";
+      }
+      std::printf("%-28s %9.3f us %9.3f us %8.2f %s\n", name.c_str(), r.seconds * 1e6,
+                  floor * 1e6, floor > 0 ? r.seconds / floor : 0.0, goal.c_str());
+    }
+  }
+
+ private:
+  struct Row {
+    double seconds = 0;
+    double flop = 0;
+    bool from_median = false;
+  };
+  std::map<std::string, Row> rows_;
+  std::vector<std::string> order_;
+  double peak_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  (void)model();
+  SummaryReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
