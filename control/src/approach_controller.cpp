@@ -38,6 +38,11 @@ void ApproachController::fill_geometry(const ControllerInputs& in,
 
 ApproachController::Halt ApproachController::pending_halt(
     const ControllerInputs& in) const noexcept {
+  // A category 1 watchdog trip also latches the stop (the daemon triggers the latch): report
+  // the watchdog's reason, not "stop signal".
+  if (!in.watchdog.ok() && in.watchdog.category == StopCategory::kCategory1) {
+    return {in.watchdog.reason, in.watchdog.category};
+  }
   if (in.latch != StopLatchState::kClear) {
     return {StopReason::kStopSignal, StopCategory::kCategory1};
   }

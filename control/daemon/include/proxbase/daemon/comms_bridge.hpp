@@ -1,0 +1,85 @@
+// CommsBridge: the daemon's comms thread (non-RT). DDS readers -> Ports mailboxes, stamped with
+// the daemon's own CLOCK_MONOTONIC receive time; Ports -> DDS writers: BaseState (~50 Hz),
+// every StopEvent (with the full scenario and features), ComfortRadius (25 Hz while a person is
+// tracked; the 36-bearing profile computed here with this thread's own ComfortPredictor).
+// Dead-man: a LivelinessMonitor on the Stop reader feeds Ports::liveliness.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
+
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/comms/liveliness_monitor.hpp"
+#include "proxbase/comms/types.hpp"
+#include "proxbase/control/rt_loop.hpp"
+#include "proxbase/daemon/ports.hpp"
+#include "proxbase/proxemics/comfort_predictor.hpp"
+#include "proxbase/proxemics/model_swap.hpp"
+
+namespace proxbase::daemon {
+
+struct CommsParams {
+  double base_state_rate_hz = 50.0;
+  double comfort_rate_hz = 25.0;
+  double pose_max_age_s = 0.5;  // s, for FLAG_PERSON_STALE
+  double loop_period_s = 0.005;
+  double default_room_half_size_m = 5.0;
+  double max_speed = 0.33;      // m/s, ApproachCommand speed limits are capped to this
+};
+
+// IDL mappings (exposed for tests).
+std::uint8_t to_idl_reason(control::StopReason reason) noexcept;
+std::uint8_t to_idl_drive_state(std::uint8_t cia402_state) noexcept;
+std::uint8_t to_idl_mode(const LoopSnapshot& s) noexcept;
+
+class CommsBridge {
+ public:
+  CommsBridge(const comms::Participant& participant, Ports& ports,
+              const proxemics::ModelSwap<>& models, const proxemics::ComfortConfig& comfort,
+              const CommsParams& params, const control::LoopStats* stats);
+  ~CommsBridge();
+  void start();
+  void stop();
+
+  std::uint64_t stop_events_published() const noexcept { return events_published_.load(); }
+
+ private:
+  void run();
+  void drain_inputs();
+  void publish_base_state(const LoopSnapshot& s);
+  void publish_stop_event(const StopRecord& r);
+  void publish_comfort(const LoopSnapshot& s);
+
+  Ports& ports_;
+  const proxemics::ModelSwap<>& models_;
+  CommsParams params_;
+  const control::LoopStats* stats_;
+  proxemics::ComfortPredictor predictor_;
+  comms::LivelinessMonitor liveliness_;
+  comms::Reader<comms::msg::Stop> stop_reader_;
+  comms::Reader<comms::msg::Reset> reset_reader_;
+  comms::Reader<comms::msg::PersonPose> person_reader_;
+  comms::Reader<comms::msg::Room> room_reader_;
+  comms::Reader<comms::msg::ApproachCommand> approach_reader_;
+  comms::Writer<comms::msg::BaseState> base_state_writer_;
+  comms::Writer<comms::msg::StopEvent> stop_event_writer_;
+  comms::Writer<comms::msg::ComfortRadius> comfort_writer_;
+  comms::WaitSet waitset_;
+
+  // Latest inputs as this thread knows them (the scenario of StopEvents, ComfortRadius).
+  PersonSample person_{};
+  RoomSample room_{};
+  StopSample stop_{};
+  ApproachSample approach_{};
+  std::uint32_t approach_count_ = 0;
+  LoopSnapshot snapshot_{};
+  bool have_snapshot_ = false;
+
+  std::atomic<bool> running_{false};
+  std::atomic<std::uint64_t> events_published_{0};
+  std::thread thread_;
+};
+
+}  // namespace proxbase::daemon

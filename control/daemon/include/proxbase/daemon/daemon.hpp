@@ -1,0 +1,103 @@
+// The robot daemon (`proxbase run`): lifecycle, comms bridge and model watcher around the RT
+// loop body (loop_body.hpp). ros2_control-style lifecycle:
+//   configure(): config validated (by the caller: load_config), model loaded, CAN opened,
+//                DDS entities created, drives configured over SDO          -> "" or the error
+//   activate():  drives enabled (CiA 402 walk), RT thread, comms + watcher threads started
+//   shutdown():  RT thread stopped, drives ramped to zero (Halt) and disabled, threads joined
+// Threads: RT (DaemonLoop at loop.rate_hz), comms (DDS readers -> mailboxes; BaseState ~50 Hz,
+// StopEvents as they come, ComfortRadius 25 Hz with its own predictor), model watcher (mtime
+// poll, hot swap through ModelSwap). Only the RT thread touches the drives while active.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "proxbase/comms/participant.hpp"
+#include "proxbase/control/config.hpp"
+#include "proxbase/control/rt_loop.hpp"
+#include "proxbase/daemon/loop_body.hpp"
+#include "proxbase/daemon/ports.hpp"
+#include "proxbase/firmware_if/canopen_master.hpp"
+#include "proxbase/firmware_if/cia402_drive.hpp"
+#include "proxbase/proxemics/model_swap.hpp"
+
+namespace proxbase::daemon {
+
+// Loads a robot.yaml and applies `key=value` overrides (dotted keys, YAML values) before the
+// validation, so an override is checked like the file. A relative model.path in the FILE is
+// relative to the file's folder; one given as an override is relative to the working directory.
+// Throws control::ConfigError naming the key.
+control::RobotConfig load_config(const std::string& path,
+                                 const std::vector<std::string>& overrides);
+
+// The drivers' settings derived from the robot configuration (one place).
+firmware_if::Cia402DriveConfig drive_config(const control::RobotConfig& config, bool left);
+LoopParams loop_params(const control::RobotConfig& config);
+proxemics::ComfortConfig comfort_config(const control::RobotConfig& config);
+
+class CommsBridge;
+
+// Polls the model file's mtime/size and hot-swaps a changed model into `models`. Non-RT thread.
+class ModelWatcher {
+ public:
+  ModelWatcher(std::filesystem::path path, proxemics::ModelSwap<>& models);
+  ~ModelWatcher();
+  void start(double poll_period_s = 0.25);
+  void stop();
+  // Loads and publishes now; "" or the error (the running model stays on error).
+  std::string reload();
+  std::uint64_t swaps() const noexcept { return swaps_.load(); }
+
+ private:
+  std::filesystem::path path_;
+  proxemics::ModelSwap<>& models_;
+  std::filesystem::file_time_type mtime_{};
+  std::uintmax_t size_ = 0;
+  std::atomic<bool> running_{false};
+  std::atomic<std::uint64_t> swaps_{0};
+  std::thread thread_;
+};
+
+class Daemon {
+ public:
+  // `bus` (optional): use this transport instead of opening config.can_interface (tests).
+  explicit Daemon(control::RobotConfig config, firmware_if::CanBus* bus = nullptr);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  [[nodiscard]] std::string configure();
+  [[nodiscard]] std::string activate();
+  void shutdown();  // idempotent
+
+  // One line describing the active daemon (for "proxbase run: active (...)").
+  std::string describe() const;
+  const control::RobotConfig& config() const noexcept { return config_; }
+  const control::LoopStats* loop_stats() const noexcept;
+  const proxemics::ModelSwap<>& models() const noexcept { return models_; }
+  ModelWatcher* watcher() noexcept { return watcher_.get(); }
+  Ports& ports() noexcept { return *ports_; }
+
+ private:
+  control::RobotConfig config_;
+  firmware_if::CanBus* bus_ = nullptr;
+  std::unique_ptr<firmware_if::CanBus> owned_bus_;
+  std::unique_ptr<Ports> ports_;
+  proxemics::ModelSwap<> models_;
+  std::unique_ptr<ModelWatcher> watcher_;
+  std::unique_ptr<firmware_if::Cia402Drive> left_, right_;
+  std::unique_ptr<firmware_if::CanopenMaster> master_;
+  std::unique_ptr<comms::Participant> participant_;
+  std::unique_ptr<CommsBridge> comms_;
+  std::unique_ptr<DaemonLoop> body_;
+  std::unique_ptr<control::RtLoop> loop_;
+  bool configured_ = false;
+  bool active_ = false;
+};
+
+}  // namespace proxbase::daemon

@@ -1,0 +1,103 @@
+// DaemonLoop: the daemon's RT loop body (DESIGN §3). One cycle, in this order:
+//   1. read every pending CAN frame (non-blocking) -> drives (DriveLink)
+//   2. drive feedback + odometry
+//   3. latest person pose / room / stop+reset / approach / liveliness from the comms mailboxes
+//   4. predictor: comfort distance along the CURRENT bearing, every cycle (wait-free ModelSwap)
+//   5. watchdogs (+ stop latch: every category 1 trip latches it; a Reset re-arms both)
+//   6. approach controller
+//   7. RPDOs to the drives, then SYNC + master heartbeat
+//   8. snapshot + stop events to the comms side (mailbox / SPSC queue)
+// cycle() is RT: noexcept, no allocation, no locks, no I/O but the CAN bus and the clock.
+//
+// Frames: the controller works in REP-103 world coordinates (odometry frame; the base starts at
+// the origin facing +x). The predictor's scene frame (features.hpp) is reached ONCE, here, with
+// scene_point_from_rep103 / scene_orientation_from_rep103_yaw. A bearing beta in the IDL
+// convention (CCW from the person's facing) is the predictor bearing -beta in the scene frame
+// (the scene frame is mirrored: y down).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "proxbase/control/approach_controller.hpp"
+#include "proxbase/control/odometry.hpp"
+#include "proxbase/control/rt_loop.hpp"
+#include "proxbase/control/stop_latch.hpp"
+#include "proxbase/control/watchdogs.hpp"
+#include "proxbase/daemon/drive_link.hpp"
+#include "proxbase/daemon/ports.hpp"
+#include "proxbase/firmware_if/canopen_master.hpp"
+#include "proxbase/proxemics/comfort_predictor.hpp"
+#include "proxbase/proxemics/model_swap.hpp"
+
+namespace proxbase::daemon {
+
+struct LoopParams {
+  control::ApproachControllerParams controller{};
+  control::WatchdogParams watchdog{};
+  control::StopLatchParams latch{};
+  control::OdometryParams odometry{};
+  double period_s = 0.005;        // s, nominal loop period
+  double default_room_half_size_m = 5.0;  // square room around the person until a Room arrives
+};
+
+// Room used before any Room message: a square centred on the person (scene frame). // RT
+proxemics::RoomPolygon default_room_around(proxemics::Vec2 person_scene, double half_size_m) noexcept;
+// Bearing of `robot` as seen from a person at `person` facing `person_yaw` (IDL convention:
+// CCW from the facing, rad in (-pi, pi]). // RT
+double bearing_from_person(const control::Pose2d& person, double robot_x, double robot_y) noexcept;
+
+class DaemonLoop final : public control::RtLoopBody {
+ public:
+  // The predictor configuration is applied here (non-RT). Throws std::invalid_argument on a bad one.
+  DaemonLoop(const LoopParams& params, firmware_if::CanBus& bus, firmware_if::Cia402Drive& left,
+             firmware_if::Cia402Drive& right, firmware_if::CanopenMaster& master, Ports& ports,
+             const proxemics::ModelSwap<>& models, const proxemics::ComfortConfig& comfort);
+
+  void cycle(const control::CycleInfo& info) noexcept override;  // RT
+
+  // For tests: the last computed outputs.
+  const control::ControllerOutputs& outputs() const noexcept { return out_; }
+  const LoopSnapshot& snapshot() const noexcept { return snap_; }
+
+ private:
+  void read_bus(control::TimeNs now) noexcept;                       // RT
+  void take_inputs(control::TimeNs now) noexcept;                    // RT
+  void predict() noexcept;                                           // RT
+  void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
+  void publish(control::TimeNs now) noexcept;                        // RT
+
+  LoopParams params_;
+  firmware_if::CanBus& bus_;
+  firmware_if::Cia402Drive* drives_[2];
+  DriveLink link_;
+  firmware_if::CanopenMaster& master_;
+  Ports& ports_;
+  const proxemics::ModelSwap<>& models_;
+  proxemics::ComfortPredictor predictor_;
+  control::Odometry odometry_;
+  control::Watchdogs watchdogs_;
+  control::StopLatch latch_;
+  control::ApproachController controller_;
+
+  std::array<firmware_if::CanFrame, 64> frames_{};
+  PersonSample person_{};
+  RoomSample room_{};
+  StopSample stop_{};
+  ApproachSample approach_{};
+  LivelinessSample liveliness_{};
+  std::uint32_t handled_resets_ = 0;
+  bool first_cycle_ = true;
+  control::TimeNs last_now_ = 0;
+  control::ControllerInputs in_{};
+  control::WatchdogInputs wd_{};
+  control::ControllerOutputs out_{};
+  control::ControllerMode last_mode_ = control::ControllerMode::kIdle;
+  double trigger_speed_ = 0.0;
+  std::uint32_t model_version_ = 0;
+  bool pending_record_ = false;
+  StopRecord record_{};
+  LoopSnapshot snap_{};
+};
+
+}  // namespace proxbase::daemon

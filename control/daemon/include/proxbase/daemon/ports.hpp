@@ -1,0 +1,106 @@
+// Ports: the lock-free hand-off between the daemon's comms side (DDS threads) and its RT loop
+// (DESIGN §3). Every box has exactly one writer thread and one reader thread:
+//   comms -> RT : latest person pose, room, stop/reset counters, approach command, liveliness
+//   RT -> comms : latest loop snapshot (BaseState material), stop events (queue: none lost)
+// All samples are trivially copyable and fixed-size; receive times are the daemon's OWN
+// CLOCK_MONOTONIC time at take(), never a sender's stamp.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "proxbase/comms/mailbox.hpp"
+#include "proxbase/control/approach_controller.hpp"
+#include "proxbase/control/types.hpp"
+#include "proxbase/proxemics/features.hpp"
+
+namespace proxbase::daemon {
+
+inline constexpr int kIdLength = 33;  // IDL string<32> + NUL
+
+struct PersonSample {
+  control::Pose2d pose{};          // m / rad, REP-103 world frame
+  control::TimeNs received = 0;    // own monotonic receive time
+  std::uint32_t count = 0;         // samples received so far
+  char person_id[kIdLength] = {};
+};
+
+struct RoomSample {
+  bool valid = false;
+  proxemics::RoomPolygon world{};  // m, REP-103 world frame, as received
+  proxemics::RoomPolygon scene{};  // the same polygon in the predictor's scene frame
+};
+
+struct StopSample {
+  std::uint32_t stop_sequence = 0;   // Stop samples received (any source)
+  std::uint32_t reset_sequence = 0;  // Reset samples received
+  char source[kIdLength] = {};       // source of the latest Stop
+};
+
+struct ApproachSample {
+  control::ApproachRequest request{};  // sequence: our own count of accepted commands
+  float bearing = 0.0f;                // rad, commanded (IDL convention), echoed in StopEvent
+  std::uint32_t trial_id = 0;
+  std::uint32_t sender_sequence = 0;   // ApproachCommand_.sequence_number
+  bool cancel = false;
+  char person_id[kIdLength] = {};
+};
+
+struct LivelinessSample {
+  bool alive = true;  // stop publisher alive (only consulted in dead-man mode)
+};
+
+// What the RT loop reports each cycle (the comms thread turns it into BaseState).
+struct LoopSnapshot {
+  control::TimeNs now = 0;
+  control::Pose2d base_pose{};
+  double linear_velocity = 0.0;   // m/s, odometry
+  double angular_velocity = 0.0;  // rad/s
+  double wheel_velocity[2] = {0.0, 0.0};  // m/s at the rim
+  double commanded_linear_velocity = 0.0;  // m/s
+  control::ControllerMode mode = control::ControllerMode::kIdle;
+  control::DriveCommand command = control::DriveCommand::kHold;
+  control::StopReason stop_reason = control::StopReason::kNone;
+  control::StopReason watchdog_reason = control::StopReason::kNone;
+  control::StopLatchState latch = control::StopLatchState::kClear;
+  std::uint8_t drive_state[2] = {0, 0};       // firmware_if::Cia402State
+  std::uint16_t drive_statusword[2] = {0, 0};
+  std::uint16_t drive_emcy_code[2] = {0, 0};
+  bool drive_fault[2] = {false, false};
+  bool stop_publisher_alive = true;
+  bool person_valid = false;
+  bool person_stale = false;
+  double person_distance = 0.0;      // m
+  double bearing = 0.0;              // rad, robot as seen from the person (IDL convention)
+  bool comfort_valid = false;
+  double comfort_distance = 0.0;     // m, along the current bearing
+  std::uint8_t comfort_flag = 0;     // proxemics::ComfortFlag
+  std::uint32_t model_version = 0;
+  std::uint32_t approach_sender_sequence = 0;
+  std::uint64_t quick_stop_frames = 0;  // cycles in which a quick stop RPDO went out
+};
+
+// A halt, with what the comms side needs to publish the full scenario.
+struct StopRecord {
+  control::StopEvent event{};
+  float commanded_bearing = 0.0f;
+  std::uint32_t trial_id = 0;
+  std::uint32_t approach_sender_sequence = 0;
+  float trigger_speed = 0.0f;    // m/s
+  std::uint32_t model_version = 0;
+  double person_yaw = 0.0;       // rad, world
+  char person_id[kIdLength] = {};
+  char stop_source[kIdLength] = {};
+};
+
+struct Ports {
+  comms::Mailbox<PersonSample> person;
+  comms::Mailbox<RoomSample> room;
+  comms::Mailbox<StopSample> stop;
+  comms::Mailbox<ApproachSample> approach;
+  comms::Mailbox<LivelinessSample> liveliness;
+  comms::Mailbox<LoopSnapshot> snapshot;
+  comms::SpscQueue<StopRecord, 64> stop_events;
+};
+
+}  // namespace proxbase::daemon

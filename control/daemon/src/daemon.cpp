@@ -1,0 +1,317 @@
+#include "proxbase/daemon/daemon.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "proxbase/comms/config.hpp"
+#include "proxbase/daemon/comms_bridge.hpp"
+#include "proxbase/firmware_if/socket_can_bus.hpp"
+#include "proxbase/proxemics/model_file.hpp"
+
+namespace proxbase::daemon {
+
+namespace fw = firmware_if;
+namespace px = proxemics;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::vector<std::string> split_key(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(key);
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+// Sets root[a][b]... = value, creating maps on the way. Throws ConfigError on a bad override.
+void apply_override(YAML::Node& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw control::ConfigError(
+        {"key '" + assignment + "': --set expects key=value (e.g. loop.rate_hz=100)"});
+  }
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  const auto parts = split_key(key);
+  std::vector<YAML::Node> chain{root};
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node parent = chain.back();
+    if (parent[parts[i]] && !parent[parts[i]].IsMap()) {
+      throw control::ConfigError({"key '" + key + "': '" + parts[i] + "' is not a section"});
+    }
+    chain.push_back(parent[parts[i]]);
+  }
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw control::ConfigError({"key '" + key + "': value '" + text + "' is not YAML: " + e.msg});
+  }
+  chain.back()[parts.back()] = value;
+}
+
+}  // namespace
+
+control::RobotConfig load_config(const std::string& path,
+                                 const std::vector<std::string>& overrides) {
+  if (overrides.empty()) return control::load_robot_config(path);
+  std::ifstream in(path);
+  if (!in) throw control::ConfigError({"key '<file>': cannot read config file '" + path + "'"});
+  std::ostringstream text;
+  text << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    throw control::ConfigError({"key '<file>': YAML syntax error at line " +
+                                std::to_string(e.mark.line + 1) + ": " + e.msg});
+  }
+  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  bool model_overridden = false;
+  for (const auto& o : overrides) {
+    apply_override(root, o);
+    model_overridden = model_overridden || o.rfind("model.path=", 0) == 0;
+  }
+  YAML::Emitter out;
+  out << root;
+  control::RobotConfig config = control::parse_robot_config(out.c_str());
+  const std::filesystem::path model(config.model_path);
+  if (model.is_relative() && !model_overridden) {
+    config.model_path = (std::filesystem::path(path).parent_path() / model).lexically_normal();
+  }
+  return config;
+}
+
+fw::Cia402DriveConfig drive_config(const control::RobotConfig& c, bool left) {
+  const auto& w = left ? c.left : c.right;
+  fw::Cia402DriveConfig d;
+  d.node_id = static_cast<std::uint8_t>(w.node_id);
+  d.wheel = {c.gear_ratio, static_cast<double>(c.encoder_counts_per_rev), c.wheel_radius,
+             w.inverted};
+  d.profile_acceleration_mps2 = c.accel;
+  d.profile_deceleration_mps2 = c.max_decel;  // also the Halt ramp (cat 2)
+  d.quick_stop_deceleration_mps2 = c.quick_stop_decel;
+  d.quick_stop_option_code = 2;
+  d.max_velocity_mps = c.max_wheel_speed;
+  const auto ms = [](double s) { return std::chrono::milliseconds(static_cast<long>(s * 1e3)); };
+  d.drive_heartbeat_period = ms(c.heartbeat_period_s);
+  d.drive_heartbeat_timeout = ms(c.heartbeat_timeout_s);
+  d.master_heartbeat_timeout = ms(c.heartbeat_timeout_s);
+  return d;
+}
+
+LoopParams loop_params(const control::RobotConfig& c) {
+  LoopParams p;
+  p.controller = c.controller_params();
+  p.watchdog = c.watchdog_params();
+  p.latch = c.stop_latch_params();
+  p.odometry = c.odometry_params();
+  p.period_s = 1.0 / c.loop_rate_hz;
+  return p;
+}
+
+px::ComfortConfig comfort_config(const control::RobotConfig& c) {
+  px::ComfortConfig cc;
+  cc.tau = static_cast<float>(c.comfort_threshold);
+  return cc;
+}
+
+// ---- ModelWatcher ---------------------------------------------------------------------------
+
+ModelWatcher::ModelWatcher(std::filesystem::path path, px::ModelSwap<>& models)
+    : path_(std::move(path)), models_(models) {}
+
+ModelWatcher::~ModelWatcher() { stop(); }
+
+std::string ModelWatcher::reload() {
+  std::error_code ec;
+  const auto mtime = std::filesystem::last_write_time(path_, ec);
+  const auto size = std::filesystem::file_size(path_, ec);
+  try {
+    const px::ModelData model = px::load_model_file(path_);
+    std::string error;
+    if (!models_.publish(model, &error)) return "model " + path_.string() + ": " + error;
+  } catch (const std::exception& e) {
+    return "model " + path_.string() + ": " + e.what();
+  }
+  mtime_ = mtime;
+  size_ = size;
+  ++swaps_;
+  return "";
+}
+
+void ModelWatcher::start(double poll_period_s) {
+  running_ = true;
+  thread_ = std::thread([this, poll_period_s] {
+    const auto period = std::chrono::duration<double>(poll_period_s);
+    while (running_.load()) {
+      std::this_thread::sleep_for(period);
+      std::error_code ec;
+      const auto mtime = std::filesystem::last_write_time(path_, ec);
+      if (ec) continue;
+      const auto size = std::filesystem::file_size(path_, ec);
+      if (ec || (mtime == mtime_ && size == size_)) continue;
+      const std::string err = reload();
+      if (err.empty()) {
+        std::fprintf(stderr, "proxbase run: model hot-swapped: %s (version %u)\n",
+                     path_.c_str(), models_.version());
+      } else {
+        mtime_ = mtime;  // do not retry a bad file until it changes again
+        size_ = size;
+        std::fprintf(stderr, "proxbase run: model reload refused, keeping version %u: %s\n",
+                     models_.version(), err.c_str());
+      }
+    }
+  });
+}
+
+void ModelWatcher::stop() {
+  running_ = false;
+  if (thread_.joinable()) thread_.join();
+}
+
+// ---- Daemon ---------------------------------------------------------------------------------
+
+Daemon::Daemon(control::RobotConfig config, fw::CanBus* bus)
+    : config_(std::move(config)), bus_(bus), ports_(std::make_unique<Ports>()) {}
+
+Daemon::~Daemon() { shutdown(); }
+
+const control::LoopStats* Daemon::loop_stats() const noexcept {
+  return loop_ ? &loop_->stats() : nullptr;
+}
+
+std::string Daemon::configure() {
+  if (config_.velocity_unit != "counts_per_s") {
+    return "key 'drives.velocity_unit': '" + config_.velocity_unit +
+           "' is not supported by the CiA 402 driver yet (use counts_per_s)";
+  }
+  // Model first: without one the base must not approach anybody.
+  watcher_ = std::make_unique<ModelWatcher>(config_.model_path, models_);
+  if (std::string err = watcher_->reload(); !err.empty()) return err;
+
+  if (bus_ == nullptr) {
+    auto socket_bus = std::make_unique<fw::SocketCanBus>();
+    fw::SocketCanOptions options;
+    options.interface = config_.can_interface;
+    if (std::string err = socket_bus->open(options); !err.empty()) {
+      return "CAN interface '" + config_.can_interface + "' (key 'can.interface'): " + err;
+    }
+    bus_ = socket_bus.get();
+    owned_bus_ = std::move(socket_bus);
+  }
+
+  left_ = std::make_unique<fw::Cia402Drive>(drive_config(config_, true));
+  right_ = std::make_unique<fw::Cia402Drive>(drive_config(config_, false));
+  for (auto* d : {left_.get(), right_.get()}) {
+    if (std::string err = d->validate_config(); !err.empty()) return "drive config: " + err;
+  }
+  fw::CanopenMasterConfig mc;
+  mc.heartbeat_period = std::chrono::milliseconds(
+      static_cast<long>(config_.heartbeat_period_s * 1e3));
+  master_ = std::make_unique<fw::CanopenMaster>(mc);
+
+  try {
+    comms::use_default_config_if_unset();
+    participant_ = std::make_unique<comms::Participant>(
+        static_cast<std::uint32_t>(config_.dds_domain));
+  } catch (const std::exception& e) {
+    return std::string("DDS (key 'dds.domain'): ") + e.what();
+  }
+
+  for (auto* d : {left_.get(), right_.get()}) {
+    if (std::string err = d->configure(*bus_); !err.empty()) return "drive configure: " + err;
+  }
+
+  try {
+    loop_ = std::make_unique<control::RtLoop>(config_.loop_params());
+    body_ = std::make_unique<DaemonLoop>(loop_params(config_), *bus_, *left_, *right_, *master_,
+                                         *ports_, models_, comfort_config(config_));
+    CommsParams cp;
+    cp.pose_max_age_s = config_.watchdog.pose_max_age_s;
+    cp.loop_period_s = 1.0 / config_.loop_rate_hz;
+    cp.max_speed = config_.max_speed;
+    comms_ = std::make_unique<CommsBridge>(*participant_, *ports_, models_, comfort_config(config_),
+                                           cp, &loop_->stats());
+  } catch (const std::exception& e) {
+    return std::string("configure: ") + e.what();
+  }
+  configured_ = true;
+  return "";
+}
+
+std::string Daemon::activate() {
+  if (!configured_) return "activate: not configured";
+  fw::Cia402Drive* drives[] = {left_.get(), right_.get()};
+  if (std::string err = fw::Cia402Drive::enable_all(*bus_, drives, 3000ms, master_.get());
+      !err.empty()) {
+    return "drive enable: " + err;
+  }
+  comms_->start();
+  loop_->start(*body_);
+  watcher_->start();
+  active_ = true;
+  return "";
+}
+
+std::string Daemon::describe() const {
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "can %s, drives %d/%d, loop %.0f Hz, dds domain %d, model %s (version %u), "
+                "dead-man %s",
+                config_.can_interface.c_str(), config_.left.node_id, config_.right.node_id,
+                config_.loop_rate_hz, config_.dds_domain, config_.model_path.c_str(),
+                models_.version(), config_.watchdog.dead_man ? "on" : "off");
+  return line;
+}
+
+void Daemon::shutdown() {
+  if (watcher_) watcher_->stop();
+  if (loop_ && loop_->running()) loop_->stop();
+  if (active_) {
+    // The RT thread is gone: this thread now owns the drives. Ramp to zero (Halt, cat 2), then
+    // power off, still producing SYNC and the master heartbeat so the drives do not trip.
+    const auto period = std::chrono::duration<double>(1.0 / config_.loop_rate_hz);
+    std::array<fw::CanFrame, 64> frames{};
+    const auto start = std::chrono::steady_clock::now();
+    for (int phase = 0; phase < 2; ++phase) {
+      for (auto* d : {left_.get(), right_.get()}) {
+        d->set_target_velocity(0.0);
+        if (phase == 0) d->request_halt(true); else d->request_disable();
+      }
+      const auto phase_start = std::chrono::steady_clock::now();
+      while (std::chrono::steady_clock::now() - phase_start < 1s) {
+        const control::TimeNs now = control::monotonic_now();
+        for (int n; (n = bus_->receive(frames)) > 0;) {
+          for (int i = 0; i < n; ++i) {
+            left_->handle_frame(frames[static_cast<std::size_t>(i)], now);
+            right_->handle_frame(frames[static_cast<std::size_t>(i)], now);
+          }
+        }
+        for (auto* d : {left_.get(), right_.get()}) {
+          fw::CanFrame f{};
+          d->make_rpdo(f);
+          bus_->send(f);
+        }
+        master_->cycle(*bus_, now);
+        std::this_thread::sleep_for(period);
+        const bool still = std::abs(left_->velocity_mps()) < 1e-3 &&
+                           std::abs(right_->velocity_mps()) < 1e-3;
+        const bool off = left_->state() != fw::Cia402State::kOperationEnabled &&
+                         right_->state() != fw::Cia402State::kOperationEnabled;
+        if ((phase == 0 && still) || (phase == 1 && off)) break;
+      }
+    }
+    (void)start;
+    active_ = false;
+  }
+  if (comms_) comms_->stop();
+}
+
+}  // namespace proxbase::daemon

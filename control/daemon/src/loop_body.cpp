@@ -1,0 +1,195 @@
+#include "proxbase/daemon/loop_body.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace proxbase::daemon {
+
+using control::TimeNs;
+namespace px = proxemics;
+
+px::RoomPolygon default_room_around(px::Vec2 p, double h) noexcept {  // RT
+  px::RoomPolygon room{};
+  room.vertices[0] = {p.x - h, p.y - h};
+  room.vertices[1] = {p.x + h, p.y - h};
+  room.vertices[2] = {p.x + h, p.y + h};
+  room.vertices[3] = {p.x - h, p.y + h};
+  room.count = 4;
+  return room;
+}
+
+double bearing_from_person(const control::Pose2d& person, double rx, double ry) noexcept {  // RT
+  return control::wrap_angle(std::atan2(ry - person.y, rx - person.x) - person.yaw);
+}
+
+DaemonLoop::DaemonLoop(const LoopParams& params, firmware_if::CanBus& bus,
+                       firmware_if::Cia402Drive& left, firmware_if::Cia402Drive& right,
+                       firmware_if::CanopenMaster& master, Ports& ports,
+                       const px::ModelSwap<>& models, const px::ComfortConfig& comfort)
+    : params_(params),
+      bus_(bus),
+      drives_{&left, &right},
+      link_(left, right),
+      master_(master),
+      ports_(ports),
+      models_(models),
+      odometry_(params.odometry),
+      watchdogs_(params.watchdog),
+      latch_(params.latch),
+      controller_(params.controller) {
+  std::string error;
+  if (!predictor_.configure(comfort, &error)) {
+    throw std::invalid_argument("comfort predictor: " + error);
+  }
+}
+
+void DaemonLoop::read_bus(TimeNs now) noexcept {  // RT
+  // Drain the socket: a full batch means more may be pending.
+  for (int round = 0; round < 16; ++round) {
+    const int n = bus_.receive(frames_);
+    const std::size_t count = n > 0 ? static_cast<std::size_t>(n) : 0;
+    link_.handle_frames(std::span<const firmware_if::CanFrame>(frames_.data(), count), n, now);
+    if (n < static_cast<int>(frames_.size())) break;
+  }
+}
+
+void DaemonLoop::take_inputs(TimeNs now) noexcept {  // RT
+  (void)now;
+  ports_.person.try_get(person_);
+  ports_.room.try_get(room_);
+  ports_.stop.try_get(stop_);
+  ports_.approach.try_get(approach_);
+  ports_.liveliness.try_get(liveliness_);
+
+  in_.person.valid = person_.count > 0;
+  in_.person.pose = person_.pose;
+  in_.person.received = person_.received;
+  in_.approach = approach_.request;
+  wd_.have_person_pose = in_.person.valid;
+  wd_.person_pose_received = person_.received;
+  wd_.stop_publisher_alive = liveliness_.alive;
+}
+
+void DaemonLoop::predict() noexcept {  // RT
+  in_.comfort = {};
+  snap_.comfort_valid = false;
+  snap_.comfort_flag = static_cast<std::uint8_t>(px::ComfortFlag::kNoModel);
+  if (!in_.person.valid) return;
+  const auto& base = in_.base_pose;
+  const double beta = bearing_from_person(person_.pose, base.x, base.y);
+  snap_.bearing = beta;
+  const px::Vec2 p = px::scene_point_from_rep103({person_.pose.x, person_.pose.y});
+  const double o = px::scene_orientation_from_rep103_yaw(person_.pose.yaw);
+  const px::RoomPolygon room =
+      room_.valid ? room_.scene : default_room_around(p, params_.default_room_half_size_m);
+  const auto engine = models_.acquire();  // pinned for this cycle only
+  model_version_ = engine->model_version_id();
+  const px::ComfortResult r = predictor_.comfort_distance(*engine, p, o, room, -beta);
+  snap_.comfort_flag = static_cast<std::uint8_t>(r.flag);
+  if (r.flag == px::ComfortFlag::kOk) {
+    in_.comfort.valid = true;
+    in_.comfort.distance = r.distance_m;
+    snap_.comfort_valid = true;
+  }
+  snap_.comfort_distance = r.distance_m;
+}
+
+void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // RT
+  if (stop_.reset_sequence != handled_resets_) {
+    // Operator reset: hardware trips whose condition is gone clear, EMCYs seen are acknowledged.
+    handled_resets_ = stop_.reset_sequence;
+    watchdogs_.reset();
+    link_.acknowledge_emergencies();
+  }
+  wd_.consecutive_overruns = static_cast<int>(overruns);
+  const control::WatchdogStatus& status = watchdogs_.update(now, wd_);
+  control::StopSignals signals;
+  signals.stop_sequence = stop_.stop_sequence;
+  signals.reset_sequence = stop_.reset_sequence;
+  latch_.update(now, signals, link_.zero_target_written());
+  if (!status.ok() && status.category == control::StopCategory::kCategory1) latch_.trigger(now);
+  in_.watchdog = status;
+  in_.latch = latch_.state();
+}
+
+void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
+  const TimeNs now = control::monotonic_now();
+  const double dt = first_cycle_ ? info.period_s : control::ns_to_s(now - last_now_);
+  last_now_ = now;
+  if (first_cycle_) handled_resets_ = stop_.reset_sequence;
+
+  read_bus(now);
+  link_.feedback(now, bus_.status(), in_, wd_);
+  odometry_.update(link_.left_position(), link_.right_position(), dt);
+  in_.base_pose = odometry_.pose();
+
+  take_inputs(now);
+  if (first_cycle_) {
+    handled_resets_ = stop_.reset_sequence;  // resets delivered before start are history
+    first_cycle_ = false;
+  }
+  predict();
+  run_safety(now, info.consecutive_overruns);
+  controller_.update(now, info.period_s, in_, out_);
+
+  link_.apply(out_);
+  link_.write(bus_);
+  master_.cycle(bus_, now);
+  publish(now);
+}
+
+void DaemonLoop::publish(TimeNs now) noexcept {  // RT
+  using control::ControllerMode;
+  const bool stopping = out_.mode == ControllerMode::kHalting ||
+                        out_.mode == ControllerMode::kQuickStopping;
+  if (stopping && last_mode_ != out_.mode) trigger_speed_ = odometry_.linear_velocity();
+  last_mode_ = out_.mode;
+
+  if (out_.stop_event_ready) {
+    record_ = {};
+    record_.event = out_.stop_event;
+    record_.commanded_bearing = approach_.bearing;
+    record_.trial_id = approach_.trial_id;
+    record_.approach_sender_sequence = approach_.sender_sequence;
+    record_.trigger_speed = static_cast<float>(trigger_speed_);
+    record_.model_version = model_version_;
+    record_.person_yaw = person_.pose.yaw;
+    std::memcpy(record_.person_id, person_.person_id, sizeof record_.person_id);
+    if (out_.stop_event.reason == control::StopReason::kStopSignal) {
+      std::memcpy(record_.stop_source, stop_.source, sizeof record_.stop_source);
+    }
+    pending_record_ = true;
+  }
+  // A full queue keeps the record for the next cycle (an event is never dropped silently).
+  if (pending_record_ && ports_.stop_events.try_push(record_)) pending_record_ = false;
+
+  snap_.now = now;
+  snap_.base_pose = in_.base_pose;
+  snap_.linear_velocity = odometry_.linear_velocity();
+  snap_.angular_velocity = odometry_.angular_velocity();
+  snap_.commanded_linear_velocity = 0.5 * (out_.left_velocity + out_.right_velocity);
+  snap_.mode = out_.mode;
+  snap_.command = out_.command;
+  snap_.stop_reason = out_.stop_reason;
+  snap_.watchdog_reason = in_.watchdog.reason;
+  snap_.latch = in_.latch;
+  for (int i = 0; i < 2; ++i) {
+    const auto& d = *drives_[i];
+    snap_.wheel_velocity[i] = d.velocity_mps();
+    snap_.drive_state[i] = static_cast<std::uint8_t>(d.state());
+    snap_.drive_statusword[i] = d.statusword();
+    snap_.drive_emcy_code[i] = d.last_emcy_code();
+    snap_.drive_fault[i] = d.has_fault();
+  }
+  snap_.stop_publisher_alive = liveliness_.alive;
+  snap_.person_valid = in_.person.valid;
+  snap_.person_stale = in_.watchdog.reason == control::StopReason::kPersonPoseStale;
+  snap_.person_distance = in_.person.valid ? out_.distance_to_person : 0.0;
+  snap_.model_version = model_version_;
+  snap_.approach_sender_sequence = approach_.sender_sequence;
+  ports_.snapshot.try_set(snap_);
+}
+
+}  // namespace proxbase::daemon
