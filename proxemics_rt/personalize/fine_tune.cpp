@@ -89,6 +89,7 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
   FineTuneReport report;
   report.train_examples = static_cast<int>(train.size());
   report.validation_examples = static_cast<int>(validation.size());
+  report.learning_rate = options.learning_rate;
   report.train_mae_before = mean_absolute_error(scores_with(model, h_train, w, b), train);
   report.validation_mae_before = mean_absolute_error(scores_with(model, h_val, w, b), validation);
   report.validation_mae.push_back(report.validation_mae_before);
@@ -158,6 +159,7 @@ std::string to_json(const FineTuneReport& r) {
   j["train_mae_after"] = r.train_mae_after;
   j["validation_mae_before"] = r.validation_mae_before;
   j["validation_mae_after"] = r.validation_mae_after;
+  j["learning_rate"] = r.learning_rate;
   j["best_epoch"] = r.best_epoch;
   j["validation_mae_per_epoch"] = r.validation_mae;
   j["seconds"] = r.seconds;

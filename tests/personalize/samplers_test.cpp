@@ -99,7 +99,9 @@ TEST(AtlSampler, deterministic_with_seed_and_retrains_on_observe) {
   b.observe(labelled);
   EXPECT_EQ(a.next_batch(4), b.next_batch(4));
   for (const auto& c : a.pool()) {
-    if (c.bearing_rad == first[0]) EXPECT_LT(c.p_application, p_before);
+    if (c.bearing_rad == first[0]) {
+      EXPECT_LT(c.p_application, p_before);
+    }
   }
 }
 

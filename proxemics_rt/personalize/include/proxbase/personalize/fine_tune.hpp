@@ -26,7 +26,7 @@ struct FineTuneOptions {
   double momentum = 0.6;        // the study's training momentum
   int batch_size = 32;
   double weight_decay = 0.0;
-  double sord_width = 5.0;      // score points
+  double sord_width = 7.0710678;  // score points; = learn::TrainConfig sord_scale 0.01 (squared)
   bool keep_best_on_validation = true;
   std::uint64_t seed = 0;       // mini-batch shuffling
   std::uint32_t new_model_version_id = 0;  // 0 = base's model_version_id + 1
@@ -37,6 +37,7 @@ struct FineTuneReport {
   int validation_examples = 0;
   double train_mae_before = 0, train_mae_after = 0;  // score points
   double validation_mae_before = 0, validation_mae_after = 0;
+  double learning_rate = 0;
   int best_epoch = 0;                    // 0 = the base model was kept
   std::vector<double> validation_mae;    // per epoch, [0] = before
   double seconds = 0;                    // wall time of the whole call

@@ -1,0 +1,107 @@
+// The study reproduced in-process (issue 5 item 7, the study's §III-A / §IV-A protocol) on
+// simulated people: for each person, RS trials for validation and test, ATL and RS training sets
+// of equal size, outlier removal over the person's stops, fine-tuning of the general model on
+// each training set, and evaluation of the general model, FT-ATL and FT-RS on the test trials.
+// The labels, fine-tuning and evaluation are the same functions the on-robot path uses; only
+// the trials come from hil_sim's simulated approach instead of the daemon over DDS.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "proxbase/hil_sim/simulated_person.hpp"
+#include "proxbase/personalize/fine_tune.hpp"
+#include "proxbase/personalize/isolation_forest.hpp"
+#include "proxbase/personalize/labels.hpp"
+#include "proxbase/personalize/offline_model.hpp"
+#include "proxbase/personalize/samplers.hpp"
+#include "proxbase/personalize/stats.hpp"
+
+namespace proxbase::personalize {
+
+// A 7 m x 5 m conference room, the person seated in the middle facing the long side.
+proxemics::Scene default_study_room();
+
+struct StudyOptions {
+  int people = 24;
+  std::uint64_t seed = 1;
+  int training_trials = 18;    // per condition (ATL and RS: equal size)
+  int atl_batch = 6;           // ATL retrains after each labelled batch
+  int validation_trials = 6;   // RS
+  int test_trials = 9;         // RS
+  bool remove_outliers = true;
+  StopOutlierOptions outliers;
+  // Learning rates tried on the validation trials (the best one per person is kept). The
+  // study's single setting is {5e-5}; see docs/personalization.md for the measurement.
+  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3};
+  FineTuneOptions fine_tune;
+  LabelOptions labels;
+  ComfortOptions comfort;
+  hil_sim::PopulationOptions population;
+  hil_sim::ApproachOptions approach;
+  BearingRange range;
+  AtlSampler::Options atl;
+  proxemics::Scene room = default_study_room();  // room and person pose (robot pose ignored)
+};
+
+struct SimTrial {
+  double bearing_rad = 0;
+  double stop_distance_m = 0;
+  bool outlier = false;        // flagged by the Isolation Forest
+  bool planted_outlier = false;  // the simulated person's distracted press (ground truth)
+};
+
+struct ConditionResult {
+  double mae = 0;            // score MAE on the test labels
+  double comfort_cm = 0;     // mean |comfort distance - stop distance| over the test trials
+  double bearing_sd_deg = 0; // spread of the training bearings (0 for the general model)
+  double learning_rate = 0;
+  FineTuneReport report;
+};
+
+struct PersonResult {
+  hil_sim::PersonProfile profile;
+  ConditionResult general, atl, rs;
+  double ks_atl_vs_rs = 0;   // KS statistic between the ATL and RS training bearings
+  int outliers_removed = 0;
+  int planted_outliers = 0;
+  std::vector<SimTrial> atl_train, rs_train, validation, test;
+};
+
+struct StudySummary {
+  double mean_mae_general = 0, sd_mae_general = 0;
+  double mean_mae_atl = 0, sd_mae_atl = 0;
+  double mean_mae_rs = 0, sd_mae_rs = 0;
+  double improvement_atl = 0, improvement_rs = 0;  // relative to general, fraction
+  double median_cm_general = 0, median_cm_atl = 0, median_cm_rs = 0;
+  PairedTTest rs_vs_atl, rs_vs_general, atl_vs_general, atl_vs_rs;  // Table I rows (lower-tailed)
+  Correlation spread_vs_mae;   // bearing sd vs MAE, ATL and RS models pooled
+  Correlation ks_vs_atl_mae;   // KS(ATL, RS) vs FT-ATL MAE
+  double max_fine_tune_seconds = 0;
+};
+
+struct StudyResult {
+  StudyOptions options;
+  std::vector<PersonResult> people;
+  StudySummary summary;
+};
+
+// training_domain: features of the SocNav1 dev scenarios (the ATL sampler model's class 0).
+StudyResult run_study(const proxemics::ModelData& general,
+                      const std::vector<proxemics::FeatureVector>& training_domain,
+                      const StudyOptions& options);
+
+// Fine-tunes once per candidate learning rate; keeps the lowest validation MAE.
+FineTuneResult fine_tune_selecting_learning_rate(const proxemics::ModelData& base,
+                                                 const std::vector<LabelledExample>& train,
+                                                 const std::vector<LabelledExample>& validation,
+                                                 FineTuneOptions options,
+                                                 const std::vector<double>& learning_rates);
+
+// Writes report.md, people.csv and summary.json into dir (created if needed).
+void write_study_report(const StudyResult& result, const std::filesystem::path& dir);
+std::string summary_json(const StudyResult& result);
+
+}  // namespace proxbase::personalize

@@ -1,0 +1,312 @@
+#include "proxbase/personalize/study.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "proxbase/personalize/scenario.hpp"
+
+namespace proxbase::personalize {
+
+namespace pr = proxbase::proxemics;
+namespace hs = proxbase::hil_sim;
+
+pr::Scene default_study_room() {
+  return rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+}
+
+FineTuneResult fine_tune_selecting_learning_rate(const pr::ModelData& base,
+                                                 const std::vector<LabelledExample>& train,
+                                                 const std::vector<LabelledExample>& validation,
+                                                 FineTuneOptions options,
+                                                 const std::vector<double>& learning_rates) {
+  std::optional<FineTuneResult> best;
+  double total_seconds = 0;
+  for (double lr : learning_rates.empty() ? std::vector<double>{options.learning_rate}
+                                          : learning_rates) {
+    options.learning_rate = lr;
+    auto r = fine_tune_output_layer(base, train, validation, options);
+    total_seconds += r.report.seconds;
+    if (!best || r.report.validation_mae_after < best->report.validation_mae_after)
+      best = std::move(r);
+  }
+  best->report.seconds = total_seconds;
+  return *best;
+}
+
+namespace {
+
+struct Person {
+  hs::VirtualUser user;
+  hs::ApproachOptions approach;
+};
+
+// One simulated approach; false when the person never pressed Stop (not a preference).
+bool run_trial(Person& p, double bearing, SimTrial& out) {
+  const auto outcome = hs::simulate_approach(p.user, bearing, p.approach);
+  out.bearing_rad = bearing;
+  out.stop_distance_m = outcome.stop_distance_m;
+  out.planted_outlier = p.user.outlier_trial();
+  return outcome.stopped_by_person;
+}
+
+std::vector<SimTrial> run_trials(Person& p, const std::vector<double>& bearings) {
+  std::vector<SimTrial> out;
+  for (double b : bearings) {
+    SimTrial t;
+    if (run_trial(p, b, t)) out.push_back(t);
+  }
+  return out;
+}
+
+std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, const pr::Scene& room,
+                                       const LabelOptions& options, bool skip_outliers) {
+  std::vector<LabelledExample> out;
+  std::int64_t id = 0;
+  for (const auto& t : trials) {
+    ++id;
+    if (skip_outliers && t.outlier) continue;
+    auto e = labels_from_stop(room, t.bearing_rad, t.stop_distance_m, options, id);
+    out.insert(out.end(), e.begin(), e.end());
+  }
+  return out;
+}
+
+ConditionResult evaluate(const pr::ModelData& model, const std::vector<SimTrial>& test,
+                         const StudyOptions& o) {
+  const OfflineModel m(model);
+  const auto examples = labels_of(test, o.room, o.labels, /*skip_outliers=*/false);
+  std::vector<pr::FeatureVector> f;
+  for (const auto& e : examples) f.push_back(e.features);
+  ConditionResult r;
+  r.mae = mean_absolute_error(m.scores(f), examples);
+  double cm = 0;
+  for (const auto& t : test)
+    cm += 100.0 * std::abs(comfort_distance(m, o.room, t.bearing_rad, o.comfort) - t.stop_distance_m);
+  r.comfort_cm = test.empty() ? 0.0 : cm / static_cast<double>(test.size());
+  return r;
+}
+
+std::vector<double> bearings_deg(const std::vector<SimTrial>& trials) {
+  std::vector<double> out;
+  for (const auto& t : trials) out.push_back(rad_to_deg(t.bearing_rad));
+  return out;
+}
+
+void flag_outliers(PersonResult& r, const StudyOptions& o) {
+  std::vector<SimTrial*> all;
+  for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+    for (auto& t : *set) all.push_back(&t);
+  std::vector<double> b, d;
+  for (auto* t : all) {
+    b.push_back(t->bearing_rad);
+    d.push_back(t->stop_distance_m);
+    r.planted_outliers += t->planted_outlier ? 1 : 0;
+  }
+  StopOutlierOptions opts = o.outliers;
+  opts.forest.seed ^= static_cast<std::uint64_t>(r.profile.id) * 7919u;
+  const auto flags = flag_outlier_stops(b, d, opts);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    all[i]->outlier = flags[i];
+    r.outliers_removed += flags[i] ? 1 : 0;
+  }
+}
+
+ConditionResult fine_tune_condition(const pr::ModelData& general, const std::vector<SimTrial>& train,
+                                    const PersonResult& r, const StudyOptions& o) {
+  const bool skip = o.remove_outliers;
+  const auto train_examples = labels_of(train, o.room, o.labels, skip);
+  const auto val_examples = labels_of(r.validation, o.room, o.labels, skip);
+  if (train_examples.empty()) return evaluate(general, r.test, o);
+  const auto ft = fine_tune_selecting_learning_rate(general, train_examples, val_examples,
+                                                    o.fine_tune, o.learning_rates);
+  auto result = evaluate(ft.model, r.test, o);
+  result.report = ft.report;
+  result.bearing_sd_deg = sample_sd(bearings_deg(train));
+  result.learning_rate = ft.report.learning_rate;
+  return result;
+}
+
+PersonResult run_person(const pr::ModelData& general,
+                        const std::vector<pr::FeatureVector>& training_domain,
+                        const hs::PersonProfile& profile, const StudyOptions& o) {
+  const std::uint64_t s = o.seed * 1000003u + static_cast<std::uint64_t>(profile.id) * 101u;
+  Person person{hs::VirtualUser(profile, s), o.approach};
+  PersonResult r;
+  r.profile = profile;
+  RandomSampler validation_sampler(o.range, s + 1), test_sampler(o.range, s + 2),
+      rs_sampler(o.range, s + 3);
+  r.validation = run_trials(person, validation_sampler.next_batch(o.validation_trials));
+  r.test = run_trials(person, test_sampler.next_batch(o.test_trials));
+  r.rs_train = run_trials(person, rs_sampler.next_batch(o.training_trials));
+
+  AtlSampler::Options atl_options = o.atl;
+  atl_options.range = o.range;
+  atl_options.seed = s + 4;
+  AtlSampler atl(o.room, training_domain, atl_options);
+  while (static_cast<int>(r.atl_train.size()) < o.training_trials) {
+    const int n = std::min(o.atl_batch, o.training_trials - static_cast<int>(r.atl_train.size()));
+    const auto batch = run_trials(person, atl.next_batch(n));
+    std::vector<LabelledTrial> labelled;
+    for (const auto& t : batch) {
+      LabelledTrial lt{t.bearing_rad, t.stop_distance_m, {}};
+      pr::compute_features(scene_on_ray(o.room, t.bearing_rad, t.stop_distance_m), lt.features);
+      labelled.push_back(lt);
+      r.atl_train.push_back(t);
+    }
+    if (batch.empty()) break;  // the person never stops: nothing to learn from
+    atl.observe(labelled);
+  }
+
+  if (o.remove_outliers) flag_outliers(r, o);
+  r.general = evaluate(general, r.test, o);
+  r.atl = fine_tune_condition(general, r.atl_train, r, o);
+  r.rs = fine_tune_condition(general, r.rs_train, r, o);
+  r.ks_atl_vs_rs = ks_statistic_two_sample(bearings_deg(r.atl_train), bearings_deg(r.rs_train));
+  return r;
+}
+
+StudySummary summarise(const std::vector<PersonResult>& people) {
+  std::vector<double> g, a, rs, cg, ca, cr, spread, spread_mae, ks;
+  StudySummary s;
+  for (const auto& p : people) {
+    g.push_back(p.general.mae);
+    a.push_back(p.atl.mae);
+    rs.push_back(p.rs.mae);
+    cg.push_back(p.general.comfort_cm);
+    ca.push_back(p.atl.comfort_cm);
+    cr.push_back(p.rs.comfort_cm);
+    spread.push_back(p.atl.bearing_sd_deg);
+    spread_mae.push_back(p.atl.mae);
+    spread.push_back(p.rs.bearing_sd_deg);
+    spread_mae.push_back(p.rs.mae);
+    ks.push_back(p.ks_atl_vs_rs);
+    s.max_fine_tune_seconds = std::max({s.max_fine_tune_seconds, p.atl.report.seconds,
+                                        p.rs.report.seconds});
+  }
+  s.mean_mae_general = mean(g);
+  s.sd_mae_general = sample_sd(g);
+  s.mean_mae_atl = mean(a);
+  s.sd_mae_atl = sample_sd(a);
+  s.mean_mae_rs = mean(rs);
+  s.sd_mae_rs = sample_sd(rs);
+  s.improvement_atl = s.mean_mae_general > 0 ? 1.0 - s.mean_mae_atl / s.mean_mae_general : 0.0;
+  s.improvement_rs = s.mean_mae_general > 0 ? 1.0 - s.mean_mae_rs / s.mean_mae_general : 0.0;
+  s.median_cm_general = median(cg);
+  s.median_cm_atl = median(ca);
+  s.median_cm_rs = median(cr);
+  if (people.size() >= 2) {
+    s.rs_vs_atl = paired_t_test_lower(rs, a);
+    s.rs_vs_general = paired_t_test_lower(rs, g);
+    s.atl_vs_general = paired_t_test_lower(a, g);
+    s.atl_vs_rs = paired_t_test_lower(a, rs);
+  }
+  if (people.size() >= 3) {
+    s.spread_vs_mae = spearman(spread, spread_mae);
+    s.ks_vs_atl_mae = spearman(ks, a);
+  }
+  return s;
+}
+
+}  // namespace
+
+StudyResult run_study(const pr::ModelData& general,
+                      const std::vector<pr::FeatureVector>& training_domain,
+                      const StudyOptions& options) {
+  StudyResult result;
+  result.options = options;
+  const auto population = hs::draw_population(options.people, options.seed, options.population);
+  for (const auto& profile : population)
+    result.people.push_back(run_person(general, training_domain, profile, options));
+  result.summary = summarise(result.people);
+  return result;
+}
+
+namespace {
+nlohmann::json ttest_json(const PairedTTest& t) {
+  return {{"mean_a", t.mean_a}, {"sd_a", t.sd_a}, {"mean_b", t.mean_b}, {"sd_b", t.sd_b},
+          {"t", t.t},           {"df", t.df},     {"p_lower", t.p_lower}};
+}
+std::string fmt(double v, int digits = 2) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+std::string ttest_row(const char* a, const char* b, const PairedTTest& t) {
+  return std::string("| ") + a + " | " + b + " | " + fmt(t.mean_a) + " (" + fmt(t.sd_a) + ") | " +
+         fmt(t.mean_b) + " (" + fmt(t.sd_b) + ") | " + fmt(t.p_lower, 4) + " | " +
+         std::to_string(t.df) + " | " + fmt(t.t) + " |\n";
+}
+}  // namespace
+
+std::string summary_json(const StudyResult& r) {
+  const auto& s = r.summary;
+  nlohmann::json j;
+  j["people"] = r.people.size();
+  j["seed"] = r.options.seed;
+  j["training_trials"] = r.options.training_trials;
+  j["mae"] = {{"general", {{"mean", s.mean_mae_general}, {"sd", s.sd_mae_general}}},
+              {"atl", {{"mean", s.mean_mae_atl}, {"sd", s.sd_mae_atl}}},
+              {"rs", {{"mean", s.mean_mae_rs}, {"sd", s.sd_mae_rs}}}};
+  j["relative_improvement"] = {{"atl", s.improvement_atl}, {"rs", s.improvement_rs}};
+  j["median_comfort_error_cm"] = {
+      {"general", s.median_cm_general}, {"atl", s.median_cm_atl}, {"rs", s.median_cm_rs}};
+  j["t_tests"] = {{"rs_lt_atl", ttest_json(s.rs_vs_atl)},
+                  {"rs_lt_general", ttest_json(s.rs_vs_general)},
+                  {"atl_lt_general", ttest_json(s.atl_vs_general)},
+                  {"atl_lt_rs", ttest_json(s.atl_vs_rs)}};
+  j["spearman_bearing_sd_vs_mae"] = {{"r", s.spread_vs_mae.r}, {"p", s.spread_vs_mae.p_two_sided},
+                                     {"df", s.spread_vs_mae.df}};
+  j["spearman_ks_vs_atl_mae"] = {{"r", s.ks_vs_atl_mae.r}, {"p", s.ks_vs_atl_mae.p_two_sided},
+                                 {"df", s.ks_vs_atl_mae.df}};
+  j["max_fine_tune_seconds"] = s.max_fine_tune_seconds;
+  return j.dump(2);
+}
+
+void write_study_report(const StudyResult& r, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "people.csv");
+    csv << "person,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
+           "comfort_cm_ft_atl,comfort_cm_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
+           "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs\n";
+    for (const auto& p : r.people)
+      csv << p.profile.id << ',' << p.profile.front_m << ',' << p.profile.side_m << ','
+          << p.profile.asymmetry_m << ',' << p.general.mae << ',' << p.atl.mae << ',' << p.rs.mae
+          << ',' << p.general.comfort_cm << ',' << p.atl.comfort_cm << ',' << p.rs.comfort_cm
+          << ',' << p.atl.bearing_sd_deg << ',' << p.rs.bearing_sd_deg << ',' << p.ks_atl_vs_rs
+          << ',' << p.outliers_removed << ',' << p.planted_outliers << ','
+          << p.atl.report.seconds << ',' << p.rs.report.seconds << '\n';
+  }
+  std::ofstream(dir / "summary.json") << summary_json(r) << '\n';
+  const auto& s = r.summary;
+  std::ofstream md(dir / "report.md");
+  md << "# Personalisation study (simulated people, in-process)\n\n"
+     << r.people.size() << " people, seed " << r.options.seed << ", " << r.options.training_trials
+     << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
+     << r.options.validation_trials << " RS validation and " << r.options.test_trials
+     << " RS test trials per person.\n\n"
+     << "| model | MAE mean (sd) | relative to general | median comfort-distance error |\n"
+     << "| --- | --- | --- | --- |\n"
+     << "| general | " << fmt(s.mean_mae_general) << " (" << fmt(s.sd_mae_general) << ") | - | "
+     << fmt(s.median_cm_general, 1) << " cm |\n"
+     << "| FT-ATL | " << fmt(s.mean_mae_atl) << " (" << fmt(s.sd_mae_atl) << ") | "
+     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_cm_atl, 1) << " cm |\n"
+     << "| FT-RS | " << fmt(s.mean_mae_rs) << " (" << fmt(s.sd_mae_rs) << ") | "
+     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_cm_rs, 1) << " cm |\n\n"
+     << "Lower-tailed paired t-tests (the study's Table I):\n\n"
+     << "| A | B | mean (sd) A | mean (sd) B | p | df | t |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+     << ttest_row("RS", "ATL", s.rs_vs_atl) << ttest_row("RS", "not FT", s.rs_vs_general)
+     << ttest_row("ATL", "not FT", s.atl_vs_general) << ttest_row("ATL", "RS", s.atl_vs_rs)
+     << "\nSpearman, training-bearing sd vs MAE (ATL and RS models pooled): r(" << s.spread_vs_mae.df
+     << ") = " << fmt(s.spread_vs_mae.r) << ", p = " << fmt(s.spread_vs_mae.p_two_sided, 4)
+     << ".\nSpearman, KS(ATL, RS bearings) vs FT-ATL MAE: r(" << s.ks_vs_atl_mae.df
+     << ") = " << fmt(s.ks_vs_atl_mae.r) << ", p = " << fmt(s.ks_vs_atl_mae.p_two_sided, 4)
+     << ".\n\nSlowest fine-tuning (all learning rates tried): " << fmt(s.max_fine_tune_seconds, 3)
+     << " s.\n\nPer person: people.csv.\n";
+}
+
+}  // namespace proxbase::personalize
