@@ -1,0 +1,139 @@
+// Trainer: SORD targets, analytical gradients against finite differences, determinism.
+#include "proxbase/proxemics/learn/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace pl = proxbase::proxemics::learn;
+namespace pp = proxbase::proxemics;
+
+namespace {
+
+pl::Examples synthetic(int n, std::uint64_t seed) {
+  // A smooth function of the features, so a network can learn it.
+  pl::Examples e;
+  e.x.resize(pp::kFeatureCount, n);
+  e.y.resize(n);
+  std::uint64_t s = seed;
+  auto u = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < pp::kFeatureCount; ++k) e.x(k, j) = 4.0 * u();
+    e.y(j) = std::round(std::clamp(20.0 * e.x(0, j) + 5.0 * std::sin(e.x(1, j)), 0.0, 100.0));
+    e.identifiers.push_back(std::to_string(j));
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST(Sord, labels_sum_to_one_and_peak_at_the_score) {
+  Eigen::VectorXd y(4);
+  y << 0, 37, 62.5, 100;
+  for (auto metric : {pl::SordMetric::kSquared, pl::SordMetric::kAbsolute}) {
+    const Eigen::MatrixXd t = pl::sord_labels(y, metric, 0.05);
+    ASSERT_EQ(t.rows(), pp::kScoreClasses);
+    for (int j = 0; j < 4; ++j) {
+      EXPECT_NEAR(t.col(j).sum(), 1.0, 1e-12);
+      EXPECT_GE(t.col(j).minCoeff(), 0.0);
+    }
+    Eigen::Index arg;
+    t.col(1).maxCoeff(&arg);
+    EXPECT_EQ(arg, 37);
+    t.col(3).maxCoeff(&arg);
+    EXPECT_EQ(arg, 100);
+    EXPECT_NEAR(t(62, 2), t(63, 2), 1e-12);  // symmetric around 62.5
+  }
+}
+
+TEST(Sord, squared_metric_matches_the_closed_form) {
+  Eigen::VectorXd y(1);
+  y << 50;
+  const Eigen::MatrixXd t = pl::sord_labels(y, pl::SordMetric::kSquared, 0.01);
+  double z = 0.0;
+  for (int k = 0; k <= 100; ++k) z += std::exp(-0.01 * (50 - k) * (50 - k));
+  EXPECT_NEAR(t(40, 0), std::exp(-1.0) / z, 1e-12);
+}
+
+TEST(Trainer, analytical_gradient_matches_finite_differences) {
+  pl::Mlp net(pp::kFeatureCount, {7, 5}, pp::kScoreClasses, 3);
+  for (auto& b : net.b) b.setConstant(0.05);  // move pre-activations off ReLU kinks' symmetry
+  const pl::Examples e = synthetic(6, 11);
+  const pl::Standardiser s = pl::Standardiser::fit(e.x);
+  const Eigen::MatrixXd x = s.apply(e.x);
+  const Eigen::MatrixXd t = pl::sord_labels(e.y, pl::SordMetric::kSquared, 0.01);
+  for (auto red : {pl::Reduction::kMean, pl::Reduction::kSum}) {
+    pl::MlpGradients g;
+    const double l0 = net.loss_and_gradient(x, t, red, g);
+    EXPECT_NEAR(l0, net.loss(x, t, red), 1e-12);
+    const double h = 1e-6;
+    double worst = 0.0;
+    for (std::size_t l = 0; l < net.w.size(); ++l) {
+      for (Eigen::Index i = 0; i < net.w[l].size(); i += 3) {
+        pl::Mlp p = net, m = net;
+        p.w[l].data()[i] += h;
+        m.w[l].data()[i] -= h;
+        const double fd = (p.loss(x, t, red) - m.loss(x, t, red)) / (2 * h);
+        const double an = g.dw[l].data()[i];
+        worst = std::max(worst, std::fabs(fd - an) / std::max(1.0, std::fabs(fd)));
+      }
+      for (Eigen::Index i = 0; i < net.b[l].size(); ++i) {
+        pl::Mlp p = net, m = net;
+        p.b[l](i) += h;
+        m.b[l](i) -= h;
+        const double fd = (p.loss(x, t, red) - m.loss(x, t, red)) / (2 * h);
+        worst = std::max(worst, std::fabs(fd - g.db[l](i)) / std::max(1.0, std::fabs(fd)));
+      }
+    }
+    EXPECT_LT(worst, 1e-6);
+  }
+}
+
+TEST(Trainer, same_seed_gives_bit_identical_models_and_different_seeds_differ) {
+  const pl::Examples train = synthetic(200, 1), dev = synthetic(40, 2);
+  pl::TrainConfig c;
+  c.hidden = {16, 16};
+  c.max_epochs = 15;
+  c.seed = 42;
+  const auto a = pl::train_model(train, dev, c);
+  const auto b = pl::train_model(train, dev, c);
+  ASSERT_EQ(a.model.layers.size(), b.model.layers.size());
+  for (std::size_t l = 0; l < a.model.layers.size(); ++l) {
+    EXPECT_EQ(a.model.layers[l].weight, b.model.layers[l].weight);
+    EXPECT_EQ(a.model.layers[l].bias, b.model.layers[l].bias);
+  }
+  EXPECT_EQ(a.best_epoch, b.best_epoch);
+  c.seed = 43;
+  const auto d = pl::train_model(train, dev, c);
+  EXPECT_NE(a.model.layers[0].weight, d.model.layers[0].weight);
+}
+
+TEST(Trainer, learns_a_smooth_function_and_beats_predicting_the_mean) {
+  const pl::Examples train = synthetic(600, 5), dev = synthetic(100, 6);
+  pl::TrainConfig c;
+  c.hidden = {32, 32};
+  c.max_epochs = 80;
+  const auto r = pl::train_model(train, dev, c);
+  const double baseline = (dev.y.array() - train.y.mean()).abs().mean();
+  EXPECT_LT(r.dev_mae, 0.5 * baseline);
+  // The exported float model scores like the double network it came from.
+  const Eigen::VectorXd from_file = pl::model_scores(r.model, dev.x);
+  EXPECT_NEAR(pl::mean_absolute_error(from_file, dev.y), r.dev_mae, 1e-3);
+}
+
+TEST(Trainer, exported_model_has_the_engine_shape_and_training_statistics) {
+  const pl::Examples train = synthetic(100, 7), dev = synthetic(20, 8);
+  pl::TrainConfig c;
+  c.max_epochs = 2;
+  const auto r = pl::train_model(train, dev, c);
+  ASSERT_EQ(r.model.layers.size(), 4u);
+  EXPECT_EQ(r.model.layers[0].in, 14);
+  EXPECT_EQ(r.model.layers[0].out, 64);
+  EXPECT_EQ(r.model.layers[3].out, 101);
+  EXPECT_EQ(r.model.layers[3].activation, pp::Activation::kIdentity);
+  EXPECT_NEAR(r.model.feature_mean[0], train.x.row(0).mean(), 1e-5);
+  EXPECT_NO_THROW(pp::serialize_model(r.model));
+}
