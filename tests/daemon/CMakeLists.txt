@@ -1,0 +1,28 @@
+# Daemon tests: host unit tests (loop body over InProcessBus + in-process simulated drives,
+# config refusals) and HIL tests (proxbase_hil_sim child on vcan0, daemon in-process, real
+# Cyclone DDS). stop_latency_bench is a benchmark (built, never run by ctest).
+if(NOT TARGET proxbase_daemon OR NOT TARGET proxbase_hil_sim)
+  return()
+endif()
+
+proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
+  LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
+
+proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon)
+
+if(TARGET proxbase_hil_sim_process)
+  proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
+    LIBS proxbase_daemon nlohmann_json::nlohmann_json TIMEOUT 420)
+  target_compile_definitions(daemon_hil_test PRIVATE
+    PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>"
+    PROXBASE_STOP_CHILD_EXE="$<TARGET_FILE:daemon_stop_publisher_child>")
+  add_executable(daemon_stop_publisher_child stop_publisher_child.cpp)
+  target_link_libraries(daemon_stop_publisher_child PRIVATE proxbase_comms)
+  proxbase_target_warnings(daemon_stop_publisher_child)
+  add_dependencies(daemon_hil_test proxbase_hil_sim_process daemon_stop_publisher_child)
+endif()
+
+add_executable(stop_latency_bench stop_latency_bench.cpp)
+target_link_libraries(stop_latency_bench PRIVATE proxbase_daemon proxbase_hil_sim CLI11::CLI11)
+target_compile_definitions(stop_latency_bench PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(stop_latency_bench)
