@@ -70,11 +70,14 @@ std::string control(const std::string& path, const std::string& command) {
   }
   const std::string line = command + "\n";
   (void)::write(fd, line.data(), line.size());
+  // Read in chunks: a syscall per byte costs ~0.3 ms under UML.
   std::string reply;
-  char c;
-  while (::read(fd, &c, 1) == 1 && c != '\n') reply += c;
+  char buf[4096];
+  for (ssize_t n; reply.find('\n') == std::string::npos && (n = ::read(fd, buf, sizeof buf)) > 0;) {
+    reply.append(buf, static_cast<std::size_t>(n));
+  }
   ::close(fd);
-  return reply;
+  return reply.substr(0, reply.find('\n'));
 }
 
 fw::Cia402DriveConfig drive_config(std::uint8_t node) {
