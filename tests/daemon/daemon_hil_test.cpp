@@ -1,0 +1,388 @@
+// HIL: the daemon (in-process, SocketCAN on vcan0, 50 Hz loop) against proxbase_hil_sim (a child
+// process playing both CiA 402 drives and the base), with every input and output over real
+// Cyclone DDS. True halt distances come from the simulator's `pose` command, never from the
+// daemon's own odometry. Tolerances come from physics (v*period, v^2/2a), never from timing.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "proxbase/comms/config.hpp"
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/comms/stop_publisher.hpp"
+#include "proxbase/comms/types.hpp"
+#include "proxbase/daemon/daemon.hpp"
+#include "test_model.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace proxbase;
+using namespace std::chrono_literals;
+namespace msg = comms::msg;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kRateHz = 50.0;
+constexpr double kPeriod = 1.0 / kRateHz;
+constexpr double kQuickStopDecel = 1.5;  // m/s^2, robot.yaml limits.quick_stop_decel
+const std::filesystem::path kTmp = std::filesystem::temp_directory_path();
+
+pid_t spawn(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
+}
+
+void kill_child(pid_t& pid, int sig = SIGTERM) {
+  if (pid <= 0) return;
+  ::kill(pid, sig);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  pid = -1;
+}
+
+bool wait_until(const std::function<bool()>& f, std::chrono::milliseconds timeout) {
+  const auto end = Clock::now() + timeout;
+  while (Clock::now() < end) {
+    if (f()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return f();
+}
+
+// The simulator process and its control socket.
+class Sim {
+ public:
+  Sim() {
+    socket_ = (kTmp / ("daemon_hil_" + std::to_string(::getpid()) + ".sock")).string();
+    pid_ = spawn({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--control", socket_,
+                  "--gear-ratio", "10", "--encoder-cpr", "4096", "--wheel-radius", "0.05",
+                  "--track-width", "0.28", "--log", (kTmp / "daemon_hil_bus.log").string()});
+    wait_until([&] { return connect(); }, 5000ms);
+  }
+  ~Sim() {
+    if (fd_ >= 0) ::close(fd_);
+    kill_child(pid_);
+  }
+  std::string command(const std::string& line) {
+    const std::string l = line + "\n";
+    if (fd_ < 0 || ::send(fd_, l.data(), l.size(), MSG_NOSIGNAL) < 0) return "";
+    std::string reply;
+    char c;
+    while (::read(fd_, &c, 1) == 1 && c != '\n') reply.push_back(c);
+    return reply;
+  }
+  nlohmann::json status() {
+    const std::string r = command("pose");
+    return r.empty() ? nlohmann::json{} : nlohmann::json::parse(r, nullptr, false);
+  }
+  double x() { return status()["pose"]["x"].get<double>(); }
+  double distance_to(double px, double py) {
+    const auto s = status();
+    return std::hypot(px - s["pose"]["x"].get<double>(), py - s["pose"]["y"].get<double>());
+  }
+  double speed() {
+    const auto s = status();
+    return 0.5 * (std::abs(s["drives"][0]["v_act_mps"].get<double>()) +
+                  std::abs(s["drives"][1]["v_act_mps"].get<double>()));
+  }
+  bool ok() const { return fd_ >= 0; }
+
+ private:
+  bool connect() {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", socket_.c_str());
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+      fd_ = fd;
+      return true;
+    }
+    ::close(fd);
+    return false;
+  }
+  std::string socket_;
+  pid_t pid_ = -1;
+  int fd_ = -1;
+};
+
+// The test side of DDS: a tracker, a commander, a stop source, and listeners.
+struct World {
+  static World& get() {
+    static World w;
+    return w;
+  }
+  World() : participant((comms::use_default_config_if_unset(), 0u)),
+            pose_writer(participant), room_writer(participant), approach_writer(participant),
+            event_reader(participant), state_reader(participant), comfort_reader(participant) {}
+
+  comms::Participant participant;
+  comms::Writer<msg::PersonPose> pose_writer;
+  comms::Writer<msg::Room> room_writer;
+  comms::Writer<msg::ApproachCommand> approach_writer;
+  comms::Reader<msg::StopEvent> event_reader;
+  comms::Reader<msg::BaseState> state_reader;
+  comms::Reader<msg::ComfortRadius> comfort_reader;
+  std::uint32_t approach_sequence = 0;
+};
+
+class DaemonHil : public ::testing::Test {
+ protected:
+  void start(std::vector<std::string> overrides = {}) {
+    model_ = daemon::testing::write_test_model(kTmp / "daemon_hil_model.pxbm", 7);
+    sim_ = std::make_unique<Sim>();
+    ASSERT_TRUE(sim_->ok()) << "proxbase_hil_sim did not start";
+    overrides.insert(overrides.end(),
+                     {"loop.rate_hz=50", "drives.left.inverted=false", "can.interface=vcan0",
+                      "model.path=" + model_.string(), "loop.lock_memory=false"});
+    auto cfg = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", overrides);
+    daemon_ = std::make_unique<daemon::Daemon>(cfg);
+    const std::string c = daemon_->configure();
+    ASSERT_EQ(c, "");
+    const std::string a = daemon_->activate();
+    ASSERT_EQ(a, "");
+    drain();
+  }
+  void TearDown() override {
+    stop_feeding();
+    daemon_.reset();
+    sim_.reset();
+  }
+  void drain() {
+    msg::StopEvent e;
+    while (world().event_reader.take(e)) {}
+    msg::BaseState b;
+    while (world().state_reader.take(b)) {}
+  }
+  World& world() { return World::get(); }
+
+  // Person at (px, 0) facing so the base (at the origin) is at IDL bearing `beta`.
+  void feed_person(double px, double beta) {
+    stop_feeding();
+    feeding_ = true;
+    person_x_ = px;
+    feeder_ = std::thread([this, px, beta] {
+      msg::PersonPose p{};
+      comms::set_string(p.person_id, "alice");
+      p.x = px;
+      p.y = 0.0;
+      p.yaw = std::remainder(M_PI - beta, 2 * M_PI);
+      while (feeding_.load()) {
+        if (!paused_.load()) {
+          p.stamp = comms::now_stamp();
+          world().pose_writer.write(p);
+        }
+        std::this_thread::sleep_for(50ms);
+      }
+    });
+  }
+  void stop_feeding() {
+    feeding_ = false;
+    if (feeder_.joinable()) feeder_.join();
+  }
+  void approach(std::uint8_t policy, float bearing = 0.0f) {
+    msg::ApproachCommand c{};
+    c.stamp = comms::now_stamp();
+    comms::set_string(c.person_id, "alice");
+    c.bearing = bearing;
+    c.start_distance = 2.0f;
+    c.speed_limit = 0.33f;
+    c.min_distance = 0.3f;
+    c.halt_policy = policy;
+    c.sequence_number = ++world().approach_sequence;
+    world().approach_writer.write(c);
+  }
+  bool wait_event(msg::StopEvent& e, std::chrono::milliseconds timeout) {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      if (world().event_reader.take(e)) return true;
+      world().event_reader.wait(50ms);
+    }
+    return false;
+  }
+  bool latest_state(msg::BaseState& out) {
+    bool any = false;
+    msg::BaseState b;
+    while (world().state_reader.take(b)) {
+      out = b;
+      any = true;
+    }
+    return any;
+  }
+  bool wait_moving(std::chrono::milliseconds timeout) {
+    return wait_until([&] { return sim_->speed() > 0.05; }, timeout);
+  }
+
+  std::filesystem::path model_;
+  std::unique_ptr<Sim> sim_;
+  std::unique_ptr<daemon::Daemon> daemon_;
+  std::thread feeder_;
+  std::atomic<bool> feeding_{false}, paused_{false};
+  double person_x_ = 2.0;
+};
+
+constexpr std::uint8_t kHaltAtComfort = 0, kHaltOnUserStop = 1;
+
+TEST_F(DaemonHil, halts_within_2cm_of_predicted_comfort_distance) {
+  for (int i = 0; i < 9; ++i) {
+    const double beta = (-90.0 + 22.5 * i) * M_PI / 180.0;
+    SCOPED_TRACE("bearing " + std::to_string(-90.0 + 22.5 * i) + " deg");
+    start();
+    feed_person(2.0, beta);
+    std::this_thread::sleep_for(300ms);
+    approach(kHaltAtComfort, static_cast<float>(beta));
+    msg::StopEvent e{};
+    ASSERT_TRUE(wait_event(e, 15000ms));
+    EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_COMFORT_DISTANCE);
+    const double halt = sim_->distance_to(2.0, 0.0);
+    std::printf("bearing %6.1f deg: predicted %.3f m, true halt %.3f m, error %+.1f mm\n",
+                -90.0 + 22.5 * i, e.predicted_comfort_distance, halt,
+                (halt - e.predicted_comfort_distance) * 1e3);
+    EXPECT_NEAR(halt, e.predicted_comfort_distance, 0.02);
+    EXPECT_EQ(e.model_version, 7u);
+    EXPECT_NEAR(e.bearing, beta, 0.05);
+    msg::ComfortRadius c{};
+    bool got = false;
+    while (world().comfort_reader.take(c)) got = true;
+    EXPECT_TRUE(got) << "ComfortRadius published while the person is tracked";
+    TearDown();
+  }
+}
+
+TEST_F(DaemonHil, dds_stop_halts_within_quick_stop_distance_and_latches_until_reset) {
+  start();
+  comms::StopPublisher::Options o;
+  o.source = "tablet";
+  comms::StopPublisher stopper(world().participant, o);
+  feed_person(2.0, 0.0);
+  std::this_thread::sleep_for(300ms);
+  approach(kHaltOnUserStop);
+  ASSERT_TRUE(wait_until([&] { return sim_->x() > 0.3; }, 8000ms));
+  const double v = sim_->speed();
+  const double x0 = sim_->x();
+  stopper.stop();
+  msg::StopEvent e{};
+  ASSERT_TRUE(wait_event(e, 5000ms));
+  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_USER_STOP);
+  EXPECT_EQ(comms::get_string(e.stop_source), "tablet");
+  const double travel = sim_->x() - x0;
+  const double bound = v * v / (2 * kQuickStopDecel) + v * 2 * kPeriod + 0.01;
+  std::printf("stop at v = %.3f m/s: travelled %.1f mm after Stop (bound %.1f mm)\n", v,
+              travel * 1e3, bound * 1e3);
+  EXPECT_LE(travel, bound);
+
+  // Latched: further approach commands do not move the base.
+  const double x_halted = sim_->x();
+  approach(kHaltAtComfort);
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_NEAR(sim_->x(), x_halted, 0.002);
+  msg::BaseState b{};
+  ASSERT_TRUE(latest_state(b));
+  EXPECT_TRUE(b.stop_latched);
+
+  // Reset, then a new command moves it again.
+  stopper.reset();
+  std::this_thread::sleep_for(800ms);
+  approach(kHaltAtComfort);
+  EXPECT_TRUE(wait_until([&] { return sim_->x() > x_halted + 0.05; }, 8000ms));
+}
+
+TEST_F(DaemonHil, no_pose_yet_means_no_motion) {
+  start();
+  approach(kHaltAtComfort);
+  std::this_thread::sleep_for(2000ms);
+  EXPECT_LT(std::abs(sim_->x()), 0.001);
+}
+
+TEST_F(DaemonHil, pose_going_stale_mid_approach_halts) {
+  start();
+  feed_person(2.0, 0.0);
+  std::this_thread::sleep_for(300ms);
+  approach(kHaltOnUserStop);
+  ASSERT_TRUE(wait_moving(8000ms));
+  paused_ = true;
+  msg::StopEvent e{};
+  ASSERT_TRUE(wait_event(e, 5000ms));
+  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_WATCHDOG_POSE_STALE);
+  EXPECT_TRUE(wait_until([&] { return sim_->speed() < 0.002; }, 3000ms));
+}
+
+TEST_F(DaemonHil, drive_heartbeat_lost_halts_and_drive_quick_stops) {
+  start();
+  feed_person(2.0, 0.0);
+  std::this_thread::sleep_for(300ms);
+  approach(kHaltOnUserStop);
+  ASSERT_TRUE(wait_until([&] { return sim_->x() > 0.2; }, 8000ms));
+  EXPECT_EQ(sim_->command("silent 1"), "ok");
+  msg::StopEvent e{};
+  ASSERT_TRUE(wait_event(e, 5000ms));
+  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_HEARTBEAT_LOST);
+  EXPECT_TRUE(wait_until([&] { return sim_->speed() < 0.002; }, 3000ms));
+  // The silent drive heard no master heartbeat either: it quick-stopped on its own.
+  const auto s = sim_->status();
+  EXPECT_NE(s["drives"][0]["state"].get<std::string>(), "Operation Enabled") << s.dump();
+}
+
+TEST_F(DaemonHil, injected_drive_fault_halts_is_reported_and_recovers_only_via_reset) {
+  start();
+  comms::StopPublisher stopper(world().participant, {});
+  feed_person(2.0, 0.0);
+  std::this_thread::sleep_for(300ms);
+  approach(kHaltOnUserStop);
+  ASSERT_TRUE(wait_until([&] { return sim_->x() > 0.2; }, 8000ms));
+  EXPECT_EQ(sim_->command("fault 1"), "ok");
+  msg::StopEvent e{};
+  ASSERT_TRUE(wait_event(e, 5000ms));
+  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FAULT);
+  std::this_thread::sleep_for(500ms);
+  msg::BaseState b{};
+  ASSERT_TRUE(latest_state(b));
+  EXPECT_EQ(b.mode, proxbase_msgs_msg_dds__BaseState_Constants_MODE_FAULT);
+  EXPECT_EQ(b.drive_state[0], proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_FAULT);
+  const double x_halted = sim_->x();
+  approach(kHaltOnUserStop);
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_NEAR(sim_->x(), x_halted, 0.002) << "no motion before a reset";
+  stopper.reset();
+  std::this_thread::sleep_for(1500ms);
+  approach(kHaltOnUserStop);
+  EXPECT_TRUE(wait_until([&] { return sim_->x() > x_halted + 0.05; }, 8000ms));
+}
+
+TEST_F(DaemonHil, killed_stop_publisher_with_dead_man_on_halts) {
+  start({"watchdog.dead_man=true"});
+  pid_t child = spawn({PROXBASE_STOP_CHILD_EXE});
+  ASSERT_GT(child, 0);
+  feed_person(2.0, 0.0);
+  msg::BaseState b{};
+  ASSERT_TRUE(wait_until([&] { return latest_state(b) && b.stop_publisher_alive; }, 8000ms));
+  approach(kHaltOnUserStop);
+  ASSERT_TRUE(wait_moving(8000ms));
+  kill_child(child, SIGKILL);
+  msg::StopEvent e{};
+  ASSERT_TRUE(wait_event(e, 5000ms));
+  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_WATCHDOG_STOP_PUBLISHER_LOST);
+  EXPECT_TRUE(wait_until([&] { return sim_->speed() < 0.002; }, 3000ms));
+}
+
+}  // namespace

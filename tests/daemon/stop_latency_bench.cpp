@@ -1,0 +1,228 @@
+// Benchmark (not a test): the daemon's stop latency and loop timing, printed as a table.
+//   stop latency: DDS Stop written (monotonic stamp before write) -> the first RPDO with a
+//     quick-stop controlword handed to the CAN transport (a tap on CanBus::send), over N stops
+//     at a 1 kHz loop; each stop is followed by a Reset and re-enable.
+//   loop timing: wake-up latency p50/p99/p99.9/max and cycle compute time p99 at 200 Hz and
+//     1 kHz, with the predictor (every cycle) and DDS (person pose at 30 Hz, BaseState,
+//     ComfortRadius) running.
+// Transport: --iface "" (default) = InProcessBus on the host; --iface vcan0 = SocketCAN (run it
+// under scripts/with_vcan.sh). The simulated drives run in-process in both cases.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "proxbase/comms/config.hpp"
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/comms/stop_publisher.hpp"
+#include "proxbase/daemon/daemon.hpp"
+#include "proxbase/firmware_if/cia402.hpp"
+#include "proxbase/firmware_if/in_process_bus.hpp"
+#include "proxbase/firmware_if/socket_can_bus.hpp"
+#include "proxbase/hil_sim/sim_bus.hpp"
+#include "sim_fixture.hpp"
+#include "test_model.hpp"
+
+namespace {
+
+using namespace proxbase;
+using namespace std::chrono_literals;
+namespace fw = firmware_if;
+namespace msg = comms::msg;
+
+// Forwards to a real transport; stamps the first quick-stop RPDO after arm().
+class TapBus final : public fw::CanBus {
+ public:
+  explicit TapBus(fw::CanBus& inner) : inner_(inner) {}
+  bool send(const fw::CanFrame& f) noexcept override {  // RT
+    if (armed_.load(std::memory_order_relaxed) && f.id >= 0x201 && f.id <= 0x27F && f.dlc >= 2) {
+      const std::uint16_t cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      if ((cw & 0x0006) == 0x0002) {  // enable voltage, quick stop bit clear
+        hit_ns_.store(control::monotonic_now(), std::memory_order_release);
+        armed_.store(false, std::memory_order_relaxed);
+      }
+    }
+    return inner_.send(f);
+  }
+  int receive(std::span<fw::CanFrame> out) noexcept override { return inner_.receive(out); }
+  bool wait_readable(std::chrono::nanoseconds t) noexcept override { return inner_.wait_readable(t); }
+  fw::BusStatus status() const noexcept override { return inner_.status(); }
+  void arm() { hit_ns_ = 0; armed_ = true; }
+  std::int64_t hit() const { return hit_ns_.load(std::memory_order_acquire); }
+
+ private:
+  fw::CanBus& inner_;
+  std::atomic<bool> armed_{false};
+  std::atomic<std::int64_t> hit_ns_{0};
+};
+
+struct Transport {
+  std::unique_ptr<fw::InProcessHub> hub;
+  std::unique_ptr<fw::SocketCanBus> master_socket, sim_socket;
+  fw::CanBus* master = nullptr;
+  fw::CanBus* sim = nullptr;
+};
+
+Transport make_transport(const std::string& iface) {
+  Transport t;
+  if (iface.empty()) {
+    t.hub = std::make_unique<fw::InProcessHub>(2, 4096);
+    t.master = &t.hub->endpoint(0);
+    t.sim = &t.hub->endpoint(1);
+  } else {
+    t.master_socket = std::make_unique<fw::SocketCanBus>();
+    t.sim_socket = std::make_unique<fw::SocketCanBus>();
+    fw::SocketCanOptions o;
+    o.interface = iface;
+    if (auto e = t.master_socket->open(o); !e.empty()) throw std::runtime_error(e);
+    if (auto e = t.sim_socket->open(o); !e.empty()) throw std::runtime_error(e);
+    t.master = t.master_socket.get();
+    t.sim = t.sim_socket.get();
+  }
+  return t;
+}
+
+double us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
+
+struct Rig {
+  Rig(const std::string& iface, double rate_hz, const std::filesystem::path& model)
+      : transport(make_transport(iface)), tap(*transport.master) {
+    config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
+                                 {"loop.rate_hz=" + std::to_string(rate_hz),
+                                  "model.path=" + model.string(),
+                                  "watchdog.stop_release_debounce_s=0.0"});
+    sim = std::make_unique<hil_sim::SimBus>(*transport.sim, daemon::testing::sim_config_for(config),
+                                            iface.empty() ? "inproc" : iface);
+    sim->power_on(0.0);
+    sim->start(2000.0);
+    d = std::make_unique<daemon::Daemon>(config, &tap);
+    if (auto e = d->configure(); !e.empty()) throw std::runtime_error(e);
+    if (auto e = d->activate(); !e.empty()) throw std::runtime_error(e);
+  }
+  ~Rig() {
+    d->shutdown();
+    sim->stop();
+  }
+  Transport transport;
+  TapBus tap;
+  control::RobotConfig config;
+  std::unique_ptr<hil_sim::SimBus> sim;
+  std::unique_ptr<daemon::Daemon> d;
+};
+
+// Publishes the person at 30 Hz over DDS (the daemon's predictor then runs on live input).
+class PersonFeed {
+ public:
+  explicit PersonFeed(const comms::Participant& p) : writer_(p) {
+    thread_ = std::thread([this] {
+      msg::PersonPose pose{};
+      pose.x = 2.0;
+      pose.yaw = M_PI;
+      while (run_) {
+        pose.stamp = comms::now_stamp();
+        writer_.write(pose);
+        std::this_thread::sleep_for(33ms);
+      }
+    });
+  }
+  ~PersonFeed() {
+    run_ = false;
+    thread_.join();
+  }
+
+ private:
+  comms::Writer<msg::PersonPose> writer_;
+  std::atomic<bool> run_{true};
+  std::thread thread_;
+};
+
+bool drives_ready(comms::Reader<msg::BaseState>& states) {
+  msg::BaseState b{}, last{};
+  bool any = false;
+  while (states.take(b)) { last = b; any = true; }
+  return any && !last.stop_latched &&
+         last.drive_state[0] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED &&
+         last.drive_state[1] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED;
+}
+
+std::int64_t pct(std::vector<std::int64_t> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"stop_latency_bench: daemon stop latency and loop timing"};
+  std::string iface;
+  int stops = 1000;
+  double duration_s = 60.0;
+  app.add_option("--iface", iface, "CAN interface (empty = in-process bus)");
+  app.add_option("--stops", stops, "number of DDS stops at 1 kHz")->capture_default_str();
+  app.add_option("--duration", duration_s, "seconds per loop-timing run")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  const auto model = std::filesystem::temp_directory_path() / "stop_latency_bench.pxbm";
+  daemon::testing::write_test_model(model, 1);
+  comms::use_default_config_if_unset();
+  comms::Participant participant(0);
+  const char* transport = iface.empty() ? "in-process bus (host)" : iface.c_str();
+
+  // ---- stop latency at 1 kHz --------------------------------------------------------------
+  std::vector<std::int64_t> lat;
+  {
+    Rig rig(iface, 1000.0, model);
+    comms::StopPublisher stopper(participant, {});
+    comms::Reader<msg::BaseState> states(participant);
+    PersonFeed feed(participant);
+    std::this_thread::sleep_for(500ms);
+    for (int i = 0; i < stops; ++i) {
+      const auto deadline = std::chrono::steady_clock::now() + 3s;
+      while (!drives_ready(states) && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(2ms);
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(300 + (i * 137) % 1000));
+      rig.tap.arm();
+      const std::int64_t t0 = control::monotonic_now();
+      stopper.stop();
+      while (rig.tap.hit() == 0 && control::monotonic_now() - t0 < 1'000'000'000) {
+        std::this_thread::sleep_for(50us);
+      }
+      if (rig.tap.hit() != 0) lat.push_back(rig.tap.hit() - t0);
+      std::this_thread::sleep_for(5ms);
+      stopper.reset();
+    }
+  }
+  std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s, 1 kHz loop\n",
+              transport);
+  std::printf("| stops | p50 (us) | p99 (us) | max (us) |\n|---|---|---|---|\n");
+  std::printf("| %zu/%d | %.0f | %.0f | %.0f |\n", lat.size(), stops, us(pct(lat, 0.5)),
+              us(pct(lat, 0.99)), us(lat.empty() ? 0 : *std::max_element(lat.begin(), lat.end())));
+
+  // ---- loop timing ------------------------------------------------------------------------
+  std::printf("\nloop timing over %.0f s each (%s, predictor every cycle, DDS running)\n",
+              duration_s, transport);
+  std::printf("| rate | cycles | overruns | wake p50 (us) | p99 | p99.9 | max | cycle p99 (us) | "
+              "cycle p99 / period |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (double rate : {200.0, 1000.0}) {
+    Rig rig(iface, rate, model);
+    PersonFeed feed(participant);
+    std::this_thread::sleep_for(std::chrono::duration<double>(duration_s));
+    const auto& s = *rig.d->loop_stats();
+    std::printf("| %.0f Hz | %llu | %llu | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f %% |\n", rate,
+                static_cast<unsigned long long>(s.cycles.load()),
+                static_cast<unsigned long long>(s.overruns.load()),
+                us(s.wake_latency.quantile(0.5)), us(s.wake_latency.quantile(0.99)),
+                us(s.wake_latency.quantile(0.999)), us(s.wake_latency.max()),
+                us(s.cycle_time.quantile(0.99)),
+                100.0 * static_cast<double>(s.cycle_time.quantile(0.99)) * 1e-9 * rate);
+  }
+  return 0;
+}
