@@ -35,6 +35,12 @@ FineTuneResult fine_tune_selecting_learning_rate(const pr::ModelData& base,
   return *best;
 }
 
+double expected_stop_distance_m(const hs::PersonProfile& person, double bearing_rad,
+                                const hs::ApproachOptions& a) {
+  return person.preferred_distance_m(bearing_rad) - a.speed_mps * person.reaction_delay_mean_s -
+         a.speed_mps * a.speed_mps / (2.0 * a.decel_mps2);
+}
+
 namespace {
 
 struct Person {
@@ -74,17 +80,22 @@ std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, cons
 }
 
 ConditionResult evaluate(const pr::ModelData& model, const std::vector<SimTrial>& test,
-                         const StudyOptions& o) {
+                         const hs::PersonProfile& person, const StudyOptions& o) {
   const OfflineModel m(model);
   const auto examples = labels_of(test, o.room, o.labels, /*skip_outliers=*/false);
   std::vector<pr::FeatureVector> f;
   for (const auto& e : examples) f.push_back(e.features);
   ConditionResult r;
   r.mae = mean_absolute_error(m.scores(f), examples);
-  double cm = 0;
-  for (const auto& t : test)
-    cm += 100.0 * std::abs(comfort_distance(m, o.room, t.bearing_rad, o.comfort) - t.stop_distance_m);
-  r.comfort_cm = test.empty() ? 0.0 : cm / static_cast<double>(test.size());
+  double cm = 0, truth = 0;
+  for (const auto& t : test) {
+    const double c = comfort_distance(m, o.room, t.bearing_rad, o.comfort);
+    cm += 100.0 * std::abs(c - t.stop_distance_m);
+    truth += 100.0 * std::abs(c - expected_stop_distance_m(person, t.bearing_rad, o.approach));
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(test.size(), 1));
+  r.comfort_cm = cm / n;
+  r.comfort_truth_cm = truth / n;
   return r;
 }
 
@@ -102,7 +113,6 @@ void flag_outliers(PersonResult& r, const StudyOptions& o) {
   for (auto* t : all) {
     b.push_back(t->bearing_rad);
     d.push_back(t->stop_distance_m);
-    r.planted_outliers += t->planted_outlier ? 1 : 0;
   }
   StopOutlierOptions opts = o.outliers;
   opts.forest.seed ^= static_cast<std::uint64_t>(r.profile.id) * 7919u;
@@ -118,10 +128,10 @@ ConditionResult fine_tune_condition(const pr::ModelData& general, const std::vec
   const bool skip = o.remove_outliers;
   const auto train_examples = labels_of(train, o.room, o.labels, skip);
   const auto val_examples = labels_of(r.validation, o.room, o.labels, skip);
-  if (train_examples.empty()) return evaluate(general, r.test, o);
+  if (train_examples.empty()) return evaluate(general, r.test, r.profile, o);
   const auto ft = fine_tune_selecting_learning_rate(general, train_examples, val_examples,
                                                     o.fine_tune, o.learning_rates);
-  auto result = evaluate(ft.model, r.test, o);
+  auto result = evaluate(ft.model, r.test, r.profile, o);
   result.report = ft.report;
   result.bearing_sd_deg = sample_sd(bearings_deg(train));
   result.learning_rate = ft.report.learning_rate;
@@ -159,8 +169,10 @@ PersonResult run_person(const pr::ModelData& general,
     atl.observe(labelled);
   }
 
+  for (const auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+    for (const auto& t : *set) r.planted_outliers += t.planted_outlier ? 1 : 0;
   if (o.remove_outliers) flag_outliers(r, o);
-  r.general = evaluate(general, r.test, o);
+  r.general = evaluate(general, r.test, r.profile, o);
   r.atl = fine_tune_condition(general, r.atl_train, r, o);
   r.rs = fine_tune_condition(general, r.rs_train, r, o);
   r.ks_atl_vs_rs = ks_statistic_two_sample(bearings_deg(r.atl_train), bearings_deg(r.rs_train));
@@ -168,7 +180,7 @@ PersonResult run_person(const pr::ModelData& general,
 }
 
 StudySummary summarise(const std::vector<PersonResult>& people) {
-  std::vector<double> g, a, rs, cg, ca, cr, spread, spread_mae, ks;
+  std::vector<double> g, a, rs, cg, ca, cr, tg, ta, tr, spread, spread_mae, ks;
   StudySummary s;
   for (const auto& p : people) {
     g.push_back(p.general.mae);
@@ -177,6 +189,9 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     cg.push_back(p.general.comfort_cm);
     ca.push_back(p.atl.comfort_cm);
     cr.push_back(p.rs.comfort_cm);
+    tg.push_back(p.general.comfort_truth_cm);
+    ta.push_back(p.atl.comfort_truth_cm);
+    tr.push_back(p.rs.comfort_truth_cm);
     spread.push_back(p.atl.bearing_sd_deg);
     spread_mae.push_back(p.atl.mae);
     spread.push_back(p.rs.bearing_sd_deg);
@@ -196,6 +211,9 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
   s.median_cm_general = median(cg);
   s.median_cm_atl = median(ca);
   s.median_cm_rs = median(cr);
+  s.median_truth_cm_general = median(tg);
+  s.median_truth_cm_atl = median(ta);
+  s.median_truth_cm_rs = median(tr);
   if (people.size() >= 2) {
     s.rs_vs_atl = paired_t_test_lower(rs, a);
     s.rs_vs_general = paired_t_test_lower(rs, g);
@@ -254,6 +272,9 @@ std::string summary_json(const StudyResult& r) {
   j["relative_improvement"] = {{"atl", s.improvement_atl}, {"rs", s.improvement_rs}};
   j["median_comfort_error_cm"] = {
       {"general", s.median_cm_general}, {"atl", s.median_cm_atl}, {"rs", s.median_cm_rs}};
+  j["median_comfort_error_vs_expected_stop_cm"] = {{"general", s.median_truth_cm_general},
+                                                   {"atl", s.median_truth_cm_atl},
+                                                   {"rs", s.median_truth_cm_rs}};
   j["t_tests"] = {{"rs_lt_atl", ttest_json(s.rs_vs_atl)},
                   {"rs_lt_general", ttest_json(s.rs_vs_general)},
                   {"atl_lt_general", ttest_json(s.atl_vs_general)},
@@ -271,12 +292,15 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
   {
     std::ofstream csv(dir / "people.csv");
     csv << "person,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
-           "comfort_cm_ft_atl,comfort_cm_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
+           "comfort_cm_ft_atl,comfort_cm_ft_rs,truth_cm_general,truth_cm_ft_atl,truth_cm_ft_rs,"
+           "lr_ft_atl,lr_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
            "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs\n";
     for (const auto& p : r.people)
       csv << p.profile.id << ',' << p.profile.front_m << ',' << p.profile.side_m << ','
           << p.profile.asymmetry_m << ',' << p.general.mae << ',' << p.atl.mae << ',' << p.rs.mae
           << ',' << p.general.comfort_cm << ',' << p.atl.comfort_cm << ',' << p.rs.comfort_cm
+          << ',' << p.general.comfort_truth_cm << ',' << p.atl.comfort_truth_cm << ','
+          << p.rs.comfort_truth_cm << ',' << p.atl.learning_rate << ',' << p.rs.learning_rate
           << ',' << p.atl.bearing_sd_deg << ',' << p.rs.bearing_sd_deg << ',' << p.ks_atl_vs_rs
           << ',' << p.outliers_removed << ',' << p.planted_outliers << ','
           << p.atl.report.seconds << ',' << p.rs.report.seconds << '\n';
@@ -289,14 +313,16 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
      << r.options.validation_trials << " RS validation and " << r.options.test_trials
      << " RS test trials per person.\n\n"
-     << "| model | MAE mean (sd) | relative to general | median comfort-distance error |\n"
-     << "| --- | --- | --- | --- |\n"
+     << "| model | test MAE mean (sd) | vs general | median comfort-distance error vs test stops |"
+        " vs the person's expected stop |\n| --- | --- | --- | --- | --- |\n"
      << "| general | " << fmt(s.mean_mae_general) << " (" << fmt(s.sd_mae_general) << ") | - | "
-     << fmt(s.median_cm_general, 1) << " cm |\n"
+     << fmt(s.median_cm_general, 1) << " cm | " << fmt(s.median_truth_cm_general, 1) << " cm |\n"
      << "| FT-ATL | " << fmt(s.mean_mae_atl) << " (" << fmt(s.sd_mae_atl) << ") | "
-     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_cm_atl, 1) << " cm |\n"
+     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_cm_atl, 1) << " cm | "
+     << fmt(s.median_truth_cm_atl, 1) << " cm |\n"
      << "| FT-RS | " << fmt(s.mean_mae_rs) << " (" << fmt(s.sd_mae_rs) << ") | "
-     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_cm_rs, 1) << " cm |\n\n"
+     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_cm_rs, 1) << " cm | "
+     << fmt(s.median_truth_cm_rs, 1) << " cm |\n\n"
      << "Lower-tailed paired t-tests (the study's Table I):\n\n"
      << "| A | B | mean (sd) A | mean (sd) B | p | df | t |\n| --- | --- | --- | --- | --- | --- | --- |\n"
      << ttest_row("RS", "ATL", s.rs_vs_atl) << ttest_row("RS", "not FT", s.rs_vs_general)

@@ -35,7 +35,7 @@ struct StudyOptions {
   StopOutlierOptions outliers;
   // Learning rates tried on the validation trials (the best one per person is kept). The
   // study's single setting is {5e-5}; see docs/personalization.md for the measurement.
-  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3};
+  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2};
   FineTuneOptions fine_tune;
   LabelOptions labels;
   ComfortOptions comfort;
@@ -56,6 +56,9 @@ struct SimTrial {
 struct ConditionResult {
   double mae = 0;            // score MAE on the test labels
   double comfort_cm = 0;     // mean |comfort distance - stop distance| over the test trials
+  // mean |comfort distance - the person's expected stop| at the test bearings (the simulated
+  // ground truth: preferred distance minus mean reaction travel and braking; no trial noise)
+  double comfort_truth_cm = 0;
   double bearing_sd_deg = 0; // spread of the training bearings (0 for the general model)
   double learning_rate = 0;
   FineTuneReport report;
@@ -76,6 +79,7 @@ struct StudySummary {
   double mean_mae_rs = 0, sd_mae_rs = 0;
   double improvement_atl = 0, improvement_rs = 0;  // relative to general, fraction
   double median_cm_general = 0, median_cm_atl = 0, median_cm_rs = 0;
+  double median_truth_cm_general = 0, median_truth_cm_atl = 0, median_truth_cm_rs = 0;
   PairedTTest rs_vs_atl, rs_vs_general, atl_vs_general, atl_vs_rs;  // Table I rows (lower-tailed)
   Correlation spread_vs_mae;   // bearing sd vs MAE, ATL and RS models pooled
   Correlation ks_vs_atl_mae;   // KS(ATL, RS) vs FT-ATL MAE
@@ -92,6 +96,10 @@ struct StudyResult {
 StudyResult run_study(const proxemics::ModelData& general,
                       const std::vector<proxemics::FeatureVector>& training_domain,
                       const StudyOptions& options);
+
+// Where this person, on average, stops the robot approaching at that bearing.
+double expected_stop_distance_m(const hil_sim::PersonProfile& person, double bearing_rad,
+                                const hil_sim::ApproachOptions& approach);
 
 // Fine-tunes once per candidate learning rate; keeps the lowest validation MAE.
 FineTuneResult fine_tune_selecting_learning_rate(const proxemics::ModelData& base,
