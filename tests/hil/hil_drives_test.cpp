@@ -336,13 +336,15 @@ TEST_F(HilDrives, sdo_to_missing_object_gets_abort_code) {
 TEST_F(HilDrives, candump_sees_heartbeats_and_cansend_nmt_is_obeyed) {
   configure_and_enable();
   const std::string dump = (dir_ / "candump.txt").string();
-  const pid_t cd = spawn({"/bin/sh", "-c", "exec candump -L vcan0,701:7FF,702:7FF > " + dump});
+  // candump exits by itself after 40 frames (~1 s of two 50 ms producers), so its output is
+  // complete and flushed; timeout bounds it if the heartbeats never come.
+  const pid_t cd = spawn({"/bin/sh", "-c", "exec timeout 10 candump -L -n 40 vcan0,701:7FF,702:7FF > " + dump});
   ASSERT_GT(cd, 0);
-  run_for(0.6);
+  run_for(0.5);
   ASSERT_EQ(std::system("cansend vcan0 000#0201"), 0);  // NMT stop node 1
-  run_for(0.4);
-  ::kill(cd, SIGINT);
-  ::waitpid(cd, nullptr, 0);
+  int status = -1;
+  for (int i = 0; i < 500 && ::waitpid(cd, &status, WNOHANG) == 0; ++i) run_for(kPeriod);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "candump did not see 40 heartbeats";
   std::ifstream in(dump);
   int hb1 = 0, hb2 = 0, stopped1 = 0;
   for (std::string line; std::getline(in, line);) {
@@ -352,7 +354,7 @@ TEST_F(HilDrives, candump_sees_heartbeats_and_cansend_nmt_is_obeyed) {
     if (p.frame.id == 0x702) ++hb2;
     if (p.frame.id == 0x701 && p.frame.data[0] == 0x04) ++stopped1;
   }
-  // 1 s at a 50 ms producer period: ~20 each; allow for UML's slack.
+  EXPECT_EQ(hb1 + hb2, 40);
   EXPECT_GE(hb1, 10);
   EXPECT_GE(hb2, 10);
   EXPECT_GE(stopped1, 2);
