@@ -1,2 +1,3 @@
 proxbase_add_unit_test(hil_sim_drive_test SOURCES simulated_drive_test.cpp LIBS proxbase_hil_sim)
 proxbase_add_unit_test(hil_sim_base_test SOURCES diff_drive_base_test.cpp LIBS proxbase_hil_sim)
+proxbase_add_unit_test(hil_sim_bus_test SOURCES sim_bus_test.cpp LIBS proxbase_hil_sim)

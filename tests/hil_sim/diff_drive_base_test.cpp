@@ -10,9 +10,9 @@ namespace {
 
 BaseGeometry geometry() {
   BaseGeometry g;
-  g.wheel_radius_m = 0.05;
+  g.left_wheel = {.gear_ratio = 10, .encoder_counts_per_rev = 4096, .wheel_radius_m = 0.05, .inverted = false};
+  g.right_wheel = g.left_wheel;
   g.track_width_m = 0.3;
-  g.counts_per_wheel_rev = 40960;
   return g;
 }
 
@@ -57,7 +57,7 @@ TEST(DiffDriveBase, encoder_counts_convert_through_wheel_circumference) {
 
 TEST(DiffDriveBase, mirrored_right_motor_sign_is_applied) {
   BaseGeometry g = geometry();
-  g.right_sign = -1;
+  g.right_wheel.inverted = true;
   DiffDriveBase base(g);
   base.update_from_encoders(0, 0);
   base.update_from_encoders(4096, -4096);
