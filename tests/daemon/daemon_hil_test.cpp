@@ -77,7 +77,7 @@ class Sim {
     socket_ = (kTmp / ("daemon_hil_" + std::to_string(::getpid()) + ".sock")).string();
     pid_ = spawn({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--control", socket_,
                   "--gear-ratio", "10", "--encoder-cpr", "4096", "--wheel-radius", "0.05",
-                  "--track-width", "0.28", "--log", (kTmp / "daemon_hil_bus.log").string()});
+                  "--track-width", "0.28", "--rate-hz", "500", "--log", (kTmp / "daemon_hil_bus.log").string()});
     wait_until([&] { return connect(); }, 5000ms);
   }
   ~Sim() {
@@ -154,7 +154,8 @@ class DaemonHil : public ::testing::Test {
     ASSERT_TRUE(sim_->ok()) << "proxbase_hil_sim did not start";
     overrides.insert(overrides.end(),
                      {"loop.rate_hz=50", "drives.left.inverted=false", "can.interface=vcan0",
-                      "model.path=" + model_.string(), "loop.lock_memory=false"});
+                      "model.path=" + model_.string(), "loop.lock_memory=false",
+                      "drives.heartbeat_timeout_s=0.5"});
     auto cfg = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", overrides);
     daemon_ = std::make_unique<daemon::Daemon>(cfg);
     const std::string c = daemon_->configure();

@@ -310,15 +310,22 @@ void CommsBridge::publish_comfort(const LoopSnapshot& s) {
     c.radius = static_cast<float>(r.distance_m);
     if (r.flag == px::ComfortFlag::kOk) flags |= proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_RADIUS_VALID;
     if (r.flag == px::ComfortFlag::kNeverComfortable) flags |= proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_NEVER_COMFORTABLE;
-    px::ComfortProfile profile;
-    predictor_.profile(*engine, p, o, room, profile);
-    bool all_ok = true;
-    for (int k = 0; k < comms::msg::kProfileSize; ++k) {
-      // IDL bearing k*10 deg (CCW) is scene bearing -k*10 deg: ray (36 - k) % 36.
-      const px::ComfortResult& ray = profile.rays[static_cast<std::size_t>((36 - k) % 36)];
-      c.profile[k] = static_cast<float>(ray.distance_m);
-      all_ok = all_ok && ray.flag == px::ComfortFlag::kOk;
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= next_profile_) {
+      next_profile_ = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(1.0 / params_.profile_rate_hz));
+      px::ComfortProfile profile;
+      predictor_.profile(*engine, p, o, room, profile);
+      profile_valid_ = true;
+      for (int k = 0; k < comms::msg::kProfileSize; ++k) {
+        // IDL bearing k*10 deg (CCW) is scene bearing -k*10 deg: ray (36 - k) % 36.
+        const px::ComfortResult& ray = profile.rays[static_cast<std::size_t>((36 - k) % 36)];
+        profile_[k] = static_cast<float>(ray.distance_m);
+        profile_valid_ = profile_valid_ && ray.flag == px::ComfortFlag::kOk;
+      }
     }
+    for (int k = 0; k < comms::msg::kProfileSize; ++k) c.profile[k] = profile_[k];
+    const bool all_ok = profile_valid_;
     if (all_ok) flags |= proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_PROFILE_VALID;
   }
   if (control::ns_to_s(control::monotonic_now() - person_.received) > params_.pose_max_age_s) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <thread>
@@ -23,6 +24,9 @@ namespace proxbase::daemon {
 struct CommsParams {
   double base_state_rate_hz = 50.0;
   double comfort_rate_hz = 25.0;
+  // The 36-bearing profile costs 36 ray scans: recomputed at this rate and re-sent with every
+  // ComfortRadius in between (the radius along the current bearing is fresh every message).
+  double profile_rate_hz = 5.0;
   double pose_max_age_s = 0.5;  // s, for FLAG_PERSON_STALE
   double loop_period_s = 0.005;
   double default_room_half_size_m = 5.0;
@@ -76,6 +80,9 @@ class CommsBridge {
   std::uint32_t approach_count_ = 0;
   LoopSnapshot snapshot_{};
   bool have_snapshot_ = false;
+  float profile_[36] = {};
+  bool profile_valid_ = false;
+  std::chrono::steady_clock::time_point next_profile_{};
 
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> events_published_{0};
