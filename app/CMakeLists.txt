@@ -10,3 +10,7 @@ target_link_libraries(proxbase PRIVATE ${app_libs})
 target_compile_definitions(proxbase PRIVATE
   PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}"
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# `proxbase demo` / `drive-demo` start the drive simulator as a child process: build it with the app.
+if(TARGET proxbase_hil_sim_process)
+  add_dependencies(proxbase proxbase_hil_sim_process)
+endif()
