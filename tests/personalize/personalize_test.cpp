@@ -1,0 +1,85 @@
+#include "proxbase/personalize/personalize.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "proxbase/hil_sim/simulated_person.hpp"
+#include "proxbase/personalize/scenario.hpp"
+#include "proxbase/personalize/samplers.hpp"
+#include "test_models.hpp"
+
+namespace pp = proxbase::personalize;
+namespace pr = proxbase::proxemics;
+namespace ph = proxbase::hil_sim;
+namespace pt = proxbase::personalize::testing;
+namespace fs = std::filesystem;
+
+namespace {
+// Runs a session of simulated approaches and records it the way the session command will.
+void record_session(pp::PreferenceStore& store, std::int64_t person, const char* sampler,
+                    ph::VirtualUser& user, int trials, std::uint64_t seed) {
+  const auto session = store.begin_session(person, sampler, trials);
+  pp::RandomSampler bearings({}, seed);
+  int index = 0;
+  for (double b : bearings.next_batch(trials)) {
+    const auto out = ph::simulate_approach(user, b);
+    pp::TrialRecord t;
+    t.session_id = session;
+    t.trial_index = index++;
+    t.bearing_rad = b;
+    t.start_distance_m = 2.0;
+    t.speed_mps = 0.3;
+    t.stop_distance_m = out.stop_distance_m;
+    t.stop_source = out.stopped_by_person ? pp::StopSource::kPerson : pp::StopSource::kComfortHalt;
+    const auto scene = pp::scene_on_ray(pt::test_room(), b, out.stop_distance_m);
+    t.scenario_json = pp::scene_to_json(scene);
+    pr::compute_features(scene, t.features);
+    store.record_trial(t);
+  }
+  store.end_session(session, "completed");
+}
+}  // namespace
+
+TEST(Personalize, writes_a_better_model_and_its_version_from_the_stored_stops) {
+  const fs::path dir = fs::temp_directory_path() / ("proxbase_personalize_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  pp::PreferenceStore store(dir / "prefs.sqlite");
+  const auto person = store.ensure_person("p1");
+  ph::PersonProfile profile;
+  profile.front_m = 1.3;
+  profile.side_m = 1.1;
+  profile.outlier_probability = 0.1;
+  ph::VirtualUser user(profile, 17);
+  record_session(store, person.id, "atl", user, 12, 1);
+  record_session(store, person.id, "rs", user, 12, 2);
+
+  const auto general = pt::random_hidden_model(32, 5);
+  const auto result =
+      pp::personalize_person(store, "p1", general, std::nullopt, dir / "p1.pxbm");
+  EXPECT_LT(result.report.validation_mae_after, result.report.validation_mae_before);
+  EXPECT_EQ(result.model.model_version_id, general.model_version_id + 1);
+  EXPECT_FALSE(result.validation_trial_ids.empty());
+  EXPECT_EQ(result.training_trial_ids.size() + result.validation_trial_ids.size() +
+                result.outlier_trial_ids.size(),
+            24u);
+
+  const auto stored = store.latest_model_version(person.id);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->id, result.model_version_row);
+  EXPECT_EQ(stored->file_sha256, pp::sha256_file_hex(dir / "p1.pxbm"));
+  EXPECT_EQ(stored->validation_trial_ids.size(), result.validation_trial_ids.size());
+  const auto reloaded = pr::load_model_file(dir / "p1.pxbm");
+  EXPECT_EQ(reloaded.model_version_id, result.model.model_version_id);
+  EXPECT_EQ(reloaded.layers.back().weight, result.model.layers.back().weight);
+}
+
+TEST(Personalize, refuses_an_unknown_person) {
+  const fs::path dir = fs::temp_directory_path() / ("proxbase_personalize_u" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  pp::PreferenceStore store(dir / "prefs.sqlite");
+  EXPECT_THROW(pp::personalize_person(store, "nobody", pt::random_hidden_model(8, 1), std::nullopt,
+                                      dir / "x.pxbm"),
+               std::runtime_error);
+}
