@@ -144,7 +144,7 @@ TEST(SavitzkyGolay, expectation_weights_give_the_mass_and_mean_of_the_smoothed_d
     m0 += mass[k] * p[k];
     m1 += moment[k] * p[k];
     s0 += s[k];
-    s1 += k * s[k];
+    s1 += static_cast<double>(k) * s[k];
   }
   EXPECT_NEAR(m0, s0, 1e-4);
   EXPECT_NEAR(m1, s1, 1e-3);
