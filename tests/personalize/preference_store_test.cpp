@@ -176,11 +176,15 @@ TEST(PreferenceStore, sigkill_mid_session_loses_no_reported_trial) {
   ASSERT_GE(child, 0);
   if (child == 0) {
     close(fds[0]);
-    pp::PreferenceStore store(path);
-    for (int i = 0;; ++i) {
-      store.record_trial(make_trial(session, i));
-      const std::string line = "recorded " + std::to_string(i) + "\n";
-      if (write(fds[1], line.data(), line.size()) < 0) _exit(2);
+    try {  // never return into gtest from the child
+      pp::PreferenceStore store(path);
+      for (int i = 0;; ++i) {
+        store.record_trial(make_trial(session, i));
+        const std::string line = "recorded " + std::to_string(i) + "\n";
+        if (write(fds[1], line.data(), line.size()) < 0) _exit(2);
+      }
+    } catch (...) {
+      _exit(3);
     }
   }
   close(fds[1]);
