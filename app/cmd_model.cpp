@@ -22,12 +22,12 @@ namespace pl = proxemics::learn;
 namespace pp = proxemics;
 
 struct HyperFlags {
+  pl::TrainConfig config;  // defaults = the default model's recipe
   std::string hidden = "64,64,64";
-  std::string optimizer = "adamw";
-  std::string reduction = "mean";
-  std::string sord = "squared";
-  std::string score = "expectation";
-  pl::TrainConfig config;
+  std::string optimizer = config.optimizer == pl::OptimizerKind::kSgd ? "sgd" : "adamw";
+  std::string reduction = config.reduction == pl::Reduction::kMean ? "mean" : "sum";
+  std::string sord = config.sord_metric == pl::SordMetric::kSquared ? "squared" : "absolute";
+  std::string score = config.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax";
 };
 
 void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
@@ -143,15 +143,23 @@ const CommandRegistrar search_cmd([](CLI::App& root) {
     std::string data;
     int trials = 20;
     std::uint64_t seed = 1;
+    std::string hidden;
+    int seeds = 1;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("--data", o->data, "SocNav1 directory");
   cmd->add_option("--trials", o->trials, "number of trials")->capture_default_str();
   cmd->add_option("--seed", o->seed, "search seed")->capture_default_str();
+  cmd->add_option("--hidden", o->hidden, "fix the hidden widths (e.g. 64,64,64 for the RT engine)");
+  cmd->add_option("--seeds", o->seeds, "seeds per trial; dev MAE is their mean")->capture_default_str();
   cmd->callback([o] {
+    pl::SearchSpace space;
+    space.seeds_per_trial = o->seeds;
+    std::stringstream ss(o->hidden);
+    for (std::string tok; std::getline(ss, tok, ',');) space.fixed_hidden.push_back(std::stoi(tok));
     const pl::SocNavDataset ds = load(o->data);
     const pl::TuningData data = pl::tuning_data(ds);  // the test split is not passed on
-    const auto trials = pl::random_search(data, o->trials, o->seed, [](const pl::SearchTrial& t, int i) {
+    const auto trials = pl::random_search(data, o->trials, o->seed, space, [](const pl::SearchTrial& t, int i) {
       std::printf("trial %3d dev MAE %6.3f epoch %3d %5.1f s  %s\n", i, t.dev_mae, t.best_epoch, t.seconds,
                   pl::to_command_line(t.config).c_str());
       std::fflush(stdout);

@@ -62,10 +62,20 @@ Eigen::VectorXd ensemble_scores(const std::vector<ModelData>& models, const Eige
   return scores_from_distributions(p, sg_window, sg_order, mode);
 }
 
-SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, const Examples& dev) {
-  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(kScoreClasses, dev.x.cols());
-  for (const auto& m : models) p += model_distributions(m, dev.x);
-  p /= static_cast<double>(models.size());
+SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, const Examples& dev,
+                                        bool per_member) {
+  std::vector<Eigen::MatrixXd> ps;
+  for (const auto& m : models) ps.push_back(model_distributions(m, dev.x));
+  if (!per_member) {
+    Eigen::MatrixXd p = Eigen::MatrixXd::Zero(kScoreClasses, dev.x.cols());
+    for (const auto& q : ps) p += q;
+    ps = {p / static_cast<double>(models.size())};
+  }
+  auto mae_of = [&](int w, int o, ScoreMode mode) {
+    double s = 0.0;
+    for (const auto& q : ps) s += mean_absolute_error(scores_from_distributions(q, w, o, mode), dev.y);
+    return s / static_cast<double>(ps.size());
+  };
   SmoothingChoice best;
   best.dev_mae = std::numeric_limits<double>::infinity();
   for (ScoreMode mode : {ScoreMode::kExpectation, ScoreMode::kArgmax}) {
@@ -73,7 +83,7 @@ SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, co
       for (int o = 0; o <= 3; ++o) {
         if (w == 1 && o > 0) continue;
         if (o >= w) continue;
-        const double mae = mean_absolute_error(scores_from_distributions(p, w, o, mode), dev.y);
+        const double mae = mae_of(w, o, mode);
         if (mae < best.dev_mae - 1e-9) best = {w, w == 1 ? 0 : o, mode, mae};
       }
     }
@@ -120,6 +130,7 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
 }
 
 std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::uint64_t seed,
+                                       const SearchSpace& space,
                                        const std::function<void(const SearchTrial&, int)>& on_trial) {
   Rng rng(seed);
   std::vector<SearchTrial> out;
@@ -128,6 +139,7 @@ std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::
     const int depth = rng.pick(std::vector<int>{1, 2, 3, 4});
     const int width = rng.pick(std::vector<int>{32, 64, 128});
     c.hidden.assign(static_cast<std::size_t>(depth), width);
+    if (!space.fixed_hidden.empty()) c.hidden = space.fixed_hidden;
     c.optimizer = rng.uniform() < 0.75 ? OptimizerKind::kAdamW : OptimizerKind::kSgd;
     if (c.optimizer == OptimizerKind::kAdamW) {
       c.learning_rate = rng.log_uniform(2e-4, 5e-3);
@@ -146,12 +158,22 @@ std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::
     c.max_epochs = 300;
     c.patience = 60;
     c.seed = seed + static_cast<std::uint64_t>(t) + 1;
-    const TrainResult r = train_model(data.train, data.dev, c);
-    const SmoothingChoice s = choose_smoothing_on_dev({r.model}, data.dev);
+    std::vector<ModelData> members;
+    int epochs = 0;
+    double seconds = 0.0;
+    for (int k = 0; k < std::max(1, space.seeds_per_trial); ++k) {
+      TrainConfig ck = c;
+      ck.seed = c.seed + static_cast<std::uint64_t>(k) * 1000003u;
+      const TrainResult r = train_model(data.train, data.dev, ck);
+      members.push_back(r.model);
+      epochs += r.best_epoch;
+      seconds += r.seconds;
+    }
+    const SmoothingChoice s = choose_smoothing_on_dev(members, data.dev, /*per_member=*/true);
     c.sg_window = s.sg_window;
     c.sg_order = s.sg_order;
     c.score_mode = s.score_mode;
-    SearchTrial trial{c, s.dev_mae, r.best_epoch, r.seconds};
+    SearchTrial trial{c, s.dev_mae, epochs / static_cast<int>(members.size()), seconds};
     if (on_trial) on_trial(trial, t);
     out.push_back(trial);
   }

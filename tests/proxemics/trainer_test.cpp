@@ -116,6 +116,11 @@ TEST(Trainer, learns_a_smooth_function_and_beats_predicting_the_mean) {
   pl::TrainConfig c;
   c.hidden = {32, 32};
   c.max_epochs = 80;
+  c.optimizer = pl::OptimizerKind::kAdamW;
+  c.learning_rate = 1e-3;
+  c.weight_decay = 1e-4;
+  c.sg_window = 1;
+  c.score_mode = pp::ScoreMode::kExpectation;
   const auto r = pl::train_model(train, dev, c);
   const double baseline = (dev.y.array() - train.y.mean()).abs().mean();
   EXPECT_LT(r.dev_mae, 0.5 * baseline);

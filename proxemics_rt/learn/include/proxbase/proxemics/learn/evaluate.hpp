@@ -32,8 +32,11 @@ struct SmoothingChoice {
   ScoreMode score_mode = ScoreMode::kExpectation;
   double dev_mae = 0.0;
 };
-// Picks window/order/mode on dev (dev only) from a grid; ties keep the simpler filter.
-SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, const Examples& dev);
+// Picks window/order/mode on dev (dev only) from a grid; ties keep the simpler filter. With
+// `per_member`, the figure is the mean of each model's own MAE (choosing for single networks);
+// otherwise that of the ensemble (averaged distributions).
+SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, const Examples& dev,
+                                        bool per_member = false);
 
 struct CvResult {
   double mae = 0.0;               // over all items
@@ -55,7 +58,12 @@ struct SearchTrial {
 };
 // Random search over width/depth, optimiser, lr, momentum, weight decay, SORD metric/scale,
 // batch size, then smoothing window/order/score mode, scored on dev. Sorted best first.
+struct SearchSpace {
+  std::vector<int> fixed_hidden;  // non-empty: do not search width/depth (e.g. the engine's 64x3)
+  int seeds_per_trial = 1;        // dev MAE averaged over this many seeds (less selection noise)
+};
 std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::uint64_t seed,
+                                       const SearchSpace& space = {},
                                        const std::function<void(const SearchTrial&, int)>& on_trial = {});
 
 std::string to_command_line(const TrainConfig& config);  // flags for `proxbase train`

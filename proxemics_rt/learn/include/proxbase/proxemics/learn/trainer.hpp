@@ -27,23 +27,25 @@ enum class OptimizerKind { kSgd, kAdamW };
 enum class Reduction { kMean, kSum };    // of the per-sample KL over a batch
 enum class SordMetric { kAbsolute, kSquared };
 
+// Defaults: the best of `proxbase search --trials 30 --seed 7 --hidden 64,64,64 --seeds 3`
+// (dev MAE averaged over 3 seeds; see docs/proxemics.md). They reproduce models/default.pxbm.
 struct TrainConfig {
   std::vector<int> hidden{64, 64, 64};  // widths of the ReLU hidden layers
-  OptimizerKind optimizer = OptimizerKind::kAdamW;
-  double learning_rate = 1e-3;
+  OptimizerKind optimizer = OptimizerKind::kSgd;
+  double learning_rate = 0.00378294;
   double momentum = 0.6;                // SGD only (the study: 0.6)
   double beta1 = 0.9;                   // AdamW only
   double beta2 = 0.999;
-  double weight_decay = 1e-4;           // SGD: L2 in the gradient; AdamW: decoupled
+  double weight_decay = 0.00391814;         // SGD: L2 in the gradient; AdamW: decoupled
   Reduction reduction = Reduction::kMean;
   int batch_size = 32;
   int max_epochs = 300;
   int patience = 60;                    // early stopping on dev MAE (epochs without improvement)
   SordMetric sord_metric = SordMetric::kSquared;
-  double sord_scale = 0.01;             // phi(y, k) = scale * |y - k| (or (y - k)^2)
-  int sg_window = 1;                    // Savitzky-Golay smoothing written into the model
-  int sg_order = 0;
-  ScoreMode score_mode = ScoreMode::kExpectation;
+  double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
+  int sg_window = 5;                    // Savitzky-Golay smoothing written into the model
+  int sg_order = 3;
+  ScoreMode score_mode = ScoreMode::kArgmax;
   std::uint64_t seed = 1;
   bool verbose = false;
 
