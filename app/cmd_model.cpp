@@ -67,6 +67,7 @@ pl::TrainConfig resolve(const HyperFlags& h, bool study) {
   if (h.score == "expectation") c.score_mode = pp::ScoreMode::kExpectation;
   else if (h.score == "argmax") c.score_mode = pp::ScoreMode::kArgmax;
   else throw std::invalid_argument("--score must be expectation or argmax");
+  if (c.sg_window == 1) c.sg_order = 0;  // no smoothing: the order is meaningless
   return c;
 }
 

@@ -120,6 +120,7 @@ TEST(Trainer, learns_a_smooth_function_and_beats_predicting_the_mean) {
   c.learning_rate = 1e-3;
   c.weight_decay = 1e-4;
   c.sg_window = 1;
+  c.sg_order = 0;
   c.score_mode = pp::ScoreMode::kExpectation;
   const auto r = pl::train_model(train, dev, c);
   const double baseline = (dev.y.array() - train.y.mean()).abs().mean();
