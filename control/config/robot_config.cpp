@@ -45,7 +45,7 @@ constexpr ParamSpec kTable[] = {
   {"controller.creep_speed", ParamType::kDouble, "0.02", "m/s", 0.001, 0.1, "", "minimum speed while short of the comfort distance"},
   {"controller.standstill_speed", ParamType::kDouble, "0.002", "m/s", 0.0001, 0.05, "", "all wheels below this = at rest (stop event)"},
   {"loop.rate_hz", ParamType::kDouble, "200", "Hz", 1.0, 1000.0, "", "control loop and SYNC rate"},
-  {"loop.fifo_priority", ParamType::kInt, "80", "", 1, 99, "", "SCHED_FIFO priority of the RT thread (when permitted)"},
+  {"loop.fifo_priority", ParamType::kInt, "80", "", 0, 99, "", "SCHED_FIFO priority of the RT thread (when permitted); 0 = no SCHED_FIFO (default scheduler: single-CPU guests such as the UML HIL harness, where an RT thread would starve the simulator and DDS)"},
   {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
   {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
   {"dds.domain", ParamType::kInt, "0", "", 0, 232, "", "DDS domain id"},

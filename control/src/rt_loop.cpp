@@ -50,8 +50,10 @@ RtSetupReport RtLoop::configure_current_thread() const {
   RtSetupReport report;
   sched_param sp{};
   sp.sched_priority = params_.fifo_priority;
-  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-  report.sched_fifo = rc == 0;
+  // Priority 0 asks for the default scheduler on purpose (no warning).
+  const int rc = params_.fifo_priority > 0 ? pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp)
+                                           : 0;
+  report.sched_fifo = rc == 0 && params_.fifo_priority > 0;
   if (rc != 0) {
     report.warnings += std::string("SCHED_FIFO priority ") + std::to_string(sp.sched_priority) +
                        " refused (" + std::strerror(rc) +

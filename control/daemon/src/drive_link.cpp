@@ -1,5 +1,8 @@
 #include "proxbase/daemon/drive_link.hpp"
 
+#include <chrono>
+#include <cmath>
+
 namespace proxbase::daemon {
 
 using control::DriveCommand;
@@ -16,6 +19,16 @@ void DriveLink::handle_frames(std::span<const firmware_if::CanFrame> frames, int
   }
 }
 
+control::TimeNs DriveLink::presumed_stopped_ns(const firmware_if::Cia402Drive& d) noexcept {  // RT
+  const auto& c = d.config();
+  const double ramp_s = c.quick_stop_deceleration_mps2 > 0.0
+                            ? std::abs(d.velocity_mps()) / c.quick_stop_deceleration_mps2
+                            : 0.0;
+  const auto timeout_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(c.master_heartbeat_timeout).count();
+  return timeout_ns + static_cast<control::TimeNs>((ramp_s + 0.1) * 1e9);  // +0.1 s motor lag
+}
+
 void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
                          control::ControllerInputs& in,
                          control::WatchdogInputs& wd) const noexcept {  // RT
@@ -24,8 +37,10 @@ void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
     in.drives[i].operation_enabled = d.state() == firmware_if::Cia402State::kOperationEnabled;
     in.drives[i].fault = d.has_fault();
     in.drives[i].quick_stop_active = d.state() == firmware_if::Cia402State::kQuickStopActive;
-    in.drives[i].velocity = d.velocity_mps();
-    wd.drive_heartbeat_ok[i] = !d.heartbeat_lost(now);
+    const bool lost = d.heartbeat_lost(now);
+    const bool presumed_stopped = lost && d.feedback_age_ns(now) > presumed_stopped_ns(d);
+    in.drives[i].velocity = presumed_stopped ? 0.0 : d.velocity_mps();
+    wd.drive_heartbeat_ok[i] = !lost;
     wd.drive_fault[i] = d.has_fault();
     wd.drive_emergency[i] = d.emcy_count() != emcy_acknowledged_[i];
   }

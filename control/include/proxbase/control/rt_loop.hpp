@@ -16,7 +16,7 @@ namespace proxbase::control {
 
 struct RtLoopParams {
   double rate_hz = 200.0;                   // Hz, 1..1000
-  int fifo_priority = 80;                   // SCHED_FIFO priority 1..99
+  int fifo_priority = 80;                   // SCHED_FIFO priority 1..99; 0 = default scheduler
   bool lock_memory = true;                  // mlockall(MCL_CURRENT | MCL_FUTURE)
   std::size_t prefault_stack_bytes = 256 * 1024;  // bytes of stack touched before the loop
 };

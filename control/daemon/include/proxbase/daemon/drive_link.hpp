@@ -21,9 +21,16 @@ class DriveLink {
   void handle_frames(std::span<const firmware_if::CanFrame> frames, int receive_result,
                      control::TimeNs now) noexcept;
 
-  // Fills the controller's drive feedback and the drive/CAN watchdog flags. // RT
+  // Fills the controller's drive feedback and the drive/CAN watchdog flags. A drive whose
+  // heartbeat is lost reports velocity 0 only once its own heartbeat consumer must have
+  // quick-stopped it (presumed_stopped_ns): its last TPDO velocity is frozen, and without
+  // this the base would never be judged at rest and the halt's StopEvent never published. // RT
   void feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
                 control::ControllerInputs& in, control::WatchdogInputs& wd) const noexcept;
+
+  // Time after a drive's last feedback by which it has stopped on its own: its master
+  // heartbeat consumer timeout plus a quick-stop ramp from the last reported velocity. // RT
+  static control::TimeNs presumed_stopped_ns(const firmware_if::Cia402Drive& d) noexcept;
 
   double left_position() const noexcept { return drives_[0]->position_m(); }   // m at the rim
   double right_position() const noexcept { return drives_[1]->position_m(); }  // m
