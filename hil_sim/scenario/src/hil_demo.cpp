@@ -275,7 +275,10 @@ std::vector<std::string> daemon_argv(const DemoOptions& o, std::uint32_t domain)
   for (const std::string& kv :
        {"can.interface=" + o.iface, std::string("loop.rate_hz=") + rate,
         "dds.domain=" + std::to_string(domain), std::string("drives.left.inverted=false"),
-        std::string("drives.right.inverted=true")}) {
+        std::string("drives.right.inverted=true"),
+        // Under User-Mode Linux a process can be descheduled for several 100 ms (DESIGN §9):
+        // a 1 s heartbeat timeout keeps the demo about approaches, not about UML's scheduler.
+        std::string("drives.heartbeat_timeout_s=1.0")}) {
     argv.push_back("--set");
     argv.push_back(kv);
   }
@@ -327,9 +330,15 @@ int run_demo(const DemoOptions& o, DemoReport& report) {
 
   PersonNode person(dds, control);
   person.start();
+  for (int i = 0; i < 250 && !person.robot(); ++i) std::this_thread::sleep_for(20ms);
   DaemonLink link(dds);
-  if (!link.wait_commands_matched(20s) || !link.wait_ready(20s)) {
-    std::fprintf(stderr, "demo: the daemon's DDS endpoints did not show up ready\n");
+  const bool matched = link.wait_commands_matched(20s);
+  if (!matched || !link.wait_ready(20s)) {
+    std::fprintf(stderr,
+                 "demo: the daemon is not ready (approach reader matched: %d, base state seen: %d, "
+                 "mode %d, latched %d, stop reason %s)\n",
+                 matched, link.have_state(), link.state().mode, link.state().stop_latched,
+                 reason_text(link.state().stop_reason));
     for (const auto& l : daemon.lines()) std::fprintf(stderr, "  [daemon] %s\n", l.c_str());
     return 4;
   }
