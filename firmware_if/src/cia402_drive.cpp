@@ -401,7 +401,11 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
     bool all_enabled = true;
     for (std::size_t i = 0; i < drives.size(); ++i) {
       Cia402Drive& d = *drives[i];
-      if (d.state_ == Cia402State::kOperationEnabled && d.enable_requested_) continue;
+      // Enabled also means its heartbeat was seen: the loop judges a never-seen heartbeat as lost
+      // (a latched category 1 stop), so returning before the first one races the first cycle.
+      if (d.state_ == Cia402State::kOperationEnabled && d.enable_requested_ && d.heartbeat_seen()) {
+        continue;
+      }
       all_enabled = false;
       if (d.has_fault() || d.dropped_out_ || !d.enable_requested_) {
         return d.describe(("enable failed: drive went to " + std::string(to_string(d.state_)) + " (statusword " +

@@ -11,7 +11,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "proxbase/daemon/loop_body.hpp"
 #include "sim_fixture.hpp"
@@ -123,6 +126,121 @@ TEST(DaemonLoop, steady_state_cycles_make_no_allocation_and_no_page_fault_with_h
   std::printf("halt %.4f m (true, sim), predicted comfort %.4f m\n", halt, predicted);
   EXPECT_NEAR(halt, predicted, 0.02);
   EXPECT_NEAR(predicted, 1.10, 0.05);
+}
+
+// A loop body over the in-process rig at 200 Hz (real time: the simulated drives run on their
+// own thread), with a person 2 m ahead, fed fresh every cycle.
+class LoopRig {
+ public:
+  explicit LoopRig(std::vector<std::string> overrides = {}) {
+    overrides.insert(overrides.end(), {"loop.rate_hz=200", "model.path=/dev/null"});
+    cfg_ = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", overrides);
+    rig_ = std::make_unique<InProcessRig>(cfg_);
+    EXPECT_TRUE(models_.publish(daemon::testing::comfort_test_model(1)));
+    body_ = std::make_unique<daemon::DaemonLoop>(daemon::loop_params(cfg_), rig_->bus(), rig_->left,
+                                                 rig_->right, *rig_->master, ports_, models_,
+                                                 daemon::comfort_config(cfg_));
+    info_.period_s = 0.005;
+    clock_gettime(CLOCK_MONOTONIC, &t_);
+  }
+  void run_for(double seconds) {
+    const int n = static_cast<int>(seconds / info_.period_s);
+    for (int i = 0; i < n; ++i) {
+      person_.pose = {2.0, 0.0, M_PI};
+      person_.received = control::monotonic_now();
+      ++person_.count;
+      ports_.person.try_set(person_);
+      body_->cycle(info_);
+      ++info_.index;
+      sleep_until(t_, 5'000'000);
+    }
+  }
+  // An approach that drives past the comfort distance (stopped by the user, or at 0.3 m).
+  void approach() {
+    daemon::ApproachSample a{};
+    a.request.sequence = ++approaches_;
+    a.request.active = true;
+    a.request.speed_limit = 0.33;
+    a.request.halt_at_comfort = false;
+    a.request.min_distance = 0.3;
+    ports_.approach.try_set(a);
+  }
+  void reset() {
+    ++stop_.reset_sequence;
+    ports_.stop.try_set(stop_);
+  }
+  void set_stop_publisher_alive(bool alive) { ports_.liveliness.try_set({alive}); }
+  void inject_fault(std::uint8_t node) {
+    rig_->sim.with_simulator([node](hil_sim::DriveSimulator& s) {
+      hil_sim::SimCommand c;
+      c.kind = hil_sim::SimCommandKind::kFault;
+      c.node = node;
+      EXPECT_EQ(s.apply(c), "");
+    });
+  }
+  double x() { return rig_->true_pose().x_m; }
+  const daemon::DaemonLoop& body() const { return *body_; }
+
+ private:
+  control::RobotConfig cfg_;
+  std::unique_ptr<InProcessRig> rig_;
+  daemon::Ports ports_;
+  proxemics::ModelSwap<> models_;
+  std::unique_ptr<daemon::DaemonLoop> body_;
+  control::CycleInfo info_;
+  timespec t_{};
+  daemon::PersonSample person_{};
+  daemon::StopSample stop_{};
+  std::uint32_t approaches_ = 0;
+};
+
+TEST(DaemonLoop, drive_fault_halts_and_the_base_moves_again_only_after_a_reset) {
+  LoopRig r;
+  r.run_for(0.5);
+  r.approach();
+  r.run_for(1.5);
+  ASSERT_GT(r.x(), 0.1) << "the approach started";
+  r.inject_fault(1);
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().outputs().stop_reason, control::StopReason::kDriveFault);
+  EXPECT_TRUE(r.body().snapshot().drive_fault[0]);
+  const double x_halted = r.x();
+  r.approach();
+  r.run_for(1.0);
+  EXPECT_NEAR(r.x(), x_halted, 0.002) << "no motion before a reset";
+  r.reset();
+  r.run_for(1.0);
+  EXPECT_FALSE(r.body().snapshot().drive_fault[0]) << "the reset sent the fault-reset edge";
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kClear)
+      << "watchdog reason " << static_cast<int>(r.body().snapshot().watchdog_reason);
+  r.approach();
+  r.run_for(2.0);
+  EXPECT_GT(r.x(), x_halted + 0.05) << "moves again after the reset";
+}
+
+TEST(DaemonLoop, dead_man_never_seen_stop_publisher_blocks_motion_without_latching) {
+  LoopRig r({"watchdog.dead_man=true"});
+  r.set_stop_publisher_alive(false);
+  r.run_for(0.5);
+  r.approach();
+  r.run_for(1.0);
+  EXPECT_LT(std::abs(r.x()), 0.001) << "no stop source seen yet: no motion";
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kClear);
+  r.set_stop_publisher_alive(true);
+  r.run_for(0.2);
+  r.approach();
+  r.run_for(1.5);
+  const double x_moving = r.x();
+  EXPECT_GT(x_moving, 0.1) << "the stop source appeared: the approach runs";
+  r.set_stop_publisher_alive(false);
+  r.run_for(1.5);
+  EXPECT_EQ(r.body().outputs().stop_reason, control::StopReason::kStopLivelinessLost);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+  const double x_halted = r.x();
+  r.set_stop_publisher_alive(true);
+  r.approach();
+  r.run_for(1.0);
+  EXPECT_NEAR(r.x(), x_halted, 0.002) << "the loss latched: no motion until a reset";
 }
 
 }  // namespace

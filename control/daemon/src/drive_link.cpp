@@ -15,8 +15,33 @@ void DriveLink::handle_frames(std::span<const firmware_if::CanFrame> frames, int
       can_error_ = true;
       continue;
     }
-    for (auto* d : drives_) d->handle_frame(f, now);
+    for (int i = 0; i < 2; ++i) {
+      auto& d = *drives_[i];
+      const std::uint32_t before = d.emcy_count();
+      d.handle_frame(f, now);
+      // EMCY 0x0000 ("error reset / no error", sent when a fault clears) is not an emergency:
+      // counting it would re-trip the watchdog right after every successful fault reset.
+      if (d.emcy_count() != before && d.last_emcy_code() != 0) ++emergencies_[i];
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (!drives_[i]->has_fault()) fault_reset_requested_[i] = false;
+    }
   }
+}
+
+bool DriveLink::begin_fault_reset() noexcept {  // RT
+  bool any = false;
+  for (int i = 0; i < 2; ++i) {
+    if (!drives_[i]->has_fault()) continue;
+    drives_[i]->request_fault_reset();  // zero target, then the 0x80 edge
+    fault_reset_requested_[i] = true;
+    any = true;
+  }
+  return any;
+}
+
+bool DriveLink::any_fault() const noexcept {  // RT
+  return drives_[0]->has_fault() || drives_[1]->has_fault();
 }
 
 control::TimeNs DriveLink::presumed_stopped_ns(const firmware_if::Cia402Drive& d) noexcept {  // RT
@@ -42,7 +67,7 @@ void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
     in.drives[i].velocity = presumed_stopped ? 0.0 : d.velocity_mps();
     wd.drive_heartbeat_ok[i] = !lost;
     wd.drive_fault[i] = d.has_fault();
-    wd.drive_emergency[i] = d.emcy_count() != emcy_acknowledged_[i];
+    wd.drive_emergency[i] = emergencies_[i] != emcy_acknowledged_[i];
   }
   wd.can_error = can_error_;
   wd.can_bus_off = bus.state == firmware_if::BusState::kBusOff ||
@@ -67,8 +92,11 @@ void DriveLink::apply(const control::ControllerOutputs& out) noexcept {  // RT
         break;
       case DriveCommand::kDisable:
         // Reset accepted: a faulted drive gets its fault-reset edge (zero target first).
+        // Requested once per fault: re-requesting every cycle would restart the sequence at its
+        // zero cycle and the 0x80 edge would never go out.
         if (d.has_fault()) {
-          d.request_fault_reset();
+          if (!fault_reset_requested_[i]) d.request_fault_reset();
+          fault_reset_requested_[i] = true;
         } else if (d.enable_requested() || d.quick_stop_latched()) {
           d.request_disable();
         }

@@ -69,7 +69,8 @@ void DaemonLoop::take_inputs(TimeNs now) noexcept {  // RT
   in_.approach = approach_.request;
   wd_.have_person_pose = in_.person.valid;
   wd_.person_pose_received = person_.received;
-  wd_.stop_publisher_alive = liveliness_.alive;
+  if (liveliness_.alive) stop_publisher_seen_ = true;
+  wd_.stop_publisher_alive = liveliness_.alive || !stop_publisher_seen_;  // see run_safety
 }
 
 void DaemonLoop::predict() noexcept {  // RT
@@ -96,18 +97,43 @@ void DaemonLoop::predict() noexcept {  // RT
   snap_.comfort_distance = r.distance_m;
 }
 
-void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // RT
+void DaemonLoop::handle_reset(TimeNs now) noexcept {  // RT
   if (stop_.reset_sequence != handled_resets_) {
-    // Operator reset: hardware trips whose condition is gone clear, EMCYs seen are acknowledged.
+    // Operator reset. A faulted drive first gets its fault-reset edge; the watchdogs, the EMCYs
+    // and the stop latch are reset only once no drive reports a fault any more. Resetting them
+    // at once would let the still-present fault re-trip and re-latch in the same cycle, and the
+    // fault-reset edge (sent by the latch's reset step) would never go out.
     handled_resets_ = stop_.reset_sequence;
+    link_.begin_fault_reset();
+    reset_pending_ = true;
+    reset_deadline_ = now + control::s_to_ns(kFaultResetTimeoutS);
+  }
+  if (!reset_pending_) return;
+  if (!link_.any_fault()) {
+    reset_pending_ = false;
     watchdogs_.reset();
     link_.acknowledge_emergencies();
+    // wd_ was filled before the acknowledgement: left stale, it would re-trip this very cycle.
+    wd_.drive_emergency.fill(false);
+    latch_resets_ = handled_resets_;
+  } else if (now > reset_deadline_) {
+    reset_pending_ = false;  // the fault persists: the reset is refused, the stop stays latched
   }
+}
+
+void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // RT
+  handle_reset(now);
   wd_.consecutive_overruns = static_cast<int>(overruns);
-  const control::WatchdogStatus& status = watchdogs_.update(now, wd_);
+  control::WatchdogStatus status = watchdogs_.update(now, wd_);
+  if (status.ok() && params_.watchdog.dead_man && !stop_publisher_seen_) {
+    // Dead-man on, stop source never seen yet: "no data yet" means don't move (a halt, like no
+    // pose yet), but it is not a loss, so nothing latches; a loss after it was seen does.
+    status.reason = control::StopReason::kStopLivelinessLost;
+    status.category = control::StopCategory::kCategory2;
+  }
   control::StopSignals signals;
   signals.stop_sequence = stop_.stop_sequence;
-  signals.reset_sequence = stop_.reset_sequence;
+  signals.reset_sequence = latch_resets_;
   latch_.update(now, signals, link_.zero_target_written());
   if (!status.ok() && status.category == control::StopCategory::kCategory1) latch_.trigger(now);
   in_.watchdog = status;
@@ -118,7 +144,6 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   const TimeNs now = control::monotonic_now();
   const double dt = first_cycle_ ? info.period_s : control::ns_to_s(now - last_now_);
   last_now_ = now;
-  if (first_cycle_) handled_resets_ = stop_.reset_sequence;
 
   read_bus(now);
   link_.feedback(now, bus_.status(), in_, wd_);
@@ -128,6 +153,7 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   take_inputs(now);
   if (first_cycle_) {
     handled_resets_ = stop_.reset_sequence;  // resets delivered before start are history
+    latch_resets_ = handled_resets_;
     first_cycle_ = false;
   }
   predict();

@@ -40,8 +40,13 @@ class DriveLink {
 
   // Operator reset: EMCYs seen so far no longer trip the watchdog. // RT
   void acknowledge_emergencies() noexcept {
-    for (int i = 0; i < 2; ++i) emcy_acknowledged_[i] = drives_[i]->emcy_count();
+    for (int i = 0; i < 2; ++i) emcy_acknowledged_[i] = emergencies_[i];
   }
+
+  // Operator reset, first step: every faulted drive gets its fault-reset sequence (zero target,
+  // then the controlword 0x80 edge). True if any drive was faulted. // RT
+  bool begin_fault_reset() noexcept;
+  bool any_fault() const noexcept;  // RT
 
   // RPDO1 of both drives onto the bus; false if a frame could not be queued. // RT
   bool write(firmware_if::CanBus& bus) noexcept;
@@ -53,7 +58,9 @@ class DriveLink {
   firmware_if::Cia402Drive* drives_[2];
   bool can_error_ = false;
   bool zero_written_ = true;
+  std::uint32_t emergencies_[2] = {0, 0};        // EMCYs with a non-zero error code
   std::uint32_t emcy_acknowledged_[2] = {0, 0};
+  bool fault_reset_requested_[2] = {false, false};  // until the drive leaves Fault
 };
 
 }  // namespace proxbase::daemon

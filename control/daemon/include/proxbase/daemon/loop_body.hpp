@@ -64,7 +64,11 @@ class DaemonLoop final : public control::RtLoopBody {
   void read_bus(control::TimeNs now) noexcept;                       // RT
   void take_inputs(control::TimeNs now) noexcept;                    // RT
   void predict() noexcept;                                           // RT
+  void handle_reset(control::TimeNs now) noexcept;                   // RT
   void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
+
+  // A Reset waits this long for faulted drives to leave Fault before it is refused.
+  static constexpr double kFaultResetTimeoutS = 1.0;
   void publish(control::TimeNs now) noexcept;                        // RT
 
   LoopParams params_;
@@ -86,7 +90,11 @@ class DaemonLoop final : public control::RtLoopBody {
   StopSample stop_{};
   ApproachSample approach_{};
   LivelinessSample liveliness_{};
-  std::uint32_t handled_resets_ = 0;
+  std::uint32_t handled_resets_ = 0;  // Reset samples seen
+  std::uint32_t latch_resets_ = 0;    // Reset samples passed on to the latch (fault reset done)
+  bool reset_pending_ = false;
+  control::TimeNs reset_deadline_ = 0;
+  bool stop_publisher_seen_ = false;  // dead-man: liveliness reported alive at least once
   bool first_cycle_ = true;
   control::TimeNs last_now_ = 0;
   control::ControllerInputs in_{};
