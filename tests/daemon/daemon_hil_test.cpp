@@ -88,9 +88,17 @@ class Sim {
   std::string command(const std::string& line) {
     const std::string l = line + "\n";
     if (fd_ < 0 || ::send(fd_, l.data(), l.size(), MSG_NOSIGNAL) < 0) return "";
-    std::string reply;
-    char c;
-    while (::read(fd_, &c, 1) == 1 && c != '\n') reply.push_back(c);
+    // Buffered: byte-by-byte reads cost one syscall each (~100 us in UML), and a test polling
+    // `pose` that way starves the single-CPU guest's simulator and daemon.
+    std::size_t nl;
+    while ((nl = buffer_.find('\n')) == std::string::npos) {
+      char chunk[4096];
+      const ssize_t n = ::read(fd_, chunk, sizeof chunk);
+      if (n <= 0) return "";
+      buffer_.append(chunk, static_cast<std::size_t>(n));
+    }
+    std::string reply = buffer_.substr(0, nl);
+    buffer_.erase(0, nl + 1);
     return reply;
   }
   nlohmann::json status() {
@@ -123,6 +131,7 @@ class Sim {
     return false;
   }
   std::string socket_;
+  std::string buffer_;  // received, not yet returned
   pid_t pid_ = -1;
   int fd_ = -1;
 };

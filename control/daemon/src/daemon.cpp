@@ -200,6 +200,9 @@ std::string Daemon::configure() {
     auto socket_bus = std::make_unique<fw::SocketCanBus>();
     fw::SocketCanOptions options;
     options.interface = config_.can_interface;
+    // Room for ~1 s of traffic should the loop be held off (slow guests): overflowing the
+    // socket queue drops heartbeats and TPDOs, which reads as a lost drive.
+    options.receive_buffer_bytes = 1 << 20;
     if (std::string err = socket_bus->open(options); !err.empty()) {
       return "CAN interface '" + config_.can_interface + "' (key 'can.interface'): " + err;
     }
