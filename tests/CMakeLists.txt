@@ -34,7 +34,9 @@ function(proxbase_add_hil_test name)
   add_test(NAME ${name}
     COMMAND ${PROXBASE_WITH_VCAN} --timeout ${arg_TIMEOUT} -- $<TARGET_FILE:${name}>)
   math(EXPR ctest_timeout "${arg_TIMEOUT} + 30")
-  set_tests_properties(${name} PROPERTIES LABELS hil TIMEOUT ${ctest_timeout})
+  # RUN_SERIAL: a UML guest has one CPU and its timing is what the HIL tests' physics tolerances
+  # assume; a second guest or a compile job beside it can starve it for 100s of ms.
+  set_tests_properties(${name} PROPERTIES LABELS hil TIMEOUT ${ctest_timeout} RUN_SERIAL TRUE)
 endfunction()
 
 add_subdirectory(support)
