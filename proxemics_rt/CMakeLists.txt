@@ -36,6 +36,8 @@ if(personalize_sources)
     ${CMAKE_CURRENT_SOURCE_DIR}/personalize/include)
   target_link_libraries(proxbase_personalize PUBLIC proxbase_proxemics_learn proxbase_proxemics_rt
     SQLite::SQLite3 Boost::boost nlohmann_json::nlohmann_json)
+  # session.cpp talks to the daemon over DDS (proxbase_comms is defined later; linked by name).
+  target_link_libraries(proxbase_personalize PUBLIC proxbase_comms)
   proxbase_target_warnings(proxbase_personalize)
   set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_personalize)
 endif()

@@ -1,0 +1,81 @@
+// proxbase personalize: fine-tune the output layer on one person's stored trials (issue 5
+// item 5). The work is personalize_person() (proxbase/personalize/personalize.hpp): person stops
+// only, outliers removed, validation on held-out RS trials, model file written atomically, a
+// model version stored. On the robot pass --out <the daemon's model.path>: the daemon's model
+// watcher hot-swaps the new file without stopping the loop.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "command_registry.hpp"
+#include "proxbase/personalize/personalize.hpp"
+#include "proxbase/proxemics/model_file.hpp"
+
+namespace proxbase::app {
+namespace {
+
+namespace pp = personalize;
+
+struct PersonalizeFlags {
+  std::string person;
+  std::string db = "proxbase_preferences.db";
+  std::string model = "models/default.pxbm";
+  std::string out;  // default: models/<person>.pxbm
+  bool from_latest = false;
+};
+
+int run_personalize_command(const PersonalizeFlags& f) {
+  pp::PreferenceStore store(f.db);
+  const auto person = store.find_person(f.person);
+  if (!person) {
+    std::fprintf(stderr, "personalize: no person '%s' in %s\n", f.person.c_str(), f.db.c_str());
+    return 2;
+  }
+  std::filesystem::path base_path = f.model;
+  std::optional<std::int64_t> parent_row;
+  if (f.from_latest) {
+    if (const auto latest = store.latest_model_version(person->id)) {
+      base_path = latest->file_path;
+      parent_row = latest->id;
+    }
+  }
+  const auto base = proxemics::load_model_file(base_path);
+  const std::filesystem::path out =
+      f.out.empty() ? std::filesystem::path("models") / (f.person + ".pxbm") : std::filesystem::path(f.out);
+  if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  const auto r = pp::personalize_person(store, f.person, base, parent_row, out);
+  const auto& m = r.report;
+  std::printf("personalize %s: base %s (version %u) -> %s (version %u)\n", f.person.c_str(),
+              base_path.c_str(), base.model_version_id, out.c_str(), r.model.model_version_id);
+  std::printf("  trials: %zu training, %zu validation, %zu outliers removed\n",
+              r.training_trial_ids.size(), r.validation_trial_ids.size(),
+              r.outlier_trial_ids.size());
+  std::printf("  examples: %d training, %d validation; learning rate %.0e, best epoch %d\n",
+              m.train_examples, m.validation_examples, m.learning_rate, m.best_epoch);
+  std::printf("  MAE (score points): training %.2f -> %.2f, validation %.2f -> %.2f; %.2f s\n",
+              m.train_mae_before, m.train_mae_after, m.validation_mae_before,
+              m.validation_mae_after, m.seconds);
+  std::printf("  model version row %lld in %s\n", static_cast<long long>(r.model_version_row),
+              f.db.c_str());
+  return 0;
+}
+
+const CommandRegistrar kRegistrar([](CLI::App& root) {
+  auto f = std::make_shared<PersonalizeFlags>();
+  auto* cmd = root.add_subcommand(
+      "personalize", "fine-tune the comfort model on a person's stored stops (output layer)");
+  cmd->add_option("--person", f->person, "person id in the store")->required();
+  cmd->add_option("--db", f->db, "preference store (SQLite)")->capture_default_str();
+  cmd->add_option("--model", f->model, "base (general) model file")->capture_default_str();
+  cmd->add_option("--out", f->out,
+                  "new model file (default models/<person>.pxbm); on the robot: the daemon's "
+                  "model.path, which it hot-swaps");
+  cmd->add_flag("--from-latest", f->from_latest,
+                "start from the person's latest stored model version instead of --model");
+  cmd->callback([f] { exit_code() = run_personalize_command(*f); });
+});
+
+}  // namespace
+}  // namespace proxbase::app

@@ -1,0 +1,161 @@
+// proxbase session: a preference session against the running daemon over DDS (issue 5 item 2).
+// The logic is run_session() (proxbase/personalize/session.hpp); this file parses flags, builds
+// the sampler, prints progress and turns SIGINT/SIGTERM into a clean end (every trial already
+// printed is committed in the store).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <algorithm>
+
+#include "command_registry.hpp"
+#include "proxbase/comms/config.hpp"
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/personalize/scenario.hpp"
+#include "proxbase/personalize/session.hpp"
+#include "proxbase/proxemics/learn/socnav1.hpp"
+
+namespace proxbase::app {
+namespace {
+
+namespace pp = personalize;
+namespace msg = comms::msg;
+using namespace std::chrono_literals;
+
+std::atomic<bool> g_cancel{false};
+static_assert(std::atomic<bool>::is_always_lock_free);  // safe to store from a signal handler
+void on_signal(int) { g_cancel.store(true); }
+
+struct SessionFlags {
+  std::string person;
+  std::string sampler = "rs";
+  int trials = 10;
+  std::string db = "proxbase_preferences.db";
+  std::uint32_t domain = 0;
+  double answer_timeout_s = 20;
+  double stop_timeout_s = 60;
+  double start_distance_m = 2.0;
+  double speed_mps = 0.33;
+  std::uint64_t seed = 1;
+  std::string questions = PROXBASE_SOURCE_DIR "/data/questions.json";
+  std::string socnav1;
+};
+
+// The room and person the daemon currently sees (latched Room, latest PersonPose), in the scene
+// frame; the study's default room when the daemon has none yet.
+proxemics::Scene current_scene(const comms::Participant& p) {
+  comms::Reader<msg::Room> rooms(p);
+  comms::Reader<msg::PersonPose> poses(p);
+  msg::Room room{};
+  msg::PersonPose pose{};
+  bool have_room = false, have_pose = false;
+  const auto deadline = std::chrono::steady_clock::now() + 2s;
+  while ((!have_room || !have_pose) && std::chrono::steady_clock::now() < deadline) {
+    while (rooms.take(room)) have_room = room.vertex_count >= 3;
+    while (poses.take(pose)) have_pose = true;
+    std::this_thread::sleep_for(20ms);
+  }
+  if (!have_room || !have_pose) {
+    std::fprintf(stderr, "session: no room/person pose on DDS yet; ATL uses the default 7x5 m room\n");
+    return pp::rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+  }
+  proxemics::Scene s;
+  s.person = proxemics::scene_point_from_rep103({pose.x, pose.y});
+  s.person_orientation = proxemics::scene_orientation_from_rep103_yaw(pose.yaw);
+  s.room.count = static_cast<int>(std::min<std::uint32_t>(room.vertex_count, msg::kRoomMaxVertices));
+  for (int i = 0; i < s.room.count; ++i) {
+    s.room.vertices[static_cast<std::size_t>(i)] =
+        proxemics::scene_point_from_rep103({room.vertices[i].x, room.vertices[i].y});
+  }
+  return s;
+}
+
+std::unique_ptr<pp::BearingSampler> make_sampler(const SessionFlags& f, const comms::Participant& p) {
+  if (f.sampler == "rs") return pp::make_random_sampler({}, f.seed);
+  namespace pl = proxemics::learn;
+  const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
+  std::vector<proxemics::FeatureVector> dev;
+  for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
+  pp::AtlSampler::Options o;
+  o.seed = f.seed;
+  return std::make_unique<pp::AtlSampler>(current_scene(p), std::move(dev), o);
+}
+
+void print_trial(const pp::SessionTrialReport& r) {
+  std::printf("trial %2d/%d  bearing %+6.1f deg  %-12s", r.index + 1, r.planned,
+              pp::rad_to_deg(r.bearing_rad), pp::to_string(r.source));
+  if (r.stop_distance_m) {
+    std::printf(" at %.3f m", *r.stop_distance_m);
+  } else {
+    std::printf("          ");
+  }
+  if (!r.object.empty()) {
+    std::printf("  %s: %s", r.object.c_str(), r.answered ? r.answer.c_str() : "(no answer)");
+  }
+  std::printf("%s  [recorded #%lld]\n", r.reset_sent ? "  reset" : "",
+              static_cast<long long>(r.trial_row));
+  std::fflush(stdout);
+}
+
+int run_session_command(const SessionFlags& f) {
+  if (f.sampler != "rs" && f.sampler != "atl") {
+    std::fprintf(stderr, "session: --sampler must be rs or atl\n");
+    return 2;
+  }
+  comms::use_default_config_if_unset();
+  comms::Participant participant(f.domain);
+  auto sampler = make_sampler(f, participant);
+  pp::PreferenceStore store(f.db);
+  pp::SessionOptions o;
+  o.person = f.person;
+  o.trials = f.trials;
+  o.start_distance_m = f.start_distance_m;
+  o.speed_mps = f.speed_mps;
+  o.stop_timeout = std::chrono::milliseconds(static_cast<long>(f.stop_timeout_s * 1000));
+  o.answer_timeout = std::chrono::milliseconds(static_cast<long>(f.answer_timeout_s * 1000));
+  o.seed = f.seed;
+  o.cancel = &g_cancel;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::printf("session: person %s, sampler %s, %d trials, store %s, DDS domain %u\n",
+              f.person.c_str(), sampler->name().c_str(), f.trials, f.db.c_str(), f.domain);
+  std::fflush(stdout);
+  const auto result = pp::run_session(participant, store, *sampler,
+                                      pp::load_question_set(f.questions), o, print_trial);
+  std::printf("session %lld %s: %zu trials recorded, %d person stops\n",
+              static_cast<long long>(result.session_id), result.end_reason.c_str(),
+              result.trials.size(), result.person_stops);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  return result.end_reason == "base_fault" ? 3 : 0;
+}
+
+const CommandRegistrar kRegistrar([](CLI::App& root) {
+  auto f = std::make_shared<SessionFlags>();
+  auto* cmd = root.add_subcommand("session", "run a preference session against the daemon (DDS)");
+  cmd->add_option("--person", f->person, "person id (created in the store if new)")->required();
+  cmd->add_option("--sampler", f->sampler, "bearing sampler: atl or rs")
+      ->check(CLI::IsMember({"atl", "rs"}))
+      ->capture_default_str();
+  cmd->add_option("--trials", f->trials, "approach trials")->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--db", f->db, "preference store (SQLite)")->capture_default_str();
+  cmd->add_option("--domain", f->domain, "DDS domain of the daemon")->capture_default_str();
+  cmd->add_option("--answer-timeout", f->answer_timeout_s, "s to wait for the dialogue answer")
+      ->capture_default_str();
+  cmd->add_option("--stop-timeout", f->stop_timeout_s, "s to wait for the stop of an approach")
+      ->capture_default_str();
+  cmd->add_option("--start-distance", f->start_distance_m, "m, approach start distance")
+      ->capture_default_str();
+  cmd->add_option("--speed", f->speed_mps, "m/s, approach speed")->capture_default_str();
+  cmd->add_option("--seed", f->seed, "sampler / dialogue seed")->capture_default_str();
+  cmd->add_option("--questions", f->questions, "question set (JSON)")->capture_default_str();
+  cmd->add_option("--socnav1", f->socnav1, "SocNav1 directory (ATL's training domain)");
+  cmd->callback([f] { exit_code() = run_session_command(*f); });
+});
+
+}  // namespace
+}  // namespace proxbase::app
