@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
@@ -39,7 +40,10 @@ std::uint32_t random_domain() {
 
 constexpr double kPlantedStopM = 1.2;  // m, the person's planted preference
 // The person's stop in trial `id`: the planted preference with a little stop-timing spread.
-double planted_stop_m(std::uint32_t id) { return kPlantedStopM + 0.04 * std::sin(1.7 * id); }
+double planted_stop_m(std::uint32_t id) {
+  std::mt19937 rng(id);
+  return kPlantedStopM + std::normal_distribution<double>(0.0, 0.03)(rng);
+}
 
 // The daemon + tablet side. Trials in comfort_halt_trials end with COMFORT_DISTANCE, the rest
 // with the person's USER_STOP at kPlantedStopM; prompts of trials in unanswered_trials get no
@@ -159,7 +163,10 @@ class SessionTest : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  // PROXBASE_KEEP_TEST_DIR=1 keeps the store (e.g. to try `proxbase personalize --db` on it).
+  void TearDown() override {
+    if (std::getenv("PROXBASE_KEEP_TEST_DIR") == nullptr) fs::remove_all(dir_);
+  }
   pp::SessionOptions options(int trials) const {
     pp::SessionOptions o;
     o.person = "alice";
