@@ -1,5 +1,6 @@
 #include "proxbase/daemon/loop_body.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -166,12 +167,27 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   publish(now);
 }
 
+double DaemonLoop::speed_at_trigger() const noexcept {  // RT
+  // Not the odometry step speed: that is ds/dt of THIS cycle, 0 whenever the drives' TPDOs
+  // answering the last SYNC have not arrived yet (late in a loaded or single-CPU guest; the next
+  // cycle then sees two steps), so a stop taken in such a cycle recorded 0 m/s at speed.
+  // The drives' reported velocities are held from their last TPDO (one SYNC old): at most the
+  // true speed while the ramp accelerates, at least it while it decelerates. The speed commanded
+  // in the previous cycle is what the drives' ramps were heading for: at least the true speed
+  // while accelerating. Their maximum is therefore never below the speed the base had when
+  // the stop was taken, which is what the stop-distance bound needs.
+  const double measured =
+      0.5 * (drives_[0]->velocity_mps() + drives_[1]->velocity_mps());
+  return std::max(std::abs(measured), std::abs(previous_commanded_speed_));
+}
+
 void DaemonLoop::publish(TimeNs now) noexcept {  // RT
   using control::ControllerMode;
   const bool stopping = out_.mode == ControllerMode::kHalting ||
                         out_.mode == ControllerMode::kQuickStopping;
-  if (stopping && last_mode_ != out_.mode) trigger_speed_ = odometry_.linear_velocity();
+  if (stopping && last_mode_ != out_.mode) trigger_speed_ = speed_at_trigger();
   last_mode_ = out_.mode;
+  previous_commanded_speed_ = 0.5 * (out_.left_velocity + out_.right_velocity);
 
   if (out_.stop_event_ready) {
     record_ = {};

@@ -70,6 +70,7 @@ class DaemonLoop final : public control::RtLoopBody {
   // A Reset waits this long for faulted drives to leave Fault before it is refused.
   static constexpr double kFaultResetTimeoutS = 1.0;
   void publish(control::TimeNs now) noexcept;                        // RT
+  double speed_at_trigger() const noexcept;                          // RT, m/s, >= 0
 
   LoopParams params_;
   firmware_if::CanBus& bus_;
@@ -101,7 +102,8 @@ class DaemonLoop final : public control::RtLoopBody {
   control::WatchdogInputs wd_{};
   control::ControllerOutputs out_{};
   control::ControllerMode last_mode_ = control::ControllerMode::kIdle;
-  double trigger_speed_ = 0.0;
+  double trigger_speed_ = 0.0;             // m/s, speed when the current stop was taken
+  double previous_commanded_speed_ = 0.0;  // m/s, mean wheel target of the previous cycle
   std::uint32_t model_version_ = 0;
   bool pending_record_ = false;
   StopRecord record_{};
