@@ -170,6 +170,11 @@ class LoopRig {
     ports_.stop.try_set(stop_);
   }
   void set_stop_publisher_alive(bool alive) { ports_.liveliness.try_set({alive}); }
+  void stop() {
+    ++stop_.stop_sequence;
+    ports_.stop.try_set(stop_);
+  }
+  bool take_event(daemon::StopRecord& r) { return ports_.stop_events.try_pop(r); }
   void inject_fault(std::uint8_t node) {
     rig_->sim.with_simulator([node](hil_sim::DriveSimulator& s) {
       hil_sim::SimCommand c;
@@ -244,3 +249,25 @@ TEST(DaemonLoop, dead_man_never_seen_stop_publisher_blocks_motion_without_latchi
 }
 
 }  // namespace
+
+TEST(DaemonLoop, stop_event_reports_the_speed_the_base_had_when_the_stop_was_taken) {
+  LoopRig r;
+  r.run_for(0.5);
+  r.approach();
+  r.run_for(1.5);
+  const double x0 = r.x();
+  r.run_for(0.2);
+  const double v_true = (r.x() - x0) / 0.2;  // cruising: constant over the last 0.2 s
+  ASSERT_GT(v_true, 0.2) << "moving at speed";
+  r.stop();
+  r.run_for(1.0);
+  daemon::StopRecord rec{};
+  bool got = false;
+  while (r.take_event(rec)) got = got || rec.event.reason == control::StopReason::kStopSignal;
+  ASSERT_TRUE(got);
+  std::printf("trigger speed %.3f m/s, true speed before the stop %.3f m/s\n",
+              double(rec.trigger_speed), v_true);
+  // Never below the true speed (the stop-distance bound is computed from it); not far above.
+  EXPECT_GE(rec.trigger_speed, v_true - 0.01);
+  EXPECT_LE(rec.trigger_speed, v_true + 0.05);
+}
