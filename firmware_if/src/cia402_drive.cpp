@@ -416,6 +416,10 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
         state_since[i] = now;
       }
       if (now >= deadline || now - state_since[i] > to_ns(d.config_.state_transition_timeout)) {
+        if (d.state_ == Cia402State::kOperationEnabled && !d.heartbeat_seen()) {
+          return d.describe("enable failed: Operation Enabled but no heartbeat (0x700 + node) "
+                            "received; is its producer (0x1017) running?");
+        }
         return d.enable_failure(now, start, state_since[i]);
       }
     }

@@ -175,7 +175,8 @@ TEST(ApproachController, drive_fault_quick_stops_and_recovers_only_after_reset) 
   h.cycle();
   EXPECT_EQ(h.out.command, DriveCommand::kQuickStop);
   h.run_until_event(5.0);
-  EXPECT_EQ(h.last_event.reason, StopReason::kStopSignal);  // escalated through the latch
+  // Latched through the stop latch, but the event names the watchdog that tripped it.
+  EXPECT_EQ(h.last_event.reason, StopReason::kDriveFault);
   h.wd_in.drive_fault[1] = false;
   for (int i = 0; i < 100; ++i) h.cycle();
   EXPECT_EQ(h.watchdogs.status().reason, StopReason::kDriveFault);  // still latched

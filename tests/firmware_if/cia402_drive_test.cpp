@@ -218,7 +218,11 @@ class ScriptedPeer {
   }
   void handle(const CanFrame& f) {
     if (f.id == kCobSync) {
-      for (std::uint8_t node = 1; node <= (follow_ ? 2 : 1); ++node) bus_.send(encode_tpdo1({node, statusword_[node], 0}));
+      for (std::uint8_t node = 1; node <= (follow_ ? 2 : 1); ++node) {
+        bus_.send(encode_tpdo1({node, statusword_[node], 0}));
+        // A following peer plays real drives, whose heartbeat producer runs in Operational.
+        if (follow_) bus_.send(encode_heartbeat({node, NmtState::kOperational}));
+      }
       return;
     }
     if (const auto r = decode_rpdo1(f); r && follow_ && r->node_id <= 2) {
