@@ -6,4 +6,12 @@ cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 bash scripts/build.sh
 jobs=$(nproc 2>/dev/null || echo 2)
-ctest --test-dir build --output-on-failure -j "$jobs" "$@"
+status=0
+ctest --test-dir build --output-on-failure -j "$jobs" "$@" || status=$?
+# ctest keeps passing tests' output to itself: show how each HIL binary reached its vcan bus.
+log=build/Testing/Temporary/LastTest.log
+if [[ -f $log ]]; then
+  echo "HIL tests and their vcan (from $log):"
+  grep -E '^with_vcan: (mode|uml run finished)' "$log" | sed 's/^/  /' || echo "  (no HIL test ran)"
+fi
+exit $status
