@@ -12,6 +12,7 @@ ctest --test-dir build --output-on-failure -j "$jobs" "$@" || status=$?
 log=build/Testing/Temporary/LastTest.log
 if [[ -f $log ]]; then
   echo "HIL tests and their vcan (from $log):"
-  grep -E '^with_vcan: (mode|uml run finished)' "$log" | sed 's/^/  /' || echo "  (no HIL test ran)"
+  grep -E '^(Command: .*with_vcan|with_vcan: (mode|uml run finished)|SUMMARY)' "$log" |\
+    sed 's/^/  /' || echo "  (no HIL test ran)"
 fi
 exit $status
