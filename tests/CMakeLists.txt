@@ -4,8 +4,9 @@ include(GoogleTest)
 
 set(PROXBASE_WITH_VCAN ${CMAKE_SOURCE_DIR}/scripts/with_vcan.sh)
 
-# proxbase_add_unit_test(<name> SOURCES ... LIBS ...): a gtest binary run natively by ctest.
-function(proxbase_add_unit_test name)
+# proxbase_add_test_binary(<name> SOURCES ... LIBS ...): a gtest executable with the project's
+# warnings and the source/build/data paths tests use; registered with ctest by the two below.
+function(proxbase_add_test_binary name)
   cmake_parse_arguments(arg "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
   proxbase_target_warnings(${name})
@@ -14,7 +15,30 @@ function(proxbase_add_unit_test name)
     PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PROXBASE_BINARY_DIR="${CMAKE_BINARY_DIR}"
     PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
+endfunction()
+
+# proxbase_add_unit_test(<name> SOURCES ... LIBS ...): a gtest binary run natively by ctest.
+function(proxbase_add_unit_test name)
+  proxbase_add_test_binary(${name} ${ARGN})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+# proxbase_add_unit_tests_per_file(LIBS ...): one unit-test binary per *_test.cpp of the calling
+# folder (by glob, so owners add test files without editing CMake); LIBS that are not targets
+# (an optional library not built) are skipped.
+function(proxbase_add_unit_tests_per_file)
+  cmake_parse_arguments(arg "" "" "LIBS" ${ARGN})
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  set(libs)
+  foreach(lib ${arg_LIBS})
+    if(TARGET ${lib})
+      list(APPEND libs ${lib})
+    endif()
+  endforeach()
+  foreach(src ${test_sources})
+    get_filename_component(name ${src} NAME_WE)
+    proxbase_add_unit_test(${name} SOURCES ${src} LIBS ${libs})
+  endforeach()
 endfunction()
 
 # proxbase_add_hil_test(<name> SOURCES ... LIBS ... [TIMEOUT s]): a gtest binary that needs real
@@ -24,13 +48,7 @@ function(proxbase_add_hil_test name)
   if(NOT arg_TIMEOUT)
     set(arg_TIMEOUT 600)
   endif()
-  add_executable(${name} ${arg_SOURCES})
-  proxbase_target_warnings(${name})
-  target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    PROXBASE_BINARY_DIR="${CMAKE_BINARY_DIR}"
-    PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
+  proxbase_add_test_binary(${name} SOURCES ${arg_SOURCES} LIBS ${arg_LIBS})
   add_test(NAME ${name}
     COMMAND ${PROXBASE_WITH_VCAN} --timeout ${arg_TIMEOUT} -- $<TARGET_FILE:${name}>)
   math(EXPR ctest_timeout "${arg_TIMEOUT} + 30")
