@@ -26,6 +26,28 @@ bool isa_supported(EngineIsa isa) noexcept {
   return false;
 }
 
+const char* to_string(EnginePrecision precision) noexcept {
+  switch (precision) {
+    case EnginePrecision::kFp32: return "fp32";
+    case EnginePrecision::kInt8: return "int8";
+  }
+  return "unknown";
+}
+
+bool precision_supported(EnginePrecision precision) noexcept {
+  switch (precision) {
+    case EnginePrecision::kFp32: return true;
+    case EnginePrecision::kInt8:
+#if PROXBASE_ENGINE_HAS_Q8
+      return isa_supported(EngineIsa::kAvx512) && __builtin_cpu_supports("avx512bw") &&
+             __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vnni");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
 EngineIsa best_supported_isa() noexcept {
   if (isa_supported(EngineIsa::kAvx512)) return EngineIsa::kAvx512;
   if (isa_supported(EngineIsa::kAvx2)) return EngineIsa::kAvx2;

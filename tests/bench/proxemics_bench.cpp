@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -33,7 +34,9 @@ const pr::ModelData& model() {
     const std::filesystem::path file = std::filesystem::path(PROXBASE_SOURCE_DIR) / "models/default.pxbm";
     if (std::filesystem::exists(file)) {
       std::printf("model: %s\n", file.c_str());
-      return pr::load_model_file(file);
+      pr::ModelData loaded = pr::load_model_file(file);
+      if (std::getenv("BENCH_EXPECT")) loaded.score_mode = pr::ScoreMode::kExpectation;
+      return loaded;
     }
     std::printf("model: random 14-64-64-64-101 (models/default.pxbm not found; speed does not "
                 "depend on the weights)\n");
@@ -144,6 +147,39 @@ void BM_Engine_Batch1(benchmark::State& state) {
   state.counters["FLOP"] = kNetFlops;
 }
 BENCHMARK(BM_Engine_Batch1)->Arg(0)->Arg(1)->Arg(2);
+
+void BM_EngineInt8_Batch1(benchmark::State& state) {
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  if (!engine->force_precision(pr::EnginePrecision::kInt8)) {
+    state.SkipWithError("int8 (AVX512-VNNI) not supported on this CPU");
+    return;
+  }
+  const auto xs = inputs(64);
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(engine->predict(xs[i++ & 63]).score);
+  state.SetLabel("int8 vnni");
+  state.counters["FLOP"] = kNetFlops;
+}
+BENCHMARK(BM_EngineInt8_Batch1);
+
+void BM_EngineInt8_Sweep226(benchmark::State& state) {
+  auto engine = std::make_unique<pr::DefaultEngine>();
+  engine->load(model());
+  if (!engine->force_precision(pr::EnginePrecision::kInt8)) {
+    state.SkipWithError("int8 (AVX512-VNNI) not supported on this CPU");
+    return;
+  }
+  const auto xs = inputs(kRay);
+  std::vector<float> scores(kRay);
+  for (auto _ : state) {
+    engine->predict_batch(xs.data(), kRay, scores.data());
+    benchmark::DoNotOptimize(scores.data());
+  }
+  state.SetLabel("int8 vnni");
+  state.counters["FLOP"] = kNetFlops * kRay;
+}
+BENCHMARK(BM_EngineInt8_Sweep226);
 
 void BM_Engine_Sweep226(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();

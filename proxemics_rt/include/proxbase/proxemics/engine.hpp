@@ -17,6 +17,12 @@
 //   (__builtin_cpu_supports), force_isa() overrides it for tests and benchmarks.
 // * predict_batch() runs candidates in tiles of kTile rows through all layers (register-blocked
 //   GEMM: each weight vector loaded once per block of rows); scratch lives on the stack (~16 KB).
+// * Precision: EnginePrecision::kFp32 (the default after load(); the kernels above, unchanged)
+//   or kInt8 (engine_q8.hpp: layer 0 fp32, later layers int8 weights x uint8 activations with
+//   AVX512-VNNI, ~4x fewer weight bytes, fits L1). load() fills both; force_precision() sets the
+//   engine's default, and predict()/predict_batch() overloads take a precision per call (an
+//   unsupported kInt8 falls back to fp32, so callers may ask for it on any CPU). The int8 path
+//   ignores force_isa() (it has one kernel set). Its accuracy cost is measured in the README.
 #pragma once
 
 #include <algorithm>
@@ -38,6 +44,11 @@ enum class EngineIsa : std::uint8_t { kPortable = 0, kAvx2 = 1, kAvx512 = 2 };
 const char* to_string(EngineIsa isa) noexcept;
 bool isa_supported(EngineIsa isa) noexcept;
 EngineIsa best_supported_isa() noexcept;
+
+enum class EnginePrecision : std::uint8_t { kFp32 = 0, kInt8 = 1 };
+const char* to_string(EnginePrecision precision) noexcept;
+// kInt8 needs AVX512-F/BW/VL/DQ and AVX512-VNNI (checked with __builtin_cpu_supports).
+bool precision_supported(EnginePrecision precision) noexcept;
 
 struct Prediction {
   float score = std::numeric_limits<float>::quiet_NaN();  // 0..100; NaN when !ok
@@ -245,6 +256,12 @@ PROXBASE_ENGINE_INLINE void softmax_moments(float* __restrict logits, const floa
 
 }  // namespace engine_detail
 
+}  // namespace proxbase::proxemics
+
+#include "proxbase/proxemics/engine_q8.hpp"
+
+namespace proxbase::proxemics {
+
 template <int... Dims>
 class Engine {
  public:
@@ -267,6 +284,12 @@ class Engine {
   // RT. scores[i] = predict(features[i]).score for i < n (NaN where not ok); any n >= 0.
   void predict_batch(const FeatureVector* features, int n, float* scores) const noexcept;
 
+  // RT. The same at an explicit precision (kInt8 on a CPU without it runs fp32).
+  Prediction predict(const FeatureVector& features, EnginePrecision precision,
+                     std::array<float, kScoreClasses>* distribution = nullptr) const noexcept;
+  void predict_batch(const FeatureVector* features, int n, float* scores,
+                     EnginePrecision precision) const noexcept;
+
   bool loaded() const noexcept { return loaded_; }
   std::uint32_t model_version_id() const noexcept { return model_version_id_; }
   ScoreMode score_mode() const noexcept { return score_mode_; }
@@ -275,6 +298,15 @@ class Engine {
   EngineIsa isa() const noexcept { return isa_; }
   // Selects a kernel set; false (and no change) when the CPU lacks it.
   bool force_isa(EngineIsa isa) noexcept;
+  // The precision predict()/predict_batch() use without one (kFp32 after load()).
+  EnginePrecision precision() const noexcept { return precision_; }
+  // Sets it; false (and no change) when the CPU lacks it.
+  bool force_precision(EnginePrecision precision) noexcept;
+  // What a request for `precision` runs at on this CPU.
+  EnginePrecision effective_precision(EnginePrecision precision) const noexcept {
+    return precision == EnginePrecision::kInt8 && int8_supported_ ? EnginePrecision::kInt8
+                                                                   : EnginePrecision::kFp32;
+  }
 
  private:
   static constexpr int padded(int layer_dim_index) {
@@ -298,6 +330,19 @@ class Engine {
     return m;
   }
   static constexpr std::size_t kParamFloats = weight_offset(kLayerCount);
+  // int8 weights of layers 1.. (padded in x padded out bytes each) and their column scales.
+  static constexpr std::size_t q8_weight_offset(int layer) {
+    std::size_t off = 0;
+    for (int l = 1; l < layer; ++l) off += static_cast<std::size_t>(padded(l) * padded(l + 1));
+    return off;
+  }
+  static constexpr std::size_t q8_scale_offset(int layer) {
+    std::size_t off = 0;
+    for (int l = 1; l < layer; ++l) off += static_cast<std::size_t>(padded(l + 1));
+    return off;
+  }
+  static constexpr std::size_t kQ8Bytes = std::max<std::size_t>(64, q8_weight_offset(kLayerCount));
+  static constexpr std::size_t kQ8Scales = std::max<std::size_t>(16, q8_scale_offset(kLayerCount));
   static constexpr int kInP = padded(0);
   static constexpr int kOutP = padded(kLayerCount);
   static constexpr int kMaxWidth = max_width();
@@ -323,16 +368,37 @@ class Engine {
   __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_tile_avx512(
       const float* x, float* e, float* m, float* mo) const noexcept;
   float finish_score(const float* e, float mass, float moment,
-                     std::array<float, kScoreClasses>* distribution) const noexcept;
+                     std::array<float, kScoreClasses>* distribution,
+                     bool normalise = true) const noexcept;
+  float argmax_score(const float* e, float mass, bool normalise) const noexcept;
+  void quantize_weights();
+#if PROXBASE_ENGINE_HAS_Q8
+  // Layers L.. of the int8 path (a template, not a lambda: lambdas would not inherit the target).
+  template <int L>
+  PROXBASE_Q8_INLINE void q8_layers_one(const float* in, float* a, float* b,
+                                        float* e) const noexcept;
+  template <int L>
+  PROXBASE_Q8_INLINE void q8_layers_tile(const float* in, float* a, float* b,
+                                         float* e) const noexcept;
+  __attribute__((target(PROXBASE_Q8_TARGET))) void score_one_q8(const float* x, float* e,
+                                                                float* m, float* mo) const noexcept;
+  __attribute__((target(PROXBASE_Q8_TARGET))) void score_tile_q8(const float* x, float* e,
+                                                                 float* m,
+                                                                 float* mo) const noexcept;
+#endif
 
   alignas(64) std::array<float, kParamFloats> params_{};
   alignas(64) std::array<float, kOutP> mass_{};    // SG column sums (0 on padding lanes)
   alignas(64) std::array<float, kOutP> moment_{};  // sum_k k * H_kj
+  alignas(64) std::array<std::int8_t, kQ8Bytes> q8_weights_{};
+  alignas(64) std::array<float, kQ8Scales> q8_scales_{};  // per padded output column
   SavitzkyGolay sg_;
   std::uint32_t model_version_id_ = 0;
   ScoreMode score_mode_ = ScoreMode::kExpectation;
   float tau_default_ = 50.0f;
   EngineIsa isa_ = EngineIsa::kPortable;
+  EnginePrecision precision_ = EnginePrecision::kFp32;
+  bool int8_supported_ = false;
   bool loaded_ = false;
 };
 
@@ -428,7 +494,44 @@ bool Engine<Dims...>::load(const ModelData& model, std::string* error) {
   score_mode_ = model.score_mode;
   tau_default_ = model.tau_default;
   isa_ = best_supported_isa();
+  precision_ = EnginePrecision::kFp32;
+  int8_supported_ = precision_supported(EnginePrecision::kInt8);
+  quantize_weights();
   loaded_ = true;
+  return true;
+}
+
+// Non-RT. From the fp32 storage (layer 0's standardisation fold does not reach later layers,
+// so layers >= 1 hold the model's weights as they are).
+template <int... Dims>
+void Engine<Dims...>::quantize_weights() {
+  q8_weights_.fill(0);
+  q8_scales_.fill(0.0f);
+  for (int l = 1; l < kLayerCount; ++l) {
+    const int in = kDims[static_cast<std::size_t>(l)];
+    const int in_p = padded(l);
+    const int out_p = padded(l + 1);
+    const float* wt = params_.data() + weight_offset(l);  // in x out_p, transposed
+    std::int8_t* wq = q8_weights_.data() + q8_weight_offset(l);
+    float* ws = q8_scales_.data() + q8_scale_offset(l);
+    for (int o = 0; o < out_p; ++o) {
+      float amax = 0.0f;
+      for (int i = 0; i < in; ++i) amax = std::max(amax, std::fabs(wt[i * out_p + o]));
+      const float scale = amax > 0.0f ? amax / 127.0f : 0.0f;
+      ws[o] = scale;
+      for (int i = 0; i < in_p; ++i) {
+        const float w = i < in ? wt[i * out_p + o] : 0.0f;
+        const long q = scale > 0.0f ? std::lround(w / scale) : 0;
+        wq[((i / 4) * out_p + o) * 4 + i % 4] = static_cast<std::int8_t>(std::clamp(q, -127L, 127L));
+      }
+    }
+  }
+}
+
+template <int... Dims>
+bool Engine<Dims...>::force_precision(EnginePrecision precision) noexcept {
+  if (!precision_supported(precision)) return false;
+  precision_ = precision;
   return true;
 }
 
@@ -534,14 +637,125 @@ void Engine<Dims...>::score_tile_avx512(const float* x, float* e, float* m,
   score_tile_impl<16>(x, e, m, mo);
 }
 
+#if PROXBASE_ENGINE_HAS_Q8
+// int8 entry points: layer 0 through the fp32 kernel, the rest int8, the softmax in fp32.
+template <int... Dims>
+template <int L>
+void Engine<Dims...>::q8_layers_one(const float* in, float* a, float* b, float* e) const noexcept {
+  constexpr bool kLast = L + 1 == kLayerCount;
+  float* out = kLast ? e : (L % 2 == 0 ? a : b);
+  engine_detail::dense_q8_one<padded(L), padded(L + 1), !kLast>(
+      in, q8_weights_.data() + q8_weight_offset(L), q8_scales_.data() + q8_scale_offset(L),
+      params_.data() + bias_offset(L), out);
+  if constexpr (!kLast) q8_layers_one<L + 1>(out, a, b, e);
+}
+
+template <int... Dims>
+template <int L>
+void Engine<Dims...>::q8_layers_tile(const float* in, float* a, float* b, float* e) const noexcept {
+  constexpr bool kLast = L + 1 == kLayerCount;
+  float* out = kLast ? e : (L % 2 == 0 ? a : b);
+  engine_detail::dense_q8_tile<kTile, padded(L), padded(L + 1), !kLast>(
+      in, q8_weights_.data() + q8_weight_offset(L), q8_scales_.data() + q8_scale_offset(L),
+      params_.data() + bias_offset(L), out);
+  if constexpr (!kLast) q8_layers_tile<L + 1>(out, a, b, e);
+}
+
+// int8 entry points: layer 0 through the fp32 kernel, the rest int8, the softmax in fp32.
+template <int... Dims>
+void Engine<Dims...>::score_one_q8(const float* x, float* e, float* m, float* mo) const noexcept {
+  alignas(64) float a[kMaxWidth];
+  alignas(64) float b[kMaxWidth];
+  if constexpr (kLayerCount == 1) {
+    engine_detail::dense_one<16, kDims[0], padded(1), false>(
+        x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), e);
+  } else {
+    engine_detail::dense_one<16, kDims[0], padded(1), true>(
+        x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), b);
+    q8_layers_one<1>(b, a, b, e);
+  }
+  engine_detail::softmax_moments<16, kOutP>(e, mass_.data(), moment_.data(), m, mo);
+}
+
+template <int... Dims>
+void Engine<Dims...>::score_tile_q8(const float* x, float* e, float* m, float* mo) const noexcept {
+  alignas(64) float a[kTile * kMaxWidth];
+  alignas(64) float b[kTile * kMaxWidth];
+  if constexpr (kLayerCount == 1) {
+    engine_detail::dense_tile<16, kTile, kDims[0], kInP, padded(1), false>(
+        x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), e);
+  } else {
+    engine_detail::dense_tile<16, kTile, kDims[0], kInP, padded(1), true>(
+        x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), b);
+    q8_layers_tile<1>(b, a, b, e);
+  }
+  for (int r = 0; r < kTile; ++r) {
+    engine_detail::softmax_moments<16, kOutP>(e + r * kOutP, mass_.data(), moment_.data(), m + r,
+                                              mo + r);
+  }
+}
+#endif
+
+// RT. The argmax score without building the distribution for the caller: the same float
+// operations as the full path below (sequential sum, per-class division, the SG rows summed tap
+// by tap from 0, first maximum), laid out so the compiler vectorises them across classes;
+// identical results (the engine test compares the two). The `mass > 0` check uses the SG column
+// sums against e (softmax_moments) instead of a double sum of the smoothed distribution: the two
+// agree in sign except for a distribution of mass ~0, which a softmax cannot produce.
+// normalise = false (the int8 path) takes the argmax of SG(e) itself: dividing by the positive
+// sum first changes it only through rounding at exact near-ties.
+template <int... Dims>
+float Engine<Dims...>::argmax_score(const float* e, float mass, bool normalise) const noexcept {
+  constexpr int n = kScoreClasses;
+  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  if (!(mass > 0.0f)) return kNaN;
+  alignas(64) float p[kOutP];
+  if (normalise) {
+    float sum = 0.0f;
+    for (int k = 0; k < n; ++k) sum += e[k];
+    if (!(sum > 0.0f) || !std::isfinite(sum)) return kNaN;
+    for (int k = 0; k < n; ++k) p[k] = e[k] / sum;
+  } else {
+    for (int k = 0; k < n; ++k) p[k] = e[k];
+  }
+  alignas(64) float s[kOutP];
+  const int w = sg_.window();
+  if (w == 1 || n < w) {
+    for (int k = 0; k < n; ++k) s[k] = p[k];
+  } else {
+    const int half = (w - 1) / 2;
+    for (int i = half; i < n - half; ++i) s[i] = 0.0f;
+    for (int j = 0; j < w; ++j) {
+      const float c = sg_.coefficient(half, j);
+      for (int i = half; i < n - half; ++i) s[i] += c * p[i - half + j];
+    }
+    auto edge = [&](int i, int position, int first) noexcept {
+      float acc = 0.0f;
+      for (int j = 0; j < w; ++j) acc += sg_.coefficient(position, j) * p[first + j];
+      s[i] = acc;
+    };
+    for (int i = 0; i < half; ++i) edge(i, i, 0);
+    for (int i = n - half; i < n; ++i) edge(i, i - (n - w), n - w);
+  }
+  int best = 0;
+  bool finite = true;
+  for (int k = 0; k < n; ++k) {
+    finite = finite && std::isfinite(s[k]);
+    if (s[k] > s[best]) best = k;
+  }
+  return finite ? static_cast<float>(best) : kNaN;
+}
+
 // RT
 template <int... Dims>
 float Engine<Dims...>::finish_score(const float* e, float mass, float moment,
-                                    std::array<float, kScoreClasses>* distribution) const noexcept {
+                                    std::array<float, kScoreClasses>* distribution,
+                                    bool normalise) const noexcept {
   if (score_mode_ == ScoreMode::kExpectation && distribution == nullptr) {
     if (!(mass > 0.0f) || !std::isfinite(moment)) return std::numeric_limits<float>::quiet_NaN();
     return std::clamp(moment / mass, 0.0f, 100.0f);
   }
+  if (distribution == nullptr) return argmax_score(e, mass, normalise);
   std::array<float, kScoreClasses> p;
   float sum = 0.0f;
   for (int k = 0; k < kScoreClasses; ++k) sum += e[k];
@@ -556,6 +770,13 @@ float Engine<Dims...>::finish_score(const float* e, float mass, float moment,
 template <int... Dims>
 Prediction Engine<Dims...>::predict(const FeatureVector& features,
                                     std::array<float, kScoreClasses>* distribution) const noexcept {
+  return predict(features, precision_, distribution);
+}
+
+// RT
+template <int... Dims>
+Prediction Engine<Dims...>::predict(const FeatureVector& features, EnginePrecision precision,
+                                    std::array<float, kScoreClasses>* distribution) const noexcept {
   Prediction out;
   if (!loaded_) return out;
   alignas(64) float x[kInP] = {};
@@ -566,12 +787,20 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features,
   alignas(64) float e[kOutP];
   float mass = 0.0f;
   float moment = 0.0f;
-  switch (isa_) {
-    case EngineIsa::kAvx512: score_one_avx512(x, e, &mass, &moment); break;
-    case EngineIsa::kAvx2: score_one_avx2(x, e, &mass, &moment); break;
-    default: score_one_portable(x, e, &mass, &moment); break;
+  const bool int8 = effective_precision(precision) == EnginePrecision::kInt8;
+#if PROXBASE_ENGINE_HAS_Q8
+  if (int8) {
+    score_one_q8(x, e, &mass, &moment);
+  } else
+#endif
+  {
+    switch (isa_) {
+      case EngineIsa::kAvx512: score_one_avx512(x, e, &mass, &moment); break;
+      case EngineIsa::kAvx2: score_one_avx2(x, e, &mass, &moment); break;
+      default: score_one_portable(x, e, &mass, &moment); break;
+    }
   }
-  out.score = finish_score(e, mass, moment, distribution);
+  out.score = finish_score(e, mass, moment, distribution, !int8);
   out.ok = std::isfinite(out.score);
   return out;
 }
@@ -580,6 +809,14 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features,
 template <int... Dims>
 void Engine<Dims...>::predict_batch(const FeatureVector* features, int n,
                                     float* scores) const noexcept {
+  predict_batch(features, n, scores, precision_);
+}
+
+// RT
+template <int... Dims>
+void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float* scores,
+                                    EnginePrecision precision) const noexcept {
+  const bool int8 = effective_precision(precision) == EnginePrecision::kInt8;
   alignas(64) float x[kTile * kInP];
   alignas(64) float e[kTile * kOutP];
   float mass[kTile];
@@ -602,15 +839,22 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n,
       }
     }
     if (loaded_) {
-      switch (isa_) {
-        case EngineIsa::kAvx512: score_tile_avx512(x, e, mass, moment); break;
-        case EngineIsa::kAvx2: score_tile_avx2(x, e, mass, moment); break;
-        default: score_tile_portable(x, e, mass, moment); break;
+#if PROXBASE_ENGINE_HAS_Q8
+      if (int8) {
+        score_tile_q8(x, e, mass, moment);
+      } else
+#endif
+      {
+        switch (isa_) {
+          case EngineIsa::kAvx512: score_tile_avx512(x, e, mass, moment); break;
+          case EngineIsa::kAvx2: score_tile_avx2(x, e, mass, moment); break;
+          default: score_tile_portable(x, e, mass, moment); break;
+        }
       }
     }
     for (int r = 0; r < rows; ++r) {
       scores[start + r] = loaded_ && finite[r]
-                              ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr)
+                              ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr, !int8)
                               : std::numeric_limits<float>::quiet_NaN();
     }
   }
