@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
+#include <map>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -35,6 +38,35 @@ double mean_absolute_error(const std::vector<float>& predicted,
   return sum / static_cast<double>(examples.size());
 }
 
+double mean_crossing_error_cm(const std::vector<float>& predicted,
+                              const std::vector<LabelledExample>& examples) {
+  std::map<std::int64_t, std::vector<std::size_t>> trials;
+  for (std::size_t i = 0; i < examples.size(); ++i) trials[examples[i].trial_id].push_back(i);
+  if (trials.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  for (auto& [id, idx] : trials) {
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+      return examples[a].distance_m > examples[b].distance_m;  // far to near
+    });
+    constexpr float kMid = 50.0f;
+    double crossing = examples[idx.back()].distance_m;  // never below: the nearest point
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const float s = predicted[idx[k]];
+      if (s >= kMid) continue;
+      if (k == 0) {
+        crossing = examples[idx[0]].distance_m;
+      } else {
+        const double d0 = examples[idx[k - 1]].distance_m, d1 = examples[idx[k]].distance_m;
+        const double s0 = predicted[idx[k - 1]];
+        crossing = d0 + (d1 - d0) * (s0 - kMid) / (s0 - s);
+      }
+      break;
+    }
+    sum += std::abs(crossing - examples[idx.front()].stop_distance_m);
+  }
+  return 100.0 * sum / static_cast<double>(trials.size());
+}
+
 namespace {
 
 std::vector<pr::FeatureVector> features_of(const std::vector<LabelledExample>& e) {
@@ -53,18 +85,21 @@ std::vector<float> scores_with(const OfflineModel& model, const RowMatrix& h, co
   return model.scores_from_logits(logits);
 }
 
+double objective(ValidationMetric metric, const std::vector<float>& predicted,
+                 const std::vector<LabelledExample>& examples) {
+  return metric == ValidationMetric::kCrossing ? mean_crossing_error_cm(predicted, examples)
+                                               : mean_absolute_error(predicted, examples);
+}
+
 void write_output_layer(pr::ModelData& m, const RowMatrix& w, const Eigen::VectorXf& b) {
   auto& layer = m.layers.back();
   std::copy(w.data(), w.data() + w.size(), layer.weight.begin());
   std::copy(b.data(), b.data() + b.size(), layer.bias.begin());
 }
 
-}  // namespace
-
-FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
-                                      const std::vector<LabelledExample>& train,
-                                      const std::vector<LabelledExample>& validation,
-                                      const FineTuneOptions& options) {
+FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<LabelledExample>& train,
+                             const std::vector<LabelledExample>& validation,
+                             const FineTuneOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (train.empty()) throw std::invalid_argument("fine_tune_output_layer: no training examples");
   if (options.batch_size < 1 || options.epochs < 0)
@@ -74,7 +109,9 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
   const RowMatrix h_val = model.penultimate(features_of(validation));
   const auto n = static_cast<Eigen::Index>(train.size());
   RowMatrix targets(n, pr::kScoreClasses);
+  Eigen::VectorXf weights(n);
   for (Eigen::Index i = 0; i < n; ++i) {
+    weights(i) = train[static_cast<std::size_t>(i)].weight;
     const auto t = sord_target(train[static_cast<std::size_t>(i)].score, options.sord_width);
     for (int k = 0; k < pr::kScoreClasses; ++k) targets(i, k) = t[static_cast<std::size_t>(k)];
   }
@@ -90,10 +127,20 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
   report.train_examples = static_cast<int>(train.size());
   report.validation_examples = static_cast<int>(validation.size());
   report.learning_rate = options.learning_rate;
+  // Without validation examples the training set stands in for them.
+  const bool own_val = !validation.empty();
+  const RowMatrix& h_sel = own_val ? h_val : h_train;
+  const std::vector<LabelledExample>& sel = own_val ? validation : train;
   report.train_mae_before = mean_absolute_error(scores_with(model, h_train, w, b), train);
-  report.validation_mae_before = mean_absolute_error(scores_with(model, h_val, w, b), validation);
+  {
+    const auto p = scores_with(model, h_val, w, b);
+    report.validation_mae_before = mean_absolute_error(p, validation);
+    report.validation_crossing_cm_before = mean_crossing_error_cm(p, validation);
+  }
+  report.validation_objective_before =
+      objective(options.select_by, scores_with(model, h_sel, w, b), sel);
   report.validation_mae.push_back(report.validation_mae_before);
-  double best = report.validation_mae_before;
+  double best = report.validation_objective_before;
 
   std::mt19937_64 rng(options.seed);
   std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
@@ -106,9 +153,11 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
     for (Eigen::Index s = 0; s < n; s += options.batch_size) {
       const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, n - s);
       RowMatrix hb(m, h_train.cols()), tb(m, pr::kScoreClasses);
+      Eigen::VectorXf wb(m);
       for (Eigen::Index r = 0; r < m; ++r) {
         hb.row(r) = h_train.row(order[static_cast<std::size_t>(s + r)]);
         tb.row(r) = targets.row(order[static_cast<std::size_t>(s + r)]);
+        wb(r) = weights(order[static_cast<std::size_t>(s + r)]);
       }
       RowMatrix g = hb * w.transpose();  // logits, then softmax - target
       g.rowwise() += b.transpose();
@@ -118,6 +167,7 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
         g.row(r) /= g.row(r).sum();
       }
       g -= tb;
+      g = wb.asDiagonal() * g;  // weighted KL: each row's gradient scaled by its weight
       const RowMatrix gw = g.transpose() * hb + wd * w;  // summed over the batch
       const Eigen::VectorXf gb = g.colwise().sum().transpose();
       vw = mu * vw + gw;
@@ -125,12 +175,11 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
       w -= lr * vw;
       b -= lr * vb;
     }
-    const double val_mae = validation.empty()
-                               ? mean_absolute_error(scores_with(model, h_train, w, b), train)
-                               : mean_absolute_error(scores_with(model, h_val, w, b), validation);
-    report.validation_mae.push_back(val_mae);
-    if (!options.keep_best_on_validation || val_mae < best) {
-      best = val_mae;
+    const auto p = scores_with(model, h_sel, w, b);
+    report.validation_mae.push_back(mean_absolute_error(p, sel));
+    const double value = objective(options.select_by, p, sel);
+    if (!options.keep_best_on_validation || value < best) {
+      best = value;
       best_w = w;
       best_b = b;
       report.best_epoch = epoch;
@@ -144,11 +193,36 @@ FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
                                       : base.model_version_id + 1;
   result.report.train_mae_after =
       mean_absolute_error(scores_with(model, h_train, best_w, best_b), train);
-  result.report.validation_mae_after =
-      mean_absolute_error(scores_with(model, h_val, best_w, best_b), validation);
+  {
+    const auto p = scores_with(model, h_val, best_w, best_b);
+    result.report.validation_mae_after = mean_absolute_error(p, validation);
+    result.report.validation_crossing_cm_after = mean_crossing_error_cm(p, validation);
+  }
+  result.report.validation_objective_after = best;
   result.report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
+                                      const std::vector<LabelledExample>& train,
+                                      const std::vector<LabelledExample>& validation,
+                                      const FineTuneOptions& options) {
+  if (options.learning_rates.empty()) return fine_tune_one(base, train, validation, options);
+  std::optional<FineTuneResult> best;
+  double seconds = 0;
+  FineTuneOptions one = options;
+  for (double lr : options.learning_rates) {
+    one.learning_rate = lr;
+    auto r = fine_tune_one(base, train, validation, one);
+    seconds += r.report.seconds;
+    if (!best || r.report.validation_objective_after < best->report.validation_objective_after)
+      best = std::move(r);
+  }
+  best->report.seconds = seconds;
+  return std::move(*best);
 }
 
 std::string to_json(const FineTuneReport& r) {
@@ -159,6 +233,10 @@ std::string to_json(const FineTuneReport& r) {
   j["train_mae_after"] = r.train_mae_after;
   j["validation_mae_before"] = r.validation_mae_before;
   j["validation_mae_after"] = r.validation_mae_after;
+  j["validation_crossing_cm_before"] = r.validation_crossing_cm_before;
+  j["validation_crossing_cm_after"] = r.validation_crossing_cm_after;
+  j["validation_objective_before"] = r.validation_objective_before;
+  j["validation_objective_after"] = r.validation_objective_after;
   j["learning_rate"] = r.learning_rate;
   j["best_epoch"] = r.best_epoch;
   j["validation_mae_per_epoch"] = r.validation_mae;

@@ -40,7 +40,9 @@ void IsolationForest::fit(const std::vector<double>& points, int dims) {
     std::vector<int> idx(all.begin(), all.begin() + sample_size_);
     build(tree, idx, 0, sample_size_, 0, max_depth, rng);
   }
-  threshold_ = 0.5;
+  if (!(options_.score_threshold > 0.0 && options_.score_threshold < 1.0))
+    throw std::invalid_argument("IsolationForest: score_threshold must be in (0, 1)");
+  threshold_ = options_.score_threshold;
   if (options_.contamination) {
     const double c = *options_.contamination;
     if (!(c > 0.0 && c <= 0.5))

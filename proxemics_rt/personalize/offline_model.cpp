@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
-#include "proxbase/personalize/scenario.hpp"
 
 namespace proxbase::personalize {
 
@@ -38,6 +38,8 @@ OfflineModel::OfflineModel(pr::ModelData model) : model_(std::move(model)) {
   std::string error;
   if (!sg_.configure(model_.sg_window, model_.sg_order, &error))
     throw std::invalid_argument("OfflineModel: " + error);
+  auto engine = std::make_shared<pr::DefaultEngine>();
+  if (engine->load(model_, &engine_error_)) engine_ = std::move(engine);
 }
 
 RowMatrix OfflineModel::penultimate(const std::vector<pr::FeatureVector>& features) const {
@@ -87,35 +89,25 @@ float OfflineModel::score(const pr::FeatureVector& features) const {
   return scores(std::vector<pr::FeatureVector>{features}).front();
 }
 
+pr::ComfortResult comfort_result(const OfflineModel& model, const pr::Scene& base,
+                                 double bearing_rad, const ComfortOptions& options) {
+  if (model.engine() == nullptr)
+    throw std::invalid_argument("comfort distance: " + model.engine_error());
+  // The predictor owns ~40 kB of scratch buffers: on the heap, one per call (non-RT here).
+  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  std::string error;
+  if (!predictor->configure(options, &error))
+    throw std::invalid_argument("comfort distance: " + error);
+  return predictor->comfort_distance(*model.engine(), base.person, base.person_orientation,
+                                     base.room, bearing_rad);
+}
+
 double comfort_distance(const OfflineModel& model, const pr::Scene& base, double bearing_rad,
                         const ComfortOptions& options) {
-  std::vector<double> distances;
-  std::vector<pr::FeatureVector> features;
-  const int n = static_cast<int>(std::floor((options.far_m - options.near_m) / options.step_m + 1e-9));
-  for (int i = 0; i <= n; ++i) {  // far to near
-    const double d = options.far_m - i * options.step_m;
-    pr::FeatureVector f{};
-    if (pr::compute_features(scene_on_ray(base, bearing_rad, d), f) != pr::FeatureStatus::kOk)
-      continue;  // outside the room: not a candidate
-    distances.push_back(d);
-    features.push_back(f);
-  }
-  if (distances.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const auto raw = model.scores(features);
-  const int half = std::max(0, static_cast<int>(std::lround(options.smooth_m / options.step_m / 2)));
-  const int m = static_cast<int>(raw.size());
-  double comfort = distances.front();
-  for (int i = 0; i < m; ++i) {
-    double sum = 0;
-    int count = 0;
-    for (int j = std::max(0, i - half); j <= std::min(m - 1, i + half); ++j) {
-      sum += raw[static_cast<std::size_t>(j)];
-      ++count;
-    }
-    if (sum / count < options.tau) return i == 0 ? distances.front() : comfort;
-    comfort = distances[static_cast<std::size_t>(i)];
-  }
-  return comfort;
+  const auto r = comfort_result(model, base, bearing_rad, options);
+  if (r.flag == pr::ComfortFlag::kOk || r.flag == pr::ComfortFlag::kNeverComfortable)
+    return r.distance_m;
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace proxbase::personalize

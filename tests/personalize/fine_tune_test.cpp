@@ -42,7 +42,7 @@ TEST(FineTune, sord_target_peaks_at_the_score_and_sums_to_one) {
 }
 
 TEST(FineTune, planted_preference_of_1_2_m_is_learnt_from_18_trials) {
-  const auto general = pt::random_hidden_model(32, 5);
+  const auto general = pt::default_shape_model(5);
   const auto train = pt::person_examples(&pt::planted_person, 18, 100, 1000);
   const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
   const auto test = pt::person_examples(&pt::planted_person, 10, 300, 3000);

@@ -38,7 +38,7 @@ pp::StudyOptions small_study() {
 }  // namespace
 
 TEST(Study, fine_tuning_beats_the_general_model_on_simulated_people) {
-  const auto general = pt::random_hidden_model(32, 5);
+  const auto general = pt::default_shape_model(5);
   const auto result = pp::run_study(general, front_training_domain(), small_study());
   ASSERT_EQ(result.people.size(), 5u);
   const auto& s = result.summary;
@@ -56,7 +56,7 @@ TEST(Study, fine_tuning_beats_the_general_model_on_simulated_people) {
 }
 
 TEST(Study, same_seed_same_report) {
-  const auto general = pt::random_hidden_model(16, 6);
+  const auto general = pt::default_shape_model(6);
   auto o = small_study();
   o.people = 3;
   const auto a = pp::run_study(general, front_training_domain(), o);

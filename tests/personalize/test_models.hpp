@@ -34,7 +34,8 @@ inline std::vector<LabelledExample> person_examples(double (*preferred)(double),
 inline double general_person(double) { return 0.6; }
 inline double planted_person(double) { return 1.2; }
 
-inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed) {
+// `layers` hidden ReLU layers of `hidden` units; the output layer fitted to general_person.
+inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed, int layers = 2) {
   std::mt19937_64 rng(seed);
   proxemics::ModelData m;
   m.model_version_id = 1;
@@ -53,7 +54,9 @@ inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed) 
     m.feature_std[f] = static_cast<float>(std::sqrt(std::max(var, 1e-6)));
   }
   int in = proxemics::kFeatureCount;
-  for (int out : {hidden, hidden, proxemics::kScoreClasses}) {
+  std::vector<int> widths(static_cast<std::size_t>(layers), hidden);
+  widths.push_back(proxemics::kScoreClasses);
+  for (int out : widths) {
     proxemics::LayerData l;
     l.in = in;
     l.out = out;
@@ -73,6 +76,12 @@ inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed) 
   fit.keep_best_on_validation = false;
   fit.new_model_version_id = 1;
   return fine_tune_output_layer(m, sample, {}, fit).model;
+}
+
+// The deployed shape (14-64-64-64-101): the RT engine, and with it the comfort-distance
+// evaluation (ComfortPredictor), runs only this one.
+inline proxemics::ModelData default_shape_model(std::uint64_t seed) {
+  return random_hidden_model(64, seed, 3);
 }
 
 }  // namespace proxbase::personalize::testing

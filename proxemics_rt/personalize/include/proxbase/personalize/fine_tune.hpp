@@ -6,9 +6,11 @@
 // k = 0..100, w = sord_width (score points). KL(t || softmax(z)) has gradient softmax(z) - t
 // in the logits. Optimiser: SGD with momentum (PyTorch convention, v = mu v + g; W -= lr v),
 // mini-batches, loss SUMMED over the batch (DESIGN §5: the study's recipe behaves that way).
-// Validation: after every epoch the MAE of the scores (smoothing and score mode of the model
-// file) on the validation examples; the epoch with the lowest validation MAE is kept (epoch 0 =
-// the base model, so fine-tuning never returns a model worse on validation than it started).
+// Loss: each example's KL term is multiplied by its weight (LabelledExample::weight).
+// Validation: after every epoch the validation metric (select_by: the score MAE, with the
+// smoothing and score mode of the model file, or the 50-crossing error) on the validation
+// examples; the epoch with the lowest value is kept (epoch 0 = the base model, so fine-tuning
+// never returns a model worse on validation than it started).
 #pragma once
 
 #include <cstdint>
@@ -20,14 +22,24 @@
 
 namespace proxbase::personalize {
 
+// What "best on validation" means when keeping an epoch (and, in the study, a learning rate).
+enum class ValidationMetric : std::uint8_t {
+  kScoreMae,  // mean |score - label| over the validation examples (the study's)
+  kCrossing,  // mean |model's 50-crossing - d*| over the validation trials, cm (see below)
+};
+
 struct FineTuneOptions {
   int epochs = 50;              // the study's
   double learning_rate = 5e-5;  // the study's
+  // When not empty: fine-tune once per learning rate and keep the run with the lowest
+  // validation objective (select_by); learning_rate is then ignored.
+  std::vector<double> learning_rates;
   double momentum = 0.6;        // the study's training momentum
   int batch_size = 32;
   double weight_decay = 0.0;
   double sord_width = 7.0710678;  // score points; = learn::TrainConfig sord_scale 0.01 (squared)
   bool keep_best_on_validation = true;
+  ValidationMetric select_by = ValidationMetric::kScoreMae;
   std::uint64_t seed = 0;       // mini-batch shuffling
   std::uint32_t new_model_version_id = 0;  // 0 = base's model_version_id + 1
 };
@@ -37,6 +49,10 @@ struct FineTuneReport {
   int validation_examples = 0;
   double train_mae_before = 0, train_mae_after = 0;  // score points
   double validation_mae_before = 0, validation_mae_after = 0;
+  // Mean |50-crossing - d*| over the validation trials, cm (NaN without validation examples).
+  double validation_crossing_cm_before = 0, validation_crossing_cm_after = 0;
+  // The metric select_by names, before / after (what the best epoch minimises).
+  double validation_objective_before = 0, validation_objective_after = 0;
   double learning_rate = 0;
   int best_epoch = 0;                    // 0 = the base model was kept
   std::vector<double> validation_mae;    // per epoch, [0] = before
@@ -55,6 +71,13 @@ FineTuneResult fine_tune_output_layer(const proxemics::ModelData& base,
                                       const FineTuneOptions& options = {});
 
 std::vector<float> sord_target(float score, double width);  // kScoreClasses entries, sums to 1
+// The crossing metric: per trial (examples grouped by trial_id), walking its labelled points from
+// far to near, the first place the predicted score falls below 50, linearly interpolated between
+// the two points around it (the nearest point when it never does, the farthest when it starts
+// below), against the trial's stop d*; the mean absolute difference over trials, in cm. The
+// comfort predictor walks the same way (on a 1 cm grid, threshold tau = 50 by default).
+double mean_crossing_error_cm(const std::vector<float>& predicted,
+                              const std::vector<LabelledExample>& examples);
 std::string to_json(const FineTuneReport& report);
 double mean_absolute_error(const std::vector<float>& predicted,
                            const std::vector<LabelledExample>& examples);

@@ -20,7 +20,9 @@ namespace proxbase::personalize {
 struct IsolationForestOptions {
   int n_trees = 100;
   int max_samples = 256;                 // per tree; min(max_samples, n) is used
-  std::optional<double> contamination;   // empty = sklearn "auto" (threshold s > 0.5)
+  std::optional<double> contamination;   // set: flag this fraction of the fitted points
+  double score_threshold = 0.5;          // without contamination: outlier when s(x) > this
+                                         // (0.5 = sklearn's "auto")
   std::uint64_t seed = 0;
 };
 

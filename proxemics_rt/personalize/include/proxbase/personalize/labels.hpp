@@ -18,6 +18,10 @@ struct LabelOptions {
   double min_distance_m = 0.25; // nearest labelled point
   double max_distance_m = 2.5;  // farthest labelled point (clipped by the room)
   double step_m = 0.05;         // spacing along the ray
+  // Loss weight of a point: 1 + near_weight * exp(-((d - d*) / near_width_m)^2 / 2). The points
+  // near d* carry where the 50-crossing is; the plateaus far from it dominate an unweighted loss.
+  double near_weight = 0.0;
+  double near_width_m = 0.1;
 };
 
 struct LabelledExample {
@@ -25,6 +29,8 @@ struct LabelledExample {
   float score = 0;          // target, 0..100
   double distance_m = 0;    // robot distance along the ray
   double bearing_rad = 0;
+  double stop_distance_m = 0;  // the stop d* the label came from (its 50-crossing)
+  float weight = 1;            // loss weight (LabelOptions::near_weight)
   std::int64_t trial_id = 0;  // which stop it came from (for grouping/validation splits)
 };
 

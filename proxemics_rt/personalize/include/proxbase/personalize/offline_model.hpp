@@ -5,8 +5,12 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <memory>
+#include <string>
 #include <vector>
 
+#include "proxbase/proxemics/comfort_predictor.hpp"
+#include "proxbase/proxemics/engine.hpp"
 #include "proxbase/proxemics/features.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 #include "proxbase/proxemics/savitzky_golay.hpp"
@@ -20,6 +24,10 @@ class OfflineModel {
   explicit OfflineModel(proxemics::ModelData model);  // throws std::invalid_argument on bad shapes
 
   const proxemics::ModelData& data() const { return model_; }
+  // The RT engine holding the same model, when the model has the engine's (deployed) shape;
+  // null otherwise (small test networks), with the reason in engine_error().
+  const proxemics::DefaultEngine* engine() const { return engine_.get(); }
+  const std::string& engine_error() const { return engine_error_; }
 
   // Rows = examples. Standardised inputs -> activations before the output layer (N x h).
   RowMatrix penultimate(const std::vector<proxemics::FeatureVector>& features) const;
@@ -31,23 +39,30 @@ class OfflineModel {
  private:
   proxemics::ModelData model_;
   proxemics::SavitzkyGolay sg_;
+  std::shared_ptr<const proxemics::DefaultEngine> engine_;  // shared: copies stay cheap
+  std::string engine_error_;
 };
 
 // Output layer of a model as Eigen (weights out x in, bias out).
 RowMatrix output_weights(const proxemics::ModelData& model);
 Eigen::VectorXf output_bias(const proxemics::ModelData& model);
 
-// Comfort distance along a ray (DESIGN §5): scores at candidate distances from far to near, the
-// curve smoothed with a centred moving average (smooth_m wide), and the nearest distance at
-// which the score is still >= tau, walking in from the far end. The far end itself when the
-// score there is already below tau; the near end when the score never drops below tau.
-struct ComfortOptions {
-  double near_m = 0.25;
-  double far_m = 2.5;
-  double step_m = 0.01;
-  double smooth_m = 0.05;
-  float tau = 50.0f;
-};
+// Comfort distance along a ray (DESIGN §5), by the robot's own rules: the evaluation runs
+// proxemics::ComfortPredictor (candidates far to near, one batched engine call, moving average
+// along d, the nearest distance still >= tau reached without crossing an uncomfortable zone) on a
+// proxemics::DefaultEngine loaded from the model. So an offline figure is what the robot would
+// do with that model file; there is no second comfort-distance search here.
+// The options are the predictor's configuration (the same defaults as the robot's).
+using ComfortOptions = proxemics::ComfortConfig;
+
+// The predictor's result on one ray. Throws std::invalid_argument when the model is not the
+// deployed shape (the engine runs the 14-64-64-64-101 network only) or the options are refused.
+proxemics::ComfortResult comfort_result(const OfflineModel& model, const proxemics::Scene& base,
+                                        double bearing_rad, const ComfortOptions& options = {});
+
+// comfort_result's distance: far_m when the ray is uncomfortable already at its far end (the
+// predictor's conservative answer), NaN when no distance exists (no in-room candidate, person
+// outside the room, non-finite input or output).
 double comfort_distance(const OfflineModel& model, const proxemics::Scene& base,
                         double bearing_rad, const ComfortOptions& options = {});
 
