@@ -6,6 +6,8 @@
 //       fine-tune (epoch / learning rate chosen on the validation trials); report the comfort-
 //       distance error on 9 further RS trials of that population (signed and absolute, vs the
 //       stops and vs the person's expected stop). Settings are chosen here, never on the study.
+//   personalize_comfort_experiment outliers [key=value ...]   Isolation Forest settings on
+//       simulated sessions: clean stops kept, planted gross outliers caught.
 //   personalize_comfort_experiment study [key=value ...]   run_study (the reported figures) with
 //       the same options; prints the summary JSON and the oracle floor (the person's expected
 //       stop used as the prediction, scored against the test stops).
@@ -200,6 +202,45 @@ int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
   return 0;
 }
 
+// Outlier removal on simulated sessions (51 stops per person at RS bearings, as the study's
+// total): clean stops kept, planted gross outliers (|stop - expected stop| > 25 cm) caught.
+int outliers(const pp::StudyOptions& o) {
+  const auto population = hs::draw_population(o.people, o.seed, o.population);
+  int clean = 0, clean_kept = 0, gross = 0, gross_caught = 0, flagged = 0, flagged_gross = 0;
+  for (const auto& profile : population) {
+    const std::uint64_t s = o.seed * 1000003u + static_cast<std::uint64_t>(profile.id) * 101u;
+    hs::VirtualUser user(profile, s);
+    pp::RandomSampler sampler(o.range, s + 7);
+    std::vector<double> b, d;
+    std::vector<int> kind;  // 0 clean, 1 planted but harmless, 2 planted gross
+    for (double bearing : sampler.next_batch(51)) {
+      const auto r = hs::simulate_approach(user, bearing, o.approach);
+      if (!r.stopped_by_person) continue;
+      b.push_back(bearing);
+      d.push_back(r.stop_distance_m);
+      const double off =
+          std::abs(r.stop_distance_m - pp::expected_stop_distance_m(profile, bearing, o.approach));
+      kind.push_back(user.outlier_trial() ? (off > 0.25 ? 2 : 1) : 0);
+    }
+    auto opts = o.outliers;
+    opts.forest.seed ^= static_cast<std::uint64_t>(profile.id) * 7919u;
+    const auto flags = pp::flag_outlier_stops(b, d, opts);
+    for (std::size_t i = 0; i < flags.size(); ++i) {
+      clean += kind[i] == 0;
+      clean_kept += kind[i] == 0 && !flags[i];
+      gross += kind[i] == 2;
+      gross_caught += kind[i] == 2 && flags[i];
+      flagged += flags[i];
+      flagged_gross += flags[i] && kind[i] == 2;
+    }
+  }
+  std::printf("{\"mode\":\"outliers\",\"clean_kept\":%.3f,\"gross_recall\":%.3f,"
+              "\"precision_gross\":%.3f,\"clean\":%d,\"gross\":%d,\"flagged\":%d}\n",
+              static_cast<double>(clean_kept) / clean, static_cast<double>(gross_caught) / gross,
+              flagged ? static_cast<double>(flagged_gross) / flagged : 0.0, clean, gross, flagged);
+  return 0;
+}
+
 int study(const pr::ModelData& general, const std::vector<pr::FeatureVector>& domain,
           const pp::StudyOptions& o, const std::string& out) {
   const auto r = pp::run_study(general, domain, o);
@@ -229,13 +270,15 @@ int study(const pr::ModelData& general, const std::vector<pr::FeatureVector>& do
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || (std::string(argv[1]) != "dev" && std::string(argv[1]) != "study")) {
-    std::fprintf(stderr, "usage: %s dev|study [key=value ...]\n", argv[0]);
+  if (argc < 2 || (std::string(argv[1]) != "dev" && std::string(argv[1]) != "study" &&
+                    std::string(argv[1]) != "outliers")) {
+    std::fprintf(stderr, "usage: %s dev|study|outliers [key=value ...]\n", argv[0]);
     return 2;
   }
   const std::string mode = argv[1];
   const auto kv = parse(argc, argv);
-  const auto o = options_from(kv, mode == "dev" ? 101 : 1);
+  const auto o = options_from(kv, mode == "study" ? 1 : 101);
+  if (mode == "outliers") return outliers(o);
   const std::string model_path = kv.count("model") ? kv.at("model")
                                                    : std::string(PROXBASE_SOURCE_DIR) +
                                                          "/models/default.pxbm";

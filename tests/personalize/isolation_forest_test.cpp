@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace pp = proxbase::personalize;
@@ -117,4 +119,63 @@ TEST(StopOutliers, per_bin_where_dense_and_global_where_thin) {
 TEST(StopOutliers, too_few_stops_removes_nothing) {
   const auto flags = pp::flag_outlier_stops({0, 0.1, 0.2}, {0.8, 0.9, 3.0});
   EXPECT_EQ(flags, std::vector<bool>(3, false));
+}
+
+// The project default (score > 0.6) on session-sized samples of one person's stops: clean stops
+// N(0.9 m, 5 cm) with planted gross outliers (distracted presses far from the person's distance).
+TEST(StopOutliers, project_default_keeps_90_percent_of_clean_stops_and_catches_gross_outliers) {
+  int clean = 0, clean_kept = 0, planted = 0, caught = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    for (int n : {18, 30, 51}) {
+      auto dists = normal_sample(n, 0.9, 0.05, seed * 100 + static_cast<std::uint64_t>(n));
+      const std::vector<double> gross = {0.3, 1.7, 2.0};
+      dists.insert(dists.end(), gross.begin(), gross.end());
+      std::vector<double> bearings;
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<double> u(-1.5, 1.5);
+      for (std::size_t i = 0; i < dists.size(); ++i) bearings.push_back(u(rng));
+      pp::StopOutlierOptions options;
+      options.forest.seed = seed;
+      const auto flags = pp::flag_outlier_stops(bearings, dists, options);
+      for (int i = 0; i < n; ++i) {
+        ++clean;
+        clean_kept += flags[static_cast<std::size_t>(i)] ? 0 : 1;
+      }
+      for (std::size_t i = static_cast<std::size_t>(n); i < flags.size(); ++i) {
+        ++planted;
+        caught += flags[i] ? 1 : 0;
+      }
+    }
+  }
+  const double kept = static_cast<double>(clean_kept) / clean;
+  const double recall = static_cast<double>(caught) / planted;
+  std::printf("[figures] default threshold %.2f: clean kept %.3f, planted gross caught %.3f\n",
+              pp::kStopOutlierScoreThreshold, kept, recall);
+  EXPECT_GE(kept, 0.90);
+  EXPECT_GE(recall, 0.95);
+}
+
+TEST(StopOutliers, the_studys_auto_threshold_stays_available_and_flags_more) {
+  auto dists = normal_sample(30, 0.9, 0.05, 77);
+  dists.push_back(2.0);
+  std::vector<double> bearings(dists.size(), 0.0);
+  for (std::size_t i = 0; i < bearings.size(); ++i) bearings[i] = -1.5 + 0.1 * static_cast<double>(i);
+  auto study = pp::StopOutlierOptions::study_auto();
+  EXPECT_DOUBLE_EQ(study.forest.score_threshold, 0.5);
+  EXPECT_FALSE(study.forest.contamination.has_value());
+  study.forest.seed = 4;
+  pp::StopOutlierOptions project;
+  project.forest.seed = 4;
+  const auto a = pp::flag_outlier_stops(bearings, dists, study);
+  const auto p = pp::flag_outlier_stops(bearings, dists, project);
+  EXPECT_TRUE(a.back());
+  EXPECT_TRUE(p.back());
+  EXPECT_GT(std::count(a.begin(), a.end(), true), std::count(p.begin(), p.end(), true));
+}
+
+TEST(IsolationForest, score_threshold_outside_0_1_is_refused) {
+  pp::IsolationForestOptions o;
+  o.score_threshold = 1.0;
+  pp::IsolationForest forest(o);
+  EXPECT_THROW(forest.fit(normal_sample(10, 1.0, 0.1, 1)), std::invalid_argument);
 }

@@ -70,11 +70,30 @@ double isolation_average_path_length(int n);
 // bearing's legitimately different distance look anomalous). With a typical session (<= 30
 // stops over -90..90 deg) every bin is thin: one global fit, as the study did. The forest sees
 // only the stop distance.
+// The project's threshold on the anomaly score for stops: s > 0.6 instead of sklearn's "auto"
+// 0.5, which flags ~25-35 % of clean stops in a session-sized sample. Measured on 200 simulated
+// people x 51 stops (docs/personalization.md): 0.6 keeps 94 % of the clean stops and catches 93 %
+// of the planted gross outliers ("auto": 75 % / 99 %; contamination 0.1: 92 % / 94 %).
+inline constexpr double kStopOutlierScoreThreshold = 0.6;
+inline IsolationForestOptions stop_forest_defaults() {
+  IsolationForestOptions o;
+  o.score_threshold = kStopOutlierScoreThreshold;
+  return o;
+}
+
 struct StopOutlierOptions {
   double bin_width_rad = 0.5235987755982988;  // 30 deg
   int min_points_per_bin = 12;
   int min_points_total = 6;  // fewer stops than this: nothing is removed (too little to judge)
-  IsolationForestOptions forest;
+  IsolationForestOptions forest = stop_forest_defaults();
+
+  // The study's setting: sklearn's defaults, contamination "auto" (s > 0.5).
+  static StopOutlierOptions study_auto() {
+    StopOutlierOptions o;
+    o.forest.score_threshold = 0.5;
+    o.forest.contamination.reset();
+    return o;
+  }
 };
 
 // Returns one flag per stop: true = outlier (drop it before labelling).

@@ -20,7 +20,9 @@ struct LabelOptions {
   double step_m = 0.05;         // spacing along the ray
   // Loss weight of a point: 1 + near_weight * exp(-((d - d*) / near_width_m)^2 / 2). The points
   // near d* carry where the 50-crossing is; the plateaus far from it dominate an unweighted loss.
-  double near_weight = 0.0;
+  // 10 (measured, docs/personalization.md): comfort error on held-out trials of two development
+  // populations 8.2 -> 7.8 and 8.3 -> 7.0 cm (median); 0 = the unweighted loss.
+  double near_weight = 10.0;
   double near_width_m = 0.1;
 };
 
