@@ -7,6 +7,8 @@
 namespace proxbase::proxemics {
 namespace {
 
+using ray_detail::RayGeometry;
+
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 ComfortFlag flag_from(FeatureStatus status) noexcept {
@@ -17,94 +19,6 @@ ComfortFlag flag_from(FeatureStatus status) noexcept {
     default: return ComfortFlag::kOk;
   }
 }
-
-// Along one ray the robot's orientation is constant, so the robot-centred frame only translates:
-// compute_features(scene at d) sees the room rotated once, R (room - robot_0), shifted by
-// q(d) = R (robot_d - robot_0). RayGeometry precomputes that rotated room and the per-edge terms
-// of features.cpp's ray casting (same formulas, same tolerances, without a hypot per edge per
-// call), so each candidate costs 4 axis casts and one point-in-polygon test. Only hr_dist and
-// r_n/r_s/r_w/r_e change along the ray; the test checks the result against compute_features.
-constexpr double kEps = 1e-9;  // features.cpp's tolerance
-
-struct EdgeTerms {
-  Vec2 a, e;
-  double elen2, utol;
-  bool parallel_x, parallel_y;  // |cross(d, e)| <= tol for d along y / along x
-};
-
-class RayGeometry {
- public:
-  // Returns false when the room has too few vertices (caller already validated via
-  // compute_features, so this does not happen in practice).
-  bool init(const RoomPolygon& rotated, int n) noexcept {
-    n_ = n;
-    for (int i = 0; i < n; ++i) {
-      EdgeTerms& t = edges_[static_cast<std::size_t>(i)];
-      t.a = rotated.vertices[static_cast<std::size_t>(i)];
-      const Vec2 b = rotated.vertices[static_cast<std::size_t>((i + 1) % n)];
-      t.e = {b.x - t.a.x, b.y - t.a.y};
-      t.elen2 = t.e.x * t.e.x + t.e.y * t.e.y;
-      const double elen = std::sqrt(t.elen2);
-      const double tol = kEps * (elen > 1.0 ? elen : 1.0);
-      t.utol = kEps / (elen > kEps ? elen : 1.0);
-      t.parallel_y = std::fabs(t.e.x) <= tol;  // cross((0, +-1), e) = -+e.x
-      t.parallel_x = std::fabs(t.e.y) <= tol;  // cross((+-1, 0), e) = +-e.y
-    }
-    return n >= 3;
-  }
-
-  // features.cpp's ray_distance_to_boundary for d = (dx, dy), an axis direction.
-  double cast(Vec2 p, double dx, double dy) const noexcept {
-    double best = std::numeric_limits<double>::infinity();
-    const bool along_y = dx == 0.0;
-    for (int i = 0; i < n_; ++i) {
-      const EdgeTerms& t = edges_[static_cast<std::size_t>(i)];
-      const Vec2 ap{t.a.x - p.x, t.a.y - p.y};
-      if (along_y ? t.parallel_y : t.parallel_x) {
-        if (std::fabs(ap.x * dy - ap.y * dx) > kEps) continue;
-        const double ta = ap.x * dx + ap.y * dy;
-        const double tb = (t.a.x + t.e.x - p.x) * dx + (t.a.y + t.e.y - p.y) * dy;
-        double tt = std::numeric_limits<double>::infinity();
-        if (ta >= 0.0 && tb >= 0.0) tt = ta < tb ? ta : tb;
-        else if (ta >= 0.0 || tb >= 0.0) tt = 0.0;
-        if (tt < best) best = tt;
-        continue;
-      }
-      const double denom = dx * t.e.y - dy * t.e.x;
-      const double tt = (ap.x * t.e.y - ap.y * t.e.x) / denom;
-      const double u = (ap.x * dy - ap.y * dx) / denom;
-      if (tt >= -kEps && u >= -t.utol && u <= 1.0 + t.utol) {
-        const double tc = tt < 0.0 ? 0.0 : tt;
-        if (tc < best) best = tc;
-      }
-    }
-    return best;
-  }
-
-  // features.cpp's point_in_polygon (on-edge within kEps counts as inside).
-  bool inside(Vec2 p) const noexcept {
-    bool in = false;
-    for (int i = 0; i < n_; ++i) {
-      const EdgeTerms& t = edges_[static_cast<std::size_t>(i)];
-      const Vec2 ap{p.x - t.a.x, p.y - t.a.y};
-      double u = t.elen2 > 0.0 ? (ap.x * t.e.x + ap.y * t.e.y) / t.elen2 : 0.0;
-      u = u < 0.0 ? 0.0 : (u > 1.0 ? 1.0 : u);
-      const double cx = t.a.x + u * t.e.x - p.x, cy = t.a.y + u * t.e.y - p.y;
-      if (cx * cx + cy * cy <= kEps * kEps) return true;
-      const Vec2 b{t.a.x + t.e.x, t.a.y + t.e.y};
-      // features.cpp walks edges (j -> i) = (prev -> this); crossing parity is direction-free.
-      if ((t.a.y > p.y) != (b.y > p.y)) {
-        const double x_cross = t.a.x + (p.y - t.a.y) * (b.x - t.a.x) / (b.y - t.a.y);
-        if (p.x < x_cross) in = !in;
-      }
-    }
-    return in;
-  }
-
- private:
-  std::array<EdgeTerms, kMaxRoomVertices> edges_{};
-  int n_ = 0;
-};
 
 int open_count(const RoomPolygon& room) noexcept {
   int n = room.count;
@@ -118,6 +32,14 @@ int open_count(const RoomPolygon& room) noexcept {
 }
 
 }  // namespace
+
+const char* to_string(ComfortSearch search) noexcept {
+  switch (search) {
+    case ComfortSearch::kExhaustive: return "exhaustive";
+    case ComfortSearch::kCoarseToFine: return "coarse_to_fine";
+  }
+  return "unknown";
+}
 
 const char* to_string(ComfortFlag flag) noexcept {
   switch (flag) {
@@ -149,6 +71,16 @@ bool ComfortPredictor::configure(const ComfortConfig& config, std::string* error
   if (config.smooth_half_window < 0 || config.smooth_half_window > 50) {
     return fail("smooth_half_window must be in [0, 50]");
   }
+  if (config.search != ComfortSearch::kExhaustive &&
+      config.search != ComfortSearch::kCoarseToFine) {
+    return fail("unknown comfort search");
+  }
+  if (config.coarse_stride < 1 || config.coarse_stride > 64) {
+    return fail("coarse_stride must be in [1, 64]");
+  }
+  if (config.precision != EnginePrecision::kFp32 && config.precision != EnginePrecision::kInt8) {
+    return fail("unknown engine precision");
+  }
   config_ = config;
   count_ = static_cast<int>(n);
   return true;
@@ -168,27 +100,13 @@ Scene ComfortPredictor::scene_on_ray(Vec2 person, double person_orientation_rad,
   return s;
 }
 
-// RT
-ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Vec2 person,
-                                                 double person_orientation_rad,
-                                                 const RoomPolygon& room,
-                                                 double bearing_rad) noexcept {
-  ComfortResult result;
-  result.distance_m = config_.far_m;
-  result.bearing_rad = bearing_rad;
-  rows_ = 0;
-  for (int i = 0; i < count_; ++i) raw_[static_cast<std::size_t>(i)] = smoothed_[i] = kNaN;
-  if (!engine.loaded()) {
-    result.flag = ComfortFlag::kNoModel;
-    return result;
-  }
-  if (!std::isfinite(bearing_rad) || !std::isfinite(person.x) || !std::isfinite(person.y) ||
-      !std::isfinite(person_orientation_rad)) {
-    result.flag = ComfortFlag::kNonFinite;
-    return result;
-  }
-  // Features of the contiguous in-room run, far to near. The farthest candidate goes through
-  // compute_features (scene-wide checks and the ray-constant features); the rest reuse them.
+// RT. The contiguous in-room run, far to near (index_, frame_position_, base_); false (with
+// result.flag set) when there is nothing to score.
+bool ComfortPredictor::build_run(Vec2 person, double person_orientation_rad,
+                                 const RoomPolygon& room, double bearing_rad,
+                                 ComfortResult& result) noexcept {
+  // The farthest candidate goes through compute_features (scene-wide checks and the ray-constant
+  // features); the rest reuse them.
   const double a = person_orientation_rad + bearing_rad;
   const double ux = std::sin(a), uy = -std::cos(a);
   const Scene far_scene = scene_on_ray(person, person_orientation_rad, room, bearing_rad,
@@ -197,7 +115,7 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
   const FeatureStatus far_status = compute_features(far_scene, base);
   if (far_status != FeatureStatus::kOk && far_status != FeatureStatus::kRobotOutsideRoom) {
     result.flag = flag_from(far_status);
-    return result;
+    return false;
   }
   if (far_status != FeatureStatus::kOk) {  // constants from the person alone: any in-room d
     FeatureVector probe{};
@@ -210,7 +128,7 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
     if (!found) {
       result.flag = ComfortFlag::kNoCandidateInRoom;
       result.candidates_skipped = count_;
-      return result;
+      return false;
     }
     base = probe;
   }
@@ -227,8 +145,9 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
   for (int i = 0; i < n_vertices; ++i) {
     rotated.vertices[static_cast<std::size_t>(i)] = to_frame(room.vertices[static_cast<std::size_t>(i)]);
   }
-  RayGeometry geometry;
+  RayGeometry& geometry = geometry_;
   geometry.init(rotated, n_vertices);
+  base_ = base;
   int rows = 0;
   bool run_ended = false;
   for (int i = 0; i < count_; ++i) {
@@ -239,59 +158,158 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
       if (rows > 0) run_ended = true;  // a wall between this candidate and the person
       continue;
     }
-    FeatureVector& f = features_[static_cast<std::size_t>(rows)];
-    f = base;
-    f[static_cast<int>(Feature::kHrDist)] = static_cast<float>(d);
-    f[static_cast<int>(Feature::kRN)] = static_cast<float>(geometry.cast(q, 0.0, 1.0));
-    f[static_cast<int>(Feature::kRS)] = static_cast<float>(geometry.cast(q, 0.0, -1.0));
-    f[static_cast<int>(Feature::kRW)] = static_cast<float>(geometry.cast(q, -1.0, 0.0));
-    f[static_cast<int>(Feature::kRE)] = static_cast<float>(geometry.cast(q, 1.0, 0.0));
+    frame_position_[static_cast<std::size_t>(rows)] = q;
     index_[static_cast<std::size_t>(rows++)] = i;
   }
   rows_ = rows;
   result.candidates_in_room = rows;
   if (rows == 0) {
     result.flag = ComfortFlag::kNoCandidateInRoom;
-    return result;
+    return false;
   }
-  engine.predict_batch(features_.data(), rows, batch_scores_.data());
+  return true;
+}
 
-  // Moving average along d over the run; NaN scores poison their window (conservative).
-  const int h = config_.smooth_half_window;
-  for (int r = 0; r < rows; ++r) {
-    raw_[static_cast<std::size_t>(index_[static_cast<std::size_t>(r)])] = batch_scores_[r];
+// RT. Features of run row r: the ray constants, the distance and the 4 wall casts.
+void ComfortPredictor::row_features(int r, FeatureVector& f) const noexcept {
+  const Vec2 q = frame_position_[static_cast<std::size_t>(r)];
+  f = base_;
+  f[static_cast<int>(Feature::kHrDist)] =
+      static_cast<float>(candidate_distance(index_[static_cast<std::size_t>(r)]));
+  f[static_cast<int>(Feature::kRN)] = static_cast<float>(geometry_.cast(q, 0.0, 1.0));
+  f[static_cast<int>(Feature::kRS)] = static_cast<float>(geometry_.cast(q, 0.0, -1.0));
+  f[static_cast<int>(Feature::kRW)] = static_cast<float>(geometry_.cast(q, -1.0, 0.0));
+  f[static_cast<int>(Feature::kRE)] = static_cast<float>(geometry_.cast(q, 1.0, 0.0));
+}
+
+// RT. Scores rows lo, lo + stride, ... and hi (those not scored yet) in one engine call;
+// returns how many it scored.
+int ComfortPredictor::score_rows(const DefaultEngine& engine, int lo, int hi, int stride) noexcept {
+  int n = 0;
+  auto take = [&](int r) noexcept {
+    if (scored_[static_cast<std::size_t>(r)]) return;
+    row_features(r, gather_[static_cast<std::size_t>(n)]);
+    gather_row_[static_cast<std::size_t>(n++)] = r;
+    scored_[static_cast<std::size_t>(r)] = true;
+  };
+  for (int r = lo; r < hi; r += stride) take(r);
+  take(hi);
+  if (n == 0) return 0;
+  engine.predict_batch(gather_.data(), n, gather_scores_.data(), config_.precision);
+  for (int k = 0; k < n; ++k) {
+    const int r = gather_row_[static_cast<std::size_t>(k)];
+    batch_scores_[static_cast<std::size_t>(r)] = gather_scores_[static_cast<std::size_t>(k)];
+    raw_[static_cast<std::size_t>(index_[static_cast<std::size_t>(r)])] =
+        gather_scores_[static_cast<std::size_t>(k)];
   }
-  float comfort_found = -1.0f;
-  for (int r = 0; r < rows; ++r) {
-    const int lo = r - h < 0 ? 0 : r - h;
-    const int hi = r + h >= rows ? rows - 1 : r + h;
-    float sum = 0.0f;
-    for (int j = lo; j <= hi; ++j) sum += batch_scores_[static_cast<std::size_t>(j)];
-    const float s = sum / static_cast<float>(hi - lo + 1);
+  return n;
+}
+
+// RT. Centred moving average along d over the run, truncated at its ends; NaN scores poison
+// their window (conservative). Every row of the window must be scored.
+float ComfortPredictor::smoothed_row(int r) const noexcept {
+  const int h = config_.smooth_half_window;
+  const int lo = r - h < 0 ? 0 : r - h;
+  const int hi = r + h >= rows_ ? rows_ - 1 : r + h;
+  float sum = 0.0f;
+  for (int j = lo; j <= hi; ++j) sum += batch_scores_[static_cast<std::size_t>(j)];
+  return sum / static_cast<float>(hi - lo + 1);
+}
+
+// RT. First row in [lo, hi] whose smoothed score is below tau or non-finite; hi + 1 if none.
+int ComfortPredictor::first_crossing(int lo, int hi) noexcept {
+  for (int r = lo; r <= hi; ++r) {
+    const float s = smoothed_row(r);
     smoothed_[static_cast<std::size_t>(index_[static_cast<std::size_t>(r)])] = s;
-    if (!std::isfinite(s)) {
-      result.flag = ComfortFlag::kModelOutputInvalid;
+    if (!std::isfinite(s) || s < config_.tau) return r;
+  }
+  return hi + 1;
+}
+
+// RT
+int ComfortPredictor::search_exhaustive(const DefaultEngine& engine,
+                                        ComfortResult& result) noexcept {
+  result.evaluations += score_rows(engine, 0, rows_ - 1, 1);
+  return first_crossing(0, rows_ - 1);
+}
+
+// RT. See the header: coarse samples, then the 1 cm grid around the first coarse crossing.
+int ComfortPredictor::search_coarse_to_fine(const DefaultEngine& engine,
+                                            ComfortResult& result) noexcept {
+  const int k = config_.coarse_stride;
+  const int h = config_.smooth_half_window;
+  const int last = rows_ - 1;
+  result.evaluations += score_rows(engine, 0, last, k);
+  int hi = last;
+  for (int r = 0; r < last; r += k) {
+    if (!(batch_scores_[static_cast<std::size_t>(r)] >= config_.tau)) {
+      hi = r;
       break;
     }
-    if (s < config_.tau) break;
-    comfort_found = static_cast<float>(r);
   }
-  if (result.flag == ComfortFlag::kModelOutputInvalid && comfort_found < 0.0f) return result;
-  if (comfort_found < 0.0f) {
-    result.flag = ComfortFlag::kNeverComfortable;
+  // The coarse sample before row r (rows 0, k, 2k, ... are coarse samples).
+  auto coarse_before = [k](int r) noexcept { return r <= 0 ? 0 : (r - 1) / k * k; };
+  int lo = coarse_before(hi);
+  for (;;) {
+    const int start = lo - h < 0 ? 0 : lo - h;
+    result.evaluations +=
+        score_rows(engine, start - h < 0 ? 0 : start - h, hi + h > last ? last : hi + h, 1);
+    const int cross = first_crossing(start, hi);
+    if (cross == start && start > 0) {  // crossed before this bracket: look farther out
+      hi = start;
+      lo = coarse_before(start);
+      continue;
+    }
+    if (cross <= hi || hi == last) return cross;
+    lo = hi;  // still comfortable: the next bracket nearer in
+    hi = hi + k > last ? last : hi + k;
+  }
+}
+
+// RT
+ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Vec2 person,
+                                                 double person_orientation_rad,
+                                                 const RoomPolygon& room,
+                                                 double bearing_rad) noexcept {
+  ComfortResult result;
+  result.distance_m = config_.far_m;
+  result.bearing_rad = bearing_rad;
+  rows_ = 0;
+  for (int i = 0; i < count_; ++i) {
+    raw_[static_cast<std::size_t>(i)] = smoothed_[static_cast<std::size_t>(i)] = kNaN;
+    scored_[static_cast<std::size_t>(i)] = false;
+  }
+  if (!engine.loaded()) {
+    result.flag = ComfortFlag::kNoModel;
     return result;
   }
-  const int last = static_cast<int>(comfort_found);
+  if (!std::isfinite(bearing_rad) || !std::isfinite(person.x) || !std::isfinite(person.y) ||
+      !std::isfinite(person_orientation_rad)) {
+    result.flag = ComfortFlag::kNonFinite;
+    return result;
+  }
+  if (!build_run(person, person_orientation_rad, room, bearing_rad, result)) return result;
+  const int cross = config_.search == ComfortSearch::kExhaustive
+                        ? search_exhaustive(engine, result)
+                        : search_coarse_to_fine(engine, result);
+  // Walking in from far, the comfort distance is the last row before the crossing.
+  if (cross == 0) {
+    result.flag = std::isfinite(smoothed_[static_cast<std::size_t>(index_[0])])
+                      ? ComfortFlag::kNeverComfortable
+                      : ComfortFlag::kModelOutputInvalid;
+    return result;
+  }
+  const int comfortable = cross - 1;
   result.flag = ComfortFlag::kOk;  // an invalid output nearer in only ends the walk early
-  result.distance_m = candidate_distance(index_[static_cast<std::size_t>(last)]);
-  result.reached_near_limit = index_[static_cast<std::size_t>(last)] == count_ - 1;
+  result.distance_m = candidate_distance(index_[static_cast<std::size_t>(comfortable)]);
+  result.reached_near_limit = index_[static_cast<std::size_t>(comfortable)] == count_ - 1;
   return result;
 }
 
 bool ComfortPredictor::candidate_features(int i, FeatureVector& out) const noexcept {
   for (int r = 0; r < rows_; ++r) {
     if (index_[static_cast<std::size_t>(r)] == i) {
-      out = features_[static_cast<std::size_t>(r)];
+      row_features(r, out);
       return true;
     }
   }

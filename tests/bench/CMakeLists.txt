@@ -10,3 +10,13 @@ target_link_libraries(proxemics_bench PRIVATE proxbase_proxemics_rt benchmark::b
 target_compile_options(proxemics_bench PRIVATE -O3)
 target_compile_definitions(proxemics_bench PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 proxbase_target_warnings(proxemics_bench)
+
+# Accuracy cost of the speed choices on SocNav1 (prints figures; needs the data set at run time).
+if(TARGET proxbase_proxemics_learn)
+  add_executable(proxemics_accuracy proxemics_accuracy.cpp)
+  target_link_libraries(proxemics_accuracy PRIVATE proxbase_proxemics_rt proxbase_proxemics_learn
+    Eigen3::Eigen)
+  target_compile_options(proxemics_accuracy PRIVATE -O3)
+  target_compile_definitions(proxemics_accuracy PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  proxbase_target_warnings(proxemics_accuracy)
+endif()

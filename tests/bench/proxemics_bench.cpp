@@ -9,7 +9,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -34,9 +33,7 @@ const pr::ModelData& model() {
     const std::filesystem::path file = std::filesystem::path(PROXBASE_SOURCE_DIR) / "models/default.pxbm";
     if (std::filesystem::exists(file)) {
       std::printf("model: %s\n", file.c_str());
-      pr::ModelData loaded = pr::load_model_file(file);
-      if (std::getenv("BENCH_EXPECT")) loaded.score_mode = pr::ScoreMode::kExpectation;
-      return loaded;
+      return pr::load_model_file(file);
     }
     std::printf("model: random 14-64-64-64-101 (models/default.pxbm not found; speed does not "
                 "depend on the weights)\n");
@@ -217,35 +214,57 @@ void BM_Features226(benchmark::State& state) {
 }
 BENCHMARK(BM_Features226);
 
+// Ray and profile rows: arg 0 = search (0 exhaustive, 1 coarse-to-fine, stride 8), arg 1 =
+// precision (0 fp32, 1 int8). FLOP counts the network evaluations the predictor actually made.
+std::unique_ptr<pr::ComfortPredictor> predictor_for(const benchmark::State& state) {
+  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  pr::ComfortConfig c;
+  c.search = static_cast<pr::ComfortSearch>(state.range(0));
+  c.precision = static_cast<pr::EnginePrecision>(state.range(1));
+  predictor->configure(c);
+  return predictor;
+}
+std::string mode_label(const benchmark::State& state, const pr::DefaultEngine& engine) {
+  const auto precision = engine.effective_precision(static_cast<pr::EnginePrecision>(state.range(1)));
+  return std::string(pr::to_string(static_cast<pr::ComfortSearch>(state.range(0)))) + " " +
+         pr::to_string(precision) +
+         (precision == pr::EnginePrecision::kFp32 ? std::string(" ") + pr::to_string(engine.isa()) : "");
+}
+
 void BM_ComfortRay(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();
   engine->load(model());
-  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  auto predictor = predictor_for(state);
   const pr::RoomPolygon r = room();
   double bearing = 0.0;
+  double evaluations = 0.0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(predictor->comfort_distance(*engine, {0.2, 0.5}, 0.3, r, bearing));
+    const pr::ComfortResult res = predictor->comfort_distance(*engine, {0.2, 0.5}, 0.3, r, bearing);
+    benchmark::DoNotOptimize(res);
+    evaluations += res.evaluations;
     bearing += 0.1;
   }
-  state.SetLabel(pr::to_string(engine->isa()));
-  state.counters["FLOP"] = kNetFlops * kRay;
+  state.SetLabel(mode_label(state, *engine));
+  state.counters["FLOP"] = kNetFlops * evaluations / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_ComfortRay);
+BENCHMARK(BM_ComfortRay)->ArgsProduct({{0, 1}, {0, 1}});
 
 void BM_ComfortProfile36(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();
   engine->load(model());
-  auto predictor = std::make_unique<pr::ComfortPredictor>();
+  auto predictor = predictor_for(state);
   auto profile = std::make_unique<pr::ComfortProfile>();
   const pr::RoomPolygon r = room();
+  double evaluations = 0.0;
   for (auto _ : state) {
     predictor->profile(*engine, {0.2, 0.5}, 0.3, r, *profile);
     benchmark::DoNotOptimize(profile->rays[0].distance_m);
+    for (const pr::ComfortResult& ray : profile->rays) evaluations += ray.evaluations;
   }
-  state.SetLabel(pr::to_string(engine->isa()));
-  state.counters["FLOP"] = kNetFlops * kRay * 36;
+  state.SetLabel(mode_label(state, *engine));
+  state.counters["FLOP"] = kNetFlops * evaluations / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_ComfortProfile36)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ComfortProfile36)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // Collects the median (or single-run) time of each row for the summary.
 class SummaryReporter : public benchmark::ConsoleReporter {
@@ -263,6 +282,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       row.seconds = run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
       const auto flop = run.counters.find("FLOP");
       row.flop = flop != run.counters.end() ? flop->second.value : 0.0;
+      row.label = run.report_label;
       const auto rate = run.counters.find("FLOP/s");
       if (rate != run.counters.end()) peak_ = rate->second.value;
       if (order_.empty() || std::find(order_.begin(), order_.end(), name) == order_.end()) {
@@ -272,25 +292,35 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nSummary (medians when repeated). Peak: %.1f GFLOP/s single core.\n", peak_ / 1e9);
-    std::printf("%-28s %12s %12s %8s %s\n", "row", "time", "floor", "x floor", "goal");
+    std::printf("\nSummary (medians when repeated). Peak: %.1f GFLOP/s single core; floor = the "
+                "row's network FLOPs / peak.\n", peak_ / 1e9);
+    std::printf("%-26s %-28s %12s %12s %8s  %s\n", "row", "kernels / mode", "time", "floor",
+                "x floor", "goal");
     const double eigen = rows_.count("BM_EigenPlain_Batch1") ? rows_["BM_EigenPlain_Batch1"].seconds : 0;
     for (const std::string& name : order_) {
       const Row& r = rows_[name];
       if (name == "BM_PeakFlops") continue;
       const double floor = peak_ > 0 && r.flop > 0 ? r.flop / peak_ : 0.0;
-      std::string goal;
-      if (name.rfind("BM_Engine_Batch1", 0) == 0 && eigen > 0) {
-        char b[64];
-        std::snprintf(b, sizeof b, "%.2fx Eigen (goal <= 0.6x)", r.seconds / eigen);
-        goal = b;
-      } else if (name == "BM_ComfortRay") {
-        goal = r.seconds <= 50e-6 ? "<= 50 us: met" : "<= 50 us: NOT met";
-      } else if (name == "BM_ComfortProfile36") {
-        goal = r.seconds <= 2e-3 ? "<= 2 ms: met" : "<= 2 ms: NOT met";
+      char goal[96] = "";
+      auto verdict = [](bool met) { return met ? "met" : "NOT met"; };
+      if ((name.rfind("BM_Engine_Batch1", 0) == 0 || name == "BM_EngineInt8_Batch1") && eigen > 0) {
+        const double ratio = r.seconds / eigen;
+        std::snprintf(goal, sizeof goal, "%.2fx Eigen, <= 0.6x: %s", ratio, verdict(ratio <= 0.6));
+      } else if (name.rfind("BM_ComfortRay", 0) == 0) {
+        std::snprintf(goal, sizeof goal, "<= 50 us: %s", verdict(r.seconds <= 50e-6));
+      } else if (name.rfind("BM_ComfortProfile36", 0) == 0) {
+        std::snprintf(goal, sizeof goal, "<= 2 ms: %s", verdict(r.seconds <= 2e-3));
+      } else if (name == "BM_EigenPlain_Batch1") {
+        std::snprintf(goal, sizeof goal, "baseline");
       }
-      std::printf("%-28s %9.3f us %9.3f us %8.2f %s\n", name.c_str(), r.seconds * 1e6,
-                  floor * 1e6, floor > 0 ? r.seconds / floor : 0.0, goal.c_str());
+      char floor_text[32] = "-";
+      char ratio_text[32] = "-";
+      if (floor > 0) {
+        std::snprintf(floor_text, sizeof floor_text, "%.3f us", floor * 1e6);
+        std::snprintf(ratio_text, sizeof ratio_text, "%.2f", r.seconds / floor);
+      }
+      std::printf("%-26s %-28s %9.3f us %12s %8s  %s\n", name.c_str(), r.label.c_str(),
+                  r.seconds * 1e6, floor_text, ratio_text, goal);
     }
   }
 
@@ -298,6 +328,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   struct Row {
     double seconds = 0;
     double flop = 0;
+    std::string label;
     bool from_median = false;
   };
   std::map<std::string, Row> rows_;

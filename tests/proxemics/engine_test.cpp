@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -173,6 +175,179 @@ TEST(Engine, a_smaller_compile_time_network_loads_a_model_of_its_own_shape) {
   for (int i = 0; i < 20; ++i) {
     const FeatureVector x = random_features(rng);
     EXPECT_NEAR(engine->predict(x).score, reference_predict(m, x), 1e-3);
+  }
+}
+
+// ---- Reduced precision (int8, AVX512-VNNI) -----------------------------------------------
+
+TEST(EnginePrecision, fp32_stays_the_default_and_int8_runs_only_where_the_cpu_has_it) {
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 5, 5, 3)));
+  EXPECT_EQ(engine->precision(), EnginePrecision::kFp32);
+  const bool has_int8 = precision_supported(EnginePrecision::kInt8);
+  EXPECT_EQ(engine->effective_precision(EnginePrecision::kInt8),
+            has_int8 ? EnginePrecision::kInt8 : EnginePrecision::kFp32);
+  EXPECT_EQ(engine->force_precision(EnginePrecision::kInt8), has_int8);
+  EXPECT_EQ(engine->precision(), has_int8 ? EnginePrecision::kInt8 : EnginePrecision::kFp32);
+  ASSERT_TRUE(engine->force_precision(EnginePrecision::kFp32));
+  std::mt19937 rng(8);
+  for (int i = 0; i < 50; ++i) {
+    const FeatureVector x = random_features(rng);
+    EXPECT_EQ(engine->predict(x).score, engine->predict(x, EnginePrecision::kFp32).score);
+  }
+  EXPECT_EQ(engine->load(random_model(kDefaultDims, 6)), true);
+  EXPECT_EQ(engine->precision(), EnginePrecision::kFp32) << "load() resets to fp32";
+}
+
+// The fp32 argmax score skips building the distribution: it must equal the full path (the
+// score predict() gives when asked for the distribution) exactly, on the committed model's
+// smoothing (window 5, order 3) and others.
+TEST(EnginePrecision, fp32_argmax_without_the_distribution_equals_the_full_path_exactly) {
+  for (SmoothingCase c : {SmoothingCase{5, 3, ScoreMode::kArgmax},
+                          SmoothingCase{1, 0, ScoreMode::kArgmax},
+                          SmoothingCase{61, 1, ScoreMode::kArgmax}}) {
+    for (unsigned seed : {21u, 22u}) {
+      auto engine = std::make_unique<DefaultEngine>();
+      ASSERT_TRUE(engine->load(random_model(kDefaultDims, seed, c.window, c.order, c.mode)));
+      std::mt19937 rng(seed);
+      std::vector<FeatureVector> xs(500);
+      for (auto& x : xs) x = random_features(rng);
+      std::vector<float> batch(xs.size());
+      engine->predict_batch(xs.data(), static_cast<int>(xs.size()), batch.data());
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        std::array<float, kScoreClasses> p{};
+        const float full = engine->predict(xs[i], &p).score;
+        ASSERT_EQ(engine->predict(xs[i]).score, full) << "window " << c.window << " item " << i;
+        ASSERT_EQ(batch[i], full) << "window " << c.window << " item " << i;
+      }
+    }
+  }
+}
+
+// int8 against the fp32 engine on random networks (expectation scores, 0..100). Measured on
+// these 9 models x 300 inputs: max |int8 - fp32| 0.18 score points (mean 0.04) and 7.2e-3 on a
+// smoothed class probability (weights int8 per column, activations uint8 per vector: steps of
+// 0.4 % of each range); the bounds leave ~3x. The committed model's figures (SocNav1: MAE,
+// argmax flips, comfort distances) are in proxemics_rt/README.md.
+TEST(EnginePrecision, int8_tracks_the_fp32_engine_within_the_measured_tolerance) {
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  double worst_score = 0.0, worst_p = 0.0, sum = 0.0;
+  int count = 0;
+  for (SmoothingCase c : {SmoothingCase{1, 0, ScoreMode::kExpectation},
+                          SmoothingCase{5, 3, ScoreMode::kExpectation},
+                          SmoothingCase{61, 1, ScoreMode::kExpectation}}) {
+    for (unsigned seed : {7u, 8u, 9u}) {
+      auto engine = std::make_unique<DefaultEngine>();
+      ASSERT_TRUE(engine->load(random_model(kDefaultDims, seed, c.window, c.order, c.mode)));
+      std::mt19937 rng(seed + 100);
+      for (int trial = 0; trial < 300; ++trial) {
+        const FeatureVector x = random_features(rng);
+        std::array<float, kScoreClasses> p32{}, p8{};
+        const Prediction a = engine->predict(x, EnginePrecision::kFp32, &p32);
+        const Prediction b = engine->predict(x, EnginePrecision::kInt8, &p8);
+        const Prediction b_plain = engine->predict(x, EnginePrecision::kInt8);
+        ASSERT_TRUE(a.ok && b.ok && b_plain.ok);
+        EXPECT_NEAR(b.score, b_plain.score, 1e-3);
+        const double d = std::abs(a.score - b.score);
+        worst_score = std::max(worst_score, d);
+        sum += d;
+        ++count;
+        for (int k = 0; k < kScoreClasses; ++k) {
+          worst_p = std::max(worst_p, static_cast<double>(std::abs(p32[k] - p8[k])));
+        }
+      }
+    }
+  }
+  std::printf("int8 vs fp32 on random networks: max |score diff| %.3f, mean %.4f, max |p diff| "
+              "%.2e\n", worst_score, sum / count, worst_p);
+  EXPECT_LT(worst_score, 0.6);
+  EXPECT_LT(worst_p, 2e-2);
+}
+
+// Argmax at int8 takes the first maximum of the unnormalised smoothed distribution in the
+// kernel's own target; it must name a maximum of the distribution the full path builds.
+TEST(EnginePrecision, int8_argmax_names_a_maximum_of_its_own_distribution) {
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 31, 5, 3, ScoreMode::kArgmax)));
+  std::mt19937 rng(4);
+  std::vector<FeatureVector> xs(400);
+  for (auto& x : xs) x = random_features(rng);
+  std::vector<float> batch(xs.size());
+  engine->predict_batch(xs.data(), static_cast<int>(xs.size()), batch.data(),
+                        EnginePrecision::kInt8);
+  int exact = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    std::array<float, kScoreClasses> p{};
+    const float full = engine->predict(xs[i], EnginePrecision::kInt8, &p).score;
+    const float fast = engine->predict(xs[i], EnginePrecision::kInt8).score;
+    ASSERT_TRUE(std::isfinite(fast));
+    const float top = *std::max_element(p.begin(), p.end());
+    EXPECT_GE(p[static_cast<std::size_t>(fast)], top - 1e-5f) << i;
+    EXPECT_GE(p[static_cast<std::size_t>(batch[i])], top - 1e-5f) << i;
+    exact += fast == full;
+  }
+  EXPECT_GE(exact, 396) << "near-ties only";
+}
+
+TEST(EnginePrecision, int8_sweep_equals_int8_one_by_one_and_marks_non_finite_rows) {
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 11, 61, 1)));
+  std::mt19937 rng(5);
+  std::vector<FeatureVector> xs(230);
+  for (auto& x : xs) x = random_features(rng);
+  xs[3][2] = std::numeric_limits<float>::quiet_NaN();
+  for (int n : {0, 1, 17, 226}) {
+    std::vector<float> scores(static_cast<std::size_t>(n) + 1, -7.0f);
+    engine->predict_batch(xs.data(), n, scores.data(), EnginePrecision::kInt8);
+    for (int i = 0; i < n; ++i) {
+      const Prediction one = engine->predict(xs[static_cast<std::size_t>(i)], EnginePrecision::kInt8);
+      if (!one.ok) {
+        EXPECT_TRUE(std::isnan(scores[i])) << i;
+      } else {
+        // Batch and batch-1 sum layer 0 in different orders; a uint8 rounding may flip.
+        EXPECT_NEAR(scores[i], one.score, 0.05) << "row " << i;
+      }
+    }
+    EXPECT_EQ(scores[static_cast<std::size_t>(n)], -7.0f) << "wrote past n";
+  }
+}
+
+TEST(EnginePrecision, int8_predict_and_sweep_make_no_heap_allocation) {
+  auto engine = std::make_unique<DefaultEngine>();
+  ASSERT_TRUE(engine->load(random_model(kDefaultDims, 1, 5, 3, ScoreMode::kArgmax)));
+  std::mt19937 rng(1);
+  std::vector<FeatureVector> xs(226);
+  for (auto& x : xs) x = random_features(rng);
+  std::vector<float> scores(xs.size());
+  std::array<float, kScoreClasses> p{};
+  engine->predict_batch(xs.data(), 226, scores.data(), EnginePrecision::kInt8);  // warm-up
+  (void)engine->predict(xs[0], EnginePrecision::kInt8, &p);
+  ::proxbase::testing::AllocationGuard guard;
+  float sink = 0.0f;
+  for (int i = 0; i < 1000; ++i) {
+    sink += engine->predict(xs[static_cast<std::size_t>(i % 226)], EnginePrecision::kInt8).score;
+    sink += engine->predict(xs[0], EnginePrecision::kInt8, &p).score;
+    sink += engine->predict(xs[1]).score;
+    if (i % 50 == 0) {
+      engine->predict_batch(xs.data(), 226, scores.data(), EnginePrecision::kInt8);
+      engine->predict_batch(xs.data(), 226, scores.data());
+    }
+  }
+  EXPECT_EQ(guard.counts().allocations, 0);
+  EXPECT_EQ(guard.counts().minor_page_faults, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(EnginePrecision, a_smaller_network_runs_int8_too) {
+  auto engine = std::make_unique<Engine<14, 16, 101>>();
+  const ModelData m = random_model({14, 16, 101}, 4, 5, 2);
+  ASSERT_TRUE(engine->load(m));
+  std::mt19937 rng(2);
+  for (int i = 0; i < 20; ++i) {
+    const FeatureVector x = random_features(rng);
+    EXPECT_NEAR(engine->predict(x, EnginePrecision::kInt8).score, reference_predict(m, x), 1.0);
   }
 }
 

@@ -12,13 +12,27 @@
 // rotation, is constant: only hr_dist and r_n/r_s/r_w/r_e change. The farthest candidate goes
 // through compute_features (the one implementation); the others reuse its constant features and
 // cast the 4 robot rays in the once-rotated room with features.cpp's formulas and tolerances
-// (tested equal to compute_features; ~15x cheaper than calling it per candidate). Candidates whose robot position is outside the room are skipped; the scan starts
+// (tested equal to compute_features; ~15x cheaper than calling it per candidate), and only for
+// the candidates the search scores (every candidate is point-in-polygon tested). Candidates whose robot position is outside the room are skipped; the scan starts
 // at the farthest in-room candidate and ends at the first out-of-room candidate after it (the base
 // cannot drive through a wall). The scores of that contiguous run are smoothed along d by a
 // centred moving average of 2 * smooth_half_window + 1 candidates (default 5 = 5 cm), truncated at
 // the ends of the run. Walking in from far, the comfort distance is the last candidate whose
 // smoothed score is still >= tau before the first one below it ("nearest distance at which the
 // score is still >= tau", reached without crossing an uncomfortable zone).
+//
+// Search (ComfortConfig::search): kExhaustive scores every candidate of the run, as above.
+// kCoarseToFine scores every coarse_stride-th candidate of the run (and its last), takes the
+// first coarse sample whose raw score is below tau (or the last bracket when none is), scores the
+// 1 cm grid only from the coarse sample before it to it, widened by the smoothing window on both
+// sides, and walks the smoothed scores there exactly as above (same sums, same order). If the
+// walk crosses already at the bracket's first candidate it moves a bracket farther out; if it
+// does not cross it moves a bracket nearer in; so the answer is always a true crossing of the
+// smoothed 1 cm curve. It equals the exhaustive answer whenever no dip below tau lies entirely
+// between two coarse samples before the first one the coarse grid sees (e.g. a monotone score);
+// agreement over random scenes with the committed model is measured in the README.
+// Precision (ComfortConfig::precision) is passed to the engine per call (int8 falls back to fp32
+// on a CPU without AVX512-VNNI).
 //
 // Conservative answers (flag != kOk, distance = far_m, i.e. never come closer than 2.5 m): no
 // model, non-finite input, degenerate room, person outside the room, no candidate in the room,
@@ -31,11 +45,15 @@
 
 #include "proxbase/proxemics/engine.hpp"
 #include "proxbase/proxemics/features.hpp"
+#include "proxbase/proxemics/ray_geometry.hpp"
 
 namespace proxbase::proxemics {
 
 inline constexpr int kMaxRayCandidates = 512;
 inline constexpr int kProfileBearings = 36;  // every 10 degrees, bearing k * 10 deg, k = 0..35
+
+enum class ComfortSearch : std::uint8_t { kExhaustive = 0, kCoarseToFine = 1 };
+const char* to_string(ComfortSearch search) noexcept;
 
 struct ComfortConfig {
   double far_m = 2.5;     // first candidate, m
@@ -43,6 +61,9 @@ struct ComfortConfig {
   double step_m = 0.01;   // spacing, m
   float tau = 50.0f;      // comfort threshold on the 0..100 score
   int smooth_half_window = 2;  // moving average over 2h+1 candidates along d; 0 = none
+  ComfortSearch search = ComfortSearch::kCoarseToFine;
+  int coarse_stride = 8;  // candidates between coarse samples (kCoarseToFine), 1..64
+  EnginePrecision precision = EnginePrecision::kInt8;  // fp32 where the CPU lacks int8
 };
 
 enum class ComfortFlag : std::uint8_t {
@@ -64,6 +85,7 @@ struct ComfortResult {
   bool reached_near_limit = false;  // comfortable all the way to near_m
   int candidates_in_room = 0;
   int candidates_skipped = 0;       // outside the room (or beyond a wall along the ray)
+  int evaluations = 0;              // network evaluations this ray cost
 };
 
 struct ComfortProfile {
@@ -74,7 +96,8 @@ class ComfortPredictor {
  public:
   ComfortPredictor() = default;
   // Non-RT. Refuses (false + reason) far <= near, step <= 0, more than kMaxRayCandidates
-  // candidates, non-finite tau, negative smoothing; the old configuration stays.
+  // candidates, non-finite tau, negative smoothing, a coarse stride outside 1..64, an unknown
+  // search or precision; the old configuration stays.
   bool configure(const ComfortConfig& config, std::string* error = nullptr);
   const ComfortConfig& config() const noexcept { return config_; }
   int candidate_count() const noexcept { return count_; }
@@ -88,7 +111,7 @@ class ComfortPredictor {
                const RoomPolygon& room, ComfortProfile& out) noexcept;
 
   // The last ray's candidates (for tools and tests): distance, raw and smoothed score; entries
-  // of skipped candidates have NaN scores.
+  // of skipped candidates (and, coarse-to-fine, of candidates never scored) have NaN scores.
   double candidate_distance(int i) const noexcept { return config_.far_m - i * config_.step_m; }
   float raw_score(int i) const noexcept { return raw_[static_cast<std::size_t>(i)]; }
   float smoothed_score(int i) const noexcept { return smoothed_[static_cast<std::size_t>(i)]; }
@@ -100,12 +123,30 @@ class ComfortPredictor {
                             double bearing_rad, double distance_m) noexcept;
 
  private:
+  // RT helpers of comfort_distance (rows: the in-room run, far to near).
+  bool build_run(Vec2 person, double person_orientation_rad, const RoomPolygon& room,
+                 double bearing_rad, ComfortResult& result) noexcept;
+  int score_rows(const DefaultEngine& engine, int lo, int hi, int stride) noexcept;
+  float smoothed_row(int r) const noexcept;
+  void row_features(int r, FeatureVector& out) const noexcept;
+  int first_crossing(int lo, int hi) noexcept;
+  int search_exhaustive(const DefaultEngine& engine, ComfortResult& result) noexcept;
+  int search_coarse_to_fine(const DefaultEngine& engine, ComfortResult& result) noexcept;
+
   ComfortConfig config_{};
   int count_ = 226;
   int rows_ = 0;
-  std::array<FeatureVector, kMaxRayCandidates> features_{};
+  // The run's geometry: its rows' positions in the rotated frame; the 4 wall casts of a row
+  // are made only when it is scored (or asked for), the rest of its features are base_.
+  ray_detail::RayGeometry geometry_{};
+  FeatureVector base_{};
+  std::array<Vec2, kMaxRayCandidates> frame_position_{};
   std::array<int, kMaxRayCandidates> index_{};  // candidate index of each evaluated row
-  std::array<float, kMaxRayCandidates> batch_scores_{};
+  std::array<float, kMaxRayCandidates> batch_scores_{};  // raw score of each row
+  std::array<bool, kMaxRayCandidates> scored_{};
+  std::array<FeatureVector, kMaxRayCandidates> gather_{};  // features of one engine call's rows
+  std::array<int, kMaxRayCandidates> gather_row_{};
+  std::array<float, kMaxRayCandidates> gather_scores_{};
   std::array<float, kMaxRayCandidates> raw_{};
   std::array<float, kMaxRayCandidates> smoothed_{};
 };

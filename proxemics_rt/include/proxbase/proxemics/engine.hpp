@@ -368,9 +368,9 @@ class Engine {
   __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_tile_avx512(
       const float* x, float* e, float* m, float* mo) const noexcept;
   float finish_score(const float* e, float mass, float moment,
-                     std::array<float, kScoreClasses>* distribution,
-                     bool normalise = true) const noexcept;
-  float argmax_score(const float* e, float mass, bool normalise) const noexcept;
+                     std::array<float, kScoreClasses>* distribution) const noexcept;
+  float argmax_score(const float* e, float mass) const noexcept;
+  void smooth_classes(const float* in, float* out) const noexcept;
   void quantize_weights();
 #if PROXBASE_ENGINE_HAS_Q8
   // Layers L.. of the int8 path (a template, not a lambda: lambdas would not inherit the target).
@@ -380,11 +380,13 @@ class Engine {
   template <int L>
   PROXBASE_Q8_INLINE void q8_layers_tile(const float* in, float* a, float* b,
                                          float* e) const noexcept;
+  // am: the argmax score (score_mode_ kArgmax only), taken in the same target.
   __attribute__((target(PROXBASE_Q8_TARGET))) void score_one_q8(const float* x, float* e,
-                                                                float* m, float* mo) const noexcept;
+                                                                float* m, float* mo,
+                                                                float* am) const noexcept;
   __attribute__((target(PROXBASE_Q8_TARGET))) void score_tile_q8(const float* x, float* e,
-                                                                 float* m,
-                                                                 float* mo) const noexcept;
+                                                                 float* m, float* mo,
+                                                                 float* am) const noexcept;
 #endif
 
   alignas(64) std::array<float, kParamFloats> params_{};
@@ -396,6 +398,8 @@ class Engine {
   std::uint32_t model_version_id_ = 0;
   ScoreMode score_mode_ = ScoreMode::kExpectation;
   float tau_default_ = 50.0f;
+  std::array<float, kSgMaxWindow> sg_center_{};  // the SG centre row (int8 argmax)
+  float argmax_tol_ = 0.0f;  // near-tie margin of argmax_score, 8 x 2^-24 (w + 3) max_i sum_j |c_ij|
   EngineIsa isa_ = EngineIsa::kPortable;
   EnginePrecision precision_ = EnginePrecision::kFp32;
   bool int8_supported_ = false;
@@ -490,6 +494,17 @@ bool Engine<Dims...>::load(const ModelData& model, std::string* error) {
     moment_[static_cast<std::size_t>(k)] = static_cast<float>(moment[static_cast<std::size_t>(k)]);
   }
   sg_ = sg;
+  double abs_row = 0.0;
+  for (int position = 0; position < sg.window(); ++position) {
+    double row = 0.0;
+    for (int j = 0; j < sg.window(); ++j) row += std::fabs(sg.coefficient(position, j));
+    abs_row = std::max(abs_row, row);
+  }
+  argmax_tol_ = static_cast<float>(8.0 * (sg.window() + 3) * 0x1p-24 * abs_row);
+  sg_center_.fill(0.0f);
+  for (int j = 0; j < sg.window(); ++j) {
+    sg_center_[static_cast<std::size_t>(j)] = sg.coefficient((sg.window() - 1) / 2, j);
+  }
   model_version_id_ = model.model_version_id;
   score_mode_ = model.score_mode;
   tau_default_ = model.tau_default;
@@ -663,7 +678,8 @@ void Engine<Dims...>::q8_layers_tile(const float* in, float* a, float* b, float*
 
 // int8 entry points: layer 0 through the fp32 kernel, the rest int8, the softmax in fp32.
 template <int... Dims>
-void Engine<Dims...>::score_one_q8(const float* x, float* e, float* m, float* mo) const noexcept {
+void Engine<Dims...>::score_one_q8(const float* x, float* e, float* m, float* mo,
+                                   float* am) const noexcept {
   alignas(64) float a[kMaxWidth];
   alignas(64) float b[kMaxWidth];
   if constexpr (kLayerCount == 1) {
@@ -675,10 +691,14 @@ void Engine<Dims...>::score_one_q8(const float* x, float* e, float* m, float* mo
     q8_layers_one<1>(b, a, b, e);
   }
   engine_detail::softmax_moments<16, kOutP>(e, mass_.data(), moment_.data(), m, mo);
+  if (score_mode_ == ScoreMode::kArgmax) {
+    *am = engine_detail::sg_argmax<kOutP, kScoreClasses>(e, sg_center_.data(), sg_);
+  }
 }
 
 template <int... Dims>
-void Engine<Dims...>::score_tile_q8(const float* x, float* e, float* m, float* mo) const noexcept {
+void Engine<Dims...>::score_tile_q8(const float* x, float* e, float* m, float* mo,
+                                    float* am) const noexcept {
   alignas(64) float a[kTile * kMaxWidth];
   alignas(64) float b[kTile * kMaxWidth];
   if constexpr (kLayerCount == 1) {
@@ -692,70 +712,106 @@ void Engine<Dims...>::score_tile_q8(const float* x, float* e, float* m, float* m
   for (int r = 0; r < kTile; ++r) {
     engine_detail::softmax_moments<16, kOutP>(e + r * kOutP, mass_.data(), moment_.data(), m + r,
                                               mo + r);
+    if (score_mode_ == ScoreMode::kArgmax) {
+      am[r] = engine_detail::sg_argmax<kOutP, kScoreClasses>(e + r * kOutP, sg_center_.data(), sg_);
+    }
   }
 }
 #endif
 
-// RT. The argmax score without building the distribution for the caller: the same float
-// operations as the full path below (sequential sum, per-class division, the SG rows summed tap
-// by tap from 0, first maximum), laid out so the compiler vectorises them across classes;
-// identical results (the engine test compares the two). The `mass > 0` check uses the SG column
-// sums against e (softmax_moments) instead of a double sum of the smoothed distribution: the two
-// agree in sign except for a distribution of mass ~0, which a softmax cannot produce.
-// normalise = false (the int8 path) takes the argmax of SG(e) itself: dividing by the positive
-// sum first changes it only through rounding at exact near-ties.
+// RT. The fp32 argmax score without building the distribution for the caller. The full path
+// (finish_score with a distribution) normalises e (a sequential sum, a division per class),
+// smooths and takes the first maximum; argmax is scale-free, so this takes the first maximum of
+// SG(e) itself (vectorisable, no sum, no division), and must give the full path's answer
+// exactly: the two differ only by rounding, at most (w + 3) 2^-24 A_i on class i,
+// A_i = sum_j |c_ij| e_j <= argmax_tol_ / 8 (e <= 1), so when another class is within
+// argmax_tol_ of the maximum it runs the full path's operations instead (the engine test
+// compares the two on every model it loads). The `mass > 0` check uses the SG column sums
+// against e (softmax_moments) instead of a double sum of the smoothed distribution: the same
+// sign unless the mass is ~0, which a softmax cannot give. (The int8 path takes SG(e)'s first
+// maximum as it is, engine_q8.hpp sg_argmax.)
 template <int... Dims>
-float Engine<Dims...>::argmax_score(const float* e, float mass, bool normalise) const noexcept {
+float Engine<Dims...>::argmax_score(const float* e, float mass) const noexcept {
   constexpr int n = kScoreClasses;
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   if (!(mass > 0.0f)) return kNaN;
-  alignas(64) float p[kOutP];
-  if (normalise) {
-    float sum = 0.0f;
-    for (int k = 0; k < n; ++k) sum += e[k];
-    if (!(sum > 0.0f) || !std::isfinite(sum)) return kNaN;
-    for (int k = 0; k < n; ++k) p[k] = e[k] / sum;
-  } else {
-    for (int k = 0; k < n; ++k) p[k] = e[k];
-  }
   alignas(64) float s[kOutP];
-  const int w = sg_.window();
-  if (w == 1 || n < w) {
-    for (int k = 0; k < n; ++k) s[k] = p[k];
-  } else {
-    const int half = (w - 1) / 2;
-    for (int i = half; i < n - half; ++i) s[i] = 0.0f;
-    for (int j = 0; j < w; ++j) {
-      const float c = sg_.coefficient(half, j);
-      for (int i = half; i < n - half; ++i) s[i] += c * p[i - half + j];
-    }
-    auto edge = [&](int i, int position, int first) noexcept {
-      float acc = 0.0f;
-      for (int j = 0; j < w; ++j) acc += sg_.coefficient(position, j) * p[first + j];
-      s[i] = acc;
-    };
-    for (int i = 0; i < half; ++i) edge(i, i, 0);
-    for (int i = n - half; i < n; ++i) edge(i, i - (n - w), n - w);
+  smooth_classes(e, s);
+  for (int k = n; k < kOutP; ++k) s[k] = -std::numeric_limits<float>::infinity();
+  // Maximum, finiteness (a sum of the classes is finite iff each is: |s| < 10 here) and the
+  // near-tie count, 16 lanes at a time; then the first class at the maximum.
+  using V = engine_detail::Vec<16>;
+  using IV = engine_detail::IVec<16>;
+  V m = engine_detail::load<16>(s);
+  V total = V{};
+  for (int v = 0; v < kOutP / 16; ++v) {
+    const V x = engine_detail::load<16>(s + v * 16);
+    m = x > m ? x : m;
+    if (v * 16 + 16 <= n) total += x;
   }
+  float mx = m[0];
+  for (int i = 1; i < 16; ++i) mx = m[i] > mx ? m[i] : mx;
+  float tail = 0.0f;
+  for (int k = n / 16 * 16; k < n; ++k) tail += s[k];
+  const bool finite = std::isfinite(engine_detail::hsum<16>(total) + tail) && std::isfinite(mx);
   int best = 0;
-  bool finite = true;
+  while (best < n - 1 && !(s[best] == mx)) ++best;
+  const V bar = engine_detail::splat<16>(mx - argmax_tol_);
+  IV close = IV{};
+  for (int v = 0; v < kOutP / 16; ++v) close += engine_detail::load<16>(s + v * 16) >= bar;
+  int near = 0;  // comparisons give -1 per lane at or above the bar
+  for (int i = 0; i < 16; ++i) near -= close[i];
+  const bool near_tie = !finite || near > 1;
+  if (!near_tie) return static_cast<float>(best);
+  // The full path's operations, in its order.
+  alignas(64) float p[kOutP];
+  float sum = 0.0f;
+  for (int k = 0; k < n; ++k) sum += e[k];
+  if (!(sum > 0.0f) || !std::isfinite(sum)) return kNaN;
+  for (int k = 0; k < n; ++k) p[k] = e[k] / sum;
+  smooth_classes(p, s);
+  best = 0;
   for (int k = 0; k < n; ++k) {
-    finite = finite && std::isfinite(s[k]);
+    if (!std::isfinite(s[k])) return kNaN;
     if (s[k] > s[best]) best = k;
   }
-  return finite ? static_cast<float>(best) : kNaN;
+  return static_cast<float>(best);
+}
+
+// RT. out = SG(in) over the 101 classes with SavitzkyGolay::apply's float operations (each row
+// summed tap by tap from 0), the interior laid out tap-major so it vectorises across classes.
+template <int... Dims>
+void Engine<Dims...>::smooth_classes(const float* in, float* out) const noexcept {
+  constexpr int n = kScoreClasses;
+  const int w = sg_.window();
+  if (w == 1 || n < w) {
+    for (int k = 0; k < n; ++k) out[k] = in[k];
+    return;
+  }
+  const int half = (w - 1) / 2;
+  for (int i = half; i < n - half; ++i) out[i] = 0.0f;
+  for (int j = 0; j < w; ++j) {
+    const float c = sg_.coefficient(half, j);
+    for (int i = half; i < n - half; ++i) out[i] += c * in[i - half + j];
+  }
+  auto edge = [&](int i, int position, int first) noexcept {
+    float acc = 0.0f;
+    for (int j = 0; j < w; ++j) acc += sg_.coefficient(position, j) * in[first + j];
+    out[i] = acc;
+  };
+  for (int i = 0; i < half; ++i) edge(i, i, 0);
+  for (int i = n - half; i < n; ++i) edge(i, i - (n - w), n - w);
 }
 
 // RT
 template <int... Dims>
 float Engine<Dims...>::finish_score(const float* e, float mass, float moment,
-                                    std::array<float, kScoreClasses>* distribution,
-                                    bool normalise) const noexcept {
+                                    std::array<float, kScoreClasses>* distribution) const noexcept {
   if (score_mode_ == ScoreMode::kExpectation && distribution == nullptr) {
     if (!(mass > 0.0f) || !std::isfinite(moment)) return std::numeric_limits<float>::quiet_NaN();
     return std::clamp(moment / mass, 0.0f, 100.0f);
   }
-  if (distribution == nullptr) return argmax_score(e, mass, normalise);
+  if (distribution == nullptr) return argmax_score(e, mass);
   std::array<float, kScoreClasses> p;
   float sum = 0.0f;
   for (int k = 0; k < kScoreClasses; ++k) sum += e[k];
@@ -787,10 +843,11 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features, EnginePrecisi
   alignas(64) float e[kOutP];
   float mass = 0.0f;
   float moment = 0.0f;
+  float argmax = std::numeric_limits<float>::quiet_NaN();
   const bool int8 = effective_precision(precision) == EnginePrecision::kInt8;
 #if PROXBASE_ENGINE_HAS_Q8
   if (int8) {
-    score_one_q8(x, e, &mass, &moment);
+    score_one_q8(x, e, &mass, &moment, &argmax);
   } else
 #endif
   {
@@ -800,7 +857,9 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features, EnginePrecisi
       default: score_one_portable(x, e, &mass, &moment); break;
     }
   }
-  out.score = finish_score(e, mass, moment, distribution, !int8);
+  out.score = int8 && score_mode_ == ScoreMode::kArgmax && distribution == nullptr
+                  ? (mass > 0.0f ? argmax : std::numeric_limits<float>::quiet_NaN())
+                  : finish_score(e, mass, moment, distribution);
   out.ok = std::isfinite(out.score);
   return out;
 }
@@ -821,7 +880,9 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float*
   alignas(64) float e[kTile * kOutP];
   float mass[kTile];
   float moment[kTile];
+  float argmax[kTile];
   bool finite[kTile];
+  const bool int8_argmax = int8 && score_mode_ == ScoreMode::kArgmax;
   for (int start = 0; start < n; start += kTile) {
     const int rows = std::min(kTile, n - start);
     for (int r = 0; r < kTile; ++r) {
@@ -841,7 +902,7 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float*
     if (loaded_) {
 #if PROXBASE_ENGINE_HAS_Q8
       if (int8) {
-        score_tile_q8(x, e, mass, moment);
+        score_tile_q8(x, e, mass, moment, argmax);
       } else
 #endif
       {
@@ -853,9 +914,13 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float*
       }
     }
     for (int r = 0; r < rows; ++r) {
-      scores[start + r] = loaded_ && finite[r]
-                              ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr, !int8)
-                              : std::numeric_limits<float>::quiet_NaN();
+      float score = std::numeric_limits<float>::quiet_NaN();
+      if (loaded_ && finite[r]) {
+        score = !int8_argmax ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr)
+                : mass[r] > 0.0f ? argmax[r]
+                                 : score;
+      }
+      scores[start + r] = score;
     }
   }
 }

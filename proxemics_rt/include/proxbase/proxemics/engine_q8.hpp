@@ -13,8 +13,12 @@
 //   65 KB, streams from L2 on every call).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
+
+#include "proxbase/proxemics/savitzky_golay.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -164,6 +168,58 @@ PROXBASE_Q8_INLINE void dense_q8_tile(const float* __restrict x, const std::int8
       }
     }
   }
+}
+
+// First maximum of SG(e) over the first N classes (argmax is scale-free: no normalisation),
+// 16 lanes at a time: the interior rows from `center` (the SG centre row, w taps), the edge rows
+// from the filter itself. e has OutP >= N entries (padding 0). NaN when any class is
+// non-finite.
+template <int OutP, int N>
+PROXBASE_Q8_INLINE float sg_argmax(const float* __restrict e, const float* __restrict center,
+                                   const SavitzkyGolay& sg) noexcept {
+  constexpr float kNegInf = std::numeric_limits<float>::lowest();  // padding: below any class
+  const int w = sg.window();
+  alignas(64) float s[OutP];
+  if (w == 1 || N < w) {
+    for (int k = 0; k < OutP; ++k) s[k] = k < N ? e[k] : kNegInf;
+  } else {
+    const int half = (w - 1) / 2;
+    alignas(64) float ext[OutP + kSgMaxWindow + 16] = {};
+    std::memcpy(ext + half, e, sizeof(float) * N);
+#pragma GCC unroll 8
+    for (int v = 0; v < OutP / 16; ++v) {
+      V16 acc = V16{};
+      for (int j = 0; j < w; ++j) acc += center[j] * load<16>(ext + v * 16 + j);
+      store<16>(s + v * 16, acc);
+    }
+    for (int i = 0; i < half; ++i) {
+      float acc = 0.0f;
+      for (int j = 0; j < w; ++j) acc += sg.coefficient(i, j) * e[j];
+      s[i] = acc;
+    }
+    for (int i = N - half; i < N; ++i) {
+      float acc = 0.0f;
+      for (int j = 0; j < w; ++j) acc += sg.coefficient(i - (N - w), j) * e[N - w + j];
+      s[i] = acc;
+    }
+    for (int k = N; k < OutP; ++k) s[k] = kNegInf;
+  }
+  V16 m = load<16>(s);
+  V16 total = V16{};
+#pragma GCC unroll 8
+  for (int v = 0; v < OutP / 16; ++v) {
+    const V16 x = load<16>(s + v * 16);
+    m = x > m ? x : m;
+    total += x - x;  // 0 for a finite lane, NaN for a non-finite one
+  }
+  float mx = m[0];
+  for (int i = 1; i < 16; ++i) mx = m[i] > mx ? m[i] : mx;
+  if (!(hsum<16>(total) == 0.0f) || !std::isfinite(mx)) {
+    return std::numeric_limits<float>::quiet_NaN();
+  }
+  int best = 0;
+  while (best < N - 1 && !(s[best] == mx)) ++best;
+  return static_cast<float>(best);
 }
 
 #endif  // PROXBASE_ENGINE_HAS_Q8
