@@ -6,8 +6,10 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <random>
 
 #include "limit_malloc.hpp"
+#include "random_model.hpp"
 
 namespace proxbase::proxemics {
 namespace {
@@ -220,6 +222,139 @@ TEST_F(ComfortPredictorTest, rays_and_profiles_make_no_heap_allocation) {
   }
   EXPECT_EQ(guard.counts().allocations, 0);
   EXPECT_EQ(guard.counts().minor_page_faults, 0);
+}
+
+// ---- Search modes ---------------------------------------------------------------------------
+
+ComfortConfig with_search(ComfortSearch search, EnginePrecision precision, int stride = 8) {
+  ComfortConfig c;
+  c.search = search;
+  c.precision = precision;
+  c.coarse_stride = stride;
+  return c;
+}
+
+TEST_F(ComfortPredictorTest, coarse_to_fine_gives_the_exhaustive_answer_on_the_hand_made_cases) {
+  auto exhaustive = std::make_unique<ComfortPredictor>();
+  const RoomPolygon wall_room = square_room(-3, -1, 3, 3);
+  RoomPolygon u;
+  const Vec2 pts[] = {{-3, -3}, {3, -3}, {3, 3}, {1, 3}, {1, -1}, {-1, -1}, {-1, 3}, {-3, 3}};
+  for (int i = 0; i < 8; ++i) u.vertices[static_cast<std::size_t>(i)] = pts[i];
+  u.count = 8;
+  struct Case {
+    double d0;
+    const RoomPolygon* room;
+    Vec2 person;
+    double orientation, bearing;
+  };
+  const Case cases[] = {{0.6, &big_room_, {0, 0}, 0.0, 0.0},     {1.2, &big_room_, {0, 0}, 0.0, 1.0},
+                        {1.9, &big_room_, {0, 0}, 0.3, 2.0},     {0.1, &big_room_, {0, 0}, 0.0, 0.0},
+                        {3.0, &big_room_, {0, 0}, 0.0, 0.0},     {2.47, &big_room_, {0, 0}, 0.0, 0.5},
+                        {0.26, &big_room_, {0, 0}, 0.0, 0.5},    {0.5, &wall_room, {0, 0}, 0.0, 0.0},
+                        {1.5, &wall_room, {0, 0}, 0.0, 0.0},     {0.5, &u, {2, 1}, 90 * kDeg, 180 * kDeg}};
+  for (EnginePrecision precision : {EnginePrecision::kFp32, EnginePrecision::kInt8}) {
+    for (int stride : {1, 3, 8, 16, 64}) {
+      for (float tau : {30.0f, 50.0f, 80.0f}) {
+        for (const Case& c : cases) {
+          load(c.d0);
+          ComfortConfig fast = with_search(ComfortSearch::kCoarseToFine, precision, stride);
+          ComfortConfig full = with_search(ComfortSearch::kExhaustive, precision);
+          fast.tau = full.tau = tau;
+          ASSERT_TRUE(predictor_->configure(fast));
+          ASSERT_TRUE(exhaustive->configure(full));
+          const ComfortResult a =
+              predictor_->comfort_distance(*engine_, c.person, c.orientation, *c.room, c.bearing);
+          const ComfortResult b =
+              exhaustive->comfort_distance(*engine_, c.person, c.orientation, *c.room, c.bearing);
+          EXPECT_EQ(a.flag, b.flag) << "d0 " << c.d0 << " stride " << stride << " tau " << tau;
+          EXPECT_EQ(a.distance_m, b.distance_m) << "d0 " << c.d0 << " stride " << stride;
+          EXPECT_EQ(a.reached_near_limit, b.reached_near_limit);
+          EXPECT_EQ(a.candidates_in_room, b.candidates_in_room);
+          EXPECT_EQ(b.evaluations, b.candidates_in_room);
+          if (stride >= 8 && b.candidates_in_room == 226) {
+            EXPECT_LT(a.evaluations, 226 / 3) << "d0 " << c.d0 << " stride " << stride;
+          }
+        }
+      }
+    }
+  }
+}
+
+// On a network whose score is not monotone along the ray, coarse-to-fine may miss a dip between
+// two coarse samples, but its answer is always a true crossing of the smoothed 1 cm curve: the
+// smoothed score there is >= tau and the next candidate's is < tau (or the run ends).
+TEST_F(ComfortPredictorTest, coarse_to_fine_always_answers_a_true_crossing_of_the_smoothed_curve) {
+  const ModelData model = testing::random_model({14, 64, 64, 64, 101}, 3, 5, 3);
+  ASSERT_TRUE(engine_->load(model));
+  auto exhaustive = std::make_unique<ComfortPredictor>();
+  ASSERT_TRUE(exhaustive->configure(with_search(ComfortSearch::kExhaustive, EnginePrecision::kFp32)));
+  ASSERT_TRUE(predictor_->configure(with_search(ComfortSearch::kCoarseToFine, EnginePrecision::kFp32)));
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int identical = 0, ok = 0;
+  const int kScenes = 300;
+  for (int i = 0; i < kScenes; ++i) {
+    const Vec2 person{1.5 * u(rng), 1.5 * u(rng)};
+    const double orientation = 3.0 * u(rng), bearing = 3.0 * u(rng);
+    const ComfortResult a = predictor_->comfort_distance(*engine_, person, orientation, big_room_, bearing);
+    const ComfortResult b = exhaustive->comfort_distance(*engine_, person, orientation, big_room_, bearing);
+    ASSERT_EQ(a.candidates_in_room, b.candidates_in_room);
+    identical += a.flag == b.flag && a.distance_m == b.distance_m;
+    if (a.flag != ComfortFlag::kOk) continue;
+    ++ok;
+    const int k = static_cast<int>(std::lround((2.5 - a.distance_m) / 0.01));
+    // exhaustive's smoothed curve covers every candidate up to its own crossing; recompute the
+    // full curve at tau = -1 (never crosses) to read any candidate.
+    ComfortConfig all = with_search(ComfortSearch::kExhaustive, EnginePrecision::kFp32);
+    all.tau = -1.0f;
+    auto reader = std::make_unique<ComfortPredictor>();
+    ASSERT_TRUE(reader->configure(all));
+    (void)reader->comfort_distance(*engine_, person, orientation, big_room_, bearing);
+    EXPECT_GE(reader->smoothed_score(k), 50.0f) << "scene " << i;
+    if (!a.reached_near_limit && k + 1 < reader->candidate_count() &&
+        std::isfinite(reader->smoothed_score(k + 1))) {
+      EXPECT_LT(reader->smoothed_score(k + 1), 50.0f) << "scene " << i;
+    }
+  }
+  EXPECT_GT(ok, 50);
+  EXPECT_GE(identical, kScenes * 9 / 10);  // measured with the committed model: README
+}
+
+TEST_F(ComfortPredictorTest, every_search_and_precision_makes_no_heap_allocation) {
+  load(1.0);
+  ComfortProfile profile;
+  for (ComfortSearch search : {ComfortSearch::kExhaustive, ComfortSearch::kCoarseToFine}) {
+    for (EnginePrecision precision : {EnginePrecision::kFp32, EnginePrecision::kInt8}) {
+      ASSERT_TRUE(predictor_->configure(with_search(search, precision)));
+      predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);  // warm-up
+      ::proxbase::testing::AllocationGuard guard;
+      for (int i = 0; i < 10; ++i) {
+        (void)predictor_->comfort_distance(*engine_, {0.1 * i, 0}, 0.0, big_room_, 0.3 * i);
+        predictor_->profile(*engine_, {0, 0}, 0.1 * i, big_room_, profile);
+      }
+      EXPECT_EQ(guard.counts().allocations, 0) << to_string(search) << " " << to_string(precision);
+      EXPECT_EQ(guard.counts().minor_page_faults, 0);
+    }
+  }
+}
+
+TEST(ComfortConfig, refuses_a_coarse_stride_outside_1_to_64_and_unknown_modes) {
+  ComfortPredictor p;
+  ComfortConfig c;
+  std::string why;
+  c.coarse_stride = 0;
+  EXPECT_FALSE(p.configure(c, &why));
+  EXPECT_NE(why.find("coarse_stride"), std::string::npos);
+  c.coarse_stride = 65;
+  EXPECT_FALSE(p.configure(c));
+  c = {};
+  c.search = static_cast<ComfortSearch>(7);
+  EXPECT_FALSE(p.configure(c));
+  c = {};
+  c.precision = static_cast<EnginePrecision>(9);
+  EXPECT_FALSE(p.configure(c));
+  EXPECT_EQ(p.config().coarse_stride, 8);
+  EXPECT_STREQ(to_string(ComfortSearch::kCoarseToFine), "coarse_to_fine");
 }
 
 TEST(ComfortConfig, refuses_inverted_or_oversized_rays) {
