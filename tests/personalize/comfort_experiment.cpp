@@ -150,7 +150,8 @@ void flag(std::vector<Trial>& a, std::vector<Trial>& b, const pp::StudyOptions& 
 int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
   const auto population = hs::draw_population(o.people, o.seed, o.population);
   std::vector<double> abs_expected, abs_stop, signed_expected, val_mae, lr_won, seconds;
-  std::vector<double> abs_expected_general, train_cross, general_train_cross;
+  std::vector<double> abs_expected_general, train_cross, general_train_cross, near_signed,
+      near_abs;
   for (const auto& profile : population) {
     const std::uint64_t s = o.seed * 1000003u + static_cast<std::uint64_t>(profile.id) * 101u;
     hs::VirtualUser user(profile, s);
@@ -171,9 +172,30 @@ int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
       train_cross.push_back(pp::mean_crossing_error_cm(m.scores(f), tl));
       general_train_cross.push_back(pp::mean_crossing_error_cm(g.scores(f), tl));
     }
-    double ae = 0, as = 0, se = 0, ag = 0;
+    double ae = 0, as = 0, se = 0, ag = 0, near_se = 0, near_ae = 0;
     for (const auto& t : held) {
       const double c = pp::comfort_distance(m, o.room, t.bearing, o.comfort);
+      {  // diagnostic: walking OUT from the near end instead (blind to dips farther out)
+        std::vector<pr::FeatureVector> f;
+        std::vector<double> ds;
+        for (double d = o.comfort.near_m; d <= o.comfort.far_m + 1e-9; d += o.comfort.step_m) {
+          pr::FeatureVector x{};
+          if (pr::compute_features(pp::scene_on_ray(o.room, t.bearing, d), x) !=
+              pr::FeatureStatus::kOk)
+            continue;
+          f.push_back(x);
+          ds.push_back(d);
+        }
+        const auto sc = m.scores(f);
+        double cn = ds.back();
+        for (std::size_t i = 0; i < sc.size(); ++i)
+          if (sc[i] >= o.comfort.tau) {
+            cn = ds[i];
+            break;
+          }
+        near_se += cn - t.expected;
+        near_ae += std::abs(cn - t.expected);
+      }
       ae += std::abs(c - t.expected);
       as += std::abs(c - t.stop);
       se += c - t.expected;
@@ -183,6 +205,8 @@ int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
     abs_expected.push_back(100 * ae / n);
     abs_stop.push_back(100 * as / n);
     signed_expected.push_back(100 * se / n);
+    near_signed.push_back(100 * near_se / n);
+    near_abs.push_back(100 * near_ae / n);
     abs_expected_general.push_back(100 * ag / n);
     val_mae.push_back(ft.report.validation_mae_after);
     lr_won.push_back(ft.report.learning_rate);
@@ -193,12 +217,13 @@ int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
               "\"held_cm_vs_stops_median\":%.2f,\"held_signed_cm_mean\":%.2f,"
               "\"general_held_cm_vs_expected_median\":%.2f,\"val_mae_mean\":%.2f,"
               "\"lr_median\":%.3g,\"seconds_max\":%.2f,\"train_crossing_cm_median\":%.2f,"
-              "\"general_train_crossing_cm_median\":%.2f}\n",
+              "\"general_train_crossing_cm_median\":%.2f,\"walk_out_signed_cm_mean\":%.2f,"
+              "\"walk_out_cm_vs_expected_median\":%.2f}\n",
               o.people, static_cast<unsigned long long>(o.seed), pp::median(abs_expected),
               pp::mean(abs_expected), pp::median(abs_stop), pp::mean(signed_expected),
               pp::median(abs_expected_general), pp::mean(val_mae), pp::median(lr_won),
               *std::max_element(seconds.begin(), seconds.end()), pp::median(train_cross),
-              pp::median(general_train_cross));
+              pp::median(general_train_cross), pp::mean(near_signed), pp::median(near_abs));
   return 0;
 }
 

@@ -98,3 +98,53 @@ TEST(FineTune, study_defaults_measured_on_the_planted_preference) {
   EXPECT_LE(study.report.validation_mae_after, study.report.validation_mae_before);
   EXPECT_EQ(static_cast<int>(study.report.validation_mae.size()), 51);
 }
+
+TEST(FineTune, crossing_error_of_the_labels_themselves_is_zero_and_of_a_shifted_curve_its_shift) {
+  const auto room = pt::test_room();
+  std::vector<pp::LabelledExample> examples;
+  for (int t = 0; t < 4; ++t) {
+    const auto e = pp::labels_from_stop(room, -1.0 + 0.6 * t, 0.7 + 0.1 * t, {}, t);
+    examples.insert(examples.end(), e.begin(), e.end());
+  }
+  std::vector<float> exact, shifted;
+  for (const auto& e : examples) {
+    exact.push_back(e.score);
+    shifted.push_back(static_cast<float>(pp::label_score(e.distance_m, e.stop_distance_m + 0.1, 0.1)));
+  }
+  EXPECT_NEAR(pp::mean_crossing_error_cm(exact, examples), 0.0, 0.2);
+  EXPECT_NEAR(pp::mean_crossing_error_cm(shifted, examples), 10.0, 0.3);
+}
+
+TEST(FineTune, loss_weight_peaks_at_the_stop) {
+  pp::LabelOptions o;
+  o.near_weight = 10;
+  o.near_width_m = 0.1;
+  const auto e = pp::labels_from_stop(pt::test_room(), 0.0, 1.0, o);
+  for (const auto& x : e) {
+    if (std::abs(x.distance_m - 1.0) < 1e-9) {
+      EXPECT_NEAR(x.weight, 11.0f, 1e-4);
+    }
+    if (std::abs(x.distance_m - 1.0) > 0.5) {
+      EXPECT_NEAR(x.weight, 1.0f, 1e-3);
+    }
+    EXPECT_DOUBLE_EQ(x.stop_distance_m, 1.0);
+  }
+  o.near_width_m = 0;
+  EXPECT_THROW(pp::labels_from_stop(pt::test_room(), 0.0, 1.0, o), std::invalid_argument);
+}
+
+TEST(FineTune, selecting_on_the_crossing_keeps_the_epoch_with_the_lowest_crossing_error) {
+  const auto general = pt::random_hidden_model(32, 5);
+  const auto train = pt::person_examples(&pt::planted_person, 12, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  pp::FineTuneOptions o = tuned();
+  o.select_by = pp::ValidationMetric::kCrossing;
+  o.learning_rates = {3e-4, 3e-3};
+  const auto r = pp::fine_tune_output_layer(general, train, val, o);
+  EXPECT_DOUBLE_EQ(r.report.validation_objective_after, r.report.validation_crossing_cm_after);
+  EXPECT_LE(r.report.validation_crossing_cm_after, r.report.validation_crossing_cm_before);
+  EXPECT_TRUE(r.report.learning_rate == 3e-4 || r.report.learning_rate == 3e-3);
+  o.learning_rates = {r.report.learning_rate == 3e-4 ? 3e-3 : 3e-4};  // the other one alone
+  const auto other = pp::fine_tune_output_layer(general, train, val, o);
+  EXPECT_LE(r.report.validation_objective_after, other.report.validation_objective_after);
+}
