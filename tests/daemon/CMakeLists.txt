@@ -12,7 +12,7 @@ proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS pr
 
 if(TARGET proxbase_hil_sim_process)
   proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
-    LIBS proxbase_daemon nlohmann_json::nlohmann_json TIMEOUT 420)
+    LIBS proxbase_daemon proxbase_sim_scenario nlohmann_json::nlohmann_json TIMEOUT 420)
   target_compile_definitions(daemon_hil_test PRIVATE
     PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>"
     PROXBASE_STOP_CHILD_EXE="$<TARGET_FILE:daemon_stop_publisher_child>")

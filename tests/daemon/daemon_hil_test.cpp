@@ -6,8 +6,6 @@
 
 #include <signal.h>
 #include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,6 +28,8 @@
 #include "proxbase/comms/stop_publisher.hpp"
 #include "proxbase/comms/types.hpp"
 #include "proxbase/daemon/daemon.hpp"
+#include "proxbase/hil_sim/child_process.hpp"
+#include "proxbase/hil_sim/sim_control_client.hpp"
 #include "test_model.hpp"
 
 extern char** environ;
@@ -76,31 +76,16 @@ class Sim {
  public:
   Sim() {
     socket_ = (kTmp / ("daemon_hil_" + std::to_string(::getpid()) + ".sock")).string();
-    pid_ = spawn({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--control", socket_,
-                  "--gear-ratio", "10", "--encoder-cpr", "4096", "--wheel-radius", "0.05",
-                  "--track-width", "0.28", "--rate-hz", "500", "--log", (kTmp / "daemon_hil_bus.log").string()});
-    wait_until([&] { return connect(); }, 5000ms);
+    const std::string error =
+        process_.start({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--control", socket_,
+                        "--gear-ratio", "10", "--encoder-cpr", "4096", "--wheel-radius", "0.05",
+                        "--track-width", "0.28", "--rate-hz", "500", "--log",
+                        (kTmp / "daemon_hil_bus.log").string()},
+                       "[sim] ", /*verbose=*/true);
+    ok_ = error.empty() && client_.connect(socket_, 5000ms).empty();
   }
-  ~Sim() {
-    if (fd_ >= 0) ::close(fd_);
-    kill_child(pid_);
-  }
-  std::string command(const std::string& line) {
-    const std::string l = line + "\n";
-    if (fd_ < 0 || ::send(fd_, l.data(), l.size(), MSG_NOSIGNAL) < 0) return "";
-    // Buffered: byte-by-byte reads cost one syscall each (~100 us in UML), and a test polling
-    // `pose` that way starves the single-CPU guest's simulator and daemon.
-    std::size_t nl;
-    while ((nl = buffer_.find('\n')) == std::string::npos) {
-      char chunk[4096];
-      const ssize_t n = ::read(fd_, chunk, sizeof chunk);
-      if (n <= 0) return "";
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
-    std::string reply = buffer_.substr(0, nl);
-    buffer_.erase(0, nl + 1);
-    return reply;
-  }
+  // Generous: under UML on a loaded host a reply can take well over a second.
+  std::string command(const std::string& line) { return client_.request(line, 10s).value_or(""); }
   nlohmann::json status() {
     const std::string r = command("pose");
     return r.empty() ? nlohmann::json{} : nlohmann::json::parse(r, nullptr, false);
@@ -115,25 +100,13 @@ class Sim {
     return 0.5 * (std::abs(s["drives"][0]["v_act_mps"].get<double>()) +
                   std::abs(s["drives"][1]["v_act_mps"].get<double>()));
   }
-  bool ok() const { return fd_ >= 0; }
+  bool ok() const { return ok_; }
 
  private:
-  bool connect() {
-    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", socket_.c_str());
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
-      fd_ = fd;
-      return true;
-    }
-    ::close(fd);
-    return false;
-  }
   std::string socket_;
-  std::string buffer_;  // received, not yet returned
-  pid_t pid_ = -1;
-  int fd_ = -1;
+  hil_sim::ChildProcess process_;  // declared before the client: destroyed (killed) after it
+  hil_sim::SimControlClient client_;
+  bool ok_ = false;
 };
 
 // The test side of DDS: a tracker, a commander, a stop source, and listeners.

@@ -5,8 +5,6 @@
 
 #include <signal.h>
 #include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -28,6 +26,8 @@
 #include <proxbase/firmware_if/cia402_drive.hpp>
 #include <proxbase/firmware_if/object_dictionary.hpp>
 #include <proxbase/firmware_if/socket_can_bus.hpp>
+#include <proxbase/hil_sim/child_process.hpp>
+#include <proxbase/hil_sim/sim_control_client.hpp>
 
 extern char** environ;
 
@@ -59,27 +59,6 @@ pid_t spawn(const std::vector<std::string>& args) {
   return pid;
 }
 
-std::string control(const std::string& path, const std::string& command) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return "";
-  }
-  const std::string line = command + "\n";
-  (void)::write(fd, line.data(), line.size());
-  // Read in chunks: a syscall per byte costs ~0.3 ms under UML.
-  std::string reply;
-  char buf[4096];
-  for (ssize_t n; reply.find('\n') == std::string::npos && (n = ::read(fd, buf, sizeof buf)) > 0;) {
-    reply.append(buf, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  return reply.substr(0, reply.find('\n'));
-}
-
 fw::Cia402DriveConfig drive_config(std::uint8_t node) {
   fw::Cia402DriveConfig c;
   c.node_id = node;
@@ -109,21 +88,19 @@ class HilDrives : public ::testing::Test {
     std::filesystem::create_directories(dir_);
     sock_ = (dir_ / "ctl.sock").string();
     log_ = (dir_ / "bus.log").string();
-    sim_pid_ = spawn({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--rate-hz", "200",
-                      "--log", log_, "--control", sock_});
-    ASSERT_GT(sim_pid_, 0);
-    for (int i = 0; i < 200 && control(sock_, "pose").empty(); ++i) std::this_thread::sleep_for(20ms);
-    ASSERT_FALSE(control(sock_, "pose").empty()) << "simulator did not come up";
+    ASSERT_EQ(sim_.start({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1,2", "--rate-hz", "200",
+                          "--log", log_, "--control", sock_},
+                         "[sim] ", /*verbose=*/true),
+              "");
+    ASSERT_EQ(sim_ctl_.connect(sock_, 4000ms), "") << "simulator did not come up";
     fw::SocketCanOptions o;
     o.interface = "vcan0";
     ASSERT_EQ(bus_.open(o), "");
   }
   void TearDown() override {
     bus_.close();
-    if (sim_pid_ > 0) {
-      ::kill(sim_pid_, SIGTERM);
-      int status = 0;
-      ::waitpid(sim_pid_, &status, 0);
+    if (sim_.pid() > 0) {
+      const int status = sim_.stop();
       EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "simulator did not shut down cleanly";
     }
     std::filesystem::remove_all(dir_);
@@ -168,11 +145,16 @@ class HilDrives : public ::testing::Test {
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
     }
   }
-  nlohmann::json pose() { return nlohmann::json::parse(control(sock_, "pose")); }
+  nlohmann::json pose() {
+    const auto reply = sim_ctl_.request("pose", 10s);
+    return reply ? nlohmann::json::parse(*reply, nullptr, false) : nlohmann::json{};
+  }
+  std::string control(const std::string& command) { return sim_ctl_.request(command, 10s).value_or(""); }
 
   std::filesystem::path dir_;
   std::string sock_, log_;
-  pid_t sim_pid_ = -1;
+  proxbase::hil_sim::ChildProcess sim_;
+  proxbase::hil_sim::SimControlClient sim_ctl_;
   fw::SocketCanBus bus_;
   fw::CanopenMaster master_;
   fw::Cia402Drive left_{drive_config(1)};
@@ -302,7 +284,7 @@ TEST_F(HilDrives, injected_fault_is_reported_and_cleared_only_by_explicit_reset)
   configure_and_enable();
   left_.set_target_velocity(0.1);
   run_for(0.5);
-  ASSERT_EQ(control(sock_, "fault 1 0x2310"), "ok");
+  ASSERT_EQ(control("fault 1 0x2310"), "ok");
   run_for(0.5);
   EXPECT_TRUE(left_.has_fault());
   EXPECT_EQ(left_.state(), State::kFault);

@@ -47,13 +47,23 @@ std::optional<std::string> SimControlClient::request(const std::string& line,
     if (const auto nl = pending_.find('\n'); nl != std::string::npos) {
       std::string reply = pending_.substr(0, nl);
       pending_.erase(0, nl + 1);
+      if (unanswered_ > 0) {  // the late reply of a request that timed out: not ours
+        --unanswered_;
+        continue;
+      }
       return reply;
     }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return std::nullopt;
+    if (left.count() <= 0) {
+      ++unanswered_;  // its reply may still come; skip it then
+      return std::nullopt;
+    }
     pollfd p{fd_, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
+    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
+      ++unanswered_;
+      return std::nullopt;
+    }
     char buf[4096];
     const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
     if (n <= 0) return std::nullopt;

@@ -24,7 +24,9 @@ class SimControlClient {
 
   // Retries until the socket accepts or the timeout passes; returns an error, empty on success.
   std::string connect(const std::string& path, std::chrono::milliseconds timeout);
-  // Sends one command line and returns the reply line (nullopt on I/O error or timeout).
+  // Sends one command line and returns its reply line (nullopt on I/O error or timeout). The
+  // simulator answers every line in order, so a reply arriving after its request timed out is
+  // discarded rather than returned for the next request.
   std::optional<std::string> request(const std::string& line,
                                      std::chrono::milliseconds timeout = std::chrono::milliseconds(1000));
   std::optional<TruePose> pose();
@@ -32,6 +34,7 @@ class SimControlClient {
  private:
   int fd_ = -1;
   std::string pending_;
+  int unanswered_ = 0;  // requests that timed out whose reply line has not arrived yet
 };
 
 }  // namespace proxbase::hil_sim
