@@ -105,8 +105,29 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   if (options.batch_size < 1 || options.epochs < 0)
     throw std::invalid_argument("fine_tune_output_layer: bad batch size or epochs");
   const OfflineModel model(base);
-  const RowMatrix h_train = model.penultimate(features_of(train));  // frozen: computed once
-  const RowMatrix h_val = model.penultimate(features_of(validation));
+  // Frozen layers: their activations are computed once. a = the input of the first trained layer
+  // (the penultimate activations, or one layer earlier with train_last_hidden).
+  const int layers = static_cast<int>(base.layers.size());
+  const bool hidden = options.train_last_hidden && layers >= 2;
+  const int frozen = hidden ? layers - 2 : layers - 1;
+  const RowMatrix a_train = model.hidden(features_of(train), frozen);
+  const RowMatrix a_val = model.hidden(features_of(validation), frozen);
+  const pr::LayerData* last_hidden = hidden ? &base.layers[static_cast<std::size_t>(layers - 2)] : nullptr;
+  RowMatrix w2 = hidden ? RowMatrix(Eigen::Map<const RowMatrix>(last_hidden->weight.data(),
+                                                                last_hidden->out, last_hidden->in))
+                        : RowMatrix();
+  Eigen::VectorXf b2 =
+      hidden ? Eigen::VectorXf(Eigen::Map<const Eigen::VectorXf>(last_hidden->bias.data(),
+                                                                 last_hidden->out))
+             : Eigen::VectorXf();
+  const bool relu = hidden && last_hidden->activation == pr::Activation::kRelu;
+  auto h_of = [&](const RowMatrix& a) -> RowMatrix {
+    if (!hidden) return a;
+    RowMatrix pre = a * w2.transpose();
+    pre.rowwise() += b2.transpose();
+    return relu ? RowMatrix(pre.cwiseMax(0.0f)) : pre;
+  };
+  RowMatrix h_train = h_of(a_train), h_val = h_of(a_val);
   const auto n = static_cast<Eigen::Index>(train.size());
   RowMatrix targets(n, pr::kScoreClasses);
   Eigen::VectorXf weights(n);
@@ -122,6 +143,8 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   Eigen::VectorXf vb = Eigen::VectorXf::Zero(b.size());
   RowMatrix best_w = w;
   Eigen::VectorXf best_b = b;
+  RowMatrix vw2 = RowMatrix::Zero(w2.rows(), w2.cols()), best_w2 = w2;
+  Eigen::VectorXf vb2 = Eigen::VectorXf::Zero(b2.size()), best_b2 = b2;
 
   FineTuneReport report;
   report.train_examples = static_cast<int>(train.size());
@@ -129,7 +152,7 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   report.learning_rate = options.learning_rate;
   // Without validation examples the training set stands in for them.
   const bool own_val = !validation.empty();
-  const RowMatrix& h_sel = own_val ? h_val : h_train;
+  const RowMatrix* h_sel = own_val ? &h_val : &h_train;
   const std::vector<LabelledExample>& sel = own_val ? validation : train;
   report.train_mae_before = mean_absolute_error(scores_with(model, h_train, w, b), train);
   {
@@ -138,7 +161,7 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     report.validation_crossing_cm_before = mean_crossing_error_cm(p, validation);
   }
   report.validation_objective_before =
-      objective(options.select_by, scores_with(model, h_sel, w, b), sel);
+      objective(options.select_by, scores_with(model, *h_sel, w, b), sel);
   report.validation_mae.push_back(report.validation_mae_before);
   double best = report.validation_objective_before;
 
@@ -152,13 +175,14 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     std::shuffle(order.begin(), order.end(), rng);
     for (Eigen::Index s = 0; s < n; s += options.batch_size) {
       const Eigen::Index m = std::min<Eigen::Index>(options.batch_size, n - s);
-      RowMatrix hb(m, h_train.cols()), tb(m, pr::kScoreClasses);
+      RowMatrix ab(m, a_train.cols()), tb(m, pr::kScoreClasses);
       Eigen::VectorXf wb(m);
       for (Eigen::Index r = 0; r < m; ++r) {
-        hb.row(r) = h_train.row(order[static_cast<std::size_t>(s + r)]);
+        ab.row(r) = a_train.row(order[static_cast<std::size_t>(s + r)]);
         tb.row(r) = targets.row(order[static_cast<std::size_t>(s + r)]);
         wb(r) = weights(order[static_cast<std::size_t>(s + r)]);
       }
+      const RowMatrix hb = h_of(ab);
       RowMatrix g = hb * w.transpose();  // logits, then softmax - target
       g.rowwise() += b.transpose();
       for (Eigen::Index r = 0; r < m; ++r) {
@@ -170,24 +194,49 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
       g = wb.asDiagonal() * g;  // weighted KL: each row's gradient scaled by its weight
       const RowMatrix gw = g.transpose() * hb + wd * w;  // summed over the batch
       const Eigen::VectorXf gb = g.colwise().sum().transpose();
+      if (hidden) {  // back through the last hidden layer (before w moves)
+        RowMatrix dpre = g * w;
+        if (relu) dpre = dpre.cwiseProduct(RowMatrix((hb.array() > 0.0f).cast<float>()));
+        const RowMatrix gw2 = dpre.transpose() * ab + wd * w2;
+        const Eigen::VectorXf gb2 = dpre.colwise().sum().transpose();
+        vw2 = mu * vw2 + gw2;
+        vb2 = mu * vb2 + gb2;
+        w2 -= lr * vw2;
+        b2 -= lr * vb2;
+      }
       vw = mu * vw + gw;
       vb = mu * vb + gb;
       w -= lr * vw;
       b -= lr * vb;
     }
-    const auto p = scores_with(model, h_sel, w, b);
+    if (hidden) {
+      h_train = h_of(a_train);
+      h_val = h_of(a_val);
+    }
+    const auto p = scores_with(model, *h_sel, w, b);
     report.validation_mae.push_back(mean_absolute_error(p, sel));
     const double value = objective(options.select_by, p, sel);
     if (!options.keep_best_on_validation || value < best) {
       best = value;
       best_w = w;
       best_b = b;
+      best_w2 = w2;
+      best_b2 = b2;
       report.best_epoch = epoch;
     }
   }
 
   FineTuneResult result{base, report};
   write_output_layer(result.model, best_w, best_b);
+  if (hidden) {
+    auto& l = result.model.layers[static_cast<std::size_t>(layers - 2)];
+    std::copy(best_w2.data(), best_w2.data() + best_w2.size(), l.weight.begin());
+    std::copy(best_b2.data(), best_b2.data() + best_b2.size(), l.bias.begin());
+    w2 = best_w2;
+    b2 = best_b2;
+    h_train = h_of(a_train);
+    h_val = h_of(a_val);
+  }
   result.model.model_version_id = options.new_model_version_id != 0
                                       ? options.new_model_version_id
                                       : base.model_version_id + 1;

@@ -43,6 +43,12 @@ OfflineModel::OfflineModel(pr::ModelData model) : model_(std::move(model)) {
 }
 
 RowMatrix OfflineModel::penultimate(const std::vector<pr::FeatureVector>& features) const {
+  return hidden(features, static_cast<int>(model_.layers.size()) - 1);
+}
+
+RowMatrix OfflineModel::hidden(const std::vector<pr::FeatureVector>& features, int layers) const {
+  if (layers < 0 || layers >= static_cast<int>(model_.layers.size()))
+    throw std::invalid_argument("OfflineModel::hidden: layer count out of range");
   const auto n = static_cast<Eigen::Index>(features.size());
   RowMatrix x(n, pr::kFeatureCount);
   for (Eigen::Index i = 0; i < n; ++i)
@@ -50,7 +56,7 @@ RowMatrix OfflineModel::penultimate(const std::vector<pr::FeatureVector>& featur
       x(i, f) = (features[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)] -
                  model_.feature_mean[static_cast<std::size_t>(f)]) /
                 model_.feature_std[static_cast<std::size_t>(f)];
-  for (std::size_t k = 0; k + 1 < model_.layers.size(); ++k) {
+  for (std::size_t k = 0; k < static_cast<std::size_t>(layers); ++k) {
     const auto& l = model_.layers[k];
     const Eigen::Map<const Eigen::RowVectorXf> b(l.bias.data(), l.out);
     RowMatrix y = x * weights_of(l).transpose();

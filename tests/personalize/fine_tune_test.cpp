@@ -148,3 +148,30 @@ TEST(FineTune, selecting_on_the_crossing_keeps_the_epoch_with_the_lowest_crossin
   const auto other = pp::fine_tune_output_layer(general, train, val, o);
   EXPECT_LE(r.report.validation_objective_after, other.report.validation_objective_after);
 }
+
+TEST(FineTune, training_the_last_hidden_layer_moves_only_it_and_the_output_layer) {
+  const auto general = pt::random_hidden_model(32, 5, 3);
+  const auto train = pt::person_examples(&pt::planted_person, 12, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  pp::FineTuneOptions o = tuned();
+  const auto frozen = pp::fine_tune_output_layer(general, train, val, o);
+  o.train_last_hidden = true;
+  const auto r = pp::fine_tune_output_layer(general, train, val, o);
+  std::printf("[figures] planted 1.2 m, 12 trials: validation MAE %.2f -> %.2f (output layer only "
+              "%.2f); crossing %.1f -> %.1f cm (output layer only %.1f)\n",
+              r.report.validation_mae_before, r.report.validation_mae_after,
+              frozen.report.validation_mae_after, r.report.validation_crossing_cm_before,
+              r.report.validation_crossing_cm_after, frozen.report.validation_crossing_cm_after);
+  ASSERT_EQ(r.model.layers.size(), 4u);
+  EXPECT_EQ(r.model.layers[0].weight, general.layers[0].weight);
+  EXPECT_EQ(r.model.layers[1].weight, general.layers[1].weight);
+  EXPECT_EQ(r.model.layers[1].bias, general.layers[1].bias);
+  EXPECT_NE(r.model.layers[2].weight, general.layers[2].weight);
+  EXPECT_NE(r.model.layers[3].weight, general.layers[3].weight);
+  EXPECT_LT(r.report.validation_mae_after, r.report.validation_mae_before);
+  // The returned model is the one the report describes.
+  const pp::OfflineModel m(r.model);
+  std::vector<proxbase::proxemics::FeatureVector> f;
+  for (const auto& e : val) f.push_back(e.features);
+  EXPECT_NEAR(pp::mean_absolute_error(m.scores(f), val), r.report.validation_mae_after, 1e-3);
+}

@@ -31,6 +31,8 @@ class OfflineModel {
 
   // Rows = examples. Standardised inputs -> activations before the output layer (N x h).
   RowMatrix penultimate(const std::vector<proxemics::FeatureVector>& features) const;
+  // Activations after the first `layers` layers (0 = the standardised inputs).
+  RowMatrix hidden(const std::vector<proxemics::FeatureVector>& features, int layers) const;
   // Output-layer logits -> scores (smoothing and score mode of the model file).
   std::vector<float> scores_from_logits(const RowMatrix& logits) const;
   std::vector<float> scores(const std::vector<proxemics::FeatureVector>& features) const;
