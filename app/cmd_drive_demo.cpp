@@ -3,11 +3,6 @@
 // CANopen master, spins them through a velocity profile (ramp to 0.3 m/s, hold, reverse on an
 // arc, quick stop) and prints what happened plus the candump bus log's path.
 // Run it with real vcan: scripts/with_vcan.sh build/app/proxbase drive-demo
-#include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -21,15 +16,13 @@
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include <proxbase/firmware_if/canopen_master.hpp>
 #include <proxbase/firmware_if/cia402_drive.hpp>
 #include <proxbase/firmware_if/socket_can_bus.hpp>
+#include <proxbase/hil_sim/child_process.hpp>
+#include <proxbase/hil_sim/sim_control_client.hpp>
 
 #include "command_registry.hpp"
-
-extern char** environ;
 
 namespace proxbase::app {
 namespace {
@@ -48,40 +41,6 @@ double mono_s() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
-
-std::string default_sim_path() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  for (const char* rel : {"../hil_sim/proxbase_hil_sim", "proxbase_hil_sim"}) {
-    const auto p = exe.parent_path() / rel;
-    if (std::filesystem::exists(p, ec)) return std::filesystem::weakly_canonical(p, ec).string();
-  }
-  return "proxbase_hil_sim";
-}
-
-std::string control(const std::string& path, const std::string& command) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return "";
-  }
-  const std::string line = command + "\n";
-  if (::write(fd, line.data(), line.size()) < 0) {
-    ::close(fd);
-    return "";
-  }
-  // Read in chunks: a syscall per byte costs ~0.3 ms under UML.
-  std::string reply;
-  char buf[4096];
-  for (ssize_t n; reply.find('\n') == std::string::npos && (n = ::read(fd, buf, sizeof buf)) > 0;) {
-    reply.append(buf, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  return reply.substr(0, reply.find('\n'));
 }
 
 fw::Cia402DriveConfig drive_config(std::uint8_t node) {
@@ -121,13 +80,13 @@ class Demo {
     const std::string log = o_.log_path.empty()
                                 ? (std::filesystem::current_path() / "drive_demo_bus.log").string()
                                 : o_.log_path;
-    const std::string sim = o_.sim_path.empty() ? default_sim_path() : o_.sim_path;
+    const std::string sim = o_.sim_path.empty() ? hil_sim::sibling_executable("hil_sim", "proxbase_hil_sim") : o_.sim_path;
     if (!start_sim(sim, log)) return 1;
     fw::SocketCanOptions so;
     so.interface = o_.iface;
     if (const std::string e = bus_.open(so); !e.empty()) return fail(e);
     std::printf("drive-demo: simulator %s on %s (pid %d), master loop %.0f Hz\n", sim.c_str(),
-                o_.iface.c_str(), static_cast<int>(sim_pid_), o_.rate_hz);
+                o_.iface.c_str(), static_cast<int>(sim_.pid()), o_.rate_hz);
     for (auto* d : {&left_, &right_}) {
       if (const std::string e = d->configure(bus_); !e.empty()) return fail(e);
     }
@@ -187,36 +146,21 @@ class Demo {
     return 1;
   }
   bool start_sim(const std::string& sim, const std::string& log) {
-    const std::string rate = "200";
-    std::vector<std::string> args{sim, "--iface", o_.iface, "--nodes", "1,2", "--rate-hz", rate,
-                                  "--log", log, "--control", sock_};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&sim_pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
-      std::fprintf(stderr, "drive-demo: cannot start %s (build target proxbase_hil_sim_process, or pass --sim)\n",
-                   sim.c_str());
-      sim_pid_ = -1;
+    const std::vector<std::string> args{sim, "--iface", o_.iface, "--nodes", "1,2", "--rate-hz", "200",
+                                        "--log", log, "--control", sock_};
+    if (const std::string e = sim_.start(args, "[sim] ", /*verbose=*/true); !e.empty()) {
+      std::fprintf(stderr, "drive-demo: cannot start %s: %s\n", sim.c_str(), e.c_str());
       return false;
     }
-    for (int i = 0; i < 250; ++i) {
-      if (!control(sock_, "pose").empty()) return true;
-      int status = 0;
-      if (::waitpid(sim_pid_, &status, WNOHANG) == sim_pid_) {
-        std::fprintf(stderr, "drive-demo: simulator exited (status %d); is %s up?\n", status, o_.iface.c_str());
-        sim_pid_ = -1;
-        return false;
-      }
-      std::this_thread::sleep_for(20ms);
+    if (const std::string e = sim_ctl_.connect(sock_, 5000ms); !e.empty()) {
+      std::fprintf(stderr, "drive-demo: %s (%s); is %s up? (build target proxbase_hil_sim_process, or pass --sim)\n",
+                   e.c_str(), sim_.running() ? "simulator running" : "simulator exited", o_.iface.c_str());
+      return false;
     }
-    std::fprintf(stderr, "drive-demo: simulator did not answer on %s\n", sock_.c_str());
-    return false;
+    return true;
   }
   void stop_sim() {
-    if (sim_pid_ <= 0) return;
-    ::kill(sim_pid_, SIGTERM);
-    ::waitpid(sim_pid_, nullptr, 0);
-    sim_pid_ = -1;
+    if (sim_.pid() > 0) sim_.stop();
   }
   void cycle() {
     std::array<fw::CanFrame, 64> buf;
@@ -238,12 +182,10 @@ class Demo {
   }
   void print_row(double t, const Setpoint& sp) {
     double x = NAN, y = NAN, yaw = NAN;
-    const std::string reply = control(sock_, "pose");
-    const auto j = nlohmann::json::parse(reply, nullptr, false);
-    if (!j.is_discarded()) {
-      x = j["pose"]["x"].get<double>();
-      y = j["pose"]["y"].get<double>();
-      yaw = j["pose"]["yaw"].get<double>();
+    if (const auto p = sim_ctl_.pose()) {
+      x = p->x;
+      y = p->y;
+      yaw = p->yaw;
     }
     std::printf("%6.2f  %-14s %-19s %-19s %8.3f %8.3f %8.3f %8.3f %7.3f %7.3f %7.3f\n", t, sp.phase,
                 fw::to_string(left_.state()), fw::to_string(right_.state()),
@@ -260,7 +202,8 @@ class Demo {
 
   DemoOptions o_;
   std::string sock_;
-  pid_t sim_pid_ = -1;
+  hil_sim::ChildProcess sim_;
+  hil_sim::SimControlClient sim_ctl_;
   fw::SocketCanBus bus_;
   fw::CanopenMaster master_;
   fw::Cia402Drive left_{drive_config(1)};
