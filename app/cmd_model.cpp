@@ -1,5 +1,6 @@
 // proxbase train | search | eval | model export | model inspect: the offline model side.
 // Only argument wiring here; the logic lives in proxemics_rt/learn.
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -205,7 +206,11 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
         c.sg_order = models.front().sg_order;
         c.score_mode = models.front().score_mode;
       }
-      const pl::CvResult r = pl::cross_validate(ds, c, 10, o->ensemble);
+      const auto t0 = std::chrono::steady_clock::now();
+      const pl::CvResult r = pl::cross_validate(ds, c, 10, o->ensemble, [&](int fold, double mae) {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::fprintf(stderr, "cv10: fold %d MAE %.3f (%.0f s so far)\n", fold, mae, s);
+      });
       ex = r.examples;
       pred = r.predictions;
       out["fold_mae"] = r.fold_mae;

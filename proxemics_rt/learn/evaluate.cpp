@@ -29,16 +29,6 @@ class Rng {
   std::uint64_t s_;
 };
 
-// Group-aware assignment: unique identifiers in sorted order, shuffled by seed, dealt round-robin.
-std::map<std::string, int> assign_groups(const std::vector<std::string>& ids, int folds, std::uint64_t seed) {
-  std::vector<std::string> unique(std::set<std::string>(ids.begin(), ids.end()).begin(),
-                                  std::set<std::string>(ids.begin(), ids.end()).end());
-  for (std::size_t i = unique.size(); i > 1; --i) std::swap(unique[i - 1], unique[mix(seed + i) % i]);
-  std::map<std::string, int> fold;
-  for (std::size_t i = 0; i < unique.size(); ++i) fold[unique[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
-  return fold;
-}
-
 Examples concat(const Examples& a, const Examples& b) {
   Examples c;
   c.x.resize(kFeatureCount, a.x.cols() + b.x.cols());
@@ -51,6 +41,15 @@ Examples concat(const Examples& a, const Examples& b) {
 }
 
 }  // namespace
+
+std::map<std::string, int> group_folds(const std::vector<std::string>& ids, int folds, std::uint64_t seed) {
+  const std::set<std::string> sorted(ids.begin(), ids.end());
+  std::vector<std::string> unique(sorted.begin(), sorted.end());
+  for (std::size_t i = unique.size(); i > 1; --i) std::swap(unique[i - 1], unique[mix(seed + i) % i]);
+  std::map<std::string, int> fold;
+  for (std::size_t i = 0; i < unique.size(); ++i) fold[unique[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
+  return fold;
+}
 
 TuningData tuning_data(const SocNavDataset& ds) { return {make_examples(ds.train), make_examples(ds.dev)}; }
 
@@ -91,7 +90,8 @@ SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, co
   return best;
 }
 
-CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int folds, int ensemble) {
+CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int folds, int ensemble,
+                        const std::function<void(int, double)>& on_fold) {
   std::vector<SocNavItem> all;
   for (const auto& it : ds.train) if (!it.mirrored) all.push_back(it);
   all.insert(all.end(), ds.dev.begin(), ds.dev.end());
@@ -102,8 +102,8 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
   r.examples = make_examples(all);
   const Examples mirrored = make_examples(mirrors);
   r.predictions = Eigen::VectorXd::Zero(r.examples.size());
-  const auto fold_of = assign_groups(r.examples.identifiers, folds, config.seed);
-  const auto inner_of = assign_groups(r.examples.identifiers, 10, config.seed + 1000);
+  const auto fold_of = group_folds(r.examples.identifiers, folds, config.seed);
+  const auto inner_of = group_folds(r.examples.identifiers, 10, config.seed + 1000);
   for (int f = 0; f < folds; ++f) {
     std::vector<int> train_idx, inner_idx, test_idx;
     for (int i = 0; i < r.examples.size(); ++i) {
@@ -124,6 +124,7 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
     const Eigen::VectorXd pred = ensemble_scores(models, test.x, config.sg_window, config.sg_order, config.score_mode);
     for (std::size_t i = 0; i < test_idx.size(); ++i) r.predictions(test_idx[i]) = pred(static_cast<Eigen::Index>(i));
     r.fold_mae.push_back(mean_absolute_error(pred, test.y));
+    if (on_fold) on_fold(f, r.fold_mae.back());
   }
   r.mae = mean_absolute_error(r.predictions, r.examples.y);
   return r;

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,12 @@ struct SmoothingChoice {
 SmoothingChoice choose_smoothing_on_dev(const std::vector<ModelData>& models, const Examples& dev,
                                         bool per_member = false);
 
+// Fold of every scenario identifier: the unique identifiers in sorted order, shuffled by `seed`,
+// dealt round-robin into `folds` folds (so fold sizes differ by at most one identifier, and all
+// items of one scenario share a fold).
+std::map<std::string, int> group_folds(const std::vector<std::string>& ids, int folds,
+                                       std::uint64_t seed);
+
 struct CvResult {
   double mae = 0.0;               // over all items
   std::vector<double> fold_mae;
@@ -47,8 +54,10 @@ struct CvResult {
 // K-fold cross-validation grouped by scenario identifier over every single-person item. Each
 // fold trains on the other folds (plus mirrors) with early stopping on a group-disjoint 10%
 // inner hold-out of them; `ensemble` seeds per fold average their distributions.
+// `on_fold(fold, fold_mae)` is called after each fold (progress for long runs).
 CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int folds = 10,
-                        int ensemble = 1);
+                        int ensemble = 1,
+                        const std::function<void(int, double)>& on_fold = nullptr);
 
 struct SearchTrial {
   TrainConfig config;  // with the dev-chosen smoothing written in
