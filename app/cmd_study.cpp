@@ -1,12 +1,18 @@
-// proxbase study: the study's protocol on simulated people (issue 5 item 7). This file wires the
-// fast in-process mode (--in-process), which shares labels, fine-tuning and evaluation with the
-// on-robot path (proxemics_rt/personalize/study.hpp); the DDS/vcan-driven mode is added later.
+// proxbase study: the study's protocol on simulated people (issue 5 item 7). By default on the
+// HIL rig (hil_sim/scenario/hil_study.hpp): the drive simulator on vcan, the daemon, preference
+// sessions over DDS, the SQLite store, personalize and the daemon's hot swap. --in-process: the
+// fast mode (hil_sim's simulated approach). Both share the protocol, labels, fine-tuning,
+// evaluation and report (proxemics_rt/personalize/study.hpp).
+#include <net/if.h>
+
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "command_registry.hpp"
+#include "proxbase/hil_sim/hil_study.hpp"
 #include "proxbase/personalize/study.hpp"
 #include "proxbase/proxemics/learn/socnav1.hpp"
 #include "proxbase/proxemics/learn/trainer.hpp"
@@ -25,12 +31,24 @@ struct StudyFlags {
   std::string socnav1;
   std::string out = "study_report";
   pp::StudyOptions options;
+  // HIL mode
+  std::string iface = "vcan0";
+  std::string config = PROXBASE_SOURCE_DIR "/config/robot.yaml";
+  std::string questions = PROXBASE_SOURCE_DIR "/data/questions.json";
+  std::string db;
+  double rate_hz = 100.0;
+  double stop_timeout_s = 60.0;
+  bool verbose = false;
 };
 
 int run_study_command(const StudyFlags& f) {
-  if (!f.in_process) {
+  if (!f.in_process && ::if_nametoindex(f.iface.c_str()) == 0) {
     std::fprintf(stderr,
-                 "proxbase study: the daemon/vcan-driven mode is not wired yet; use --in-process\n");
+                 "proxbase study: no CAN interface %s here. The default mode drives the daemon and "
+                 "the drive simulator over vcan: run it as `scripts/with_vcan.sh build/app/proxbase "
+                 "study ...` (native vcan or User-Mode Linux), or pass --in-process for the fast "
+                 "simulation without daemon, DDS or vcan\n",
+                 f.iface.c_str());
     return 2;
   }
   const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
@@ -46,7 +64,24 @@ int run_study_command(const StudyFlags& f) {
   }
   std::vector<proxemics::FeatureVector> dev;
   for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
-  const auto result = pp::run_study(general, dev, f.options);
+  const auto started = std::chrono::steady_clock::now();
+  pp::StudyResult result;
+  if (f.in_process) {
+    result = pp::run_study(general, dev, f.options);
+  } else {
+    hil_sim::HilStudyOptions h;
+    h.rig.iface = f.iface;
+    h.rig.config_path = f.config;
+    h.rig.loop_rate_hz = f.rate_hz;
+    h.rig.verbose = f.verbose;
+    h.out_dir = f.out;
+    h.db = f.db;
+    h.questions = f.questions;
+    h.stop_timeout = std::chrono::milliseconds(static_cast<long>(f.stop_timeout_s * 1000));
+    if (const int rc = hil_sim::run_hil_study(general, dev, f.options, h, result); rc != 0) return rc;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   pp::write_study_report(result, f.out);
   if (f.json) {
     std::cout << pp::summary_json(result) << '\n';
@@ -58,6 +93,15 @@ int run_study_command(const StudyFlags& f) {
                 100 * s.improvement_atl, s.atl_vs_general.p_lower, s.mean_mae_rs,
                 100 * s.improvement_rs, s.rs_vs_general.p_lower, s.median_cm_general,
                 s.median_cm_atl, s.median_cm_rs, (std::filesystem::path(f.out) / "report.md").c_str());
+    if (result.mode == "hil") {
+      std::printf("HIL: per-trial overhead beyond travel: median %.3f s (p90 %.3f s), travel median "
+                  "%.2f s; %.1f s per person (median); slowest fine-tuning %.2f s; daemon "
+                  "hot-swapped and reported the FT model for %d/%zu people\n",
+                  s.median_trial_overhead_s, s.p90_trial_overhead_s, s.median_travel_s,
+                  s.median_person_seconds, s.max_fine_tune_seconds, s.model_swaps_confirmed,
+                  result.people.size());
+    }
+    std::printf("study: %s mode, %.1f s in all\n", result.mode.c_str(), seconds);
   }
   return 0;
 }
@@ -66,7 +110,8 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   auto flags = std::make_shared<StudyFlags>();
   auto* cmd = root.add_subcommand("study", "reproduce the personalisation study on simulated people");
   cmd->add_flag("--in-process", flags->in_process,
-                "simulate approaches in-process (no daemon, no DDS, no vcan)");
+                "fast mode: simulate approaches in-process (no daemon, no DDS, no vcan); default: "
+                "the daemon and the drive simulator over vcan and DDS");
   cmd->add_option("--people", flags->options.people, "simulated people")->capture_default_str();
   cmd->add_option("--seed", flags->options.seed, "seed of the population and trials")
       ->capture_default_str();
@@ -75,6 +120,24 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--model", flags->model, "general model file")->capture_default_str();
   cmd->add_option("--socnav1", flags->socnav1, "SocNav1 directory (dev scenarios for ATL)");
   cmd->add_option("--out", flags->out, "report directory")->capture_default_str();
+  cmd->add_option("--validation-trials", flags->options.validation_trials,
+                  "RS validation trials per person")->capture_default_str();
+  cmd->add_option("--test-trials", flags->options.test_trials, "RS test trials per person")
+      ->capture_default_str();
+  cmd->add_option("--atl-batch", flags->options.atl_batch, "ATL retrains after this many trials")
+      ->capture_default_str();
+  cmd->add_option("--speed", flags->options.approach.speed_mps, "approach speed, m/s")
+      ->capture_default_str();
+  cmd->add_option("--iface", flags->iface, "HIL: CAN interface")->capture_default_str();
+  cmd->add_option("--config", flags->config, "HIL: robot configuration (YAML)")
+      ->capture_default_str();
+  cmd->add_option("--rate-hz", flags->rate_hz, "HIL: daemon loop rate, Hz")->capture_default_str();
+  cmd->add_option("--db", flags->db, "HIL: preference store (default: <out>/study.db, fresh)");
+  cmd->add_option("--questions", flags->questions, "HIL: dialogue question set")
+      ->capture_default_str();
+  cmd->add_option("--stop-timeout", flags->stop_timeout_s, "HIL: s to wait for a trial's stop")
+      ->capture_default_str();
+  cmd->add_flag("-v,--verbose", flags->verbose, "HIL: echo the simulator's and daemon's output");
   cmd->add_flag("--json", flags->json, "print the summary as JSON");
   cmd->callback([flags] { exit_code() = run_study_command(*flags); });
 });

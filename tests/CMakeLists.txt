@@ -58,7 +58,7 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize demo bench)
+foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize demo bench study_hil)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -36,6 +36,28 @@ std::set<std::int64_t> validation_ids(const PreferenceStore& store, std::int64_t
 
 }  // namespace
 
+std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row) {
+  std::vector<TrialRecord> usable;
+  for (auto& t : store.trials_for_person(person_row))
+    if (t.stop_source == StopSource::kPerson && t.stop_distance_m) usable.push_back(std::move(t));
+  return usable;
+}
+
+std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops,
+                                           const PersonalizeOptions& o) {
+  std::vector<std::int64_t> out;
+  if (!o.remove_outliers || stops.empty()) return out;
+  std::vector<double> b, d;
+  for (const auto& t : stops) {
+    b.push_back(t.bearing_rad);
+    d.push_back(*t.stop_distance_m);
+  }
+  const auto flags = flag_outlier_stops(b, d, o.outliers);
+  for (std::size_t i = 0; i < stops.size(); ++i)
+    if (flags[i]) out.push_back(stops[i].id);
+  return out;
+}
+
 PersonalizeResult personalize_person(PreferenceStore& store, const std::string& person,
                                      const proxemics::ModelData& base,
                                      std::optional<std::int64_t> parent_row,
@@ -43,35 +65,42 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
                                      const PersonalizeOptions& o) {
   const auto record = store.find_person(person);
   if (!record) throw std::runtime_error("personalize: unknown person '" + person + "'");
-  std::vector<TrialRecord> usable;
-  for (auto& t : store.trials_for_person(record->id))
-    if (t.stop_source == StopSource::kPerson && t.stop_distance_m) usable.push_back(std::move(t));
+  const std::vector<TrialRecord> usable = person_stops(store, record->id);
   if (usable.empty())
     throw std::runtime_error("personalize: '" + person + "' has no stops made by the person");
 
-  std::vector<bool> outlier(usable.size(), false);
-  if (o.remove_outliers) {
-    std::vector<double> b, d;
-    for (const auto& t : usable) {
-      b.push_back(t.bearing_rad);
-      d.push_back(*t.stop_distance_m);
-    }
-    outlier = flag_outlier_stops(b, d, o.outliers);
+  const auto outlier_ids = outlier_stop_ids(usable, o);
+  const std::set<std::int64_t> outliers(outlier_ids.begin(), outlier_ids.end());
+  const std::set<std::int64_t> training_sessions(o.training_sessions.begin(),
+                                                 o.training_sessions.end());
+  const std::set<std::int64_t> validation_sessions(o.validation_sessions.begin(),
+                                                   o.validation_sessions.end());
+  std::set<std::int64_t> held_out;
+  if (validation_sessions.empty()) {
+    held_out = validation_ids(store, record->id, usable, o);
+  } else {
+    for (const auto& t : usable)
+      if (validation_sessions.count(t.session_id)) held_out.insert(t.id);
   }
-  const auto held_out = validation_ids(store, record->id, usable, o);
+  auto in_training = [&](const TrialRecord& t) {
+    if (held_out.count(t.id)) return false;
+    if (!training_sessions.empty()) return training_sessions.count(t.session_id) > 0;
+    return validation_sessions.empty() || validation_sessions.count(t.session_id) == 0;
+  };
 
   PersonalizeResult result;
   std::vector<LabelledExample> train, validation;
-  for (std::size_t i = 0; i < usable.size(); ++i) {
-    const auto& t = usable[i];
-    if (outlier[i]) {
+  for (const auto& t : usable) {
+    const bool is_validation = held_out.count(t.id) > 0;
+    if (!is_validation && !in_training(t)) continue;
+    if (outliers.count(t.id)) {
       result.outlier_trial_ids.push_back(t.id);
       continue;
     }
     const auto scene = scene_from_json(t.scenario_json);
     auto e = labels_from_stop(scene, t.bearing_rad, *t.stop_distance_m, o.labels, t.id);
-    auto& dest = held_out.count(t.id) ? validation : train;
-    (held_out.count(t.id) ? result.validation_trial_ids : result.training_trial_ids).push_back(t.id);
+    auto& dest = is_validation ? validation : train;
+    (is_validation ? result.validation_trial_ids : result.training_trial_ids).push_back(t.id);
     dest.insert(dest.end(), e.begin(), e.end());
   }
   if (train.empty()) throw std::runtime_error("personalize: no training stops left after outlier removal");

@@ -196,6 +196,11 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     const double bearing = bearings.front();
     bearings.erase(bearings.begin());
 
+    const auto trial_begin = Clock::now();
+    if (o.before_approach && !o.before_approach(i, bearing)) {
+      result.end_reason = "interrupted";
+      break;
+    }
     SessionTrialReport r;
     r.index = i;
     r.planned = o.trials;
@@ -209,6 +214,8 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     t.speed_mps = o.speed_mps;
     t.started_at_ns = wall_clock_ns();
     const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop);
+    const std::int64_t sent_ns = wall_clock_ns();
+    if (o.approach_sent) o.approach_sent(i);
     bool interrupted = false;
     auto event = link.wait_event(seq, o.stop_timeout, true, &interrupted);
     if (!event) {
@@ -228,6 +235,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       }
       const auto scene = scene_from_stop_event(*event);
       t.scenario_json = scene_to_json(scene);
+      r.travel_s = 1e-9 * static_cast<double>(comms::to_nanoseconds(event->stamp) - sent_ns);
       std::copy(std::begin(event->features), std::end(event->features), t.features.begin());
       if (std::isfinite(event->bearing) && r.source == StopSource::kPerson) {
         t.bearing_rad = r.bearing_rad = wrap_angle(-static_cast<double>(event->bearing));
@@ -257,6 +265,8 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       link.reset();
       r.reset_sent = true;
     }
+    r.scenario_json = t.scenario_json;
+    r.trial_s = std::chrono::duration<double>(Clock::now() - trial_begin).count();
     result.trials.push_back(r);
     if (progress) progress(r);
     if (interrupted) {

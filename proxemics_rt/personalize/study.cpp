@@ -1,11 +1,13 @@
 #include "proxbase/personalize/study.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "proxbase/personalize/scenario.hpp"
+#include "proxbase/personalize/study_chart.hpp"
 
 namespace proxbase::personalize {
 
@@ -41,30 +43,23 @@ double expected_stop_distance_m(const hs::PersonProfile& person, double bearing_
          a.speed_mps * a.speed_mps / (2.0 * a.decel_mps2);
 }
 
-namespace {
-
-struct Person {
-  hs::VirtualUser user;
-  hs::ApproachOptions approach;
-};
-
-// One simulated approach; false when the person never pressed Stop (not a preference).
-bool run_trial(Person& p, double bearing, SimTrial& out) {
-  const auto outcome = hs::simulate_approach(p.user, bearing, p.approach);
-  out.bearing_rad = bearing;
-  out.stop_distance_m = outcome.stop_distance_m;
-  out.planted_outlier = p.user.outlier_trial();
-  return outcome.stopped_by_person;
-}
-
-std::vector<SimTrial> run_trials(Person& p, const std::vector<double>& bearings) {
-  std::vector<SimTrial> out;
-  for (double b : bearings) {
-    SimTrial t;
-    if (run_trial(p, b, t)) out.push_back(t);
+const char* to_string(StudySet set) noexcept {
+  switch (set) {
+    case StudySet::kValidation: return "validation";
+    case StudySet::kTest: return "test";
+    case StudySet::kRsTraining: return "rs_training";
+    case StudySet::kAtlTraining: return "atl_training";
   }
-  return out;
+  return "unknown";
 }
+
+StopOutlierOptions person_outlier_options(const StudyOptions& o, int person_id) {
+  StopOutlierOptions opts = o.outliers;
+  opts.forest.seed ^= static_cast<std::uint64_t>(person_id) * 7919u;
+  return opts;
+}
+
+namespace {
 
 std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, const pr::Scene& room,
                                        const LabelOptions& options, bool skip_outliers) {
@@ -73,7 +68,8 @@ std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, cons
   for (const auto& t : trials) {
     ++id;
     if (skip_outliers && t.outlier) continue;
-    auto e = labels_from_stop(room, t.bearing_rad, t.stop_distance_m, options, id);
+    auto e = labels_from_stop(t.scene.value_or(room), t.bearing_rad, t.stop_distance_m, options,
+                              t.trial_row != 0 ? t.trial_row : id);
     out.insert(out.end(), e.begin(), e.end());
   }
   return out;
@@ -89,7 +85,7 @@ ConditionResult evaluate(const pr::ModelData& model, const std::vector<SimTrial>
   r.mae = mean_absolute_error(m.scores(f), examples);
   double cm = 0, truth = 0;
   for (const auto& t : test) {
-    const double c = comfort_distance(m, o.room, t.bearing_rad, o.comfort);
+    const double c = comfort_distance(m, t.scene.value_or(o.room), t.bearing_rad, o.comfort);
     cm += 100.0 * std::abs(c - t.stop_distance_m);
     truth += 100.0 * std::abs(c - expected_stop_distance_m(person, t.bearing_rad, o.approach));
   }
@@ -105,51 +101,89 @@ std::vector<double> bearings_deg(const std::vector<SimTrial>& trials) {
   return out;
 }
 
-void flag_outliers(PersonResult& r, const StudyOptions& o) {
-  std::vector<SimTrial*> all;
-  for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
-    for (auto& t : *set) all.push_back(&t);
-  std::vector<double> b, d;
-  for (auto* t : all) {
-    b.push_back(t->bearing_rad);
-    d.push_back(t->stop_distance_m);
+// hil_sim's simulated approach, in-process: no daemon, no DDS, no vcan.
+class InProcessSource final : public StudyTrialSource {
+ public:
+  explicit InProcessSource(const StudyOptions& o) : o_(o) {}
+  std::string mode() const override { return "in-process"; }
+  void begin_person(const hs::PersonProfile& profile, std::uint64_t seed) override {
+    user_.emplace(profile, seed);
   }
-  StopOutlierOptions opts = o.outliers;
-  opts.forest.seed ^= static_cast<std::uint64_t>(r.profile.id) * 7919u;
-  const auto flags = flag_outlier_stops(b, d, opts);
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    all[i]->outlier = flags[i];
-    r.outliers_removed += flags[i] ? 1 : 0;
+  std::vector<SimTrial> run_trials(const std::vector<double>& bearings, StudySet) override {
+    std::vector<SimTrial> out;
+    for (double b : bearings) {
+      const auto outcome = hs::simulate_approach(*user_, b, o_.approach);
+      if (!outcome.stopped_by_person) continue;  // not a preference
+      SimTrial t;
+      t.bearing_rad = b;
+      t.stop_distance_m = outcome.stop_distance_m;
+      t.planted_outlier = user_->outlier_trial();
+      out.push_back(t);
+    }
+    return out;
   }
-}
+  void flag_outliers(PersonResult& r) override {
+    std::vector<SimTrial*> all;
+    for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+      for (auto& t : *set) all.push_back(&t);
+    std::vector<double> b, d;
+    for (auto* t : all) {
+      b.push_back(t->bearing_rad);
+      d.push_back(t->stop_distance_m);
+    }
+    const auto flags = flag_outlier_stops(b, d, person_outlier_options(o_, r.profile.id));
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      all[i]->outlier = flags[i];
+      r.outliers_removed += flags[i] ? 1 : 0;
+    }
+  }
+  FineTuneResult fine_tune(const pr::ModelData& general, StudySet training,
+                           const PersonResult& r) override {
+    const bool skip = o_.remove_outliers;
+    const auto& set = training == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
+    return fine_tune_selecting_learning_rate(general, labels_of(set, o_.room, o_.labels, skip),
+                                             labels_of(r.validation, o_.room, o_.labels, skip),
+                                             o_.fine_tune, o_.learning_rates);
+  }
 
-ConditionResult fine_tune_condition(const pr::ModelData& general, const std::vector<SimTrial>& train,
-                                    const PersonResult& r, const StudyOptions& o) {
-  const bool skip = o.remove_outliers;
-  const auto train_examples = labels_of(train, o.room, o.labels, skip);
-  const auto val_examples = labels_of(r.validation, o.room, o.labels, skip);
-  if (train_examples.empty()) return evaluate(general, r.test, r.profile, o);
-  const auto ft = fine_tune_selecting_learning_rate(general, train_examples, val_examples,
-                                                    o.fine_tune, o.learning_rates);
-  auto result = evaluate(ft.model, r.test, r.profile, o);
-  result.report = ft.report;
-  result.bearing_sd_deg = sample_sd(bearings_deg(train));
-  result.learning_rate = ft.report.learning_rate;
-  return result;
+ private:
+  const StudyOptions& o_;
+  std::optional<hs::VirtualUser> user_;
+};
+
+std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, StudySet set,
+                                                  PersonResult& r, const StudyOptions& o,
+                                                  StudyTrialSource& source) {
+  auto& condition = set == StudySet::kAtlTraining ? r.atl : r.rs;
+  const auto& train = set == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
+  bool usable = false;
+  for (const auto& t : train) usable = usable || !(o.remove_outliers && t.outlier);
+  if (!usable) {
+    condition = evaluate(general, r.test, r.profile, o);
+    return std::nullopt;
+  }
+  auto ft = source.fine_tune(general, set, r);
+  condition = evaluate(ft.model, r.test, r.profile, o);
+  condition.report = ft.report;
+  condition.bearing_sd_deg = sample_sd(bearings_deg(train));
+  condition.learning_rate = ft.report.learning_rate;
+  return ft;
 }
 
 PersonResult run_person(const pr::ModelData& general,
                         const std::vector<pr::FeatureVector>& training_domain,
-                        const hs::PersonProfile& profile, const StudyOptions& o) {
+                        const hs::PersonProfile& profile, const StudyOptions& o,
+                        StudyTrialSource& source) {
   const std::uint64_t s = o.seed * 1000003u + static_cast<std::uint64_t>(profile.id) * 101u;
-  Person person{hs::VirtualUser(profile, s), o.approach};
+  source.begin_person(profile, s);
   PersonResult r;
   r.profile = profile;
   RandomSampler validation_sampler(o.range, s + 1), test_sampler(o.range, s + 2),
       rs_sampler(o.range, s + 3);
-  r.validation = run_trials(person, validation_sampler.next_batch(o.validation_trials));
-  r.test = run_trials(person, test_sampler.next_batch(o.test_trials));
-  r.rs_train = run_trials(person, rs_sampler.next_batch(o.training_trials));
+  r.validation = source.run_trials(validation_sampler.next_batch(o.validation_trials),
+                                   StudySet::kValidation);
+  r.test = source.run_trials(test_sampler.next_batch(o.test_trials), StudySet::kTest);
+  r.rs_train = source.run_trials(rs_sampler.next_batch(o.training_trials), StudySet::kRsTraining);
 
   AtlSampler::Options atl_options = o.atl;
   atl_options.range = o.range;
@@ -157,25 +191,27 @@ PersonResult run_person(const pr::ModelData& general,
   AtlSampler atl(o.room, training_domain, atl_options);
   while (static_cast<int>(r.atl_train.size()) < o.training_trials) {
     const int n = std::min(o.atl_batch, o.training_trials - static_cast<int>(r.atl_train.size()));
-    const auto batch = run_trials(person, atl.next_batch(n));
+    const auto batch = source.run_trials(atl.next_batch(n), StudySet::kAtlTraining);
     std::vector<LabelledTrial> labelled;
     for (const auto& t : batch) {
       LabelledTrial lt{t.bearing_rad, t.stop_distance_m, {}};
-      pr::compute_features(scene_on_ray(o.room, t.bearing_rad, t.stop_distance_m), lt.features);
+      pr::compute_features(scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, t.stop_distance_m),
+                           lt.features);
       labelled.push_back(lt);
       r.atl_train.push_back(t);
     }
     if (batch.empty()) break;  // the person never stops: nothing to learn from
-    atl.observe(labelled);
+    atl.observe(labelled);     // the study's retrain after each labelled batch
   }
 
   for (const auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
     for (const auto& t : *set) r.planted_outliers += t.planted_outlier ? 1 : 0;
-  if (o.remove_outliers) flag_outliers(r, o);
+  if (o.remove_outliers) source.flag_outliers(r);
   r.general = evaluate(general, r.test, r.profile, o);
-  r.atl = fine_tune_condition(general, r.atl_train, r, o);
-  r.rs = fine_tune_condition(general, r.rs_train, r, o);
+  const auto atl_ft = fine_tune_condition(general, StudySet::kAtlTraining, r, o, source);
+  const auto rs_ft = fine_tune_condition(general, StudySet::kRsTraining, r, o, source);
   r.ks_atl_vs_rs = ks_statistic_two_sample(bearings_deg(r.atl_train), bearings_deg(r.rs_train));
+  source.end_person(r, atl_ft ? &*atl_ft : nullptr, rs_ft ? &*rs_ft : nullptr);
   return r;
 }
 
@@ -224,6 +260,22 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     s.spread_vs_mae = spearman(spread, spread_mae);
     s.ks_vs_atl_mae = spearman(ks, a);
   }
+  std::vector<double> overhead, travel, person_s;
+  for (const auto& p : people) {
+    if (!p.hil) continue;
+    overhead.insert(overhead.end(), p.hil->trial_overhead_s.begin(), p.hil->trial_overhead_s.end());
+    travel.insert(travel.end(), p.hil->travel_s.begin(), p.hil->travel_s.end());
+    person_s.push_back(p.hil->seconds);
+    s.model_swaps_confirmed += p.hil->installed_model_version != 0 &&
+                               p.hil->daemon_model_version == p.hil->installed_model_version;
+  }
+  if (!overhead.empty()) {
+    s.median_trial_overhead_s = median(overhead);
+    std::sort(overhead.begin(), overhead.end());
+    s.p90_trial_overhead_s = overhead[static_cast<std::size_t>(0.9 * static_cast<double>(overhead.size() - 1))];
+  }
+  if (!travel.empty()) s.median_travel_s = median(travel);
+  if (!person_s.empty()) s.median_person_seconds = median(person_s);
   return s;
 }
 
@@ -231,14 +283,22 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
 
 StudyResult run_study(const pr::ModelData& general,
                       const std::vector<pr::FeatureVector>& training_domain,
-                      const StudyOptions& options) {
+                      const StudyOptions& options, StudyTrialSource& source) {
   StudyResult result;
   result.options = options;
+  result.mode = source.mode();
   const auto population = hs::draw_population(options.people, options.seed, options.population);
   for (const auto& profile : population)
-    result.people.push_back(run_person(general, training_domain, profile, options));
+    result.people.push_back(run_person(general, training_domain, profile, options, source));
   result.summary = summarise(result.people);
   return result;
+}
+
+StudyResult run_study(const pr::ModelData& general,
+                      const std::vector<pr::FeatureVector>& training_domain,
+                      const StudyOptions& options) {
+  InProcessSource source(options);
+  return run_study(general, training_domain, options, source);
 }
 
 namespace {
@@ -284,6 +344,32 @@ std::string summary_json(const StudyResult& r) {
   j["spearman_ks_vs_atl_mae"] = {{"r", s.ks_vs_atl_mae.r}, {"p", s.ks_vs_atl_mae.p_two_sided},
                                  {"df", s.ks_vs_atl_mae.df}};
   j["max_fine_tune_seconds"] = s.max_fine_tune_seconds;
+  j["mode"] = r.mode;
+  if (r.mode == "hil") {
+    nlohmann::json people = nlohmann::json::array();
+    for (const auto& p : r.people) {
+      if (!p.hil) continue;
+      people.push_back({{"person", p.profile.id},
+                        {"approaches", p.hil->approaches},
+                        {"person_stops", p.hil->person_stops},
+                        {"base_faults", p.hil->base_faults},
+                        {"seconds", p.hil->seconds},
+                        {"atl_model_row", p.hil->atl_model_row},
+                        {"rs_model_row", p.hil->rs_model_row},
+                        {"installed_model_version", p.hil->installed_model_version},
+                        {"daemon_model_version", p.hil->daemon_model_version},
+                        {"swap_seconds", p.hil->swap_seconds},
+                        {"mae_general", p.general.mae},
+                        {"mae_atl", p.atl.mae},
+                        {"mae_rs", p.rs.mae}});
+    }
+    j["hil"] = {{"median_trial_overhead_s", s.median_trial_overhead_s},
+                {"p90_trial_overhead_s", s.p90_trial_overhead_s},
+                {"median_travel_s", s.median_travel_s},
+                {"median_person_seconds", s.median_person_seconds},
+                {"model_swaps_confirmed", s.model_swaps_confirmed},
+                {"people", people}};
+  }
   return j.dump(2);
 }
 
@@ -308,7 +394,7 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
   std::ofstream(dir / "summary.json") << summary_json(r) << '\n';
   const auto& s = r.summary;
   std::ofstream md(dir / "report.md");
-  md << "# Personalisation study (simulated people, in-process)\n\n"
+  md << "# Personalisation study (simulated people, " << (r.mode == "hil" ? "HIL: daemon + drive simulator on vcan, DDS sessions" : "in-process") << ")\n\n"
      << r.people.size() << " people, seed " << r.options.seed << ", " << r.options.training_trials
      << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
      << r.options.validation_trials << " RS validation and " << r.options.test_trials
@@ -332,7 +418,16 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << ".\nSpearman, KS(ATL, RS bearings) vs FT-ATL MAE: r(" << s.ks_vs_atl_mae.df
      << ") = " << fmt(s.ks_vs_atl_mae.r) << ", p = " << fmt(s.ks_vs_atl_mae.p_two_sided, 4)
      << ".\n\nSlowest fine-tuning (all learning rates tried): " << fmt(s.max_fine_tune_seconds, 3)
-     << " s.\n\nPer person: people.csv.\n";
+     << " s.\n";
+  if (r.mode == "hil") {
+    md << "\nHIL: per-trial overhead beyond the robot's travel time, median " << fmt(s.median_trial_overhead_s, 3)
+       << " s (p90 " << fmt(s.p90_trial_overhead_s, 3) << " s); travel time median "
+       << fmt(s.median_travel_s, 2) << " s; one person " << fmt(s.median_person_seconds, 1)
+       << " s (median); the daemon reported the person's FT-ATL model version for "
+       << s.model_swaps_confirmed << " of " << r.people.size() << " people.\n";
+  }
+  md << "\nPer person: people.csv; chart: " << kStudyChartFile << ".\n";
+  write_study_chart(r, dir);
 }
 
 }  // namespace proxbase::personalize

@@ -27,6 +27,12 @@ struct PersonalizeOptions {
   LabelOptions labels;
   FineTuneOptions fine_tune;
   std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  // Restrict the split to sessions (the study's protocol: a training set and a validation set
+  // of their own, test sessions never seen). Empty training_sessions = every session not in
+  // validation_sessions; empty validation_sessions = the RS rule above. Outlier removal still
+  // looks at ALL the person's stops (a stop is judged against everything the person did).
+  std::vector<std::int64_t> training_sessions;
+  std::vector<std::int64_t> validation_sessions;
 };
 
 struct PersonalizeResult {
@@ -35,6 +41,13 @@ struct PersonalizeResult {
   std::int64_t model_version_row = 0;  // id in model_versions
   std::vector<std::int64_t> training_trial_ids, validation_trial_ids, outlier_trial_ids;
 };
+
+// The person's stops (stop source "person", with a distance) in store order, and the ids of
+// those the Isolation Forest flags as outliers (empty when options.remove_outliers is false).
+// personalize_person() removes exactly these.
+std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row);
+std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops,
+                                           const PersonalizeOptions& options);
 
 // parent_row: the model_versions row of `base` when it is stored (empty for the general model).
 // Throws std::runtime_error when the person is unknown or has no usable stops.

@@ -46,6 +46,11 @@ struct SessionOptions {
   std::string source = "session";   // Reset.source
   std::uint64_t seed = 1;           // dialogue order
   const std::atomic<bool>* cancel = nullptr;  // optional; true = stop as soon as possible
+  // Optional hooks for a scripted rig (the HIL study): before_approach(index, bearing) runs
+  // before each ApproachCommand (place the person, wait for the base; false ends the session
+  // "interrupted"); approach_sent(index) right after it is written (arm a virtual user).
+  std::function<bool(int index, double bearing_rad)> before_approach;
+  std::function<void(int index)> approach_sent;
 };
 
 // One finished trial, as reported to the progress callback.
@@ -61,6 +66,11 @@ struct SessionTrialReport {
   std::string answer;               // "" = no answer / timed out
   bool answered = false;
   bool reset_sent = false;
+  std::string scenario_json = "{}";  // as recorded
+  // Timing (s): the whole trial step (hook, approach, record, dialogue, Reset); the approach
+  // (ApproachCommand written -> StopEvent.stamp, the base at rest: the robot's travel time).
+  double trial_s = 0;
+  double travel_s = 0;
 };
 
 struct SessionResult {

@@ -1,0 +1,405 @@
+#include "proxbase/hil_sim/hil_study.hpp"
+
+#include <algorithm>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+#include <proxbase/personalize/personalize.hpp>
+#include <proxbase/personalize/preference_store.hpp>
+#include <proxbase/personalize/questions.hpp>
+#include <proxbase/personalize/scenario.hpp>
+#include <proxbase/personalize/session.hpp>
+#include <proxbase/proxemics/model_file.hpp>
+
+namespace proxbase::hil_sim {
+namespace {
+
+namespace pp = personalize;
+namespace pr = proxemics;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// The bearings the study chose, one session's worth, in order (the study retrains ATL itself
+// after each batch, so observe() has nothing to do).
+class FixedBearings final : public pp::BearingSampler {
+ public:
+  FixedBearings(std::string name, std::vector<double> bearings)
+      : name_(std::move(name)), bearings_(std::move(bearings)) {}
+  std::string name() const override { return name_; }
+  std::vector<double> next_batch(int n) override {
+    std::vector<double> out;
+    for (int i = 0; i < n && !bearings_.empty(); ++i) {
+      out.push_back(bearings_[std::min(next_, bearings_.size() - 1)]);
+      ++next_;
+    }
+    return out;
+  }
+  void observe(const std::vector<pp::LabelledTrial>&) override {}
+
+ private:
+  std::string name_;
+  std::vector<double> bearings_;
+  std::size_t next_ = 0;
+};
+
+// The study room (scene frame, around the person) in the person's frame of the rig (x = the
+// facing direction, y = the person's left), so that the daemon sees the same room around the
+// person wherever the rig places them.
+std::vector<WorldPoint> room_in_person_frame(const pr::Scene& scene) {
+  const double yaw0 = std::numbers::pi / 2 - scene.person_orientation;  // REP-103 yaw of the person
+  const double c = std::cos(yaw0), s = std::sin(yaw0);
+  std::vector<WorldPoint> out;
+  for (int i = 0; i < scene.room.count; ++i) {
+    const auto& v = scene.room.vertices[static_cast<std::size_t>(i)];
+    const double x = v.x - scene.person.x, y = -(v.y - scene.person.y);  // scene -> REP-103
+    out.push_back({c * x + s * y, -s * x + c * y});
+  }
+  return out;
+}
+
+class HilStudySource final : public pp::StudyTrialSource {
+ public:
+  HilStudySource(HilRig& rig, pp::PreferenceStore& store, std::vector<pp::DialogueItem> questions,
+                 const pp::StudyOptions& o, const HilStudyOptions& h, std::filesystem::path models,
+                 std::filesystem::path daemon_model, std::uint32_t general_version)
+      : rig_(rig),
+        store_(store),
+        questions_(std::move(questions)),
+        o_(o),
+        h_(h),
+        models_(std::move(models)),
+        daemon_model_(std::move(daemon_model)),
+        general_version_(general_version),
+        room_(room_in_person_frame(o.room)) {}
+
+  std::string mode() const override { return "hil"; }
+
+  void begin_person(const PersonProfile& profile, std::uint64_t seed) override {
+    user_.emplace(profile, seed);
+    person_ = "study-s" + std::to_string(o_.seed) + "-p" + std::to_string(profile.id);
+    sessions_.clear();
+    stats_ = {};
+    begun_ = Clock::now();
+    std::printf("study: person %d (%s): front %.2f m, side %.2f m, asymmetry %+.2f m, "
+                "reaction %.2f s\n",
+                profile.id, person_.c_str(), profile.front_m, profile.side_m, profile.asymmetry_m,
+                profile.reaction_delay_mean_s);
+    std::fflush(stdout);
+  }
+
+  std::vector<pp::SimTrial> run_trials(const std::vector<double>& bearings,
+                                       pp::StudySet set) override {
+    if (bearings.empty()) return {};
+    const bool atl = set == pp::StudySet::kAtlTraining;
+    std::vector<bool> planted(bearings.size(), false);
+    pp::SessionOptions so;
+    so.person = person_;
+    so.trials = static_cast<int>(bearings.size());
+    so.start_distance_m = h_.start_distance_m;
+    so.speed_mps = h_.speed_mps;
+    so.min_distance_m = h_.min_distance_m;
+    so.stop_timeout = h_.stop_timeout;
+    so.answer_timeout = h_.answer_timeout;
+    so.source = "study";
+    so.seed = o_.seed;
+    so.before_approach = [&](int i, double bearing) {
+      DaemonLink& link = rig_.link();
+      link.discard_events();  // run_session has its own StopEvent reader
+      if (late_stop_) {
+        // The person pressed Stop after the base had already halted by itself (at the minimum
+        // distance): the stop latched after the trial; release it as an operator would.
+        late_stop_ = false;
+        const auto deadline = Clock::now() + std::chrono::seconds(2);
+        while (Clock::now() < deadline && !(link.drain(), link.state().stop_latched))
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        rig_.person().reset();
+      }
+      user_->begin_trial(bearing);
+      planted[offset_ + static_cast<std::size_t>(i)] = user_->outlier_trial();
+      // Scene bearings are the IDL's negated (session.hpp).
+      if (!rig_.place_person_ahead(-bearing, h_.start_distance_m, room_)) {
+        std::fprintf(stderr, "study: no base pose from the simulator\n");
+        return false;
+      }
+      if (!link.wait_person_at(h_.start_distance_m, 0.05, h_.ready_timeout)) {
+        std::fprintf(stderr,
+                     "study: the base is not ready for the next trial (mode %d, latched %d, "
+                     "person distance %.3f m, stop reason %s)\n",
+                     link.state().mode, link.state().stop_latched, link.state().person_distance,
+                     stop_reason_text(link.state().stop_reason));
+        return false;
+      }
+      return true;
+    };
+    so.approach_sent = [&](int) { rig_.person().arm(&*user_); };
+    const auto progress = [&](const pp::SessionTrialReport& r) {
+      rig_.person().disarm();
+      const auto [gap, query] = rig_.person().take_max_gaps();
+      late_stop_ = rig_.person().stop_written_ns() > 0 && r.source != pp::StopSource::kPerson;
+      if (!h_.progress) return;
+      std::printf("  %-12s %2zu/%zu  bearing %+6.1f deg  %-11s", pp::to_string(set),
+                  offset_ + static_cast<std::size_t>(r.index) + 1, bearings.size(), pp::rad_to_deg(r.bearing_rad), pp::to_string(r.source));
+      if (r.stop_distance_m) {
+        std::printf(" at %.3f m", *r.stop_distance_m);
+      }
+      std::printf("  travel %.2f s, trial %.2f s%s\n", r.travel_s, r.trial_s,
+                  planted[offset_ + static_cast<std::size_t>(r.index)] ? "  (planted outlier)" : "");
+      if (r.source == pp::StopSource::kAborted) {
+        std::printf("  (person thread: longest pose gap %.3f s, longest simulator query %.3f s)\n",
+                    gap, query);
+      }
+      std::fflush(stdout);
+    };
+    // A base fault (a watchdog under a starved UML guest: drive heartbeat, pose age) ends a
+    // session; as an operator would, the study resets the base and runs the rest of the set in
+    // a new session, the faulted trial's bearing again (the faulted trial stays recorded as
+    // "aborted"). Bounded: kMaxFaults per set.
+    constexpr int kMaxFaults = 5;
+    std::vector<pp::SessionTrialReport> trials;
+    std::vector<bool> trial_planted;
+    std::size_t done = 0;
+    int faults = 0;
+    while (done < bearings.size()) {
+      FixedBearings sampler(atl ? "atl" : "rs",
+                            std::vector<double>(bearings.begin() + static_cast<std::ptrdiff_t>(done),
+                                                bearings.end()));
+      so.trials = static_cast<int>(bearings.size() - done);
+      offset_ = done;
+      const auto result = pp::run_session(rig_.dds(), store_, sampler, questions_, so, progress);
+      rig_.person().disarm();
+      sessions_[set].push_back(result.session_id);
+      for (const auto& r : result.trials) {
+        if (r.source == pp::StopSource::kAborted) continue;
+        trials.push_back(r);
+        trial_planted.push_back(planted[done + static_cast<std::size_t>(r.index)]);
+      }
+      done += result.trials.size();
+      if (result.end_reason == "completed") break;
+      if (result.end_reason != "base_fault" || ++faults > kMaxFaults) {
+        throw std::runtime_error("study: the " + std::string(pp::to_string(set)) + " session of " +
+                                 person_ + " ended " + result.end_reason);
+      }
+      if (done > 0) --done;  // run the faulted trial's bearing again
+      ++stats_.base_faults;
+      std::printf("study: base fault (%s): Reset, then the rest of the set in a new session\n",
+                  stop_reason_text(result.trials.empty() ? 0 : result.trials.back().stop_reason));
+      std::fflush(stdout);
+      rig_.person().reset();
+      if (!rig_.link().wait_ready(h_.ready_timeout)) {
+        throw std::runtime_error("study: the base did not recover from a fault after Reset");
+      }
+    }
+    std::vector<pp::SimTrial> out;
+    for (std::size_t k = 0; k < trials.size(); ++k) {
+      const auto& r = trials[k];
+      ++stats_.approaches;
+      if (r.travel_s > 0) {
+        stats_.travel_s.push_back(r.travel_s);
+        stats_.trial_overhead_s.push_back(r.trial_s - r.travel_s);
+      }
+      if (r.source != pp::StopSource::kPerson || !r.stop_distance_m) continue;
+      ++stats_.person_stops;
+      pp::SimTrial t;
+      t.bearing_rad = r.bearing_rad;
+      t.stop_distance_m = *r.stop_distance_m;
+      t.planted_outlier = trial_planted[k];
+      t.trial_row = r.trial_row;
+      t.scene = pp::scene_from_json(r.scenario_json);
+      out.push_back(t);
+    }
+    return out;
+  }
+
+  void flag_outliers(pp::PersonResult& r) override {
+    const auto record = store_.find_person(person_);
+    if (!record) return;
+    const auto ids = pp::outlier_stop_ids(pp::person_stops(store_, record->id), options_for(r));
+    for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test}) {
+      for (auto& t : *set) {
+        t.outlier = std::find(ids.begin(), ids.end(), t.trial_row) != ids.end();
+        r.outliers_removed += t.outlier ? 1 : 0;
+      }
+    }
+  }
+
+  pp::FineTuneResult fine_tune(const pr::ModelData& general, pp::StudySet training,
+                               const pp::PersonResult& r) override {
+    const bool atl = training == pp::StudySet::kAtlTraining;
+    pp::PersonalizeOptions po = options_for(r);
+    po.training_sessions = sessions_[training];
+    po.validation_sessions = sessions_[pp::StudySet::kValidation];
+    po.fine_tune.new_model_version_id = version_for(r.profile.id, atl);
+    const auto file = models_ / (person_ + (atl ? "_ft_atl.pxbm" : "_ft_rs.pxbm"));
+    auto p = pp::personalize_person(store_, person_, general, std::nullopt, file, po);
+    (atl ? stats_.atl_model_row : stats_.rs_model_row) = p.model_version_row;
+    std::printf("study: person %d FT-%s: %zu training / %zu validation stops, %zu outliers, "
+                "lr %.0e, %.2f s, model version %u (row %lld)\n",
+                r.profile.id, atl ? "ATL" : "RS", p.training_trial_ids.size(),
+                p.validation_trial_ids.size(), p.outlier_trial_ids.size(), p.report.learning_rate,
+                p.report.seconds, p.model.model_version_id,
+                static_cast<long long>(p.model_version_row));
+    std::fflush(stdout);
+    return {std::move(p.model), p.report};
+  }
+
+  void end_person(pp::PersonResult& r, const pp::FineTuneResult* atl,
+                  const pp::FineTuneResult* rs) override {
+    const pp::FineTuneResult* installed = atl != nullptr ? atl : rs;
+    if (installed != nullptr) {
+      // The daemon's model watcher hot-swaps the file at its model.path (written atomically).
+      const auto t = Clock::now();
+      pr::save_model_file(installed->model, daemon_model_);
+      stats_.installed_model_version = installed->model.model_version_id;
+      const bool seen = rig_.link().wait_model_version(stats_.installed_model_version, h_.swap_timeout);
+      stats_.swap_seconds = seconds_since(t);
+      stats_.daemon_model_version = rig_.link().model_version().value_or(0);
+      std::printf("study: person %d: daemon %s model version %u (ComfortRadius reports %u) "
+                  "%.2f s after the file was written\n",
+                  r.profile.id, seen ? "hot-swapped to" : "did NOT report",
+                  stats_.installed_model_version, stats_.daemon_model_version,
+                  stats_.swap_seconds);
+    }
+    stats_.seconds = seconds_since(begun_);
+    std::printf("study: person %d done in %.1f s: MAE general %.2f, FT-ATL %.2f, FT-RS %.2f\n",
+                r.profile.id, stats_.seconds, r.general.mae, r.atl.mae, r.rs.mae);
+    std::fflush(stdout);
+    r.hil = stats_;
+  }
+
+ private:
+  pp::PersonalizeOptions options_for(const pp::PersonResult& r) const {
+    pp::PersonalizeOptions po;
+    po.remove_outliers = o_.remove_outliers;
+    po.outliers = pp::person_outlier_options(o_, r.profile.id);
+    po.labels = o_.labels;
+    po.fine_tune = o_.fine_tune;
+    po.learning_rates = o_.learning_rates;
+    return po;
+  }
+  // Distinct per person and condition, never the general model's: the swap is visible.
+  std::uint32_t version_for(int person, bool atl) const {
+    return general_version_ + 1 + 2 * static_cast<std::uint32_t>(person) + (atl ? 0 : 1);
+  }
+
+  HilRig& rig_;
+  pp::PreferenceStore& store_;
+  std::vector<pp::DialogueItem> questions_;
+  const pp::StudyOptions& o_;
+  const HilStudyOptions& h_;
+  std::filesystem::path models_, daemon_model_;
+  std::uint32_t general_version_;
+  std::vector<WorldPoint> room_;
+  std::optional<VirtualUser> user_;
+  bool late_stop_ = false;  // the last trial's Stop came after the base's own halt
+  std::size_t offset_ = 0;  // index in the set of the current session's first trial
+  std::string person_;
+  std::map<pp::StudySet, std::vector<std::int64_t>> sessions_;
+  pp::HilPersonStats stats_;
+  Clock::time_point begun_;
+};
+
+namespace fs = std::filesystem;
+
+int run_with_store(const pr::ModelData& general,
+                   const std::vector<pr::FeatureVector>& training_domain,
+                   const pp::StudyOptions& options, HilStudyOptions& h, const fs::path& db,
+                   const fs::path& daemon_model, pp::StudyResult& result);
+
+}  // namespace
+
+int run_hil_study(const pr::ModelData& general,
+                  const std::vector<pr::FeatureVector>& training_domain,
+                  const pp::StudyOptions& options, HilStudyOptions h,
+                  pp::StudyResult& result) {
+  fs::create_directories(h.out_dir / "models");
+  const fs::path daemon_model = fs::absolute(h.out_dir / "models" / "daemon_model.pxbm");
+  pr::save_model_file(general, daemon_model);  // the daemon starts on the general model
+  // The default store is a scratch store of simulated people, kept in tmpfs while the rig runs
+  // and copied to out_dir/study.db at the end: under User-Mode Linux every SQLite commit's fsync
+  // on the host file system stalls the whole guest (daemon loop, drives) for up to a second,
+  // which trips the drives' heartbeat watchdog. An explicit --db is used in place.
+  const fs::path final_db = h.db.empty() ? h.out_dir / "study.db" : h.db;
+  fs::path db = final_db;
+  std::error_code ec;
+  if (h.db.empty()) {
+    if (fs::is_directory("/dev/shm", ec)) {
+      db = fs::path("/dev/shm") / ("proxbase_study_" + std::to_string(::getpid()) + ".db");
+    }
+    for (const auto& p : {db, final_db})
+      for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(p.string() + suffix, ec);
+  }
+  const int rc = run_with_store(general, training_domain, options, h, db, daemon_model, result);
+  if (db != final_db) {
+    if (fs::exists(db, ec)) fs::copy_file(db, final_db, fs::copy_options::overwrite_existing, ec);
+    if (ec) std::fprintf(stderr, "study: cannot copy the store to %s: %s\n", final_db.c_str(),
+                         ec.message().c_str());
+    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db.string() + suffix, ec);
+  }
+  return rc;
+}
+
+namespace {
+
+int run_with_store(const pr::ModelData& general,
+                   const std::vector<pr::FeatureVector>& training_domain,
+                   const pp::StudyOptions& options, HilStudyOptions& h, const fs::path& db,
+                   const fs::path& daemon_model, pp::StudyResult& result) {
+  h.rig.model_path = daemon_model.string();
+  h.rig.answer_prompts = true;
+  h.rig.out_dir = h.out_dir.string();
+  h.rig.log_prefix = "study";
+  // Generous watchdogs (the study is about preferences, not UML's scheduler): a guest starved
+  // by the host stalls every process for up to a second now and then.
+  h.rig.daemon_overrides.insert(h.rig.daemon_overrides.begin(),
+                                {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0"});
+  h.speed_mps = options.approach.speed_mps;
+  h.min_distance_m = options.approach.min_m;  // as in-process: the same trials end the same way
+
+  pp::PreferenceStore store(db);
+  auto questions = pp::load_question_set(h.questions);
+  HilRig rig(h.rig);
+  if (const int rc = rig.start(); rc != 0) return rc;
+  // Warm-up: the daemon's first comfort profile for a new person is slow under UML (cold code
+  // and data); the comms thread computing it receives no pose meanwhile, which the pose watchdog
+  // would take for a stale tracker in the first trial. Let it compute one before trial 1.
+  const auto room = room_in_person_frame(options.room);
+  if (!rig.place_person_ahead(0.0, h.start_distance_m, room) ||
+      !rig.link().wait_model_version(general.model_version_id, h.swap_timeout) ||
+      !rig.link().wait_person_at(h.start_distance_m, 0.05, h.ready_timeout)) {
+    std::fprintf(stderr, "study: the daemon reports no comfort radius for the placed person\n");
+    return 4;
+  }
+  for (int i = 0; i < 1500 && !rig.link().have_radius(); ++i) {
+    rig.link().drain();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::printf("study: HIL rig up (DDS domain %u); store %s (while running); the daemon watches %s\n",
+              rig.domain(), db.c_str(), daemon_model.c_str());
+  std::fflush(stdout);
+  HilStudySource source(rig, store, std::move(questions), options, h, h.out_dir / "models",
+                        daemon_model, general.model_version_id);
+  try {
+    result = pp::run_study(general, training_domain, options, source);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "study: %s\n", e.what());
+    const auto lines = rig.daemon_lines();
+    for (std::size_t i = lines.size() > 40 ? lines.size() - 40 : 0; i < lines.size(); ++i)
+      std::fprintf(stderr, "  [daemon] %s\n", lines[i].c_str());
+    return 5;
+  }
+  rig.stop();
+  return 0;
+}
+
+}  // namespace
+}  // namespace proxbase::hil_sim
