@@ -57,6 +57,14 @@ class SessionLink {
     if (events_.matched_writers() < 1) {
       throw std::runtime_error("session: the daemon publishes no rt/proxemics/stop_event");
     }
+    // StopEvent is transient-local: a new reader is handed the daemon's earlier events, whose
+    // approach_sequence numbers an earlier session (or process) used too. Drop that history and
+    // number this session's commands from the wall clock (ms), so no old event can match.
+    msg::StopEvent old{};
+    while (events_.take(old)) {
+    }
+    command_sequence_ = static_cast<std::uint32_t>(wall_clock_ns() / 1'000'000);
+    prompt_sequence_ = command_sequence_;  // the same for answers to earlier prompts
   }
 
   std::uint32_t approach(double idl_bearing, std::uint32_t trial_id, msg::HaltPolicy policy) {
