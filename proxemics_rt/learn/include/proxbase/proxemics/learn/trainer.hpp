@@ -39,8 +39,12 @@ struct TrainConfig {
   double weight_decay = 0.00391814;         // SGD: L2 in the gradient; AdamW: decoupled
   Reduction reduction = Reduction::kMean;
   int batch_size = 32;
-  int max_epochs = 300;
-  int patience = 60;                    // early stopping on dev MAE (epochs without improvement)
+  // Early stopping on dev MAE. The argmax dev MAE can sit on the predict-the-mode plateau for
+  // more than 60 epochs before it starts to fall (a cv10 fold stopped at epoch 61 with a model
+  // no better than the training mean), and 300 epochs cut the default run at its best epoch:
+  // 1200 / 200 was never worse on dev for seeds 1-5 (docs/proxemics.md).
+  int max_epochs = 1200;
+  int patience = 200;                   // epochs without a dev improvement
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
   int sg_window = 5;                    // Savitzky-Golay smoothing written into the model
