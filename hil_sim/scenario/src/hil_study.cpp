@@ -124,6 +124,17 @@ class HilStudySource final : public pp::StudyTrialSource {
           std::this_thread::sleep_for(std::chrono::milliseconds(10));
         rig_.person().reset();
       }
+      link.drain();
+      if (link.state().mode == proxbase_msgs_msg_dds__BaseState_Constants_MODE_FAULT ||
+          (link.state().stop_latched &&
+           link.state().stop_reason != static_cast<std::uint8_t>(comms::msg::StopReason::kUserStop))) {
+        // A fault after the trial had ended (a watchdog in a starved guest): as after a faulted
+        // trial, Reset until the base is ready.
+        std::printf("study: base fault between trials (%s): Reset\n",
+                    stop_reason_text(link.state().stop_reason));
+        ++stats_.base_faults;
+        if (!recover()) return false;
+      }
       user_->begin_trial(bearing);
       planted[offset_ + static_cast<std::size_t>(i)] = user_->outlier_trial();
       // Scene bearings are the IDL's negated (session.hpp).
@@ -194,10 +205,7 @@ class HilStudySource final : public pp::StudyTrialSource {
       std::printf("study: base fault (%s): Reset, then the rest of the set in a new session\n",
                   stop_reason_text(result.trials.empty() ? 0 : result.trials.back().stop_reason));
       std::fflush(stdout);
-      rig_.person().reset();
-      if (!rig_.link().wait_ready(h_.ready_timeout)) {
-        throw std::runtime_error("study: the base did not recover from a fault after Reset");
-      }
+      if (!recover()) throw std::runtime_error("study: the base did not recover from a fault after Reset");
     }
     std::vector<pp::SimTrial> out;
     for (std::size_t k = 0; k < trials.size(); ++k) {
@@ -277,6 +285,17 @@ class HilStudySource final : public pp::StudyTrialSource {
   }
 
  private:
+  // A drive fault needs its fault-reset edge before the latch can go: Reset again until the
+  // base is ready or ready_timeout has passed.
+  bool recover() {
+    const auto deadline = Clock::now() + h_.ready_timeout;
+    while (Clock::now() < deadline) {
+      rig_.person().reset();
+      if (rig_.link().wait_ready(std::chrono::seconds(3))) return true;
+    }
+    return false;
+  }
+
   pp::PersonalizeOptions options_for(const pp::PersonResult& r) const {
     pp::PersonalizeOptions po;
     po.remove_outliers = o_.remove_outliers;
