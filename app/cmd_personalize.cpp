@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "command_registry.hpp"
 #include "proxbase/personalize/personalize.hpp"
@@ -24,6 +25,8 @@ struct PersonalizeFlags {
   std::string model = "models/default.pxbm";
   std::string out;  // default: models/<person>.pxbm
   bool from_latest = false;
+  std::vector<std::int64_t> train_sessions;       // empty = every session not held out
+  std::vector<std::int64_t> validation_sessions;  // empty = the last RS trials
 };
 
 int run_personalize_command(const PersonalizeFlags& f) {
@@ -45,7 +48,10 @@ int run_personalize_command(const PersonalizeFlags& f) {
   const std::filesystem::path out =
       f.out.empty() ? std::filesystem::path("models") / (f.person + ".pxbm") : std::filesystem::path(f.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
-  const auto r = pp::personalize_person(store, f.person, base, parent_row, out);
+  pp::PersonalizeOptions options;
+  options.training_sessions = f.train_sessions;
+  options.validation_sessions = f.validation_sessions;
+  const auto r = pp::personalize_person(store, f.person, base, parent_row, out, options);
   const auto& m = r.report;
   std::printf("personalize %s: base %s (version %u) -> %s (version %u)\n", f.person.c_str(),
               base_path.c_str(), base.model_version_id, out.c_str(), r.model.model_version_id);
@@ -74,6 +80,12 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
                   "model.path, which it hot-swaps");
   cmd->add_flag("--from-latest", f->from_latest,
                 "start from the person's latest stored model version instead of --model");
+  cmd->add_option("--train-sessions", f->train_sessions,
+                  "train on these sessions only (ids, comma separated; default: every session "
+                  "not held out for validation)")->delimiter(',');
+  cmd->add_option("--validation-sessions", f->validation_sessions,
+                  "validate on these sessions (ids; default: the last quarter of the RS trials)")
+      ->delimiter(',');
   cmd->callback([f] { exit_code() = run_personalize_command(*f); });
 });
 

@@ -10,6 +10,8 @@
 #include <string>
 #include <thread>
 #include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include "command_registry.hpp"
 #include "proxbase/comms/config.hpp"
@@ -92,12 +94,36 @@ void print_trial(const pp::SessionTrialReport& r) {
   } else {
     std::printf("          ");
   }
+  if (r.predicted_comfort_m) {
+    std::printf("  model v%u: %.3f m", r.model_version.value_or(0), *r.predicted_comfort_m);
+  }
   if (!r.object.empty()) {
     std::printf("  %s: %s", r.object.c_str(), r.answered ? r.answer.c_str() : "(no answer)");
   }
   std::printf("%s  [recorded #%lld]\n", r.reset_sent ? "  reset" : "",
               static_cast<long long>(r.trial_row));
   std::fflush(stdout);
+}
+
+// How far the robot's running model was from the person's own stops: what personalisation is
+// meant to shrink.
+void print_model_error(const std::vector<pp::SessionTrialReport>& trials) {
+  std::vector<double> errors_cm;
+  std::uint32_t version = 0;
+  for (const auto& r : trials) {
+    if (r.source != pp::StopSource::kPerson || !r.stop_distance_m || !r.predicted_comfort_m) continue;
+    errors_cm.push_back(100.0 * std::abs(*r.predicted_comfort_m - *r.stop_distance_m));
+    version = r.model_version.value_or(0);
+  }
+  if (errors_cm.empty()) return;
+  std::sort(errors_cm.begin(), errors_cm.end());
+  double sum = 0;
+  for (double e : errors_cm) sum += e;
+  const std::size_t n = errors_cm.size();
+  const double median = 0.5 * (errors_cm[(n - 1) / 2] + errors_cm[n / 2]);
+  std::printf("  the robot's model (version %u) vs the person's stops: mean %.1f cm, median %.1f cm "
+              "off over %zu stops\n",
+              version, sum / static_cast<double>(n), median, n);
 }
 
 int run_session_command(const SessionFlags& f) {
@@ -128,6 +154,7 @@ int run_session_command(const SessionFlags& f) {
   std::printf("session %lld %s: %zu trials recorded, %d person stops\n",
               static_cast<long long>(result.session_id), result.end_reason.c_str(),
               result.trials.size(), result.person_stops);
+  print_model_error(result.trials);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   return result.end_reason == "base_fault" ? 3 : 0;

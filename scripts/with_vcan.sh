@@ -7,7 +7,8 @@
 #   uml:    otherwise, inside User-Mode Linux (Debian's user-mode-linux) booted on the host's root
 #           filesystem as hostfs, so the project's binaries run unchanged on a real Linux CAN stack.
 # Never hangs: the whole UML run (boot + command) is bounded by --timeout (default 900 s), after
-# which the guest is killed and the exit code is 124.
+# which the guest is killed and the exit code is 124. In UML the command's output is streamed as
+# it runs.
 # PROXBASE_VCAN_MODE=native|uml forces a way (uml is useful to test the harness itself).
 set -uo pipefail
 
@@ -86,10 +87,17 @@ mkdir -p "$work/umltmp"
 
 echo "with_vcan: mode=uml (host kernel $(uname -r) has no CAN; booting User-Mode Linux $kver with ${interfaces[*]})" >&2
 start=$SECONDS
+# The guest writes the command's output to a host file (hostfs): stream it while the guest runs,
+# so long runs (the HIL study) show their progress.
+: >"$work/out"
+tail -n +1 -f "$work/out" &
+tail_pid=$!
 TMPDIR="$work/umltmp" timeout -k 5 "$timeout_s" "$uml" mem=1G rootfstype=hostfs rootflags=/ rw \
   init="$work/init" con=null con0=null,fd:1 quiet </dev/null >"$work/console" 2>&1
 uml_rc=$?
-cat "$work/out" 2>/dev/null
+sleep 1.2  # tail polls once a second at most: let it print the last lines
+kill "$tail_pid" 2>/dev/null
+wait "$tail_pid" 2>/dev/null
 if [[ ! -f "$work/rc" ]]; then
   echo "with_vcan: UML run did not finish (rc=$uml_rc, timeout ${timeout_s}s); console tail:" >&2
   tail -n 30 "$work/console" >&2

@@ -14,6 +14,8 @@ namespace {
 
 // v1: persons, sessions, trials. v2: model versions and the trials each was trained on.
 // v3: the dialogue answer per trial and an index for per-person trial queries.
+// v4: what the robot's running model predicted along the trial's bearing, and its version (the
+//     StopEvent's): how far off the model in use was from this person's stop.
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {
     R"sql(
 CREATE TABLE persons (
@@ -72,6 +74,10 @@ CREATE TABLE model_training_trials (
 ALTER TABLE trials ADD COLUMN answer TEXT NOT NULL DEFAULT '';
 CREATE INDEX trials_by_session ON trials(session_id, trial_index);
 CREATE INDEX sessions_by_person ON sessions(person_id);
+)sql",
+    R"sql(
+ALTER TABLE trials ADD COLUMN predicted_comfort_m REAL;
+ALTER TABLE trials ADD COLUMN model_version INTEGER;
 )sql",
 };
 
@@ -185,7 +191,7 @@ proxemics::FeatureVector features_from_json(const std::string& text) {
 constexpr const char* kTrialColumns =
     "t.id, t.session_id, t.trial_index, t.bearing_rad, t.start_distance_m, t.speed_mps, "
     "t.stop_distance_m, t.stop_source, t.scenario_json, t.features_json, t.answer, "
-    "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns";
+    "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns, t.predicted_comfort_m, t.model_version";
 
 TrialRecord read_trial(const Statement& s) {
   TrialRecord t;
@@ -203,6 +209,8 @@ TrialRecord read_trial(const Statement& s) {
   t.started_at_ns = s.i64(11);
   t.stopped_at_ns = s.i64(12);
   t.recorded_at_ns = s.i64(13);
+  if (!s.is_null(14)) t.predicted_comfort_m = s.f64(14);
+  if (!s.is_null(15)) t.model_version = static_cast<std::uint32_t>(s.i64(15));
   return t;
 }
 
@@ -345,13 +353,19 @@ std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
   Statement s(db_,
               "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, "
               "speed_mps, stop_distance_m, stop_source, scenario_json, features_json, answer, "
-              "started_at_ns, stopped_at_ns, recorded_at_ns) "
-              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+              "started_at_ns, stopped_at_ns, recorded_at_ns, predicted_comfort_m, model_version) "
+              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   s.bind(1, t.session_id).bind(2, t.trial_index).bind(3, t.bearing_rad);
   s.bind(4, t.start_distance_m).bind(5, t.speed_mps).bind(6, t.stop_distance_m);
   s.bind(7, std::string(to_string(t.stop_source))).bind(8, t.scenario_json);
   s.bind(9, features_to_json(t.features)).bind(10, t.answer);
   s.bind(11, t.started_at_ns).bind(12, t.stopped_at_ns).bind(13, wall_clock_ns());
+  s.bind(14, t.predicted_comfort_m);
+  if (t.model_version) {
+    s.bind(15, static_cast<std::int64_t>(*t.model_version));
+  } else {
+    s.bind_null(15);
+  }
   s.run();  // autocommit: durable (synchronous=FULL) once sqlite3_step returns DONE
   return sqlite3_last_insert_rowid(db_);
 }

@@ -44,7 +44,7 @@ void store_answer(PreferenceStore& store, std::int64_t trial_row, const std::str
 class SessionLink {
  public:
   SessionLink(comms::Participant& p, const SessionOptions& o)
-      : options_(o), commands_(p), resets_(p), prompts_(p), events_(p), answers_(p) {}
+      : options_(o), commands_(p), resets_(p), prompts_(p), events_(p), answers_(p), states_(p) {}
 
   void connect() {
     if (!commands_.wait_for_readers(1, options_.connect_timeout)) {
@@ -132,11 +132,32 @@ class SessionLink {
   }
 
   void reset() {
+    msg::BaseState old{};
+    while (states_.take(old)) {
+    }  // states from before this Reset (see wait_released)
     msg::Reset r{};
     r.stamp = comms::now_stamp();
     comms::set_string(r.source, options_.source);
     r.sequence_number = ++reset_sequence_;
     if (!resets_.write(r)) throw std::runtime_error("session: Reset not written");
+  }
+
+  // After a Reset the daemon releases the latched stop a cycle or two later, and DDS does not
+  // order Reset and ApproachCommand (two topics): a command that overtakes the Reset is refused
+  // by the still-latched base. So wait until the base reports the latch released (every state
+  // taken here was published after the stop latched: reset() dropped the older ones). True at
+  // once against a peer that publishes no BaseState (a scripted test daemon).
+  bool wait_released(std::chrono::milliseconds timeout) {
+    if (states_.matched_writers() < 1) return true;
+    const auto deadline = Clock::now() + timeout;
+    msg::BaseState s{};
+    while (Clock::now() < deadline) {
+      while (states_.take(s)) {
+        if (!s.stop_latched) return true;
+      }
+      states_.wait(kPoll);
+    }
+    return false;
   }
 
  private:
@@ -146,6 +167,7 @@ class SessionLink {
   comms::Writer<msg::SessionPrompt> prompts_;
   comms::Reader<msg::StopEvent> events_;
   comms::Reader<msg::SessionAnswer> answers_;
+  comms::Reader<msg::BaseState> states_;
   std::uint32_t command_sequence_ = 0, prompt_sequence_ = 0, reset_sequence_ = 0;
 };
 
@@ -245,6 +267,10 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       t.scenario_json = scene_to_json(scene);
       r.travel_s = 1e-9 * static_cast<double>(comms::to_nanoseconds(event->stamp) - sent_ns);
       std::copy(std::begin(event->features), std::end(event->features), t.features.begin());
+      if (std::isfinite(event->predicted_comfort_distance) && event->predicted_comfort_distance > 0) {
+        t.predicted_comfort_m = r.predicted_comfort_m = event->predicted_comfort_distance;
+      }
+      if (event->model_version != 0) t.model_version = r.model_version = event->model_version;
       if (std::isfinite(event->bearing) && r.source == StopSource::kPerson) {
         t.bearing_rad = r.bearing_rad = wrap_angle(-static_cast<double>(event->bearing));
       }
@@ -272,6 +298,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     if (event && event->reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop)) {
       link.reset();
       r.reset_sent = true;
+      r.released = link.wait_released(o.release_timeout);
     }
     r.scenario_json = t.scenario_json;
     r.trial_s = std::chrono::duration<double>(Clock::now() - trial_begin).count();
@@ -281,8 +308,8 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       result.end_reason = "interrupted";
       break;
     }
-    if (event && is_base_fault(event->reason)) {
-      result.end_reason = "base_fault";
+    if ((event && is_base_fault(event->reason)) || !r.released) {
+      result.end_reason = "base_fault";  // a stop a Reset does not release: the base is faulted
       break;
     }
   }

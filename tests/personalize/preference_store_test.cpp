@@ -63,12 +63,20 @@ TEST(PreferenceStore, round_trips_persons_sessions_trials_and_models) {
   const auto session = store.begin_session(person.id, "rs", 3);
   auto t = make_trial(session, 0);
   t.answer = "Yes";
+  t.predicted_comfort_m = 0.84;
+  t.model_version = 3;
   const auto trial_id = store.record_trial(t);
+  auto no_prediction = make_trial(session, 1);  // a timeout: no StopEvent, no prediction
+  store.record_trial(no_prediction);
   store.end_session(session, "completed");
 
   const auto trials = store.trials_for_person(person.id);
-  ASSERT_EQ(trials.size(), 1u);
+  ASSERT_EQ(trials.size(), 2u);
   EXPECT_EQ(trials[0].id, trial_id);
+  EXPECT_DOUBLE_EQ(trials[0].predicted_comfort_m.value_or(0), 0.84);
+  EXPECT_EQ(trials[0].model_version.value_or(0), 3u);
+  EXPECT_FALSE(trials[1].predicted_comfort_m);
+  EXPECT_FALSE(trials[1].model_version);
   EXPECT_DOUBLE_EQ(*trials[0].stop_distance_m, *t.stop_distance_m);
   EXPECT_EQ(trials[0].features, t.features);
   EXPECT_EQ(trials[0].answer, "Yes");
@@ -147,6 +155,8 @@ TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
   ASSERT_EQ(trials.size(), 1u);
   EXPECT_DOUBLE_EQ(*trials[0].stop_distance_m, 0.9);
   EXPECT_EQ(trials[0].answer, "");  // column added by migration 3, default applied
+  EXPECT_FALSE(trials[0].predicted_comfort_m);  // columns added by migration 4: NULL
+  EXPECT_FALSE(trials[0].model_version);
   EXPECT_FALSE(store.latest_model_version(person->id));  // table added by migration 2
 }
 

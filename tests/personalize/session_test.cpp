@@ -210,6 +210,8 @@ TEST_F(SessionTest, records_every_trial_with_its_stop_source_prompts_and_resets_
       EXPECT_NEAR(on_ray.robot.y, scene.robot.y, 1e-4);
     }
     EXPECT_NEAR(t.features[0], *t.stop_distance_m, 1e-3);  // hr_dist
+    EXPECT_NEAR(t.predicted_comfort_m.value_or(0), 0.8, 1e-6);  // the StopEvent's prediction
+    EXPECT_EQ(t.model_version.value_or(0), 1u);
     // Answered prompts are stored; trial id 3's prompt timed out.
     EXPECT_EQ(t.answer.empty(), t.trial_index == 2) << "trial " << t.trial_index;
   }

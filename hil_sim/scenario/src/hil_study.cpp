@@ -19,6 +19,19 @@
 #include <proxbase/proxemics/model_file.hpp>
 
 namespace proxbase::hil_sim {
+
+std::vector<WorldPoint> room_in_person_frame(const proxemics::Scene& scene) {
+  const double yaw0 = std::numbers::pi / 2 - scene.person_orientation;  // REP-103 yaw of the person
+  const double c = std::cos(yaw0), s = std::sin(yaw0);
+  std::vector<WorldPoint> out;
+  for (int i = 0; i < scene.room.count; ++i) {
+    const auto& v = scene.room.vertices[static_cast<std::size_t>(i)];
+    const double x = v.x - scene.person.x, y = -(v.y - scene.person.y);  // scene -> REP-103
+    out.push_back({c * x + s * y, -s * x + c * y});
+  }
+  return out;
+}
+
 namespace {
 
 namespace pp = personalize;
@@ -51,21 +64,6 @@ class FixedBearings final : public pp::BearingSampler {
   std::vector<double> bearings_;
   std::size_t next_ = 0;
 };
-
-// The study room (scene frame, around the person) in the person's frame of the rig (x = the
-// facing direction, y = the person's left), so that the daemon sees the same room around the
-// person wherever the rig places them.
-std::vector<WorldPoint> room_in_person_frame(const pr::Scene& scene) {
-  const double yaw0 = std::numbers::pi / 2 - scene.person_orientation;  // REP-103 yaw of the person
-  const double c = std::cos(yaw0), s = std::sin(yaw0);
-  std::vector<WorldPoint> out;
-  for (int i = 0; i < scene.room.count; ++i) {
-    const auto& v = scene.room.vertices[static_cast<std::size_t>(i)];
-    const double x = v.x - scene.person.x, y = -(v.y - scene.person.y);  // scene -> REP-103
-    out.push_back({c * x + s * y, -s * x + c * y});
-  }
-  return out;
-}
 
 class HilStudySource final : public pp::StudyTrialSource {
  public:

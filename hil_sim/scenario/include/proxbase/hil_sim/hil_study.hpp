@@ -41,6 +41,11 @@ struct HilStudyOptions {
   bool progress = true;                // one line per trial
 };
 
+// A room given in the scene frame around the person (e.g. personalize::default_study_room()) in
+// the person's frame of the rig (x = the facing direction, y = the person's left), so that the
+// daemon sees the same room around the person wherever the rig places them.
+std::vector<WorldPoint> room_in_person_frame(const proxemics::Scene& scene);
+
 // Starts the rig, runs the study, stops the rig. Returns 0, or the rig's exit code (3/4) when it
 // did not start, or 5 when the run failed (message on stderr); `result` is filled on 0.
 int run_hil_study(const proxemics::ModelData& general,

@@ -27,7 +27,7 @@ struct sqlite3;
 
 namespace proxbase::personalize {
 
-inline constexpr int kSchemaVersion = 3;
+inline constexpr int kSchemaVersion = 4;
 
 class StoreError : public std::runtime_error {
  public:
@@ -73,6 +73,10 @@ struct TrialRecord {
   std::int64_t started_at_ns = 0;
   std::int64_t stopped_at_ns = 0;
   std::int64_t recorded_at_ns = 0;   // set by record_trial
+  // The robot's model at the stop (StopEvent): its comfort distance along this bearing, m, and
+  // its version; empty when there was no stop event or no prediction.
+  std::optional<double> predicted_comfort_m;
+  std::optional<std::uint32_t> model_version;
 };
 
 struct ModelVersionRecord {

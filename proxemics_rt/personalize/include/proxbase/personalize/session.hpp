@@ -43,6 +43,7 @@ struct SessionOptions {
   std::chrono::milliseconds connect_timeout{10'000};  // wait for the daemon's readers
   std::chrono::milliseconds stop_timeout{60'000};     // approach -> StopEvent
   std::chrono::milliseconds answer_timeout{20'000};   // prompt -> SessionAnswer
+  std::chrono::milliseconds release_timeout{5'000};   // Reset -> BaseState with the stop released
   std::string source = "session";   // Reset.source
   std::uint64_t seed = 1;           // dialogue order
   const std::atomic<bool>* cancel = nullptr;  // optional; true = stop as soon as possible
@@ -61,11 +62,14 @@ struct SessionTrialReport {
   StopSource source = StopSource::kTimeout;
   std::optional<double> stop_distance_m;
   std::uint8_t stop_reason = 0;     // StopEvent.reason (0 on timeout)
+  std::optional<double> predicted_comfort_m;  // the robot's model along this bearing, m
+  std::optional<std::uint32_t> model_version; // ... and its version
   std::int64_t trial_row = 0;       // id in the trials table
   std::string object;               // the prompt's object
   std::string answer;               // "" = no answer / timed out
   bool answered = false;
   bool reset_sent = false;
+  bool released = true;             // after reset_sent: the base reported the stop released
   std::string scenario_json = "{}";  // as recorded
   // Timing (s): the whole trial step (hook, approach, record, dialogue, Reset); the approach
   // (ApproachCommand written -> StopEvent.stamp, the base at rest: the robot's travel time).
