@@ -51,6 +51,10 @@ class SessionLink {
       throw std::runtime_error(
           "session: no daemon on this DDS domain (nobody reads rt/proxemics/approach_command)");
     }
+    // Other readers of the commands (a logger, a UI, the HIL rig's person) are discovered on
+    // their own schedule, and the command topic is volatile: one written before a reader matched
+    // never reaches it. Wait until the count of matched readers has settled.
+    wait_readers_settled();
     // The event reader must be matched before the first approach or its StopEvent may be missed.
     const auto deadline = Clock::now() + options_.connect_timeout;
     while (events_.matched_writers() < 1 && Clock::now() < deadline) std::this_thread::sleep_for(kPoll);
@@ -65,6 +69,18 @@ class SessionLink {
     }
     command_sequence_ = static_cast<std::uint32_t>(wall_clock_ns() / 1'000'000);
     prompt_sequence_ = command_sequence_;  // the same for answers to earlier prompts
+  }
+
+  void wait_readers_settled() {
+    constexpr auto kSettle = std::chrono::milliseconds(500);
+    const auto deadline = Clock::now() + options_.connect_timeout;
+    auto count = commands_.matched_readers();
+    auto since = Clock::now();
+    while (Clock::now() - since < kSettle && Clock::now() < deadline) {
+      std::this_thread::sleep_for(kPoll);
+      const auto now_count = commands_.matched_readers();
+      if (now_count != count) count = now_count, since = Clock::now();
+    }
   }
 
   std::uint32_t approach(double idl_bearing, std::uint32_t trial_id, msg::HaltPolicy policy) {

@@ -23,18 +23,8 @@ FineTuneResult fine_tune_selecting_learning_rate(const pr::ModelData& base,
                                                  const std::vector<LabelledExample>& validation,
                                                  FineTuneOptions options,
                                                  const std::vector<double>& learning_rates) {
-  std::optional<FineTuneResult> best;
-  double total_seconds = 0;
-  for (double lr : learning_rates.empty() ? std::vector<double>{options.learning_rate}
-                                          : learning_rates) {
-    options.learning_rate = lr;
-    auto r = fine_tune_output_layer(base, train, validation, options);
-    total_seconds += r.report.seconds;
-    if (!best || r.report.validation_mae_after < best->report.validation_mae_after)
-      best = std::move(r);
-  }
-  best->report.seconds = total_seconds;
-  return *best;
+  options.learning_rates = learning_rates;  // the grid itself lives in fine_tune_output_layer
+  return fine_tune_output_layer(base, train, validation, options);
 }
 
 double expected_stop_distance_m(const hs::PersonProfile& person, double bearing_rad,

@@ -79,13 +79,7 @@ class FakeDaemon {
       while (prompts_.take(p)) {
         ++prompts_seen_;
         if (plan_.unanswered_trials.count(p.trial_id) != 0) continue;
-        msg::SessionAnswer a{};
-        a.stamp = pc::now_stamp();
-        a.trial_id = p.trial_id;
-        a.prompt_id = p.prompt_id;
-        a.answer_index = 1;
-        pc::set_string(a.source, "tablet");
-        answers_.write(a);
+        answers_.write(pc::answer_to(p, 1, "tablet"));
       }
       std::this_thread::sleep_for(2ms);
     }

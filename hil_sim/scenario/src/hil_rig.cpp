@@ -257,13 +257,7 @@ void PersonNode::record(double t) {
 void PersonNode::answer_prompts() {
   msg::SessionPrompt p{};
   while (prompts_->take(p)) {
-    msg::SessionAnswer a{};
-    a.stamp = comms::now_stamp();
-    a.trial_id = p.trial_id;
-    a.prompt_id = p.prompt_id;
-    a.answer_index = 0;
-    comms::set_string(a.source, "sim_person");
-    if (answers_->write(a)) ++answered_;
+    if (answers_->write(comms::answer_to(p, 0, "sim_person"))) ++answered_;
   }
 }
 

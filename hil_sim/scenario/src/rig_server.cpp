@@ -27,6 +27,7 @@ double deg(double rad) { return rad * 180.0 / std::numbers::pi; }
 
 // What one client trial looked like from the rig's side.
 struct ServedTrial {
+  std::uint32_t sequence = 0;  // ApproachCommand.sequence_number
   bool armed = false;       // the person was asked to press Stop
   double intended_m = 0;    // their intended stop distance (before the reaction delay)
 };
@@ -83,6 +84,7 @@ class RigServer {
     }
     ++approaches_;
     trial_ = {};
+    trial_.sequence = c.sequence_number;
     trial_.armed = c.halt_policy == static_cast<std::uint8_t>(msg::HaltPolicy::kHaltOnUserStop);
     trial_.intended_m = user_.intended_stop_m();
     if (trial_.armed) rig_.person().arm(&user_);
@@ -96,6 +98,13 @@ class RigServer {
   }
 
   void on_stop(const msg::StopEvent& e) {
+    // StopEvent and ApproachCommand are two topics: the event of the previous approach can
+    // arrive after the next command armed the person. Only the current approach's event ends it.
+    if (e.approach_sequence != trial_.sequence) {
+      std::printf("rig: (a late stop event of approach #%u)\n", e.approach_sequence);
+      std::fflush(stdout);
+      return;
+    }
     rig_.person().disarm();
     const bool by_person = e.reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop);
     person_stops_ += by_person ? 1 : 0;

@@ -108,6 +108,18 @@ inline msg::Time now_stamp() noexcept {
                      .count());
 }
 
+// The SessionAnswer a tablet or speaker sends for `prompt`: answer 0 or 1 (or NO_ANSWER).
+inline msg::SessionAnswer answer_to(const msg::SessionPrompt& prompt, std::int8_t answer_index,
+                                    const char* source) noexcept {
+  msg::SessionAnswer a{};
+  a.stamp = now_stamp();
+  a.trial_id = prompt.trial_id;
+  a.prompt_id = prompt.prompt_id;
+  a.answer_index = answer_index;
+  set_string(a.source, source);
+  return a;
+}
+
 static_assert(std::is_trivially_copyable_v<msg::BaseState>);
 static_assert(std::is_trivially_copyable_v<msg::StopEvent>);
 static_assert(std::is_trivially_copyable_v<msg::SessionPrompt>);

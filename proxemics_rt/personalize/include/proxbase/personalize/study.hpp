@@ -159,7 +159,8 @@ StopOutlierOptions person_outlier_options(const StudyOptions& options, int perso
 double expected_stop_distance_m(const hil_sim::PersonProfile& person, double bearing_rad,
                                 const hil_sim::ApproachOptions& approach);
 
-// Fine-tunes once per candidate learning rate; keeps the lowest validation MAE.
+// Fine-tunes once per candidate learning rate (empty: options.learning_rate alone); keeps the run
+// with the lowest validation objective (options.select_by: the score MAE by default).
 FineTuneResult fine_tune_selecting_learning_rate(const proxemics::ModelData& base,
                                                  const std::vector<LabelledExample>& train,
                                                  const std::vector<LabelledExample>& validation,
