@@ -55,6 +55,9 @@ dds:
 model:
   path: ../models/default.pxbm   # relative to this file
   comfort_threshold: 50     # tau, score 0..100
+  search: coarse_to_fine    # coarse_to_fine | exhaustive
+  coarse_stride: 8          # candidates (cm) between coarse samples
+  precision: fp32           # fp32 | int8 (AVX512-VNNI; fp32 where the CPU lacks it)
 
 watchdog:
   pose_max_age_s: 0.5       # s, by the controller's own receive time

@@ -158,6 +158,19 @@ class SessionLink {
     if (!resets_.write(r)) throw std::runtime_error("session: Reset not written");
   }
 
+  // A person who presses Stop just after the base halted by itself (at the comfort or minimum
+  // distance) latches a stop after the trial has ended; the next approach would be refused.
+  // Release it before the next approach. False when a Reset does not release it.
+  bool release_stale_stop(std::chrono::milliseconds timeout) {
+    if (states_.matched_writers() < 1) return true;
+    msg::BaseState s{};
+    bool latched = false, seen = false;
+    while (states_.take(s)) latched = s.stop_latched, seen = true;
+    if (!seen || !latched) return true;
+    reset();
+    return wait_released(timeout);
+  }
+
   // After a Reset the daemon releases the latched stop a cycle or two later, and DDS does not
   // order Reset and ApproachCommand (two topics): a command that overtakes the Reset is refused
   // by the still-latched base. So wait until the base reports the latch released (every state
@@ -259,6 +272,10 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     t.start_distance_m = o.start_distance_m;
     t.speed_mps = o.speed_mps;
     t.started_at_ns = wall_clock_ns();
+    if (!link.release_stale_stop(o.release_timeout)) {
+      result.end_reason = "base_fault";  // latched and a Reset does not release it
+      break;
+    }
     const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop);
     const std::int64_t sent_ns = wall_clock_ns();
     if (o.approach_sent) o.approach_sent(i);

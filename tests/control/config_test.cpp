@@ -84,6 +84,8 @@ TEST(RobotConfig, out_of_range_is_named_with_the_range_and_unit) {
 
 TEST(RobotConfig, bad_choice_is_named) {
   expect_error("drives:\n  velocity_unit: furlongs\n", "drives.velocity_unit", "not one of");
+  expect_error("model:\n  precision: fp16\n", "model.precision", "not one of");
+  expect_error("model:\n  search: binary\n", "model.search", "not one of");
 }
 
 TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {

@@ -119,6 +119,10 @@ LoopParams loop_params(const control::RobotConfig& c) {
 px::ComfortConfig comfort_config(const control::RobotConfig& c) {
   px::ComfortConfig cc;
   cc.tau = static_cast<float>(c.comfort_threshold);
+  cc.search = c.comfort_search == "exhaustive" ? px::ComfortSearch::kExhaustive
+                                               : px::ComfortSearch::kCoarseToFine;
+  cc.coarse_stride = c.coarse_stride;
+  cc.precision = c.engine_precision == "int8" ? px::EnginePrecision::kInt8 : px::EnginePrecision::kFp32;
   return cc;
 }
 
@@ -232,6 +236,12 @@ std::string Daemon::configure() {
     if (std::string err = d->configure(*bus_); !err.empty()) return "drive configure: " + err;
   }
 
+  {
+    const px::ComfortConfig cc = comfort_config(config_);
+    std::fprintf(stderr, "proxbase run: comfort search %s (coarse stride %d), engine precision %s%s\n",
+                 px::to_string(cc.search), cc.coarse_stride, px::to_string(cc.precision),
+                 px::precision_supported(cc.precision) ? "" : " (not on this CPU: fp32 instead)");
+  }
   try {
     loop_ = std::make_unique<control::RtLoop>(config_.loop_params());
     body_ = std::make_unique<DaemonLoop>(loop_params(config_), *bus_, *left_, *right_, *master_,

@@ -86,6 +86,9 @@ struct RobotConfig {
   int dds_domain = 0;
   std::string model_path = "../models/default.pxbm";  // relative to the YAML file
   double comfort_threshold = 50.0;       // tau, score 0..100
+  std::string comfort_search = "coarse_to_fine";  // coarse_to_fine | exhaustive
+  int coarse_stride = 8;                 // candidates (cm) between coarse samples
+  std::string engine_precision = "fp32"; // fp32 | int8
   // watchdogs
   WatchdogParams watchdog{};
   double stop_release_debounce_s = 0.1;  // s
