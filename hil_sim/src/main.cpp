@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   hil_sim::SimConfig config;
   double gear = config.base.left_wheel.gear_ratio, cpr = config.base.left_wheel.encoder_counts_per_rev;
   double radius = config.base.left_wheel.wheel_radius_m;
-  bool right_inverted = false;
+  bool left_inverted = false, right_inverted = false;
   double duration_s = 0.0;
   app.add_option("--iface", iface, "CAN interface")->capture_default_str();
   app.add_option("--nodes", nodes, "drive node ids, left wheel first")->delimiter(',')->capture_default_str();
@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
   app.add_option("--encoder-cpr", cpr, "encoder counts per motor rev")->capture_default_str();
   app.add_option("--wheel-radius", radius, "wheel radius, m")->capture_default_str();
   app.add_option("--track-width", config.base.track_width_m, "wheel separation, m")->capture_default_str();
+  app.add_flag("--left-inverted", left_inverted, "left motor mounted mirrored (+counts = backward)");
   app.add_flag("--right-inverted", right_inverted, "right motor mounted mirrored (+counts = backward)");
   app.add_option("--seed", config.seed, "random seed for frame drops")->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = run until signalled)");
@@ -144,7 +145,7 @@ int main(int argc, char** argv) {
     }
     config.nodes.push_back(static_cast<std::uint8_t>(n));
   }
-  config.base.left_wheel = {gear, cpr, radius, false};
+  config.base.left_wheel = {gear, cpr, radius, left_inverted};
   config.base.right_wheel = {gear, cpr, radius, right_inverted};
   std::vector<hil_sim::SimCommand> scheduled;
   for (const std::string& spec : injects) {

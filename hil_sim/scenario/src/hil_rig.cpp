@@ -35,15 +35,24 @@ std::vector<std::string> simulator_argv(const control::RobotConfig& rc, const Ri
     std::snprintf(buf, sizeof buf, "%.9g", v);
     return std::string(buf);
   };
-  return {sibling_executable("hil_sim", "proxbase_hil_sim"),
+  std::vector<std::string> argv = {sibling_executable("hil_sim", "proxbase_hil_sim"),
           "--iface", o.iface,
           "--nodes", std::to_string(rc.left.node_id) + "," + std::to_string(rc.right.node_id),
           "--control", socket, "--log", log,
           "--wheel-radius", num(rc.wheel_radius),
           "--track-width", num(rc.track_width),
           "--gear-ratio", num(rc.gear_ratio),
-          "--encoder-cpr", num(rc.encoder_counts_per_rev),
-          "--right-inverted"};
+          "--encoder-cpr", num(rc.encoder_counts_per_rev)};
+  // The simulated motors are mounted as the daemon will believe: the configuration file's
+  // mounting unless a --set override for the daemon says otherwise.
+  bool left = rc.left.inverted, right = rc.right.inverted;
+  for (const auto& kv : o.daemon_overrides) {
+    if (kv.rfind("drives.left.inverted=", 0) == 0) left = kv.substr(kv.find('=') + 1) == "true";
+    if (kv.rfind("drives.right.inverted=", 0) == 0) right = kv.substr(kv.find('=') + 1) == "true";
+  }
+  if (left) argv.push_back("--left-inverted");
+  if (right) argv.push_back("--right-inverted");
+  return argv;
 }
 
 std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain) {
@@ -51,11 +60,9 @@ std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain) 
   std::snprintf(rate, sizeof rate, "%.6g", o.loop_rate_hz);
   std::vector<std::string> argv = {sibling_executable("app", "proxbase"), "run", "--config",
                                    o.config_path};
-  // The simulator mounts the right motor mirrored (--right-inverted); say so to the daemon.
   std::vector<std::string> sets = {
       "can.interface=" + o.iface, std::string("loop.rate_hz=") + rate,
-      "dds.domain=" + std::to_string(domain), "drives.left.inverted=false",
-      "drives.right.inverted=true",
+      "dds.domain=" + std::to_string(domain),
       // Under User-Mode Linux a process can be descheduled for several 100 ms (DESIGN §9):
       // a 1 s heartbeat timeout keeps the runs about approaches, not about UML's scheduler.
       "drives.heartbeat_timeout_s=1.0"};
