@@ -90,7 +90,7 @@ start=$SECONDS
 # The guest writes the command's output to a host file (hostfs): stream it while the guest runs,
 # so long runs (the HIL study) show their progress.
 : >"$work/out"
-tail -n +1 -f "$work/out" &
+tail -n +1 -f --pid=$$ "$work/out" &  # --pid: never outlives this script, even when killed
 tail_pid=$!
 TMPDIR="$work/umltmp" timeout -k 5 "$timeout_s" "$uml" mem=1G rootfstype=hostfs rootflags=/ rw \
   init="$work/init" con=null con0=null,fd:1 quiet </dev/null >"$work/console" 2>&1
