@@ -22,7 +22,7 @@ namespace pp = personalize;
 struct PersonalizeFlags {
   std::string person;
   std::string db = "proxbase_preferences.db";
-  std::string model = "models/default.pxbm";
+  std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
   std::string out;  // default: models/<person>.pxbm
   bool from_latest = false;
   std::vector<std::int64_t> train_sessions;       // empty = every session not held out

@@ -27,7 +27,7 @@ namespace pp = personalize;
 struct StudyFlags {
   bool in_process = false;
   bool json = false;
-  std::string model = "models/default.pxbm";
+  std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
   std::string socnav1;
   std::string out = "study_report";
   pp::StudyOptions options;

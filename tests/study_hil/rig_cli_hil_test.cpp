@@ -97,7 +97,9 @@ TEST(RigCliHil, session_and_personalize_commands_against_the_rig_record_stops_an
     }
   }
 
-  const auto personal = proxbase("personalize --person bob --db " + db.string() + " --train-sessions " +
+  const auto personal = proxbase("personalize --person bob --db " + db.string() +
+                                     " --model " PROXBASE_SOURCE_DIR "/models/default.pxbm" +
+                                     " --train-sessions " +
                                      std::to_string(atl_id) + " --validation-sessions " +
                                      std::to_string(rs_id) + " --out " + model_file.string(),
                                  out / "personalize.log");
