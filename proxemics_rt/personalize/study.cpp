@@ -27,6 +27,10 @@ FineTuneResult fine_tune_selecting_learning_rate(const pr::ModelData& base,
   return fine_tune_output_layer(base, train, validation, options);
 }
 
+std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept {
+  return study_seed * 1000003u + static_cast<std::uint64_t>(person_id) * 101u;
+}
+
 double expected_stop_distance_m(const hs::PersonProfile& person, double bearing_rad,
                                 const hs::ApproachOptions& a) {
   return person.preferred_distance_m(bearing_rad) - a.speed_mps * person.reaction_delay_mean_s -
@@ -164,7 +168,7 @@ PersonResult run_person(const pr::ModelData& general,
                         const std::vector<pr::FeatureVector>& training_domain,
                         const hs::PersonProfile& profile, const StudyOptions& o,
                         StudyTrialSource& source) {
-  const std::uint64_t s = o.seed * 1000003u + static_cast<std::uint64_t>(profile.id) * 101u;
+  const std::uint64_t s = person_seed(o.seed, profile.id);
   source.begin_person(profile, s);
   PersonResult r;
   r.profile = profile;

@@ -433,6 +433,20 @@ void HilRig::stop() {
   sim_.stop();
 }
 
+bool HilRig::warm_up(double start_distance_m, const std::vector<WorldPoint>& room_in_person_frame,
+                     std::chrono::milliseconds timeout) {
+  if (!place_person_ahead(0.0, start_distance_m, room_in_person_frame) ||
+      !link_->wait_person_at(start_distance_m, 0.05, timeout)) {
+    return false;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!link_->have_radius() && std::chrono::steady_clock::now() < deadline) {
+    link_->drain();
+    std::this_thread::sleep_for(20ms);
+  }
+  return link_->have_radius();
+}
+
 bool HilRig::place_person_ahead(double idl_bearing_rad, double start_distance_m,
                                 const std::vector<WorldPoint>& room_in_person_frame,
                                 double room_half_size_m) {

@@ -375,10 +375,8 @@ int run_with_store(const pr::ModelData& general,
   h.rig.answer_prompts = true;
   h.rig.out_dir = h.out_dir.string();
   h.rig.log_prefix = "study";
-  // Generous watchdogs (the study is about preferences, not UML's scheduler): a guest starved
-  // by the host stalls every process for up to a second now and then.
-  h.rig.daemon_overrides.insert(h.rig.daemon_overrides.begin(),
-                                {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0"});
+  const auto tolerant = starved_guest_overrides();
+  h.rig.daemon_overrides.insert(h.rig.daemon_overrides.begin(), tolerant.begin(), tolerant.end());
   h.speed_mps = options.approach.speed_mps;
   h.min_distance_m = options.approach.min_m;  // as in-process: the same trials end the same way
 
@@ -386,19 +384,10 @@ int run_with_store(const pr::ModelData& general,
   auto questions = pp::load_question_set(h.questions);
   HilRig rig(h.rig);
   if (const int rc = rig.start(); rc != 0) return rc;
-  // Warm-up: the daemon's first comfort profile for a new person is slow under UML (cold code
-  // and data); the comms thread computing it receives no pose meanwhile, which the pose watchdog
-  // would take for a stale tracker in the first trial. Let it compute one before trial 1.
-  const auto room = room_in_person_frame(options.room);
-  if (!rig.place_person_ahead(0.0, h.start_distance_m, room) ||
-      !rig.link().wait_model_version(general.model_version_id, h.swap_timeout) ||
-      !rig.link().wait_person_at(h.start_distance_m, 0.05, h.ready_timeout)) {
+  if (!rig.warm_up(h.start_distance_m, room_in_person_frame(options.room), h.ready_timeout) ||
+      !rig.link().wait_model_version(general.model_version_id, h.swap_timeout)) {
     std::fprintf(stderr, "study: the daemon reports no comfort radius for the placed person\n");
     return 4;
-  }
-  for (int i = 0; i < 1500 && !rig.link().have_radius(); ++i) {
-    rig.link().drain();
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   std::printf("study: HIL rig up (DDS domain %u); store %s (while running); the daemon watches %s\n",
               rig.domain(), db.c_str(), daemon_model.c_str());

@@ -41,18 +41,7 @@ class RigServer {
         commands_(rig.dds()),
         events_(rig.dds()) {}
 
-  // Places the person for the first client and waits until the daemon reports a comfort radius.
-  bool prepare() {
-    if (!rig_.place_person_ahead(0.0, kDefaultStartM, room_) ||
-        !rig_.link().wait_person_at(kDefaultStartM, 0.05, 30s)) {
-      return false;
-    }
-    for (int i = 0; i < 1500 && !rig_.link().have_radius(); ++i) {
-      rig_.link().drain();
-      std::this_thread::sleep_for(20ms);
-    }
-    return rig_.link().have_radius();
-  }
+  bool prepare() { return rig_.warm_up(kDefaultStartM, room_, 30s); }
 
   void poll() {
     msg::ApproachCommand c{};
@@ -156,16 +145,14 @@ int serve_rig(const RigServeOptions& o) {
   if (!o.base_model.empty()) {
     fs::copy_file(o.base_model, ro.model_path, fs::copy_options::overwrite_existing);
   }
-  // As in the HIL study: a User-Mode Linux guest starved by its host stalls every process for
-  // up to a second now and then; the rig is about preferences, not the guest's scheduler.
-  ro.daemon_overrides.insert(ro.daemon_overrides.begin(),
-                             {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0"});
+  const auto tolerant = starved_guest_overrides();
+  ro.daemon_overrides.insert(ro.daemon_overrides.begin(), tolerant.begin(), tolerant.end());
 
   const auto population = draw_population(o.person + 1, o.population_seed);
   const PersonProfile& profile = population.back();
   HilRig rig(ro);
   if (const int rc = rig.start(); rc != 0) return rc;
-  RigServer server(rig, profile, o.population_seed * 1000003u + static_cast<std::uint64_t>(o.person) * 101u);
+  RigServer server(rig, profile, personalize::person_seed(o.population_seed, profile.id));
   if (!server.prepare()) {
     std::fprintf(stderr, "rig: the daemon reports no comfort radius for the placed person\n");
     return 5;

@@ -147,6 +147,13 @@ class DaemonLink {
   std::uint32_t sequence_ = 0;
 };
 
+// Daemon overrides for long runs (the HIL study, `proxbase rig`) in a User-Mode Linux guest: a
+// guest starved by its host stalls every process for up to a second now and then; those runs are
+// about preferences, not about the guest's scheduler.
+inline std::vector<std::string> starved_guest_overrides() {
+  return {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0"};
+}
+
 struct RigOptions {
   std::string iface = "vcan0";
   std::string config_path;                    // robot.yaml
@@ -187,6 +194,12 @@ class HilRig {
   bool place_person_ahead(double idl_bearing_rad, double start_distance_m,
                           const std::vector<WorldPoint>& room_in_person_frame,
                           double room_half_size_m = 3.0);
+  // Before the first trial: places the person start_distance_m ahead (bearing 0, in this room)
+  // and waits until the daemon sees them there and has published a comfort radius. Under UML the
+  // daemon's first profile for a new person is slow (cold code and data) and its comms thread
+  // takes no pose meanwhile, which the pose watchdog would take for a stale tracker in trial 1.
+  bool warm_up(double start_distance_m, const std::vector<WorldPoint>& room_in_person_frame,
+               std::chrono::milliseconds timeout);
 
  private:
   RigOptions options_;

@@ -155,6 +155,9 @@ StudyResult run_study(const proxemics::ModelData& general,
 // The outlier options run_person uses for this person (the forest's seed varies per person).
 StopOutlierOptions person_outlier_options(const StudyOptions& options, int person_id);
 
+// The seed of one person's trials (their VirtualUser, samplers) in a study of this seed.
+std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept;
+
 // Where this person, on average, stops the robot approaching at that bearing.
 double expected_stop_distance_m(const hil_sim::PersonProfile& person, double bearing_rad,
                                 const hil_sim::ApproachOptions& approach);
