@@ -18,6 +18,7 @@
 
 #include "proxbase/hil_sim/child_process.hpp"
 #include "proxbase/personalize/preference_store.hpp"
+#include "require_socnav1.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace {
@@ -55,6 +56,7 @@ std::int64_t session_id(const std::string& output) {
 }
 
 TEST(RigCliHil, session_and_personalize_commands_against_the_rig_record_stops_and_hot_swap_the_daemon) {
+  PROXBASE_REQUIRE_SOCNAV1();
   const fs::path out = fs::temp_directory_path() / ("rig_cli_hil_" + std::to_string(::getpid()));
   fs::remove_all(out);
   fs::create_directories(out);

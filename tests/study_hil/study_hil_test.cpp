@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "proxbase/personalize/preference_store.hpp"
+#include "require_socnav1.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace {
@@ -32,6 +33,7 @@ std::string read_file(const fs::path& p) {
 constexpr int kValidation = 3, kTest = 4, kTraining = 6, kAtlBatch = 3;
 
 TEST(StudyHil, one_person_study_records_person_stops_fine_tunes_and_the_daemon_hot_swaps) {
+  PROXBASE_REQUIRE_SOCNAV1();
   const fs::path out = fs::temp_directory_path() / ("study_hil_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";
