@@ -39,6 +39,11 @@ int run_daemon(const RunOptions& o) {
     std::fprintf(stderr, "proxbase run: start refused (config %s)\n", o.config_path.c_str());
     return 2;
   }
+  if (!config.watchdog.dead_man) {
+    std::fprintf(stderr,
+                 "proxbase run: WARNING: watchdog.dead_man is off: losing the stop publisher "
+                 "(tablet, operator) will NOT stop the base (BaseState.dead_man = false)\n");
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   daemon::Daemon d(config);

@@ -19,6 +19,7 @@ drives:
   velocity_unit: counts_per_s    # unit of 0x60FF / 0x606C: counts_per_s | rpm
   heartbeat_period_s: 0.05  # s, drives' producer period (0x1017)
   heartbeat_timeout_s: 0.2  # s, consumer timeout both ways (0x1016)
+  abort_connection_option: 3     # 0x6007: a drive that loses the master or leaves NMT Operational quick-stops by itself
 
 limits:
   max_speed: 0.33           # m/s, the study's approach speed
@@ -62,5 +63,15 @@ model:
 watchdog:
   pose_max_age_s: 0.5       # s, by the controller's own receive time
   max_consecutive_overruns: 5
-  dead_man: false           # true: lost stop-publisher liveliness = stop
-  stop_release_debounce_s: 0.1   # s
+  dead_man: true            # lost stop-publisher liveliness = latched stop (false is announced)
+  stop_release_debounce_s: 0.1   # s after the last Stop before a Reset is honoured (earlier: refused)
+  feedback_max_age_periods: 10   # a drive's TPDO1 older than this many loop periods = cat 1 fault
+  feedback_mismatch_mps: 0.05    # m/s a wheel may differ from what its command explains ...
+  feedback_mismatch_s: 0.2       # ... for this long
+
+safety:                     # the hard envelope: no model, command or margin goes inside it
+  person_radius: 0.15       # m
+  robot_radius: 0.17        # m
+  margin: 0.03              # m; floor = 0.35 m centre to centre
+  model_min_comfort_m: 0.4  # m, a model predicting less on the probe set is refused
+  model_max_comfort_m: 3.0  # m, ... or more

@@ -42,3 +42,9 @@ float32 cycle_time_p99_us          # us
 float32 cycle_time_max_us          # us
 uint64 cycles
 uint64 overruns
+uint8[2] drive_nmt_state           # NMT state of the latest heartbeat, 255 = none
+float32[2] drive_feedback_age_ms   # ms since the latest TPDO1, -1 = none
+bool feedback_fresh                # both drives' feedback within the configured age
+uint8 reset_refusal                # 0 none, 1 stop not released for the debounce, 2 fault persists
+bool dead_man                      # watchdog.dead_man
+float32 min_person_distance        # m, hard floor

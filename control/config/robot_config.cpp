@@ -1,6 +1,7 @@
 // robot.yaml: the parameter table (each parameter declared once) and its validation.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -27,6 +28,7 @@ constexpr ParamSpec kTable[] = {
   {"drives.velocity_unit", ParamType::kString, "counts_per_s", "", 0, 0, "counts_per_s|rpm", "unit of target velocity 0x60FF and velocity actual 0x606C (motor side)"},
   {"drives.heartbeat_period_s", ParamType::kDouble, "0.05", "s", 0.005, 1.0, "", "drives' heartbeat producer period (0x1017)"},
   {"drives.heartbeat_timeout_s", ParamType::kDouble, "0.2", "s", 0.01, 5.0, "", "heartbeat consumer timeout, master on drives and drives on master (0x1016)"},
+  {"drives.abort_connection_option", ParamType::kInt, "3", "", 1, 3, "", "0x6007 abort connection option code written to both drives: what a drive does by itself when it loses the master's heartbeat or leaves NMT Operational (1 fault, 2 disable voltage, 3 quick stop; 0 = no action is refused)"},
   {"limits.max_speed", ParamType::kDouble, "0.33", "m/s", 0.01, 1.0, "", "linear speed limit (approach commands may ask less)"},
   {"limits.max_wheel_speed", ParamType::kDouble, "0.5", "m/s", 0.01, 2.0, "", "per-wheel rim speed limit"},
   {"limits.accel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "speed-up limit (drives' 0x6083 gets max(accel, max_decel))"},
@@ -38,7 +40,7 @@ constexpr ParamSpec kTable[] = {
   {"controller.heading_gain", ParamType::kDouble, "2.5", "1/s", 0.1, 20.0, "", "yaw rate per radian of bearing error"},
   {"controller.turn_in_place_enter_deg", ParamType::kDouble, "20", "deg", 1.0, 180.0, "", "bearing error above which the base turns in place"},
   {"controller.turn_in_place_exit_deg", ParamType::kDouble, "5", "deg", 0.1, 90.0, "", "bearing error below which translation resumes"},
-  {"controller.stop_margin", ParamType::kDouble, "0.0", "m", -0.2, 0.5, "", "halt this far outside the comfort distance"},
+  {"controller.stop_margin", ParamType::kDouble, "0.0", "m", 0.0, 0.5, "", "halt this far outside the comfort distance"},
   {"controller.lag_compensation_s", ParamType::kDouble, "0.03", "s", 0.0, 0.5, "", "drive velocity lag time constant the profile looks ahead by"},
   {"controller.lookahead_periods", ParamType::kDouble, "1.0", "periods", 0.0, 10.0, "", "command pipeline delay (RPDO acts at the next SYNC)"},
   {"controller.arrive_tolerance", ParamType::kDouble, "0.002", "m", 0.0001, 0.05, "", "remaining look-ahead error at which the halt is commanded"},
@@ -56,8 +58,16 @@ constexpr ParamSpec kTable[] = {
   {"model.precision", ParamType::kString, "fp32", "", 0, 0, "fp32|int8", "inference engine precision; int8 (AVX512-VNNI kernels, fp32 where the CPU lacks them) is ~1.6x faster per ray and moves the comfort distance on ~38 % of scenes (mean 0.7 cm)"},
   {"watchdog.pose_max_age_s", ParamType::kDouble, "0.5", "s", 0.01, 10.0, "", "person pose older than this (own receive time) halts the base"},
   {"watchdog.max_consecutive_overruns", ParamType::kInt, "5", "cycles", 0, 1000, "", "more overruns in a row than this quick-stops the base"},
-  {"watchdog.dead_man", ParamType::kBool, "false", "", 0, 0, "", "treat lost liveliness of the stop publisher as a stop"},
-  {"watchdog.stop_release_debounce_s", ParamType::kDouble, "0.1", "s", 0.0, 5.0, "", "stop signal must stay clear this long before a Reset counts"},
+  {"watchdog.dead_man", ParamType::kBool, "true", "", 0, 0, "", "treat lost liveliness of the stop publisher as a stop (off: announced at start and in BaseState)"},
+  {"watchdog.stop_release_debounce_s", ParamType::kDouble, "0.1", "s", 0.02, 5.0, "", "after the last Stop sample, this long must pass before a Reset is honoured (an earlier Reset is refused, with the reason in BaseState)"},
+  {"watchdog.feedback_max_age_periods", ParamType::kDouble, "5", "SYNC periods", 1.5, 200.0, "", "a drive whose latest TPDO1 (statusword, velocity) is older than this many loop periods is a category 1 fault"},
+  {"watchdog.feedback_mismatch_mps", ParamType::kDouble, "0.05", "m/s", 0.01, 1.0, "", "a wheel whose velocity differs from what its command and the drive's ramps explain by more than this ..."},
+  {"watchdog.feedback_mismatch_s", ParamType::kDouble, "0.2", "s", 0.02, 5.0, "", "... for longer than this is a category 1 fault (feedback contradicts the command)"},
+  {"safety.person_radius", ParamType::kDouble, "0.15", "m", 0.05, 1.0, "", "radius of the person's body around their tracked centre"},
+  {"safety.robot_radius", ParamType::kDouble, "0.17", "m", 0.05, 1.0, "", "radius of the base around its odometry origin"},
+  {"safety.margin", ParamType::kDouble, "0.03", "m", 0.0, 1.0, "", "clearance kept between the two; floor = person_radius + robot_radius + margin, which no model, command or stop_margin can lower"},
+  {"safety.model_min_comfort_m", ParamType::kDouble, "0.4", "m", 0.1, 5.0, "", "a model (at load or hot swap) whose comfort distance on the fixed probe set falls below this is refused"},
+  {"safety.model_max_comfort_m", ParamType::kDouble, "3.0", "m", 0.5, 10.0, "", "... or rises above this"},
 };
 // clang-format on
 
@@ -153,9 +163,16 @@ std::string convert(const ParamSpec& spec, const YAML::Node& node, Value& out) {
 
 void walk(const YAML::Node& map, const std::string& prefix, Values& values,
           std::vector<std::string>& errors) {
+  std::vector<std::string> seen;  // yaml-cpp keeps every pair of a key given twice
   for (const auto& item : map) {
-    const std::string name = item.first.as<std::string>();
+    const std::string name = item.first.IsScalar() ? item.first.Scalar() : std::string("<non-scalar>");
     const std::string key = prefix.empty() ? name : prefix + "." + name;
+    if (std::find(seen.begin(), seen.end(), name) != seen.end()) {
+      errors.push_back(key_error(key, "given twice (line " + std::to_string(item.first.Mark().line + 1) +
+                                          "); each key may appear once"));
+      continue;
+    }
+    seen.push_back(name);
     if (const ParamSpec* spec = find_spec(key)) {
       Value v;
       const std::string err = convert(*spec, item.second, v);
@@ -240,6 +257,15 @@ RobotConfig build(const Values& v) {
   c.watchdog.max_consecutive_overruns = integer(v, "watchdog.max_consecutive_overruns");
   c.watchdog.dead_man = flag(v, "watchdog.dead_man");
   c.stop_release_debounce_s = num(v, "watchdog.stop_release_debounce_s");
+  c.watchdog.feedback_max_age_periods = num(v, "watchdog.feedback_max_age_periods");
+  c.watchdog.feedback_mismatch_mps = num(v, "watchdog.feedback_mismatch_mps");
+  c.watchdog.feedback_mismatch_s = num(v, "watchdog.feedback_mismatch_s");
+  c.abort_connection_option = integer(v, "drives.abort_connection_option");
+  c.safety.person_radius = num(v, "safety.person_radius");
+  c.safety.robot_radius = num(v, "safety.robot_radius");
+  c.safety.margin = num(v, "safety.margin");
+  c.safety.model_min_comfort_m = num(v, "safety.model_min_comfort_m");
+  c.safety.model_max_comfort_m = num(v, "safety.model_max_comfort_m");
   return c;
 }
 
@@ -251,6 +277,23 @@ void cross_check(const RobotConfig& c, std::vector<std::string>& errors) {
   require(c.left.node_id != c.right.node_id, "drives.right.node_id",
           "must differ from drives.left.node_id");
   require(c.decel <= c.max_decel, "limits.decel", "must not exceed limits.max_decel");
+  // A Stop must brake at least as hard as a planned halt: a weaker quick stop ends inside the
+  // distance the approach planned to keep.
+  require(c.quick_stop_decel >= c.max_decel, "limits.quick_stop_decel",
+          "must be at least limits.max_decel (a quick stop weaker than the normal deceleration "
+          "stops the base closer to the person than a planned halt)");
+  require(c.accel <= c.quick_stop_decel, "limits.accel",
+          "must not exceed limits.quick_stop_decel");
+  require(c.heartbeat_timeout_s >= 3.0 / c.loop_rate_hz, "drives.heartbeat_timeout_s",
+          "must cover at least three loop periods (1 / loop.rate_hz): the master heartbeat the "
+          "drives consume goes out from the loop");
+  require(c.watchdog.feedback_max_age_periods / c.loop_rate_hz <= c.heartbeat_timeout_s,
+          "watchdog.feedback_max_age_periods",
+          "must not exceed drives.heartbeat_timeout_s in time (feedback age is the faster check)");
+  require(c.safety.model_min_comfort_m >= c.safety.floor(), "safety.model_min_comfort_m",
+          "must be at least the distance floor (safety.person_radius + robot_radius + margin)");
+  require(c.safety.model_min_comfort_m < c.safety.model_max_comfort_m, "safety.model_max_comfort_m",
+          "must exceed safety.model_min_comfort_m");
   require(c.max_speed <= c.max_wheel_speed, "limits.max_speed",
           "must not exceed limits.max_wheel_speed");
   require(c.controller.turn_in_place_exit_rad < c.controller.turn_in_place_enter_rad,
@@ -337,6 +380,8 @@ ApproachControllerParams RobotConfig::controller_params() const {
   p.max_decel = max_decel;
   p.max_angular_speed = max_angular_speed;
   p.angular_accel = angular_accel;
+  p.quick_stop_decel = quick_stop_decel;
+  p.min_person_distance = safety.floor();
   return p;
 }
 

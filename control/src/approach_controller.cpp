@@ -29,11 +29,23 @@ void ApproachController::fill_geometry(const ControllerInputs& in,
   out.distance_to_person = distance_;
   out.bearing_error = bearing_error_;
   const bool at_comfort = !approach_active_ || halt_at_comfort_;
-  out.distance_error = !in.person.valid               ? 0.0
-                       : !at_comfort                  ? distance_ - min_distance_
-                       : in.comfort.valid             ? distance_ - in.comfort.distance -
-                                                 params_.stop_margin
-                                                      : 0.0;
+  // The target distance never undercuts the floor, whatever the model or the command says.
+  const double wanted = !at_comfort         ? min_distance_
+                        : in.comfort.valid  ? in.comfort.distance + params_.stop_margin
+                                            : 0.0;
+  target_is_floor_ = wanted < params_.min_person_distance;
+  const double target = std::max(wanted, params_.min_person_distance);
+  out.distance_error = !in.person.valid || (at_comfort && !in.comfort.valid) ? 0.0
+                                                                              : distance_ - target;
+}
+
+double ApproachController::floor_speed_cap(double lead_s) const noexcept {
+  // Largest v with v * lead_s + v^2 / (2 a) <= distance - floor: a quick stop decided now, acting
+  // after the pipeline and the measured lateness, ends before the floor.
+  const double a = params_.quick_stop_decel;
+  const double room = std::max(0.0, distance_ - params_.min_person_distance);
+  const double at = a * lead_s;
+  return -at + std::sqrt(at * at + 2.0 * a * room);
 }
 
 ApproachController::Halt ApproachController::pending_halt(
@@ -56,8 +68,9 @@ bool ApproachController::drives_enabled(const ControllerInputs& in) const noexce
 }
 
 bool ApproachController::at_rest(const ControllerInputs& in) const noexcept {
+  // At rest only when fresh feedback says so: a frozen TPDO proves nothing.
   return std::all_of(in.drives.begin(), in.drives.end(), [this](const DriveFeedback& d) {
-    return std::abs(d.velocity) < params_.standstill_speed;
+    return d.fresh && std::abs(d.velocity) < params_.standstill_speed;
   });
 }
 
@@ -118,7 +131,7 @@ void ApproachController::run_approach(double period_s, double ahead,
 
   double v_des = 0.0;
   if (!turning_) {
-    v_des = std::min(speed_limit_, allowed) * std::max(0.0, std::cos(bearing_error_));
+    v_des = std::min({speed_limit_, allowed, speed_cap_}) * std::max(0.0, std::cos(bearing_error_));
     if (v_des < params_.creep_speed && ahead > params_.arrive_tolerance) {
       v_des = std::min(params_.creep_speed, speed_limit_);
     }
@@ -157,15 +170,18 @@ void ApproachController::update(TimeNs now, double period_s, const ControllerInp
     }
   }
 
-  const double lead_s = params_.lag_compensation_s + params_.lookahead_periods * period_s;
+  const double lead_s = params_.lag_compensation_s + params_.lookahead_periods * period_s +
+                       std::max(0.0, in.reaction_lateness_s);
   const double ahead = out.distance_error - std::max(0.0, measured_speed(in)) * lead_s;
+  speed_cap_ = floor_speed_cap(lead_s);
   if (approach_active_ && halt.reason == StopReason::kNone) {
     if (!in.person.valid || (halt_at_comfort_ && !in.comfort.valid)) {
       halt = {StopReason::kNoComfortPrediction, StopCategory::kCategory2};
     } else if (drives_enabled(in) && ahead <= params_.arrive_tolerance) {
       // Also a person already inside the target distance: the base never backs away.
-      halt = {halt_at_comfort_ ? StopReason::kComfortDistanceReached
-                               : StopReason::kMinDistanceReached,
+      halt = {target_is_floor_   ? StopReason::kSafetyFloorReached
+              : halt_at_comfort_ ? StopReason::kComfortDistanceReached
+                                 : StopReason::kMinDistanceReached,
               StopCategory::kCategory2};
     }
   }

@@ -1,5 +1,7 @@
 #include "proxbase/control/stop_latch.hpp"
 
+#include <algorithm>
+
 namespace proxbase::control {
 
 const char* to_string(StopLatchState state) noexcept {
@@ -11,10 +13,18 @@ const char* to_string(StopLatchState state) noexcept {
   return "unknown";
 }
 
+const char* to_string(ResetRefusal refusal) noexcept {
+  switch (refusal) {
+    case ResetRefusal::kNone: return "none";
+    case ResetRefusal::kStopNotReleased: return "stop not released for the debounce time";
+    case ResetRefusal::kFaultPersists: return "a drive stayed in fault through the fault reset";
+  }
+  return "unknown";
+}
+
 void StopLatch::trigger(TimeNs now) noexcept {  // RT
   if (state_ == StopLatchState::kClear) latched_at_ = now;
   state_ = StopLatchState::kLatched;  // a stop during a pending reset cancels the reset
-  reset_requested_ = false;
 }
 
 bool StopLatch::update(TimeNs now, const StopSignals& signals,
@@ -37,26 +47,26 @@ bool StopLatch::update(TimeNs now, const StopSignals& signals,
     was_asserted_ = false;
     clear_since_ = now;
   }
+  const TimeNs released_at = std::max(clear_since_, signals.last_stop_at);
+  const bool released = !signals.stop_asserted && !new_stop && !was_asserted_ &&
+                        now - released_at >= s_to_ns(params_.release_debounce_s);
 
+  // A pending reset completes on a later cycle than the one that accepted it: the zero target
+  // must have gone out after the acceptance.
+  if (state_ == StopLatchState::kResetPending && zero_target_written) {
+    state_ = StopLatchState::kClear;
+  }
   if (signals.reset_sequence != last_reset_sequence_) {
     last_reset_sequence_ = signals.reset_sequence;
     if (state_ == StopLatchState::kLatched) {
-      // A reset while the stop is still asserted is refused: it must be sent again once clear.
-      if (signals.stop_asserted || new_stop) {
-        ++rejected_resets_;
+      if (released) {
+        last_refusal_ = ResetRefusal::kNone;
+        state_ = StopLatchState::kResetPending;
       } else {
-        reset_requested_ = true;
+        ++rejected_resets_;
+        last_refusal_ = ResetRefusal::kStopNotReleased;
       }
     }
-  }
-
-  const bool debounced =
-      !signals.stop_asserted && now - clear_since_ >= s_to_ns(params_.release_debounce_s);
-  if (state_ == StopLatchState::kLatched && reset_requested_ && debounced) {
-    reset_requested_ = false;
-    state_ = StopLatchState::kResetPending;
-  } else if (state_ == StopLatchState::kResetPending && zero_target_written) {
-    state_ = StopLatchState::kClear;
   }
   return was_clear && state_ != StopLatchState::kClear;
 }

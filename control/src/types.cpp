@@ -28,6 +28,10 @@ const char* to_string(StopReason reason) noexcept {
     case StopReason::kApproachCancelled: return "approach cancelled";
     case StopReason::kDrivesNotEnabled: return "drives left operation enabled";
     case StopReason::kMinDistanceReached: return "minimum approach distance reached";
+    case StopReason::kDriveNmtNotOperational: return "drive left NMT Operational";
+    case StopReason::kDriveFeedbackStale: return "drive feedback (TPDO) stale";
+    case StopReason::kDriveFeedbackMismatch: return "drive feedback contradicts the command";
+    case StopReason::kSafetyFloorReached: return "hard minimum person distance reached";
   }
   return "unknown";
 }

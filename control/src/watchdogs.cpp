@@ -11,6 +11,7 @@ StopCategory Watchdogs::category_of(StopReason reason) noexcept {
     case StopReason::kApproachCancelled:
     case StopReason::kComfortDistanceReached:
     case StopReason::kMinDistanceReached:
+    case StopReason::kSafetyFloorReached:
       return StopCategory::kCategory2;
     default:
       return StopCategory::kCategory1;
@@ -37,6 +38,15 @@ const WatchdogStatus& Watchdogs::update(TimeNs now, const WatchdogInputs& in) no
   }
   for (int i = 0; i < kMaxDrives; ++i) {
     if (!in.drive_heartbeat_ok[i]) set(StopReason::kDriveHeartbeatLost, i);
+  }
+  for (int i = 0; i < kMaxDrives; ++i) {
+    if (!in.drive_nmt_operational[i]) set(StopReason::kDriveNmtNotOperational, i);
+  }
+  for (int i = 0; i < kMaxDrives; ++i) {
+    if (!in.drive_feedback_fresh[i]) set(StopReason::kDriveFeedbackStale, i);
+  }
+  for (int i = 0; i < kMaxDrives; ++i) {
+    if (!in.drive_feedback_consistent[i]) set(StopReason::kDriveFeedbackMismatch, i);
   }
   if (in.can_error || in.can_bus_off) set(StopReason::kCanError, -1);
   if (in.consecutive_overruns > params_.max_consecutive_overruns) {

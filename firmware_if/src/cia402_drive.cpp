@@ -50,6 +50,11 @@ std::string Cia402Drive::validate_config() const {
     return "profile acceleration/deceleration and quick-stop deceleration must be > 0 m/s^2";
   }
   if (!(config_.max_velocity_mps > 0)) return "max velocity must be > 0 m/s";
+  if (config_.abort_connection_option < od::kAbortFault ||
+      config_.abort_connection_option > od::kAbortQuickStop) {
+    return "abort connection option code (0x6007) must be 1 (fault), 2 (disable voltage) or 3 "
+           "(quick stop): with 0 a drive that loses its master drives on";
+  }
   if (config_.drive_heartbeat_period.count() <= 0 || config_.drive_heartbeat_period.count() > 0xFFFF) {
     return "drive heartbeat period must be 1..65535 ms";
   }
@@ -323,6 +328,7 @@ std::string Cia402Drive::configure(CanBus& bus) {
       {od::kProfileDeceleration, 0, u32(mps2_to_counts_per_s2(g, config_.profile_deceleration_mps2))},
       {od::kQuickStopDeceleration, 0, u32(mps2_to_counts_per_s2(g, config_.quick_stop_deceleration_mps2))},
       {od::kQuickStopOptionCode, 0, SdoValue::i16(config_.quick_stop_option_code)},
+      {od::kAbortConnectionOptionCode, 0, SdoValue::i16(config_.abort_connection_option)},
       {od::kTargetVelocity, 0, SdoValue::i32(0)},
       // RPDO1: disable, clear mapping, map, count, sync, enable (CiA 301 mapping procedure).
       {od::kRpdo1Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobRpdo1Base + n))},
@@ -356,6 +362,13 @@ std::string Cia402Drive::configure(CanBus& bus) {
   }
   SdoValue mode;
   if (std::string e = sdo_read(bus, od::kModesOfOperation, 0, mode); !e.empty()) return e;
+  SdoValue abort_option;
+  if (std::string e = sdo_read(bus, od::kAbortConnectionOptionCode, 0, abort_option); !e.empty()) return e;
+  if (abort_option.as_signed() != config_.abort_connection_option) {
+    return describe(("0x6007 (abort connection option code) reads back " +
+                     std::to_string(abort_option.as_signed()) + " after writing " +
+                     std::to_string(config_.abort_connection_option)).c_str());
+  }
   if (mode.as_signed() != od::kModeProfileVelocity) {
     return describe(("0x6060 (modes of operation) reads back " + std::to_string(mode.as_signed()) +
                      " after writing 3 (profile velocity)").c_str());

@@ -127,6 +127,10 @@ int main(int argc, char** argv) {
   app.add_option("--inject", injects, "fault:N[:CODE]@T, silent:N@T, resume:N@T, drop:N:P[@T], delay:N:MS[@T]");
   app.add_option("--control", control_path, "Unix stream socket for text commands (fault, silent, resume, drop, delay, pose, quit)");
   app.add_option("--motor-tau", config.drive.motor_time_constant_s, "motor lag time constant, s")->capture_default_str();
+  app.add_option("--abort-connection-option", config.drive.abort_connection_option,
+                 "power-on value of 0x6007 (0 none, 1 fault, 2 disable voltage, 3 quick stop); the "
+                 "master overwrites it at start")
+      ->check(CLI::Range(0, 3))->capture_default_str();
   app.add_option("--gear-ratio", gear, "motor revs per wheel rev")->capture_default_str();
   app.add_option("--encoder-cpr", cpr, "encoder counts per motor rev")->capture_default_str();
   app.add_option("--wheel-radius", radius, "wheel radius, m")->capture_default_str();

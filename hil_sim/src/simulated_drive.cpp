@@ -101,6 +101,8 @@ SimulatedDrive::SimulatedDrive(const DriveConfig& config) : config_(config) {
   od_.set_default(od::kProfileAcceleration, 0, config_.profile_acceleration);
   od_.set_default(od::kProfileDeceleration, 0, config_.profile_deceleration);
   od_.set_default(od::kQuickStopDeceleration, 0, config_.quick_stop_deceleration);
+  od_.set_default(od::kAbortConnectionOptionCode, 0,
+                  static_cast<std::uint16_t>(config_.abort_connection_option));
 }
 
 // --- NMT / lifecycle -----------------------------------------------------------------------------
@@ -124,6 +126,7 @@ void SimulatedDrive::reset_application() {
 }
 
 void SimulatedDrive::enter_nmt(fw::NmtState s) {
+  const bool was_operational = nmt_ == fw::NmtState::kOperational;
   if (s == fw::NmtState::kBootUp) {
     // Initialisation ends with the boot-up message and the automatic move to Pre-operational.
     nmt_ = fw::NmtState::kBootUp;
@@ -136,7 +139,29 @@ void SimulatedDrive::enter_nmt(fw::NmtState s) {
     const std::uint16_t period_ms = od_.get_u16(od::kProducerHeartbeatTime);
     next_heartbeat_t_ = t_ + period_ms * 1e-3;
   }
+  const bool left_operational = was_operational && s != fw::NmtState::kOperational;
   nmt_ = s;
+  if (left_operational) abort_connection();  // the PDO connection to the master is gone
+}
+
+void SimulatedDrive::abort_connection() {
+  const bool enabled = state_ == State::kOperationEnabled || state_ == State::kQuickStopActive;
+  if (!enabled) return;
+  switch (od_.get_i16(od::kAbortConnectionOptionCode)) {
+    case od::kAbortFault:
+      inject_fault(fw::kEmcyHeartbeatError);
+      break;
+    case od::kAbortDisableVoltage:
+      v_cmd_ = 0.0;  // no drive function: the motor coasts down through its lag
+      set_state(State::kSwitchOnDisabled);
+      break;
+    case od::kAbortQuickStop:
+      if (state_ == State::kOperationEnabled) set_state(State::kQuickStopActive);
+      break;
+    default:  // 0 (or unsupported): no action - the drive keeps its last target
+      break;
+  }
+  update_process_objects();
 }
 
 void SimulatedDrive::on_nmt(const fw::CanFrame& f) {
@@ -509,7 +534,7 @@ void SimulatedDrive::advance_to(double t_s) {
       od_.set_raw(od::kErrorRegister, 0,
                   od_.get_u8(od::kErrorRegister) | kErrorRegisterGeneric | kErrorRegisterCommunication);
       send_emcy(fw::kEmcyHeartbeatError);
-      if (state_ == State::kOperationEnabled) set_state(State::kQuickStopActive);
+      abort_connection();
     }
   }
   update_process_objects();

@@ -204,10 +204,22 @@ TEST(ApproachController, halt_on_user_stop_drives_past_comfort_until_stopped) {
   Harness g = make_harness(0.0, 0.0);
   g.approach();
   g.in.approach.halt_at_comfort = false;
-  g.in.approach.min_distance = 0.3;
+  g.in.approach.min_distance = 0.45;
   g.run_until_event();
   EXPECT_EQ(g.last_event.reason, StopReason::kMinDistanceReached);
-  EXPECT_LT(std::abs(g.distance() - 0.3), 0.02);
+  EXPECT_LT(std::abs(g.distance() - 0.45), 0.02);
+}
+
+TEST(ApproachController, no_command_or_margin_brings_the_base_inside_the_distance_floor) {
+  // An ApproachCommand asking for 0.01 m (the case): the floor (0.35 m) holds.
+  Harness g = make_harness(0.0, 0.0);
+  g.approach();
+  g.in.approach.halt_at_comfort = false;
+  g.in.approach.min_distance = 0.01;
+  g.run_until_event();
+  EXPECT_EQ(g.last_event.reason, StopReason::kSafetyFloorReached);
+  EXPECT_GE(g.distance(), g.controller.params().min_person_distance - 0.005);
+  EXPECT_LT(g.distance(), g.controller.params().min_person_distance + 0.02);
 }
 
 TEST(ApproachController, withdrawn_approach_halts_on_the_ramp) {

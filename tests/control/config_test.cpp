@@ -30,7 +30,7 @@ TEST(RobotConfig, empty_file_gives_the_documented_defaults) {
   EXPECT_EQ(c.right.node_id, 2);
   EXPECT_EQ(c.can_interface, "vcan0");
   EXPECT_DOUBLE_EQ(c.comfort_threshold, 50.0);
-  EXPECT_FALSE(c.watchdog.dead_man);
+  EXPECT_TRUE(c.watchdog.dead_man) << "the dead-man is on unless switched off explicitly";
 }
 
 TEST(RobotConfig, every_key_is_declared_once) {

@@ -43,19 +43,36 @@ TEST(StopLatch, reset_while_stop_asserted_is_refused) {
   EXPECT_EQ(latch.state(), StopLatchState::kLatched);  // must be sent again
 }
 
-TEST(StopLatch, reset_after_debounce_then_zero_target_clears) {
+TEST(StopLatch, reset_during_the_release_debounce_is_refused_with_its_reason) {
   StopLatch latch({0.1});
   latch.update(0, {true, 1, 0}, true);
   latch.update(10 * kMs, {false, 1, 0}, true);  // stop released at 10 ms
-  latch.update(20 * kMs, {false, 1, 1}, true);  // reset during the debounce: held
+  latch.update(50 * kMs, {false, 1, 1}, true);  // reset 40 ms later: refused, not deferred
   EXPECT_EQ(latch.state(), StopLatchState::kLatched);
-  latch.update(105 * kMs, {false, 1, 1}, false);
+  EXPECT_EQ(latch.last_refusal(), ResetRefusal::kStopNotReleased);
+  for (TimeNs t = 55 * kMs; t < 500 * kMs; t += 5 * kMs) latch.update(t, {false, 1, 1}, true);
+  EXPECT_EQ(latch.state(), StopLatchState::kLatched);  // the refused reset never comes back
+}
+
+TEST(StopLatch, momentary_stop_sample_releases_only_debounce_after_it_arrived) {
+  StopLatch latch({0.1});
+  latch.update(0, {}, true);
+  StopSignals s;
+  s.stop_sequence = 1;
+  s.last_stop_at = 10 * kMs;  // a DDS Stop: an edge, no level
+  latch.update(10 * kMs, s, true);
+  ASSERT_TRUE(latch.latched());
+  s.reset_sequence = 1;  // Reset 40 ms after the Stop (the case)
+  latch.update(50 * kMs, s, true);
   EXPECT_EQ(latch.state(), StopLatchState::kLatched);
-  latch.update(115 * kMs, {false, 1, 1}, false);  // debounce over
+  EXPECT_EQ(latch.rejected_resets(), 1u);
+  s.reset_sequence = 2;  // sent again after the debounce
+  latch.update(115 * kMs, s, false);
   EXPECT_EQ(latch.state(), StopLatchState::kResetPending);
-  latch.update(120 * kMs, {false, 1, 1}, false);  // leftover target: not yet
+  EXPECT_EQ(latch.last_refusal(), ResetRefusal::kNone);
+  latch.update(120 * kMs, s, false);  // leftover target: not yet
   EXPECT_EQ(latch.state(), StopLatchState::kResetPending);
-  latch.update(125 * kMs, {false, 1, 1}, true);
+  latch.update(125 * kMs, s, true);
   EXPECT_EQ(latch.state(), StopLatchState::kClear);
 }
 

@@ -11,12 +11,15 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "proxbase/daemon/loop_body.hpp"
+#include "proxbase/firmware_if/cia402.hpp"
+#include "proxbase/firmware_if/object_dictionary.hpp"
 #include "sim_fixture.hpp"
 #include "test_model.hpp"
 #include "../support/limit_malloc.hpp"
@@ -143,10 +146,10 @@ class LoopRig {
     info_.period_s = 0.005;
     clock_gettime(CLOCK_MONOTONIC, &t_);
   }
-  void run_for(double seconds) {
-    const int n = static_cast<int>(seconds / info_.period_s);
+  void run_for(double seconds) { run_cycles(static_cast<int>(seconds / info_.period_s)); }
+  void run_cycles(int n) {
     for (int i = 0; i < n; ++i) {
-      person_.pose = {2.0, 0.0, M_PI};
+      person_.pose = person_pose_;
       person_.received = control::monotonic_now();
       ++person_.count;
       ports_.person.try_set(person_);
@@ -162,7 +165,7 @@ class LoopRig {
     a.request.active = true;
     a.request.speed_limit = 0.33;
     a.request.halt_at_comfort = false;
-    a.request.min_distance = 0.3;
+    a.request.min_distance = 0.4;
     ports_.approach.try_set(a);
   }
   void reset() {
@@ -172,8 +175,38 @@ class LoopRig {
   void set_stop_publisher_alive(bool alive) { ports_.liveliness.try_set({alive}); }
   void stop() {
     ++stop_.stop_sequence;
+    stop_.stop_received = control::monotonic_now();
     ports_.stop.try_set(stop_);
   }
+  // A frame from another node on the drive bus (the test thread is the loop's thread).
+  void send_frame(const firmware_if::CanFrame& f) { EXPECT_TRUE(rig_->bus().send(f)); }
+  void sim_command(const std::string& line) {
+    const auto parsed = hil_sim::parse_control_command(line);
+    ASSERT_TRUE(parsed.ok) << parsed.error;
+    rig_->sim.with_simulator(
+        [&](hil_sim::DriveSimulator& s) { EXPECT_EQ(s.apply(parsed.command), ""); });
+  }
+  firmware_if::Cia402State sim_state(std::uint8_t node) {
+    firmware_if::Cia402State st{};
+    rig_->sim.with_simulator([&](hil_sim::DriveSimulator& s) { st = s.drive(node)->power_state(); });
+    return st;
+  }
+  void place_person(control::Pose2d p) { person_pose_ = p; }
+  void approach_to_comfort() {
+    daemon::ApproachSample a{};
+    a.request.sequence = ++approaches_;
+    a.request.active = true;
+    a.request.speed_limit = 0.33;
+    ports_.approach.try_set(a);
+  }
+  void cancel() {
+    daemon::ApproachSample a{};
+    a.request.sequence = ++approaches_;
+    a.request.active = false;
+    ports_.approach.try_set(a);
+  }
+  firmware_if::Cia402Drive& left() { return rig_->left; }
+  firmware_if::Cia402Drive& right() { return rig_->right; }
   bool take_event(daemon::StopRecord& r) { return ports_.stop_events.try_pop(r); }
   void inject_fault(std::uint8_t node) {
     rig_->sim.with_simulator([node](hil_sim::DriveSimulator& s) {
@@ -195,9 +228,180 @@ class LoopRig {
   control::CycleInfo info_;
   timespec t_{};
   daemon::PersonSample person_{};
+  control::Pose2d person_pose_{2.0, 0.0, M_PI};
   daemon::StopSample stop_{};
   std::uint32_t approaches_ = 0;
 };
+
+namespace fw = firmware_if;
+using Mode = control::ControllerMode;
+
+// Safety gate (step 6a): reach each controller state, then a Stop: the RPDOs of THAT cycle carry
+// the quick-stop controlword on both drives.
+TEST(DaemonLoop, latched_stop_gives_the_quick_stop_controlword_at_once_in_every_controller_state) {
+  struct Case {
+    const char* name;
+    std::function<void(LoopRig&)> reach;
+    Mode expected;
+  };
+  const std::vector<Case> cases = {
+      {"idle", [](LoopRig& r) { r.run_for(0.5); }, Mode::kIdle},
+      {"turning",
+       [](LoopRig& r) {
+         r.place_person({0.0, 2.0, -M_PI / 2});  // to the left: turn in place first
+         r.run_for(0.3);
+         r.approach_to_comfort();
+         r.run_for(0.1);
+       },
+       Mode::kTurning},
+      {"approaching",
+       [](LoopRig& r) {
+         r.run_for(0.3);
+         r.approach_to_comfort();
+         r.run_for(1.0);
+       },
+       Mode::kApproaching},
+      {"halting",
+       [](LoopRig& r) {
+         r.run_for(0.3);
+         r.approach_to_comfort();
+         r.run_for(1.5);
+         r.cancel();
+         r.run_cycles(3);
+       },
+       Mode::kHalting},
+      {"halted",
+       [](LoopRig& r) {
+         r.run_for(0.3);
+         r.approach_to_comfort();
+         r.run_for(8.0);
+       },
+       Mode::kHalted},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    LoopRig r;
+    c.reach(r);
+    ASSERT_EQ(r.body().outputs().mode, c.expected) << "scenario did not reach the state";
+    r.stop();
+    r.run_cycles(1);
+    EXPECT_EQ(r.left().last_controlword(), fw::controlword::kCmdQuickStop);
+    EXPECT_EQ(r.right().last_controlword(), fw::controlword::kCmdQuickStop);
+    EXPECT_EQ(r.body().outputs().command, control::DriveCommand::kQuickStop);
+  }
+}
+
+TEST(DaemonLoop, reset_40_ms_after_a_stop_is_refused_and_says_why) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  r.stop();
+  r.run_cycles(8);  // 40 ms at 200 Hz
+  r.reset();
+  r.run_cycles(2);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+  EXPECT_EQ(r.body().snapshot().reset_refusal, control::ResetRefusal::kStopNotReleased);
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched) << "never deferred";
+  r.reset();
+  r.run_for(0.3);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kClear);
+  EXPECT_EQ(r.body().snapshot().reset_refusal, control::ResetRefusal::kNone);
+}
+
+// The one-frame attack: NMT "enter pre-operational" to all nodes during an approach, with
+// the drives' own abort-connection reaction (0x6007) removed by the same rogue node: the master
+// sees the NMT state in the heartbeats, latches a category 1 stop with its reason and reaches the
+// drives by SDO (served in Pre-operational), which quick-stops them.
+TEST(DaemonLoop, nmt_pre_operational_to_all_nodes_quick_stops_the_base_by_sdo) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.5);
+  ASSERT_GT(r.x(), 0.2);
+  for (const std::uint8_t node : {std::uint8_t{1}, std::uint8_t{2}}) {
+    r.send_frame(fw::encode_sdo_download_request(node, fw::od::kAbortConnectionOptionCode, 0,
+                                                 fw::SdoValue::i16(0)));
+  }
+  r.run_cycles(2);
+  r.send_frame(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 0}));
+  const double x_attack = r.x();
+  r.run_for(1.5);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kDriveNmtNotOperational);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+  const double x_end = r.x();
+  r.run_for(0.5);
+  EXPECT_NEAR(r.x(), x_end, 0.001) << "the base is at rest";
+  // 0.33 m/s, ~50 ms to see the heartbeat, then the 1.5 m/s^2 ramp: well under 0.15 m.
+  EXPECT_LT(x_end - x_attack, 0.15) << "stopped, not driving on";
+  EXPECT_NE(r.sim_state(1), firmware_if::Cia402State::kOperationEnabled);
+  EXPECT_NE(r.sim_state(2), firmware_if::Cia402State::kOperationEnabled);
+}
+
+TEST(DaemonLoop, nmt_stop_to_one_node_is_answered_with_nmt_start_and_the_quick_stop_rpdo) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.5);
+  r.send_frame(fw::encode_sdo_download_request(1, fw::od::kAbortConnectionOptionCode, 0,
+                                               fw::SdoValue::i16(0)));
+  r.run_cycles(2);
+  r.send_frame(fw::encode_nmt({fw::NmtCommand::kStop, 1}));  // SDO is not served in Stopped
+  const double x_attack = r.x();
+  r.run_for(1.5);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kDriveNmtNotOperational);
+  EXPECT_LT(r.x() - x_attack, 0.15);
+  EXPECT_NE(r.sim_state(1), firmware_if::Cia402State::kOperationEnabled);
+}
+
+TEST(DaemonLoop, tpdo_loss_with_heartbeats_alive_is_a_feedback_stale_fault) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  // A rogue configuration write disables the left drive's TPDO1 (COB-ID bit 31).
+  r.send_frame(fw::encode_sdo_download_request(1, fw::od::kTpdo1Communication, fw::od::kPdoCobIdSub,
+                                               fw::SdoValue::u32(fw::od::kPdoCobIdDisabled | 0x181)));
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kDriveFeedbackStale);
+  EXPECT_FALSE(r.body().snapshot().drive_feedback_fresh[0]);
+  EXPECT_TRUE(r.body().snapshot().drive_feedback_fresh[1]);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+}
+
+TEST(DaemonLoop, a_300_ms_link_delay_is_caught_by_drive_supervision) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  r.sim_command("delay 1 300");
+  r.run_for(2.0);
+  const auto reason = r.body().snapshot().watchdog_reason;
+  EXPECT_TRUE(reason == control::StopReason::kDriveFeedbackStale ||
+              reason == control::StopReason::kDriveFeedbackMismatch)
+      << "reason " << static_cast<int>(reason);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+}
+
+// A drive that no longer takes the master's RPDO (a rogue write disabled its RPDO1) keeps its
+// last target while heartbeats and TPDOs flow: only the consistency check can see it.
+TEST(DaemonLoop, a_drive_ignoring_its_commands_is_a_feedback_mismatch_fault) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.5);
+  r.send_frame(fw::encode_sdo_download_request(1, fw::od::kRpdo1Communication, fw::od::kPdoCobIdSub,
+                                               fw::SdoValue::u32(fw::od::kPdoCobIdDisabled | 0x201)));
+  r.run_cycles(2);
+  r.cancel();  // the controller halts; drive 1 does not follow
+  r.run_for(1.5);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kDriveFeedbackMismatch);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+  // The quick stop reached it by SDO: the wheel is at rest although its RPDO is dead.
+  EXPECT_NE(r.sim_state(1), firmware_if::Cia402State::kOperationEnabled);
+  EXPECT_LT(std::abs(r.left().velocity_mps()), 0.005);
+}
 
 TEST(DaemonLoop, drive_fault_halts_and_the_base_moves_again_only_after_a_reset) {
   LoopRig r;

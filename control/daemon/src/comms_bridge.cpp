@@ -37,6 +37,10 @@ std::uint8_t to_idl_reason(StopReason r) noexcept {
     case StopReason::kNoComfortPrediction: out = R::kCommandInvalid; break;
     case StopReason::kApproachCancelled: out = R::kCancelled; break;
     case StopReason::kMinDistanceReached: out = R::kMinDistance; break;
+    case StopReason::kDriveNmtNotOperational: out = R::kDriveNmtState; break;
+    case StopReason::kDriveFeedbackStale: out = R::kDriveFeedbackStale; break;
+    case StopReason::kDriveFeedbackMismatch: out = R::kDriveFeedbackMismatch; break;
+    case StopReason::kSafetyFloorReached: out = R::kSafetyFloor; break;
   }
   return static_cast<std::uint8_t>(out);
 }
@@ -63,6 +67,9 @@ std::uint8_t to_idl_mode(const LoopSnapshot& s) noexcept {
                              s.watchdog_reason == StopReason::kDriveFault ||
                              s.watchdog_reason == StopReason::kDriveEmergency ||
                              s.watchdog_reason == StopReason::kDriveHeartbeatLost ||
+                             s.watchdog_reason == StopReason::kDriveNmtNotOperational ||
+                             s.watchdog_reason == StopReason::kDriveFeedbackStale ||
+                             s.watchdog_reason == StopReason::kDriveFeedbackMismatch ||
                              s.watchdog_reason == StopReason::kCanError;
   if (hardware_trip) return proxbase_msgs_msg_dds__BaseState_Constants_MODE_FAULT;
   if (s.latch != control::StopLatchState::kClear) {
@@ -125,6 +132,7 @@ void CommsBridge::drain_inputs() {
   msg::Stop stop{};
   while (stop_reader_.take(stop)) {
     ++stop_.stop_sequence;
+    stop_.stop_received = control::monotonic_now();  // own clock: the release debounce's start
     comms::set_string(stop_.source, comms::get_string(stop.source));
     stop_changed = true;
     liveliness_.clear_deadline_missed();
@@ -205,7 +213,12 @@ void CommsBridge::publish_base_state(const LoopSnapshot& s) {
   b.angular_velocity = static_cast<float>(s.angular_velocity);
   for (int i = 0; i < 2; ++i) {
     b.wheel_velocity[i] = static_cast<float>(s.wheel_velocity[i]);  // m/s at the rim
-    b.drive_state[i] = to_idl_drive_state(s.drive_state[i]);
+    // A state not seen recently is not reported: stale feedback reads as unknown.
+    b.drive_state[i] = s.drive_feedback_fresh[i] ? to_idl_drive_state(s.drive_state[i])
+                                                 : proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_UNKNOWN;
+    b.drive_nmt_state[i] = s.drive_heartbeat_seen[i] ? s.drive_nmt_state[i] : 255;
+    b.drive_feedback_age_ms[i] =
+        s.drive_feedback_age_s[i] < 0.0 ? -1.0f : static_cast<float>(s.drive_feedback_age_s[i] * 1e3);
     b.drive_statusword[i] = s.drive_statusword[i];
     b.drive_error_code[i] = s.drive_emcy_code[i];
   }
@@ -216,6 +229,10 @@ void CommsBridge::publish_base_state(const LoopSnapshot& s) {
   b.stop_reason = to_idl_reason(reason);
   b.stop_latched = s.latch != control::StopLatchState::kClear;
   b.stop_publisher_alive = s.stop_publisher_alive;
+  b.feedback_fresh = s.drive_feedback_fresh[0] && s.drive_feedback_fresh[1];
+  b.reset_refusal = static_cast<std::uint8_t>(s.reset_refusal);
+  b.dead_man = s.dead_man;
+  b.min_person_distance = static_cast<float>(s.min_person_distance);
   b.comfort_distance = s.comfort_valid ? static_cast<float>(s.comfort_distance) : 0.0f;
   b.person_distance = static_cast<float>(s.person_distance);
   b.approach_sequence = s.approach_sender_sequence;

@@ -98,6 +98,7 @@ fw::Cia402DriveConfig drive_config(const control::RobotConfig& c, bool left) {
   d.profile_deceleration_mps2 = c.max_decel;  // also the Halt ramp (cat 2)
   d.quick_stop_deceleration_mps2 = c.quick_stop_decel;
   d.quick_stop_option_code = 2;
+  d.abort_connection_option = static_cast<std::int16_t>(c.abort_connection_option);
   d.max_velocity_mps = c.max_wheel_speed;
   const auto ms = [](double s) { return std::chrono::milliseconds(static_cast<long>(s * 1e3)); };
   d.drive_heartbeat_period = ms(c.heartbeat_period_s);
@@ -113,6 +114,10 @@ LoopParams loop_params(const control::RobotConfig& c) {
   p.latch = c.stop_latch_params();
   p.odometry = c.odometry_params();
   p.period_s = 1.0 / c.loop_rate_hz;
+  p.supervision.period_s = p.period_s;
+  p.supervision.feedback_max_age_periods = c.watchdog.feedback_max_age_periods;
+  p.supervision.mismatch_mps = c.watchdog.feedback_mismatch_mps;
+  p.supervision.mismatch_s = c.watchdog.feedback_mismatch_s;
   return p;
 }
 
@@ -128,8 +133,9 @@ px::ComfortConfig comfort_config(const control::RobotConfig& c) {
 
 // ---- ModelWatcher ---------------------------------------------------------------------------
 
-ModelWatcher::ModelWatcher(std::filesystem::path path, px::ModelSwap<>& models)
-    : path_(std::move(path)), models_(models) {}
+ModelWatcher::ModelWatcher(std::filesystem::path path, px::ModelSwap<>& models,
+                           const px::ComfortConfig& comfort, const ModelGateParams& gate)
+    : path_(std::move(path)), models_(models), comfort_(comfort), gate_(gate) {}
 
 ModelWatcher::~ModelWatcher() { stop(); }
 
@@ -139,6 +145,9 @@ std::string ModelWatcher::reload() {
   const auto size = std::filesystem::file_size(path_, ec);
   try {
     const px::ModelData model = px::load_model_file(path_);
+    if (std::string why = check_model_plausibility(model, comfort_, gate_); !why.empty()) {
+      return "model " + path_.string() + " refused as implausible: " + why;
+    }
     std::string error;
     if (!models_.publish(model, &error)) return "model " + path_.string() + ": " + error;
   } catch (const std::exception& e) {
@@ -197,7 +206,9 @@ std::string Daemon::configure() {
            "' is not supported by the CiA 402 driver yet (use counts_per_s)";
   }
   // Model first: without one the base must not approach anybody.
-  watcher_ = std::make_unique<ModelWatcher>(config_.model_path, models_);
+  watcher_ = std::make_unique<ModelWatcher>(
+      config_.model_path, models_, comfort_config(config_),
+      ModelGateParams{config_.safety.model_min_comfort_m, config_.safety.model_max_comfort_m});
   if (std::string err = watcher_->reload(); !err.empty()) return err;
 
   if (bus_ == nullptr) {
@@ -277,10 +288,11 @@ std::string Daemon::describe() const {
   char line[512];
   std::snprintf(line, sizeof line,
                 "can %s, drives %d/%d, loop %.0f Hz, dds domain %d, model %s (version %u), "
-                "dead-man %s",
+                "dead-man %s, distance floor %.2f m",
                 config_.can_interface.c_str(), config_.left.node_id, config_.right.node_id,
                 config_.loop_rate_hz, config_.dds_domain, config_.model_path.c_str(),
-                models_.version(), config_.watchdog.dead_man ? "on" : "off");
+                models_.version(), config_.watchdog.dead_man ? "on" : "OFF (announced)",
+                config_.safety.floor());
   return line;
 }
 

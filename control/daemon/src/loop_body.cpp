@@ -32,7 +32,7 @@ DaemonLoop::DaemonLoop(const LoopParams& params, firmware_if::CanBus& bus,
     : params_(params),
       bus_(bus),
       drives_{&left, &right},
-      link_(left, right),
+      link_(left, right, params.supervision),
       master_(master),
       ports_(ports),
       models_(models),
@@ -119,6 +119,7 @@ void DaemonLoop::handle_reset(TimeNs now) noexcept {  // RT
     latch_resets_ = handled_resets_;
   } else if (now > reset_deadline_) {
     reset_pending_ = false;  // the fault persists: the reset is refused, the stop stays latched
+    reset_refusal_ = control::ResetRefusal::kFaultPersists;
   }
 }
 
@@ -135,7 +136,16 @@ void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // R
   control::StopSignals signals;
   signals.stop_sequence = stop_.stop_sequence;
   signals.reset_sequence = latch_resets_;
+  signals.last_stop_at = stop_.stop_received;
+  const std::uint32_t refused_before = latch_.rejected_resets();
+  const bool resetting = latch_resets_ != latch_seen_resets_;
+  latch_seen_resets_ = latch_resets_;
   latch_.update(now, signals, link_.zero_target_written());
+  if (latch_.rejected_resets() != refused_before) {
+    reset_refusal_ = latch_.last_refusal();
+  } else if (resetting && latch_.state() != control::StopLatchState::kLatched) {
+    reset_refusal_ = control::ResetRefusal::kNone;
+  }
   if (!status.ok() && status.category == control::StopCategory::kCategory1) latch_.trigger(now);
   in_.watchdog = status;
   in_.latch = latch_.state();
@@ -159,12 +169,41 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   }
   predict();
   run_safety(now, info.consecutive_overruns);
+  track_lateness(info, now);
   controller_.update(now, info.period_s, in_, out_);
+  gate_outputs();
 
   link_.apply(out_);
-  link_.write(bus_);
+  link_.write(bus_, now);
   master_.cycle(bus_, now);
   publish(now);
+}
+
+void DaemonLoop::track_lateness(const control::CycleInfo& info, TimeNs now) noexcept {  // RT
+  // Braking is planned with the time before a command bites; under load that is longer than
+  // the nominal pipeline: the loop wakes late and the drives' TPDOs arrive late. The worst
+  // wake-up lateness is held and decays by one period per second so that a burst of load keeps
+  // the planner cautious for a while after it.
+  const double late = info.deadline > 0 ? std::max(0.0, control::ns_to_s(info.wake - info.deadline)) : 0.0;
+  lateness_hold_s_ = std::max(late, lateness_hold_s_ - info.period_s * info.period_s);
+  in_.reaction_lateness_s = std::min(1.0, lateness_hold_s_ + link_.feedback_lateness_s(now));
+}
+
+void DaemonLoop::gate_outputs() noexcept {  // RT
+  // Step 6a. The controller decides the stop's bookkeeping (mode, reason, event); the gate makes
+  // the drive command itself independent of it: a latched stop is a quick stop, this cycle,
+  // whatever state the controller is in.
+  using control::DriveCommand;
+  const bool quick = in_.latch == control::StopLatchState::kLatched ||
+                     (!in_.watchdog.ok() && in_.watchdog.category == control::StopCategory::kCategory1);
+  if (quick) {
+    if (out_.command != DriveCommand::kQuickStop) ++gated_cycles_;
+    out_.command = DriveCommand::kQuickStop;
+    out_.left_velocity = out_.right_velocity = 0.0;
+  } else if (in_.latch == control::StopLatchState::kResetPending) {
+    if (out_.command == DriveCommand::kEnable) out_.command = DriveCommand::kHold;
+    out_.left_velocity = out_.right_velocity = 0.0;
+  }
 }
 
 double DaemonLoop::speed_at_trigger() const noexcept {  // RT
@@ -224,7 +263,16 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
     snap_.drive_statusword[i] = d.statusword();
     snap_.drive_emcy_code[i] = d.last_emcy_code();
     snap_.drive_fault[i] = d.has_fault();
+    snap_.drive_nmt_state[i] = static_cast<std::uint8_t>(d.nmt_state());
+    snap_.drive_heartbeat_seen[i] = d.heartbeat_seen();
+    snap_.drive_feedback_age_s[i] =
+        d.has_feedback() ? std::min(control::ns_to_s(d.feedback_age_ns(now)), 3600.0) : -1.0;
+    snap_.drive_feedback_fresh[i] = link_.feedback_fresh(i, now);
   }
+  snap_.reset_refusal = reset_refusal_;
+  snap_.dead_man = params_.watchdog.dead_man;
+  snap_.min_person_distance = params_.controller.min_person_distance;
+
   snap_.stop_publisher_alive = liveliness_.alive;
   snap_.person_valid = in_.person.valid;
   snap_.person_stale = in_.watchdog.reason == control::StopReason::kPersonPoseStale;

@@ -49,6 +49,10 @@ enum class StopReason : std::uint8_t {
   kDriveHeartbeatLost = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_HEARTBEAT_LOST,
   kCanError = proxbase_msgs_msg_dds__StopReason_Constants_CAN_ERROR,
   kCommandInvalid = proxbase_msgs_msg_dds__StopReason_Constants_COMMAND_INVALID,
+  kDriveNmtState = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_NMT_STATE,
+  kDriveFeedbackStale = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FEEDBACK_STALE,
+  kDriveFeedbackMismatch = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FEEDBACK_MISMATCH,
+  kSafetyFloor = proxbase_msgs_msg_dds__StopReason_Constants_SAFETY_FLOOR,
 };
 
 enum class HaltPolicy : std::uint8_t {

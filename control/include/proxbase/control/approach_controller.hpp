@@ -52,6 +52,11 @@ struct ApproachControllerParams {
   double arrive_tolerance = 0.002;        // m, e_ahead below this => halt
   double creep_speed = 0.02;              // m/s, minimum speed while still short of the target
   double standstill_speed = 0.002;        // m/s, |wheel speed| below this on all wheels = at rest
+  // The hard envelope (safety.*): no comfort distance, min_distance or margin brings the target
+  // closer than min_person_distance, and the speed is capped so that a quick stop on
+  // quick_stop_decel, begun after the measured reaction time, ends before it.
+  double min_person_distance = 0.35;      // m, centre to centre
+  double quick_stop_decel = 1.5;          // m/s^2
 };
 
 struct PersonInput {
@@ -80,6 +85,9 @@ struct ControllerInputs {
   PersonInput person{};
   ComfortInput comfort{};                      // refreshed every cycle by the caller
   ApproachRequest approach{};
+  // Measured lateness of the loop (recent worst wake-up latency) and of the drives' feedback
+  // beyond one period: both add to the time before a command bites. s, >= 0.
+  double reaction_lateness_s = 0.0;
   StopLatchState latch = StopLatchState::kClear;
   WatchdogStatus watchdog{};
   std::array<DriveFeedback, kMaxDrives> drives{};  // [0] left, [1] right
@@ -142,6 +150,7 @@ class ApproachController {
   bool drives_enabled(const ControllerInputs& in) const noexcept;
   double measured_speed(const ControllerInputs& in) const noexcept;
   void fill_geometry(const ControllerInputs& in, ControllerOutputs& out) noexcept;
+  double floor_speed_cap(double lead_s) const noexcept;  // m/s
 
   ApproachControllerParams params_;
   ControllerMode mode_ = ControllerMode::kIdle;
@@ -156,6 +165,8 @@ class ApproachController {
   double w_cmd_ = 0.0;              // rad/s, slew-limited angular command
   double distance_ = 0.0;
   double bearing_error_ = 0.0;
+  bool target_is_floor_ = false;    // the floor, not the comfort/min distance, sets the target
+  double speed_cap_ = 0.0;          // m/s, floor_speed_cap() of this cycle
   Halt last_halt_{};
   StopEvent event_{};
   std::uint32_t event_sequence_ = 0;

@@ -54,6 +54,17 @@ struct WheelDriveConfig {
   bool inverted = false;  // true: positive motor velocity drives the wheel backward
 };
 
+// The hard physical envelope (safety.*): what no model, command or margin can lower.
+struct SafetyEnvelope {
+  double person_radius = 0.15;  // m
+  double robot_radius = 0.17;   // m
+  double margin = 0.03;         // m
+  double model_min_comfort_m = 0.4;  // m, probe-set plausibility bounds of a model
+  double model_max_comfort_m = 3.0;  // m
+  // Minimum centre-to-centre person distance, m.
+  double floor() const noexcept { return person_radius + robot_radius + margin; }
+};
+
 struct RobotConfig {
   // geometry
   double wheel_radius = 0.1;   // m
@@ -66,6 +77,7 @@ struct RobotConfig {
   std::string velocity_unit = "counts_per_s";  // unit of 0x60FF/0x606C: counts_per_s | rpm
   double heartbeat_period_s = 0.05;      // s, drives' producer period (0x1017)
   double heartbeat_timeout_s = 0.2;      // s, consumer timeout both ways (0x1016)
+  int abort_connection_option = 3;       // 0x6007 (1 fault, 2 disable voltage, 3 quick stop)
   // limits
   double max_speed = 0.33;               // m/s
   double max_wheel_speed = 0.5;          // m/s
@@ -92,6 +104,7 @@ struct RobotConfig {
   // watchdogs
   WatchdogParams watchdog{};
   double stop_release_debounce_s = 0.1;  // s
+  SafetyEnvelope safety{};
 
   // Derived parameter structs for the RT parts.
   ApproachControllerParams controller_params() const;

@@ -46,8 +46,12 @@ enum class StopReason : std::uint8_t {
   kApproachCancelled = 12,      // approach command withdrawn
   kDrivesNotEnabled = 13,       // drives left Operation Enabled during an approach
   kMinDistanceReached = 14,     // cat 2: halt-on-user-stop approach reached its minimum distance
+  kDriveNmtNotOperational = 15, // cat 1: a drive's heartbeat reports an NMT state but Operational
+  kDriveFeedbackStale = 16,     // cat 1: a drive's TPDO1 older than watchdog.feedback_max_age_periods
+  kDriveFeedbackMismatch = 17,  // cat 1: a drive's velocity contradicts what it was commanded
+  kSafetyFloorReached = 18,     // cat 2: the hard minimum person distance (safety.*) reached
 };
-inline constexpr StopReason kLastStopReason = StopReason::kMinDistanceReached;
+inline constexpr StopReason kLastStopReason = StopReason::kSafetyFloorReached;
 
 const char* to_string(StopReason reason) noexcept;
 
@@ -81,6 +85,7 @@ struct DriveFeedback {
   bool fault = false;              // Fault or Fault reaction active
   bool quick_stop_active = false;
   double velocity = 0.0;           // m/s at the wheel rim (velocity actual, converted), + forward
+  bool fresh = true;               // the velocity is from a TPDO within the freshness bound
 };
 
 }  // namespace proxbase::control

@@ -16,8 +16,11 @@ inline constexpr int kMaxDrives = 2;
 
 struct WatchdogParams {
   double pose_max_age_s = 0.5;         // s, person pose older than this (receive time) halts
-  bool dead_man = false;               // stop-publisher liveliness lost => stop
+  bool dead_man = true;                // stop-publisher liveliness lost => stop
   int max_consecutive_overruns = 5;    // more than this many overruns in a row halts
+  double feedback_max_age_periods = 5.0;  // SYNC periods; a drive's TPDO1 older than this trips
+  double feedback_mismatch_mps = 0.05;    // m/s beyond what the drive's ramps explain
+  double feedback_mismatch_s = 0.2;       // s the mismatch must persist before it trips
 };
 
 // Per-cycle observations the daemon gathers (all cheap flags, RT).
@@ -27,6 +30,9 @@ struct WatchdogInputs {
   std::array<bool, kMaxDrives> drive_heartbeat_ok{true, true};
   std::array<bool, kMaxDrives> drive_emergency{false, false};  // EMCY seen since last reset
   std::array<bool, kMaxDrives> drive_fault{false, false};
+  std::array<bool, kMaxDrives> drive_nmt_operational{true, true};  // last heartbeat: Operational
+  std::array<bool, kMaxDrives> drive_feedback_fresh{true, true};   // TPDO1 age within the bound
+  std::array<bool, kMaxDrives> drive_feedback_consistent{true, true};  // velocity follows command
   bool can_error = false;           // socket error / error frame / bus-off this cycle
   bool can_bus_off = false;
   bool stop_publisher_alive = true; // liveliness of the stop publisher (comms)

@@ -31,6 +31,14 @@ inline constexpr std::uint32_t kPdoCobIdDisabled = 0x80000000u;
 inline constexpr std::uint8_t kPdoTransmissionSyncEvery = 1;
 
 // --- CiA 402 drive profile ----------------------------------------------------------------------
+// 0x6007 abort connection option code: what the drive does by itself on an "abort connection"
+// event (its heartbeat consumer timed out, or it left NMT Operational while its drive function
+// was enabled): 0 no action, 1 fault, 2 disable voltage, 3 quick stop.
+inline constexpr std::uint16_t kAbortConnectionOptionCode = 0x6007;  // i16
+inline constexpr std::int16_t kAbortNoAction = 0;
+inline constexpr std::int16_t kAbortFault = 1;
+inline constexpr std::int16_t kAbortDisableVoltage = 2;
+inline constexpr std::int16_t kAbortQuickStop = 3;
 inline constexpr std::uint16_t kControlword = 0x6040;           // u16
 inline constexpr std::uint16_t kStatusword = 0x6041;            // u16, ro
 inline constexpr std::uint16_t kQuickStopOptionCode = 0x605A;   // i16 (2 = ramp 0x6085 then SOD)
@@ -85,6 +93,7 @@ inline constexpr ObjectInfo kObjects[] = {
     {kTpdo2Communication, 2, 4, Access::kReadWrite, "TPDO2 communication parameter"},
     {kTpdo1Mapping, 8, 4, Access::kReadWrite, "TPDO1 mapping"},
     {kTpdo2Mapping, 8, 4, Access::kReadWrite, "TPDO2 mapping"},
+    {kAbortConnectionOptionCode, 0, 2, Access::kReadWrite, "abort connection option code"},
     {kControlword, 0, 2, Access::kReadWrite, "controlword"},
     {kStatusword, 0, 2, Access::kReadOnly, "statusword"},
     {kQuickStopOptionCode, 0, 2, Access::kReadWrite, "quick stop option code"},

@@ -9,6 +9,11 @@
 //    the consumer arms on the first heartbeat of the watched node; when that node stays silent
 //    for the timeout, the drive sends EMCY 0x8130 and performs a quick stop. A later heartbeat
 //    re-arms it and clears the error (EMCY 0x0000).
+//  - 0x6007 abort connection option code: on an "abort connection" event - the heartbeat
+//    consumer timed out, or the node left NMT Operational (NMT stop / pre-operational / reset)
+//    while its drive function was enabled - the drive acts by itself: 0 no action (it keeps its
+//    last target and drives on), 1 fault (EMCY 0x8130, Fault Reaction Active, Fault), 2 disable
+//    voltage (Switch On Disabled, the motor coasts), 3 quick stop (0x605A / 0x6085).
 //  - Expedited SDO server over exactly firmware_if::od::kObjects; abort 0x06020000 for missing
 //    objects, 0x06090011 for missing sub-indices, 0x06010002 for read-only writes, 0x06070010
 //    for a size mismatch, 0x05040001 for an unknown or unsupported command specifier,
@@ -49,6 +54,7 @@ struct DriveConfig {
   std::uint32_t profile_deceleration = 20000;    // 0x6084, counts/s²
   std::uint32_t quick_stop_deceleration = 60000; // 0x6085, counts/s²
   std::int16_t quick_stop_option = 2;            // 0x605A
+  std::int16_t abort_connection_option = 3;      // 0x6007 power-on value (the master writes it)
   double velocity_window = 20.0;    // counts/s: |actual - target| for "target reached"
   double speed_zero_threshold = 10.0;  // counts/s: |actual| below this reports speed = 0
   double max_substep_s = 0.001;     // physics integration step bound
@@ -102,6 +108,7 @@ class SimulatedDrive {
   void on_sdo(const firmware_if::CanFrame& f);
   void on_rpdo(int pdo, const firmware_if::CanFrame& f);
   void on_heartbeat(const firmware_if::CanFrame& f);
+  void abort_connection();  // the 0x6007 reaction
 
   std::uint32_t sdo_download(std::uint16_t index, std::uint8_t sub, firmware_if::SdoValue v);
   std::uint32_t check_mapping_write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw) const;

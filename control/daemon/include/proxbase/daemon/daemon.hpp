@@ -21,6 +21,7 @@
 #include "proxbase/control/config.hpp"
 #include "proxbase/control/rt_loop.hpp"
 #include "proxbase/daemon/loop_body.hpp"
+#include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/daemon/ports.hpp"
 #include "proxbase/firmware_if/canopen_master.hpp"
 #include "proxbase/firmware_if/cia402_drive.hpp"
@@ -45,7 +46,10 @@ class CommsBridge;
 // Polls the model file's mtime/size and hot-swaps a changed model into `models`. Non-RT thread.
 class ModelWatcher {
  public:
-  ModelWatcher(std::filesystem::path path, proxemics::ModelSwap<>& models);
+  // Every model (the first and each hot swap) passes check_model_plausibility() with `comfort`
+  // and `gate` before it is published; a refused one leaves the running model in place.
+  ModelWatcher(std::filesystem::path path, proxemics::ModelSwap<>& models,
+               const proxemics::ComfortConfig& comfort, const ModelGateParams& gate);
   ~ModelWatcher();
   void start(double poll_period_s = 0.25);
   void stop();
@@ -56,6 +60,8 @@ class ModelWatcher {
  private:
   std::filesystem::path path_;
   proxemics::ModelSwap<>& models_;
+  proxemics::ComfortConfig comfort_;
+  ModelGateParams gate_;
   std::filesystem::file_time_type mtime_{};
   std::uintmax_t size_ = 0;
   std::atomic<bool> running_{false};

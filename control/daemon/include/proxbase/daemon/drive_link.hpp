@@ -1,6 +1,22 @@
 // DriveLink: the RT adapter between the controller's per-cycle decision (DriveCommand + wheel
 // targets) and the two CiA 402 drivers of firmware_if, and back (DriveFeedback, watchdog flags,
 // wheel positions for odometry). Part of the daemon's loop body; RT throughout.
+//
+// Drive supervision (CiA 301 / 402), every cycle, per drive:
+//  * NMT: the state in the drive's latest heartbeat must be Operational; in any other state its
+//    PDOs are dead (it neither takes the RPDO nor sends TPDOs) and the RPDO quick stop cannot
+//    reach it.
+//  * Freshness: its latest TPDO1 (statusword + velocity) must be younger than
+//    feedback_max_age_periods loop periods, by the master's own receive clock.
+//  * Consistency: its reported velocity must stay within feedback_mismatch_mps of a model of
+//    what it was commanded (the target ramped at the drive's own 0x6083/0x6084/0x6085, plus the
+//    pipeline's lag) for no longer than feedback_mismatch_s.
+//  Any of them is a category 1 fault with its own reason. While a quick stop is commanded and one
+//  of them fails for a drive (so its RPDO may not be reaching it), write() also sends what may
+//  still reach it, every kSafetyResendNs: an expedited SDO write of the quick-stop controlword
+//  (served in Operational and Pre-operational), and, when its heartbeat says it is not
+//  Operational, NMT Start for that node (so that, from Stopped, the quick-stop RPDO of the next
+//  SYNC reaches it).
 #pragma once
 
 #include <span>
@@ -11,10 +27,21 @@
 
 namespace proxbase::daemon {
 
+struct DriveSupervisionParams {
+  double period_s = 0.005;                // s, loop (= SYNC) period
+  double feedback_max_age_periods = 10.0; // SYNC periods
+  double mismatch_mps = 0.05;             // m/s
+  double mismatch_s = 0.2;                // s
+};
+
 class DriveLink {
  public:
-  DriveLink(firmware_if::Cia402Drive& left, firmware_if::Cia402Drive& right) noexcept
-      : drives_{&left, &right} {}
+  static constexpr control::TimeNs kSafetyResendNs = 20'000'000;  // SDO/NMT safety frames
+  static constexpr double kMotorLagS = 0.03;  // s, velocity lag the consistency model allows for
+
+  DriveLink(firmware_if::Cia402Drive& left, firmware_if::Cia402Drive& right,
+            const DriveSupervisionParams& params = {}) noexcept
+      : drives_{&left, &right}, params_(params) {}
 
   // Every received frame goes to both drivers (each ignores other nodes). Error frames and a
   // failed receive mark a CAN error for this cycle. // RT
@@ -26,7 +53,12 @@ class DriveLink {
   // quick-stopped it (presumed_stopped_ns): its last TPDO velocity is frozen, and without
   // this the base would never be judged at rest and the halt's StopEvent never published. // RT
   void feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
-                control::ControllerInputs& in, control::WatchdogInputs& wd) const noexcept;
+                control::ControllerInputs& in, control::WatchdogInputs& wd) noexcept;
+
+  // Feedback of drive i younger than the freshness bound (false before the first TPDO1). // RT
+  bool feedback_fresh(int i, control::TimeNs now) const noexcept;
+  // Oldest feedback age of the two drives beyond one period, s (0 when both are current). // RT
+  double feedback_lateness_s(control::TimeNs now) const noexcept;
 
   // Time after a drive's last feedback by which it has stopped on its own: its master
   // heartbeat consumer timeout plus a quick-stop ramp from the last reported velocity. // RT
@@ -48,14 +80,26 @@ class DriveLink {
   bool begin_fault_reset() noexcept;
   bool any_fault() const noexcept;  // RT
 
-  // RPDO1 of both drives onto the bus; false if a frame could not be queued. // RT
-  bool write(firmware_if::CanBus& bus) noexcept;
+  // RPDO1 of both drives onto the bus, and the safety frames of a quick stop to drives that
+  // are not Operational; false if a frame could not be queued. // RT
+  bool write(firmware_if::CanBus& bus, control::TimeNs now) noexcept;
+  std::uint64_t safety_frames_sent() const noexcept { return safety_frames_; }
 
   // The last RPDOs carried a zero target on both drives (StopLatch re-enable rule). // RT
   bool zero_target_written() const noexcept { return zero_written_; }
 
  private:
+  void supervise(int i, control::TimeNs now) noexcept;  // consistency model of drive i
+
   firmware_if::Cia402Drive* drives_[2];
+  DriveSupervisionParams params_;
+  double expected_[2] = {0.0, 0.0};              // m/s, modelled velocity of each drive
+  control::TimeNs mismatch_since_[2] = {0, 0};   // 0 = consistent
+  control::TimeNs last_supervised_ = 0;
+  control::TimeNs first_write_ns_ = 0;           // the loop's first RPDOs + SYNC
+  control::TimeNs safety_sent_[2] = {0, 0};
+  bool pdo_doubtful_[2] = {false, false};       // a supervision check of this drive fails
+  std::uint64_t safety_frames_ = 0;
   bool can_error_ = false;
   bool zero_written_ = true;
   std::uint32_t emergencies_[2] = {0, 0};        // EMCYs with a non-zero error code

@@ -7,6 +7,8 @@
 //   6. approach controller
 //   7. RPDOs to the drives, then SYNC + master heartbeat
 //   8. snapshot + stop events to the comms side (mailbox / SPSC queue)
+//   6a. safety gate: whenever the latch is not clear, the quick stop goes to both drives this
+//       cycle whatever the controller decided (and a pending reset writes zero targets only)
 // cycle() is RT: noexcept, no allocation, no locks, no I/O but the CAN bus and the clock.
 //
 // Frames: the controller works in REP-103 world coordinates (odometry frame; the base starts at
@@ -37,6 +39,7 @@ struct LoopParams {
   control::WatchdogParams watchdog{};
   control::StopLatchParams latch{};
   control::OdometryParams odometry{};
+  DriveSupervisionParams supervision{};
   double period_s = 0.005;        // s, nominal loop period
   double default_room_half_size_m = 5.0;  // square room around the person until a Room arrives
 };
@@ -59,6 +62,7 @@ class DaemonLoop final : public control::RtLoopBody {
   // For tests: the last computed outputs.
   const control::ControllerOutputs& outputs() const noexcept { return out_; }
   const LoopSnapshot& snapshot() const noexcept { return snap_; }
+  std::uint64_t gated_cycles() const noexcept { return gated_cycles_; }
 
  private:
   void read_bus(control::TimeNs now) noexcept;                       // RT
@@ -66,6 +70,8 @@ class DaemonLoop final : public control::RtLoopBody {
   void predict() noexcept;                                           // RT
   void handle_reset(control::TimeNs now) noexcept;                   // RT
   void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
+  void gate_outputs() noexcept;                                      // RT, step 6a
+  void track_lateness(const control::CycleInfo& info, control::TimeNs now) noexcept;  // RT
 
   // A Reset waits this long for faulted drives to leave Fault before it is refused.
   static constexpr double kFaultResetTimeoutS = 1.0;
@@ -91,8 +97,12 @@ class DaemonLoop final : public control::RtLoopBody {
   StopSample stop_{};
   ApproachSample approach_{};
   LivelinessSample liveliness_{};
+  double lateness_hold_s_ = 0.0;       // s, decaying maximum of the loop's wake-up lateness
+  control::ResetRefusal reset_refusal_ = control::ResetRefusal::kNone;
+  std::uint64_t gated_cycles_ = 0;     // cycles in which the gate overrode the controller
   std::uint32_t handled_resets_ = 0;  // Reset samples seen
   std::uint32_t latch_resets_ = 0;    // Reset samples passed on to the latch (fault reset done)
+  std::uint32_t latch_seen_resets_ = 0;  // latch_resets_ as of the previous run_safety
   bool reset_pending_ = false;
   control::TimeNs reset_deadline_ = 0;
   bool stop_publisher_seen_ = false;  // dead-man: liveliness reported alive at least once

@@ -34,6 +34,7 @@ struct RoomSample {
 struct StopSample {
   std::uint32_t stop_sequence = 0;   // Stop samples received (any source)
   std::uint32_t reset_sequence = 0;  // Reset samples received
+  control::TimeNs stop_received = 0; // own monotonic receive time of the latest Stop (0 = none)
   char source[kIdLength] = {};       // source of the latest Stop
 };
 
@@ -67,6 +68,13 @@ struct LoopSnapshot {
   std::uint16_t drive_statusword[2] = {0, 0};
   std::uint16_t drive_emcy_code[2] = {0, 0};
   bool drive_fault[2] = {false, false};
+  std::uint8_t drive_nmt_state[2] = {0, 0};      // firmware_if::NmtState of the latest heartbeat
+  bool drive_heartbeat_seen[2] = {false, false};
+  double drive_feedback_age_s[2] = {-1.0, -1.0}; // s since the latest TPDO1, -1 = none yet
+  bool drive_feedback_fresh[2] = {false, false};
+  control::ResetRefusal reset_refusal = control::ResetRefusal::kNone;  // latest Reset's
+  bool dead_man = true;                          // watchdog.dead_man as configured
+  double min_person_distance = 0.0;              // m, the floor (safety.*)
   bool stop_publisher_alive = true;
   bool person_valid = false;
   bool person_stale = false;

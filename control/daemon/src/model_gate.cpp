@@ -1,0 +1,56 @@
+#include "proxbase/daemon/model_gate.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+
+#include "proxbase/daemon/loop_body.hpp"
+
+namespace proxbase::daemon {
+namespace px = proxemics;
+
+namespace {
+
+// IDL bearings (CCW from the person's facing): the study's nine, and from behind.
+constexpr double kProbeBearingsDeg[] = {-90, -67.5, -45, -22.5, 0, 22.5, 45, 67.5, 90, 180};
+constexpr double kProbeRoomHalfSizeM = 3.0;  // a 6 m x 6 m room centred on the person
+
+std::string text(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
+}
+
+}  // namespace
+
+std::string check_model_plausibility(const px::ModelData& model, const px::ComfortConfig& comfort,
+                                     const ModelGateParams& params) {
+  auto engine = std::make_unique<px::DefaultEngine>();
+  std::string error;
+  if (!engine->load(model, &error)) return "engine refused the model: " + error;
+  px::ComfortPredictor predictor;
+  if (!predictor.configure(comfort, &error)) return "comfort configuration: " + error;
+  constexpr double kRad = std::numbers::pi / 180.0;
+  const px::Vec2 person = px::scene_point_from_rep103({0.0, 0.0});
+  const double o = px::scene_orientation_from_rep103_yaw(0.0);
+  const px::RoomPolygon room = default_room_around(person, kProbeRoomHalfSizeM);
+  for (const double bearing_deg : kProbeBearingsDeg) {
+    // IDL bearing beta is scene bearing -beta (loop_body.hpp).
+    const px::ComfortResult r = predictor.comfort_distance(*engine, person, o, room, -bearing_deg * kRad);
+    const std::string name = "probe 'bearing " + text(bearing_deg) + " deg': ";
+    if (r.flag != px::ComfortFlag::kOk) return name + "no comfort distance (" + px::to_string(r.flag) + ")";
+    if (r.reached_near_limit || r.distance_m < params.min_comfort_m) {
+      return name + "comfort distance " + text(r.distance_m) + " m below the plausible minimum " +
+             text(params.min_comfort_m) + " m" +
+             (r.reached_near_limit ? " (comfortable all the way to the near limit)" : "");
+    }
+    if (r.distance_m > params.max_comfort_m) {
+      return name + "comfort distance " + text(r.distance_m) + " m above the plausible maximum " +
+             text(params.max_comfort_m) + " m";
+    }
+  }
+  return "";
+}
+
+}  // namespace proxbase::daemon
