@@ -12,6 +12,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(PROXBASE_WERROR "Treat warnings as errors (on in CI)" OFF)
+option(PROXBASE_FUZZ "Build only the libFuzzer harnesses (fuzz/) and the libraries they need, \
+instrumented (clang; scripts/fuzz.sh configures build-fuzz/ with it)" OFF)
 set(PROXBASE_SOCNAV1_DIR "${CMAKE_SOURCE_DIR}/../shared/datasets/socnav1"
     CACHE PATH "SocNav1 data set (read-only; never copied into the tree)")
 
@@ -29,6 +31,26 @@ find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 
 enable_testing()
+
+if(PROXBASE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PROXBASE_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  # Everything in this configuration is instrumented, the libraries too: libFuzzer's coverage
+  # feedback and the ASan/UBSan checks must reach the code under test, not only the harness.
+  # Any UBSan finding aborts (a crash the run reports), instead of a message it would go past.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  # Only the modules the harnesses link (no tests, benchmarks, DDS or app), and of those only the
+  # targets a harness needs: EXCLUDE_FROM_ALL leaves the rest (the daemon, which needs DDS, the
+  # trainer) out of `cmake --build build-fuzz`.
+  add_subdirectory(firmware_if EXCLUDE_FROM_ALL)
+  add_subdirectory(proxemics_rt EXCLUDE_FROM_ALL)
+  add_subdirectory(control EXCLUDE_FROM_ALL)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 # Module order follows the dependency order; the RT targets never link the non-RT ones.
 add_subdirectory(firmware_if)

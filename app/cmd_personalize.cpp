@@ -2,7 +2,8 @@
 // item 5). The work is personalize_person() (proxbase/personalize/personalize.hpp): person stops
 // only, outliers removed, validation on held-out RS trials, model file written atomically, a
 // model version stored. On the robot pass --out <the daemon's model.path>: the daemon's model
-// watcher hot-swaps the new file without stopping the loop.
+// watcher hot-swaps the new file without stopping the loop. A store that fails SQLite's integrity
+// check is refused (exit 2) before anything is read from it.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -31,6 +32,13 @@ struct PersonalizeFlags {
 
 int run_personalize_command(const PersonalizeFlags& f) {
   pp::PreferenceStore store(f.db);
+  // Before anything is read from it (personalize_person checks again for its other callers).
+  try {
+    pp::require_sound_store(store);
+  } catch (const pp::StoreError& e) {
+    std::fprintf(stderr, "personalize: %s\n", e.what());
+    return 2;
+  }
   const auto person = store.find_person(f.person);
   if (!person) {
     std::fprintf(stderr, "personalize: no person '%s' in %s\n", f.person.c_str(), f.db.c_str());

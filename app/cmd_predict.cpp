@@ -1,20 +1,21 @@
 // `proxbase predict --model FILE [--input FILE|-] [--tau T]`: scenarios in SocNav1's line format
 // (one JSON object per line; cm / deg; humans[0] is the person; robot at the origin facing -y)
 // in, one JSON result per line out: the score, the 14 features by name, and the comfort distance
-// along the person -> robot ray (the bearing at which the robot stands). A malformed line gives
-// {"line": N, "error": "..."} and the run continues; the exit code is 1 when any line failed.
+// along the person -> robot ray (the bearing at which the robot stands). A malformed line (bad
+// JSON, invalid UTF-8, missing fields) gives {"line": N, "error": "..."} on stdout and the same
+// reason on stderr, and the run continues; the exit code is 1 when any line failed. The per-line
+// work is learn::predict_jsonl_line (predict_line.hpp), shared with the fuzz harness.
 #pragma GCC diagnostic ignored "-Wpsabi"  // engine.hpp vector helpers
 #include <cmath>
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "command_registry.hpp"
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/engine.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/proxemics/learn/predict_line.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::app {
@@ -27,35 +28,6 @@ struct PredictOptions {
   std::string input = "-";
   double tau = std::nan("");  // default: the model file's tau_default
 };
-
-nlohmann::json predict_line(const std::string& line, int line_number, const std::string& source,
-                            const pr::DefaultEngine& engine, pr::ComfortPredictor& predictor) {
-  const pr::learn::SocNavItem item = pr::learn::parse_socnav_line(line, source, line_number);
-  const pr::Scene scene = pr::learn::to_scene(item);
-  pr::FeatureVector f{};
-  const pr::FeatureStatus status = pr::compute_features(scene, f);
-  if (status != pr::FeatureStatus::kOk) {
-    throw std::runtime_error(std::string("features: ") + pr::to_string(status));
-  }
-  const pr::Prediction p = engine.predict(f);
-  const double bearing = std::atan2(f[static_cast<int>(pr::Feature::kHrSin)],
-                                    f[static_cast<int>(pr::Feature::kHrCos)]);
-  const pr::ComfortResult c = predictor.comfort_distance(engine, scene.person,
-                                                         scene.person_orientation, scene.room,
-                                                         bearing);
-  nlohmann::json out;
-  out["line"] = line_number;
-  out["identifier"] = item.identifier;
-  out["score"] = p.ok ? nlohmann::json(p.score) : nlohmann::json(nullptr);
-  nlohmann::json features = nlohmann::json::object();
-  for (int i = 0; i < pr::kFeatureCount; ++i) features[pr::kFeatureNames[i]] = f[i];
-  out["features"] = features;
-  out["bearing_deg"] = bearing * 180.0 / M_PI;
-  out["comfort_distance_m"] = c.distance_m;
-  out["comfort_flag"] = pr::to_string(c.flag);
-  out["comfort_reached_near_limit"] = c.reached_near_limit;
-  return out;
-}
 
 int run_predict(const PredictOptions& options) {
   pr::ModelData model;
@@ -89,20 +61,23 @@ int run_predict(const PredictOptions& options) {
     in = &file;
   }
   const std::string source = options.input == "-" ? "<stdin>" : options.input;
-  int failures = 0;
+  int failures = 0, lines = 0;
   std::string line;
   for (int n = 1; std::getline(*in, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    nlohmann::json out;
-    try {
-      out = predict_line(line, n, source, *engine, *predictor);
-    } catch (const std::exception& e) {
-      out = {{"line", n}, {"error", e.what()}};
+    ++lines;
+    const pr::learn::PredictLineResult r =
+        pr::learn::predict_jsonl_line(line, n, source, *engine, *predictor);
+    if (!r.ok) {
       ++failures;
+      std::cerr << "proxbase predict: line " << n << " refused: " << r.error << "\n";
     }
-    std::cout << out.dump() << "\n";
+    std::cout << r.json << "\n";
   }
   std::cout.flush();
+  if (failures > 0) {
+    std::cerr << "proxbase predict: " << failures << " of " << lines << " lines refused\n";
+  }
   return failures == 0 ? 0 : 1;
 }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: install deps, build, run every test (unit natively, `hil` on real
-# vcan through scripts/with_vcan.sh, which says whether it ran natively or inside User-Mode Linux).
+# vcan through scripts/with_vcan.sh, which says whether it ran natively or inside User-Mode Linux),
+# then the fuzz harnesses (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -15,4 +16,7 @@ if [[ -f $log ]]; then
   grep -E '^(Command: .*with_vcan|with_vcan: (mode|uml run finished)|SUMMARY)' "$log" |\
     sed 's/^/  /' || echo "  (no HIL test ran)"
 fi
+# The libFuzzer harnesses (fuzz/, clang, build-fuzz/): each for FUZZ_SECONDS (default 20) on a
+# copy of its seed corpus; a crash fails the test command like a failed test.
+bash scripts/fuzz.sh || status=$?
 exit $status

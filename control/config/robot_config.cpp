@@ -13,8 +13,6 @@
 namespace proxbase::control {
 namespace {
 
-constexpr double kInf = 1e300;
-
 // clang-format off
 constexpr ParamSpec kTable[] = {
   {"geometry.wheel_radius", ParamType::kDouble, "0.05", "m", 0.01, 1.0, "", "wheel rim radius (Kuri-class: ~10 cm wheels)"},

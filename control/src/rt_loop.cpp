@@ -1,9 +1,12 @@
 #include "proxbase/control/rt_loop.hpp"
 
+#include <linux/futex.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -27,6 +30,15 @@ timespec to_timespec(TimeNs t) noexcept {
   for (std::size_t i = 0; i < kChunk; i += 64) chunk[i] = 0;
   asm volatile("" : : "r"(chunk) : "memory");  // the writes must happen
   if (bytes > kChunk) prefault_stack(bytes - kChunk);
+}
+
+// Sleeps until `deadline` (absolute CLOCK_MONOTONIC) or until *word != expected / a wake. RT.
+void futex_wait_until(std::atomic<std::uint32_t>& word, std::uint32_t expected,
+                      TimeNs deadline) noexcept {
+  const timespec ts = to_timespec(deadline);
+  // FUTEX_WAIT_BITSET takes an absolute timeout on CLOCK_MONOTONIC (FUTEX_WAIT a relative one).
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word),
+          FUTEX_WAIT_BITSET | FUTEX_PRIVATE_FLAG, expected, &ts, nullptr, FUTEX_BITSET_MATCH_ANY);
 }
 
 }  // namespace
@@ -80,10 +92,20 @@ void RtLoop::run(RtLoopBody& body, std::uint64_t max_cycles) {
   const double period_s = 1.0 / params_.rate_hz;
   TimeNs deadline = monotonic_now() + period_ns_;
   std::uint32_t consecutive = 0;
+  std::uint32_t served_wakes = wake_word_.load(std::memory_order_acquire);
   for (std::uint64_t i = 0; max_cycles == 0 || i < max_cycles; ++i) {
     if (stop_requested_.load(std::memory_order_acquire)) break;
-    const timespec ts = to_timespec(deadline);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    while (true) {
+      const std::uint32_t word = wake_word_.load(std::memory_order_acquire);
+      if (word != served_wakes) {
+        served_wakes = word;
+        body.safety_cycle();
+        stats_.safety_cycles.store(stats_.safety_cycles.load(std::memory_order_relaxed) + 1,
+                                   std::memory_order_relaxed);
+        continue;
+      }
+      if (monotonic_now() >= deadline) break;
+      futex_wait_until(wake_word_, word, deadline);  // timeout, wake, EAGAIN or EINTR: re-check
     }
     const TimeNs wake = monotonic_now();
     body.cycle(CycleInfo{i, deadline, wake, period_s, consecutive});
@@ -124,6 +146,12 @@ void RtLoop::start(RtLoopBody& body, std::uint64_t max_cycles) {
     run(body, max_cycles);
   });
   while (!configured.load(std::memory_order_acquire)) std::this_thread::yield();
+}
+
+void RtLoop::wake_from_non_rt() noexcept {
+  wake_word_.fetch_add(1, std::memory_order_release);
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&wake_word_), FUTEX_WAKE | FUTEX_PRIVATE_FLAG,
+          1, nullptr, nullptr, 0);
 }
 
 void RtLoop::stop() {

@@ -38,7 +38,8 @@ std::string_view trim(std::string_view s) noexcept {
 int format_candump_line(const CanFrame& f, std::string_view interface, std::span<char> out) noexcept {
   char buf[kCandumpLineMax + 64];
   std::int64_t ts = f.timestamp_ns < 0 ? 0 : f.timestamp_ns;
-  const std::int64_t usec_total = (ts + 500) / 1000;
+  // Rounded to the microsecond without ts + 500, which overflows for timestamps near INT64_MAX.
+  const std::int64_t usec_total = ts / 1000 + (ts % 1000 >= 500 ? 1 : 0);
   int n = std::snprintf(buf, sizeof buf, "(%" PRId64 ".%06" PRId64 ") %.*s ", usec_total / 1'000'000,
                         usec_total % 1'000'000, static_cast<int>(interface.size()), interface.data());
   if (n < 0 || static_cast<std::size_t>(n) >= sizeof buf - 32) return -1;
@@ -88,10 +89,14 @@ CandumpParse parse_candump_line(std::string_view line) {
     std::int64_t sec = 0, frac_ns = 0;
     const std::string_view sec_s = t.substr(0, dot);
     if (sec_s.empty()) return fail("empty timestamp");
+    // timestamp_ns is int64 ns: at most kMaxCandumpSeconds (year 2262), so at most 10 digits;
+    // bounding the digit count first keeps the accumulation below from overflowing.
+    if (sec_s.size() > 10) return fail("timestamp seconds out of range (more than 10 digits)");
     for (char c : sec_s) {
       if (c < '0' || c > '9') return fail("bad timestamp seconds");
       sec = sec * 10 + (c - '0');
     }
+    if (sec > kMaxCandumpSeconds) return fail("timestamp seconds out of range (after year 2262)");
     if (dot != std::string_view::npos) {
       std::string_view fr = t.substr(dot + 1);
       if (fr.empty() || fr.size() > 9) return fail("bad timestamp fraction");
@@ -107,7 +112,15 @@ CandumpParse parse_candump_line(std::string_view line) {
   }
   const std::size_t space = s.find_first_of(" \t");
   if (space == std::string_view::npos) return fail("missing interface or frame");
-  r.interface = std::string(s.substr(0, space));
+  const std::string_view interface = s.substr(0, space);
+  // Kernel interface names are printable; a NUL or control byte would also be cut or mangled by
+  // format_candump_line(), so the frame would not read back as it was read (found by fuzzing).
+  for (const char c : interface) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) {
+      return fail("bad interface name (control character)");
+    }
+  }
+  r.interface = std::string(interface);
   s = trim(s.substr(space + 1));
   const std::size_t space2 = s.find_first_of(" \t");  // candump may append a direction flag (R/T)
   if (space2 != std::string_view::npos) s = s.substr(0, space2);

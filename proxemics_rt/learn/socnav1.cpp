@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -26,6 +27,17 @@ double number(const json& j, const char* key, const std::string& at) {
   return j[key].get<double>();
 }
 
+// Entity and link ids are whole numbers. A JSON number outside int's range (1e300) or with a
+// fraction is refused: converting it to int would be undefined behaviour (found by fuzzing).
+int id_value(const json& v, const std::string& what, const std::string& at) {
+  const double d = v.get<double>();
+  if (!(d >= std::numeric_limits<int>::min() && d <= std::numeric_limits<int>::max()) ||
+      d != std::floor(d)) {
+    throw SocNavError(at + ": " + what + " is not an integer id");
+  }
+  return static_cast<int>(d);
+}
+
 std::vector<SocNavEntity> entities(const json& j, const char* key, const std::string& at) {
   if (!j.contains(key) || !j[key].is_array()) {
     throw SocNavError(at + ": field '" + std::string(key) + "' missing or not an array");
@@ -34,7 +46,8 @@ std::vector<SocNavEntity> entities(const json& j, const char* key, const std::st
   for (const json& e : j[key]) {
     if (!e.is_object()) throw SocNavError(at + ": an entry of '" + key + "' is not an object");
     SocNavEntity s;
-    s.id = static_cast<int>(number(e, "id", at));
+    number(e, "id", at);  // present and a number
+    s.id = id_value(e["id"], "an id in '" + std::string(key) + "'", at);
     s.x_cm = number(e, "xPos", at);
     s.y_cm = number(e, "yPos", at);
     s.orientation_deg = number(e, "orientation", at);
@@ -108,7 +121,8 @@ SocNavItem parse_socnav_line(const std::string& line, const std::string& file, i
     if (!l.is_array() || l.size() != 3 || !l[0].is_number() || !l[1].is_number() || !l[2].is_string()) {
       throw SocNavError(at + ": a link is not [id, id, kind]");
     }
-    item.links.push_back({l[0].get<int>(), l[1].get<int>(), l[2].get<std::string>()});
+    item.links.push_back({id_value(l[0], "a link id", at), id_value(l[1], "a link id", at),
+                          l[2].get<std::string>()});
   }
   if (!j.contains("room") || !j["room"].is_array()) {
     throw SocNavError(at + ": field 'room' missing or not an array");

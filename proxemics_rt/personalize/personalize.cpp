@@ -58,11 +58,26 @@ std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops
   return out;
 }
 
+void require_sound_store(const PreferenceStore& store) {
+  const std::vector<std::string> problems = store.integrity_problems();
+  if (problems.empty()) return;
+  std::string message = "preference store " + store.path().string() +
+                        " failed its integrity check (PRAGMA integrity_check), refusing to use it "
+                        "(restore a backup, or `sqlite3 FILE .recover` into a new file):";
+  // One finding can span lines ("*** in database main ***\nPage 13 is never used"): indent each.
+  for (const std::string& p : problems) {
+    message += "\n  ";
+    for (const char c : p) message += c == '\n' ? std::string("\n  ") : std::string(1, c);
+  }
+  throw StoreError(message);
+}
+
 PersonalizeResult personalize_person(PreferenceStore& store, const std::string& person,
                                      const proxemics::ModelData& base,
                                      std::optional<std::int64_t> parent_row,
                                      const std::filesystem::path& model_file,
                                      const PersonalizeOptions& o) {
+  require_sound_store(store);
   const auto record = store.find_person(person);
   if (!record) throw std::runtime_error("personalize: unknown person '" + person + "'");
   const std::vector<TrialRecord> usable = person_stops(store, record->id);

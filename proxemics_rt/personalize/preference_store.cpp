@@ -292,6 +292,30 @@ void PreferenceStore::migrate() { schema::migrate_to(db_, kSchemaVersion); }
 
 int PreferenceStore::schema_version() const { return read_user_version(db_); }
 
+std::filesystem::path PreferenceStore::path() const {
+  const char* name = sqlite3_db_filename(db_, "main");
+  return name ? std::filesystem::path(name) : std::filesystem::path();
+}
+
+std::vector<std::string> PreferenceStore::integrity_problems() const {
+  const std::string sql = "PRAGMA integrity_check(" + std::to_string(kMaxIntegrityProblems) + ")";
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK)
+    fail(db_, "integrity check");
+  std::vector<std::string> problems;
+  int rc = SQLITE_ROW;
+  while ((rc = sqlite3_step(stmt)) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(stmt, 0);
+    problems.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
+  }
+  sqlite3_finalize(stmt);
+  // A file too damaged to walk makes the pragma itself fail (SQLITE_CORRUPT): that is a finding.
+  if (rc != SQLITE_DONE)
+    problems.push_back(std::string("integrity check failed: ") + sqlite3_errmsg(db_));
+  if (problems.size() == 1 && problems.front() == "ok") problems.clear();
+  return problems;
+}
+
 std::optional<PersonRecord> PreferenceStore::find_person(const std::string& external_id) const {
   Statement s(db_,
               "SELECT id, external_id, display_name, created_at_ns FROM persons "

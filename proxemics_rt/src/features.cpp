@@ -53,7 +53,8 @@ Vec2 rotate_by_minus(Vec2 v, double phi) noexcept {
 const char* to_string(FeatureStatus status) noexcept {
   switch (status) {
     case FeatureStatus::kOk: return "ok";
-    case FeatureStatus::kNonFinite: return "non-finite pose or room coordinate";
+    case FeatureStatus::kNonFinite:
+      return "non-finite pose or room coordinate, or a feature beyond float range";
     case FeatureStatus::kDegenerateRoom: return "degenerate room (fewer than 3 vertices or zero area)";
     case FeatureStatus::kPersonOutsideRoom: return "person outside the room";
     case FeatureStatus::kRobotOutsideRoom: return "robot outside the room";
@@ -179,6 +180,12 @@ FeatureStatus compute_features(const Scene& scene, FeatureVector& out) noexcept 
   out[static_cast<int>(Feature::kRW)] = static_cast<float>(ray_distance_to_boundary(room, robot, west));
   out[static_cast<int>(Feature::kRE)] = static_cast<float>(ray_distance_to_boundary(room, robot, east));
   out[static_cast<int>(Feature::kArea)] = static_cast<float>(area);
+  // Coordinates finite as doubles can still give features beyond float's range (a room vertex
+  // 1e82 m away: its area overflows to inf); such a vector must not be reported as ok (found by
+  // fuzzing the SocNav1 loader).
+  for (const float v : out) {
+    if (!std::isfinite(v)) return FeatureStatus::kNonFinite;
+  }
   return FeatureStatus::kOk;
 }
 

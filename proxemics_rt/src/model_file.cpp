@@ -1,13 +1,18 @@
 // Model file v1 (layout in model_file.hpp). Not RT: allocates, does I/O, throws.
 #include "proxbase/proxemics/model_file.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <array>
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <string>
 
 namespace proxbase::proxemics {
@@ -46,7 +51,7 @@ class Writer {
 
 class Reader {
  public:
-  Reader(const std::vector<std::uint8_t>& bytes, std::size_t end) : bytes_(bytes), end_(end) {}
+  Reader(std::span<const std::uint8_t> bytes, std::size_t end) : bytes_(bytes), end_(end) {}
   std::uint32_t u32(const char* what) {
     std::uint32_t v;
     raw(&v, sizeof v, what);
@@ -68,7 +73,7 @@ class Reader {
   std::size_t pos() const { return pos_; }
 
  private:
-  const std::vector<std::uint8_t>& bytes_;
+  std::span<const std::uint8_t> bytes_;
   std::size_t end_;
   std::size_t pos_ = 0;
 };
@@ -80,7 +85,7 @@ std::string hex(std::uint32_t v) {
 }
 
 // Walks the layer headers and throws when the file is shorter or longer than they declare.
-void check_declared_size(const std::vector<std::uint8_t>& bytes, std::size_t fixed_header) {
+void check_declared_size(std::span<const std::uint8_t> bytes, std::size_t fixed_header) {
   std::uint32_t layer_count;
   std::memcpy(&layer_count, bytes.data() + 8, 4);
   if (layer_count == 0 || layer_count > kMaxLayers) {
@@ -200,7 +205,7 @@ std::vector<std::uint8_t> serialize_model(const ModelData& model) {
   return std::move(w.bytes());
 }
 
-ModelData parse_model_bytes(const std::vector<std::uint8_t>& bytes) {
+ModelData parse_model_bytes(std::span<const std::uint8_t> bytes) {
   // Header checks come first so a foreign or future file gets the specific message, then the
   // CRC over everything, then the structure (a CRC-valid file can still be the wrong shape).
   if (bytes.size() < kMagic.size() + 4) {
@@ -261,14 +266,60 @@ ModelData parse_model_bytes(const std::vector<std::uint8_t>& bytes) {
 }
 
 ModelData load_model_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError("cannot open model file " + path.string());
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
+  const std::string name = path.string();
+  auto refuse = [&](const std::string& why) {
+    return ModelFileError("model file " + name + ": " + why);
+  };
+  // O_NONBLOCK: opening a FIFO without a writer would otherwise block forever (in the daemon's
+  // watcher thread too); it has no effect on the read() of a regular file, the only kind read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw refuse(std::string("cannot open: ") + std::strerror(errno));
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  // fstat of the opened fd, not stat of the path: no window for the path to change in between.
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw refuse(std::string("cannot stat: ") + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISDIR(st.st_mode)    ? "a directory"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISBLK(st.st_mode)  ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a regular file";
+    throw refuse(std::string("is ") + kind + ", not a regular file");
+  }
+  const auto too_large = [&](const std::string& size) {
+    return refuse(size + " bytes is larger than the limit of " +
+                  std::to_string(kMaxModelFileBytes) + " bytes (kMaxModelFileBytes)");
+  };
+  if (static_cast<std::uintmax_t>(st.st_size) > kMaxModelFileBytes) {
+    throw too_large(std::to_string(st.st_size));
+  }
+  // Read to EOF, but never past the limit: the file may grow after the fstat.
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.st_size) + 1);
+  std::size_t got = 0;
+  while (true) {
+    if (got == bytes.size()) {
+      if (bytes.size() > kMaxModelFileBytes) {
+        throw too_large("more than " + std::to_string(kMaxModelFileBytes));
+      }
+      bytes.resize(std::min(kMaxModelFileBytes + 1, bytes.size() * 2));
+    }
+    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw refuse(std::string("read failed: ") + std::strerror(errno));
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  bytes.resize(got);
   try {
     return parse_model_bytes(bytes);
   } catch (const ModelFileError& e) {
-    throw ModelFileError(path.string() + ": " + e.what());
+    throw ModelFileError(name + ": " + e.what());
   }
 }
 

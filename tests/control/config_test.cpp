@@ -93,6 +93,35 @@ TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {
   expect_error("limits:\n  decel: 2.0\n", "limits.decel", "limits.max_decel");
 }
 
+TEST(RobotConfig, unsafe_combinations_are_refused) {
+  // The case: a quick stop weaker than the normal deceleration.
+  expect_error("limits:\n  quick_stop_decel: 0.6\n", "limits.quick_stop_decel",
+               "at least limits.max_decel");
+  expect_error("controller:\n  stop_margin: -0.1\n", "controller.stop_margin", "out of range");
+  expect_error("drives:\n  abort_connection_option: 0\n", "drives.abort_connection_option",
+               "out of range");
+  expect_error("loop:\n  rate_hz: 10\ndrives:\n  heartbeat_timeout_s: 0.2\n"
+               "watchdog:\n  feedback_max_age_periods: 2\n",
+               "drives.heartbeat_timeout_s", "three loop periods");
+  expect_error("safety:\n  model_min_comfort_m: 0.2\n", "safety.model_min_comfort_m",
+               "distance floor");
+}
+
+TEST(RobotConfig, a_key_given_twice_is_refused_not_last_wins) {
+  // The case: max_speed 0.15, then 0.9 in the same section.
+  expect_error("limits:\n  max_speed: 0.15\n  max_speed: 0.9\n", "limits.max_speed",
+               "given twice");
+  expect_error("limits:\n  max_speed: 0.15\nlimits:\n  accel: 0.4\n", "limits", "given twice");
+}
+
+TEST(RobotConfig, distance_floor_is_the_sum_of_the_radii_and_the_margin) {
+  const RobotConfig c = parse_robot_config(
+      "safety:\n  person_radius: 0.2\n  robot_radius: 0.25\n  margin: 0.05\n  model_min_comfort_m: 0.5\n");
+  EXPECT_NEAR(c.safety.floor(), 0.5, 1e-12);
+  EXPECT_NEAR(c.controller_params().min_person_distance, 0.5, 1e-12);
+  EXPECT_NEAR(c.controller_params().quick_stop_decel, c.quick_stop_decel, 1e-12);
+}
+
 TEST(RobotConfig, all_errors_are_reported_together) {
   try {
     parse_robot_config("limits:\n  max_speed: x\n  bogus: 1\nloop:\n  rate_hz: 0\n");

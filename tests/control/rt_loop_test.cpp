@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <thread>
 #include <vector>
 
 namespace proxbase::control {
@@ -14,6 +17,38 @@ struct RecordingBody : RtLoopBody {
     if (seen.size() < seen.capacity()) seen.push_back(info);  // reserved: no allocation
   }
 };
+
+struct SafetyBody : RtLoopBody {
+  std::atomic<int> cycles{0};
+  std::atomic<int> safety{0};
+  std::atomic<TimeNs> safety_at{0};
+  void cycle(const CycleInfo&) noexcept override { cycles.fetch_add(1); }
+  void safety_cycle() noexcept override {
+    safety_at.store(monotonic_now());
+    safety.fetch_add(1);
+  }
+};
+
+TEST(RtLoop, a_wake_from_non_rt_runs_a_safety_cycle_at_once_not_at_the_next_period) {
+  RtLoop loop({5.0, 0, false, 0});  // 200 ms period: a cycle-bound answer would take ~100 ms
+  SafetyBody body;
+  loop.start(body);
+  while (body.cycles.load() < 1) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // mid-period
+  const int cycles_before = body.cycles.load();
+  const TimeNs woken = monotonic_now();
+  loop.wake_from_non_rt();
+  while (body.safety.load() < 1 && monotonic_now() - woken < 1'000'000'000) {
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  ASSERT_EQ(body.safety.load(), 1);
+  const double ms = ns_to_s(body.safety_at.load() - woken) * 1e3;
+  std::printf("safety cycle %.3f ms after the wake (period 200 ms)\n", ms);
+  EXPECT_LT(ms, 50.0);
+  EXPECT_EQ(body.cycles.load(), cycles_before) << "the periodic schedule is untouched";
+  loop.stop();
+  EXPECT_EQ(loop.stats().safety_cycles.load(), 1u);
+}
 
 TEST(RtLoop, runs_n_cycles_on_absolute_deadlines_with_stats) {
   RtLoop loop({1000.0, 80, false, 64 * 1024});

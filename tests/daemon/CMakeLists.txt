@@ -9,6 +9,7 @@ proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
   LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
 
 proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon)
+proxbase_add_unit_test(model_gate_test SOURCES model_gate_test.cpp LIBS proxbase_daemon)
 
 if(TARGET proxbase_hil_sim_process)
   proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp

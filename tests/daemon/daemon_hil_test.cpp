@@ -131,7 +131,14 @@ struct World {
 
 class DaemonHil : public ::testing::Test {
  protected:
-  void start(std::vector<std::string> overrides = {}) {
+  // tablet: a stop source ("tablet") is up for the whole case, as on the robot (the dead-man is
+  // on in robot.yaml: without a stop source seen the base does not move).
+  void start(std::vector<std::string> overrides = {}, bool tablet = true) {
+    if (tablet) {
+      comms::StopPublisher::Options o;
+      o.source = "fixture-tablet";
+      tablet_ = std::make_unique<comms::StopPublisher>(world().participant, o);
+    }
     model_ = daemon::testing::write_test_model(kTmp / "daemon_hil_model.pxbm", 7);
     sim_ = std::make_unique<Sim>();
     ASSERT_TRUE(sim_->ok()) << "proxbase_hil_sim did not start";
@@ -152,6 +159,7 @@ class DaemonHil : public ::testing::Test {
     print_loop_timing();
     daemon_.reset();
     sim_.reset();
+    tablet_.reset();
   }
   void drain() {
     msg::StopEvent e;
@@ -238,6 +246,7 @@ class DaemonHil : public ::testing::Test {
   std::unique_ptr<Sim> sim_;
   std::unique_ptr<daemon::Daemon> daemon_;
   std::thread feeder_;
+  std::unique_ptr<comms::StopPublisher> tablet_;
   std::atomic<bool> feeding_{false}, paused_{false};
   double person_x_ = 2.0;
 };
@@ -391,7 +400,7 @@ TEST_F(DaemonHil, injected_drive_fault_halts_is_reported_and_recovers_only_via_r
 }
 
 TEST_F(DaemonHil, killed_stop_publisher_with_dead_man_on_halts) {
-  start({"watchdog.dead_man=true"});
+  start({"watchdog.dead_man=true"}, /*tablet=*/false);  // the child is the only stop source
   pid_t child = spawn({PROXBASE_STOP_CHILD_EXE});
   ASSERT_GT(child, 0);
   feed_person(2.0, 0.0);

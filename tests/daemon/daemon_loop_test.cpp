@@ -206,6 +206,7 @@ class LoopRig {
     ports_.approach.try_set(a);
   }
   firmware_if::Cia402Drive& left() { return rig_->left; }
+  daemon::DaemonLoop& mutable_body() { return *body_; }
   firmware_if::Cia402Drive& right() { return rig_->right; }
   bool take_event(daemon::StopRecord& r) { return ports_.stop_events.try_pop(r); }
   void inject_fault(std::uint8_t node) {
@@ -289,6 +290,33 @@ TEST(DaemonLoop, latched_stop_gives_the_quick_stop_controlword_at_once_in_every_
     EXPECT_EQ(r.right().last_controlword(), fw::controlword::kCmdQuickStop);
     EXPECT_EQ(r.body().outputs().command, control::DriveCommand::kQuickStop);
   }
+}
+
+TEST(DaemonLoop, a_stop_between_cycles_goes_out_in_a_safety_cycle_without_allocating) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  ASSERT_EQ(r.body().outputs().mode, Mode::kApproaching);
+  r.stop();  // as the comms thread does, then RtLoop::wake_from_non_rt()
+  proxbase::testing::AllocationCounts c;
+  {
+    proxbase::testing::AllocationGuard guard;
+    r.mutable_body().safety_cycle();
+    c = guard.counts();
+  }
+  EXPECT_EQ(c.allocations, 0);
+  EXPECT_EQ(r.left().last_controlword(), fw::controlword::kCmdQuickStop);
+  EXPECT_EQ(r.right().last_controlword(), fw::controlword::kCmdQuickStop);
+  EXPECT_EQ(r.body().safety_cycles(), 1u);
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched) << "one latch";
+  daemon::StopRecord rec{};
+  bool got = false;
+  while (r.take_event(rec)) got = got || rec.event.reason == control::StopReason::kStopSignal;
+  EXPECT_TRUE(got) << "the periodic cycles then report the stop";
+  r.mutable_body().safety_cycle();  // nothing new in the mailbox: nothing sent
+  EXPECT_EQ(r.body().safety_cycles(), 1u);
 }
 
 TEST(DaemonLoop, reset_40_ms_after_a_stop_is_refused_and_says_why) {

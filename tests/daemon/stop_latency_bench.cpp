@@ -1,7 +1,9 @@
 // Benchmark (not a test): the daemon's stop latency and loop timing, printed as a table.
 //   stop latency: DDS Stop written (monotonic stamp before write) -> the first RPDO with a
 //     quick-stop controlword handed to the CAN transport (a tap on CanBus::send), over N stops
-//     at a 1 kHz loop; each stop is followed by a Reset and re-enable.
+//     at 100 Hz, 200 Hz and 1 kHz loops; each stop is followed by a Reset and re-enable. The
+//     Stop goes out in an immediate safety cycle (the comms thread wakes the RT loop), so the
+//     figure is not bound to the loop period; the safety-cycle count is printed beside it.
 //   loop timing: wake-up latency p50/p99/p99.9/max and cycle compute time p99 at 200 Hz and
 //     1 kHz, with the predictor (every cycle) and DDS (person pose at 30 Hz, BaseState,
 //     ComfortRadius) running.
@@ -96,7 +98,7 @@ struct Rig {
     config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
                                  {"loop.rate_hz=" + std::to_string(rate_hz),
                                   "model.path=" + model.string(),
-                                  "watchdog.stop_release_debounce_s=0.0"});
+                                  "watchdog.stop_release_debounce_s=0.02"});
     sim = std::make_unique<hil_sim::SimBus>(*transport.sim, daemon::testing::sim_config_for(config),
                                             iface.empty() ? "inproc" : iface);
     sim->power_on(0.0);
@@ -162,10 +164,10 @@ std::int64_t pct(std::vector<std::int64_t> v, double q) {
 int main(int argc, char** argv) {
   CLI::App app{"stop_latency_bench: daemon stop latency and loop timing"};
   std::string iface;
-  int stops = 1000;
+  int stops = 300;
   double duration_s = 60.0;
   app.add_option("--iface", iface, "CAN interface (empty = in-process bus)");
-  app.add_option("--stops", stops, "number of DDS stops at 1 kHz")->capture_default_str();
+  app.add_option("--stops", stops, "number of DDS stops per loop rate")->capture_default_str();
   app.add_option("--duration", duration_s, "seconds per loop-timing run")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
@@ -175,10 +177,13 @@ int main(int argc, char** argv) {
   comms::Participant participant(0);
   const char* transport = iface.empty() ? "in-process bus (host)" : iface.c_str();
 
-  // ---- stop latency at 1 kHz --------------------------------------------------------------
-  std::vector<std::int64_t> lat;
-  {
-    Rig rig(iface, 1000.0, model);
+  // ---- stop latency at three loop rates ------------------------------------------------------
+  std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s\n", transport);
+  std::printf("| loop | stops | p50 (us) | p99 (us) | max (us) | period (us) | safety cycles |\n"
+              "|---|---|---|---|---|---|---|\n");
+  for (double rate : {100.0, 200.0, 1000.0}) {
+    std::vector<std::int64_t> lat;
+    Rig rig(iface, rate, model);
     comms::StopPublisher stopper(participant, {});
     comms::Reader<msg::BaseState> states(participant);
     PersonFeed feed(participant);
@@ -188,23 +193,25 @@ int main(int argc, char** argv) {
       while (!drives_ready(states) && std::chrono::steady_clock::now() < deadline) {
         std::this_thread::sleep_for(2ms);
       }
-      std::this_thread::sleep_for(std::chrono::microseconds(300 + (i * 137) % 1000));
+      // A phase spread over the period, so that stops land anywhere between two cycles.
+      std::this_thread::sleep_for(std::chrono::microseconds(
+          300 + (i * 137) % static_cast<int>(1e6 / rate)));
       rig.tap.arm();
       const std::int64_t t0 = control::monotonic_now();
       stopper.stop();
       while (rig.tap.hit() == 0 && control::monotonic_now() - t0 < 1'000'000'000) {
-        std::this_thread::sleep_for(50us);
+        std::this_thread::sleep_for(20us);
       }
       if (rig.tap.hit() != 0) lat.push_back(rig.tap.hit() - t0);
-      std::this_thread::sleep_for(5ms);
+      std::this_thread::sleep_for(30ms);  // past the release debounce (0.02 s)
       stopper.reset();
     }
+    std::printf("| %.0f Hz | %zu/%d | %.0f | %.0f | %.0f | %.0f | %llu |\n", rate, lat.size(), stops,
+                us(pct(lat, 0.5)), us(pct(lat, 0.99)),
+                us(lat.empty() ? 0 : *std::max_element(lat.begin(), lat.end())), 1e6 / rate,
+                static_cast<unsigned long long>(rig.d->loop_stats()->safety_cycles.load()));
+    std::fflush(stdout);
   }
-  std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s, 1 kHz loop\n",
-              transport);
-  std::printf("| stops | p50 (us) | p99 (us) | max (us) |\n|---|---|---|---|\n");
-  std::printf("| %zu/%d | %.0f | %.0f | %.0f |\n", lat.size(), stops, us(pct(lat, 0.5)),
-              us(pct(lat, 0.99)), us(lat.empty() ? 0 : *std::max_element(lat.begin(), lat.end())));
 
   // ---- loop timing ------------------------------------------------------------------------
   std::printf("\nloop timing over %.0f s each (%s, predictor every cycle, DDS running)\n",

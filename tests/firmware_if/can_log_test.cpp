@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
 
 #include "proxbase/firmware_if/can_log.hpp"
@@ -66,6 +67,38 @@ TEST(CanLog, parser_refuses_malformed_lines_with_a_reason) {
   const CandumpParse no_time = parse_candump_line("vcan0 123#11.22");
   ASSERT_TRUE(no_time.ok) << no_time.error;
   EXPECT_EQ(no_time.frame.dlc, 2);
+}
+
+TEST(CanLog, parser_refuses_a_timestamp_beyond_int64_nanoseconds_with_a_reason) {
+  // A 20-digit timestamp overflowed the seconds accumulation (signed overflow, UBSan).
+  for (const char* bad : {"(99999999999999999999.000000) vcan0 123#00",
+                          "(10000000000.000000) vcan0 123#00",    // 11 digits
+                          "(9223372036.000000) vcan0 123#00"}) {  // 1 s past kMaxCandumpSeconds
+    const CandumpParse p = parse_candump_line(bad);
+    EXPECT_FALSE(p.ok) << bad;
+    EXPECT_NE(p.error.find("timestamp seconds out of range"), std::string::npos) << p.error;
+  }
+  const CandumpParse last = parse_candump_line("(9223372035.999999999) vcan0 123#00");
+  ASSERT_TRUE(last.ok) << last.error;
+  EXPECT_EQ(last.frame.timestamp_ns, kMaxCandumpSeconds * 1'000'000'000 + 999'999'999);
+}
+
+TEST(CanLog, parser_refuses_an_interface_name_with_control_characters) {
+  // Found by fuzz/candump_fuzz: a NUL inside the name was accepted, and the formatter's %.*s
+  // stopped at it, so the line did not read back as the same interface.
+  using namespace std::string_literals;
+  for (const std::string& bad :
+       {"(1.0) vca\0n0 123#00"s, "(1.0) vcan\x01 123#00"s, "\x7f 123#00"s}) {
+    const CandumpParse p = parse_candump_line(bad);
+    EXPECT_FALSE(p.ok) << bad;
+    EXPECT_NE(p.error.find("bad interface name"), std::string::npos) << p.error;
+  }
+}
+
+TEST(CanLog, formatter_rounds_the_largest_timestamp_without_overflow) {
+  CanFrame f = make_frame(0x123, {});
+  f.timestamp_ns = std::numeric_limits<std::int64_t>::max();  // ...775807 ns: rounds up
+  EXPECT_EQ(to_candump_line(f, "vcan0"), "(9223372036.854776) vcan0 123#");
 }
 
 TEST(CanLog, writer_appends_lines_the_parser_reads_back) {

@@ -5,9 +5,10 @@
 
 #include <filesystem>
 
+#include "damaged_store.hpp"
 #include "proxbase/hil_sim/simulated_person.hpp"
-#include "proxbase/personalize/scenario.hpp"
 #include "proxbase/personalize/samplers.hpp"
+#include "proxbase/personalize/scenario.hpp"
 #include "test_models.hpp"
 
 namespace pp = proxbase::personalize;
@@ -82,4 +83,30 @@ TEST(Personalize, refuses_an_unknown_person) {
   EXPECT_THROW(pp::personalize_person(store, "nobody", pt::random_hidden_model(8, 1), std::nullopt,
                                       dir / "x.pxbm"),
                std::runtime_error);
+}
+
+TEST(Personalize, refuses_a_store_that_fails_its_integrity_check) {
+  const fs::path dir = fs::temp_directory_path() / ("proxbase_personalize_i" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const fs::path db = dir / "prefs.sqlite";
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db.string() + suffix);
+  fs::remove(dir / "i.pxbm");
+  {
+    pp::PreferenceStore store(db);
+    const auto person = store.ensure_person("p1");
+    ph::VirtualUser user(ph::PersonProfile{}, 3);
+    record_session(store, person.id, "rs", user, 8, 1);
+  }
+  ASSERT_EQ(pt::orphan_pages_in(db), "");
+  pp::PreferenceStore store(db);
+  try {
+    pp::personalize_person(store, "p1", pt::random_hidden_model(8, 1), std::nullopt, dir / "i.pxbm");
+    FAIL() << "a damaged store was used";
+  } catch (const pp::StoreError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("failed its integrity check"), std::string::npos) << what;
+    EXPECT_NE(what.find(db.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("never used"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(fs::exists(dir / "i.pxbm"));
 }

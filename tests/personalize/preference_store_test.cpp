@@ -13,6 +13,8 @@
 #include <string>
 #include <thread>
 
+#include "damaged_store.hpp"
+
 namespace pp = proxbase::personalize;
 namespace fs = std::filesystem;
 
@@ -169,6 +171,30 @@ TEST(PreferenceStore, refuses_a_database_from_a_newer_build) {
     sqlite3_close(db);
   }
   EXPECT_THROW(pp::PreferenceStore store(path), pp::StoreError);
+}
+
+TEST(PreferenceStore, integrity_problems_is_empty_for_a_sound_store) {
+  const auto path = fresh_db("sound.sqlite");
+  pp::PreferenceStore store(path);
+  const auto person = store.ensure_person("alice");
+  const auto session = store.begin_session(person.id, "rs", 3);
+  store.record_trial(make_trial(session, 0));
+  EXPECT_TRUE(store.integrity_problems().empty());
+  EXPECT_EQ(store.path(), path);
+}
+
+TEST(PreferenceStore, integrity_problems_reports_a_damaged_file_that_still_reads) {
+  const auto path = fresh_db("damaged.sqlite");
+  {
+    pp::PreferenceStore store(path);
+    store.ensure_person("alice");
+  }
+  ASSERT_EQ(proxbase::personalize::testing::orphan_pages_in(path), "");
+  pp::PreferenceStore store(path);
+  ASSERT_TRUE(store.find_person("alice"));  // the damage is invisible to ordinary queries
+  const auto problems = store.integrity_problems();
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems.front().find("never used"), std::string::npos) << problems.front();
 }
 
 // The child records trials and reports each one on a pipe after record_trial returns; the

@@ -164,6 +164,16 @@ TEST(Features, degenerate_and_non_finite_inputs_give_a_status) {
   EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kRobotOutsideRoom);
 }
 
+TEST(Features, a_room_too_large_for_float_features_is_non_finite_not_ok) {
+  // Found by fuzz/socnav1_fuzz: a vertex 1e82 m away is finite, but the room's area overflows
+  // float, and the scene was reported ok with an infinite feature.
+  pp::Scene s;
+  pp::FeatureVector v{};
+  s.room = make_room({{-2, -2}, {2, -2}, {2, 2}, {-2, 1e82}, {-2, -2}});
+  s.person = {0, -1};
+  EXPECT_EQ(pp::compute_features(s, v), pp::FeatureStatus::kNonFinite);
+}
+
 TEST(Features, rep103_conversion_maps_forward_and_left) {
   // REP-103 yaw 0 faces +x, which is scene orientation +90 deg (faces +x); yaw +90 deg faces
   // REP +y = scene -y, which is scene orientation 0.

@@ -1,10 +1,15 @@
 // Model file v1: round trip and every refusal case named in model_file.hpp.
 #include "proxbase/proxemics/model_file.hpp"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <future>
 #include <string>
 
 namespace pp = proxbase::proxemics;
@@ -42,6 +47,20 @@ std::string error_of(const std::vector<std::uint8_t>& bytes) {
     return e.what();
   }
   return "";
+}
+
+std::string error_of_file(const std::filesystem::path& path) {
+  try {
+    pp::load_model_file(path);
+  } catch (const pp::ModelFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::filesystem::path temp_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("proxbase_model_file_test_" + std::to_string(getpid()) + "_" + name);
 }
 
 void fix_crc(std::vector<std::uint8_t>& b) {
@@ -138,4 +157,58 @@ TEST(ModelFile, missing_file_names_the_path) {
   } catch (const pp::ModelFileError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/model.pxbm"), std::string::npos);
   }
+}
+
+TEST(ModelFile, refuses_a_fifo_without_blocking) {
+  const auto path = temp_path("fifo");
+  std::filesystem::remove(path);
+  ASSERT_EQ(mkfifo(path.c_str(), 0600), 0) << std::strerror(errno);
+  // No writer ever opens the FIFO: a blocking open() would never return.
+  auto error = std::async(std::launch::async, [&] { return error_of_file(path); });
+  if (error.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+    ADD_FAILURE() << "load_model_file blocked on a FIFO";
+    // A writer lets the blocked open() return, so the test ends.
+    const int fd = ::open(path.c_str(), O_WRONLY);
+    if (fd >= 0) ::close(fd);
+  }
+  const std::string e = error.get();
+  std::filesystem::remove(path);
+  EXPECT_NE(e.find("is a FIFO, not a regular file"), std::string::npos) << e;
+  EXPECT_NE(e.find(path.string()), std::string::npos) << e;
+}
+
+TEST(ModelFile, refuses_a_character_device_such_as_dev_zero_without_reading_it) {
+  // Before the fix this read /dev/zero until std::bad_alloc.
+  const std::string e = error_of_file("/dev/zero");
+  EXPECT_NE(e.find("/dev/zero"), std::string::npos) << e;
+  EXPECT_NE(e.find("is a character device, not a regular file"), std::string::npos) << e;
+}
+
+TEST(ModelFile, refuses_a_directory) {
+  const std::string e = error_of_file(std::filesystem::temp_directory_path());
+  EXPECT_NE(e.find("is a directory, not a regular file"), std::string::npos) << e;
+}
+
+TEST(ModelFile, refuses_a_file_larger_than_the_size_limit_before_reading_it) {
+  const auto path = temp_path("large.pxbm");
+  {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ASSERT_GE(fd, 0) << std::strerror(errno);
+    // Sparse: one byte over the limit costs no disk space.
+    ASSERT_EQ(::ftruncate(fd, static_cast<off_t>(pp::kMaxModelFileBytes) + 1), 0);
+    ::close(fd);
+  }
+  const std::string e = error_of_file(path);
+  std::filesystem::remove(path);
+  EXPECT_NE(e.find(path.string()), std::string::npos) << e;
+  EXPECT_NE(e.find(std::to_string(pp::kMaxModelFileBytes + 1) + " bytes is larger than the limit"),
+            std::string::npos)
+      << e;
+}
+
+TEST(ModelFile, parses_the_same_bytes_from_memory_as_from_a_file) {
+  const auto bytes = pp::serialize_model(small_model());
+  const pp::ModelData m = pp::parse_model_bytes(std::span<const std::uint8_t>(bytes));
+  EXPECT_EQ(m.model_version_id, 7u);
+  EXPECT_EQ(m.layers.back().bias, small_model().layers.back().bias);
 }

@@ -118,6 +118,30 @@ TEST(SocNav1Loader, malformed_line_error_names_file_and_line) {
   std::filesystem::remove(path);
 }
 
+TEST(SocNav1Loader, refuses_ids_that_are_not_integers_in_range) {
+  // Found by fuzzing (UBSan float-cast-overflow): an id of 1e300 was cast to int.
+  const std::string head = R"({"score": 5, "identifier": "x", "room": [], "objects": [], )";
+  for (const std::string& line :
+       {head + R"("links": [], "humans": [{"id": 1e300, "xPos": 0, "yPos": 1, "orientation": 0}]})",
+        head + R"("links": [], "humans": [{"id": 1.5, "xPos": 0, "yPos": 1, "orientation": 0}]})",
+        head + R"("links": [[-1e300, 2, "interact"]], "humans": []})",
+        head + R"("links": [[1, 3000000000, "interact"]], "humans": []})"}) {
+    try {
+      pl::parse_socnav_line(line, "f.json", 3);
+      ADD_FAILURE() << "accepted " << line;
+    } catch (const pl::SocNavError& e) {
+      EXPECT_NE(std::string(e.what()).find("f.json:3: "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("is not an integer id"), std::string::npos) << e.what();
+    }
+  }
+  const auto ok = pl::parse_socnav_line(
+      head + R"("links": [[1, 2, "interact"]], "humans": [{"id": 2.0, "xPos": 0, "yPos": 1, )"
+             R"("orientation": 0}]})",
+      "f.json", 4);
+  EXPECT_EQ(ok.humans.at(0).id, 2);
+  EXPECT_EQ(ok.links.at(0).b, 2);
+}
+
 TEST(SocNav1Loader, data_dir_resolution_prefers_flag_then_environment) {
   EXPECT_EQ(pl::resolve_socnav1_dir("/some/flag/dir"), std::filesystem::path("/some/flag/dir"));
   ::setenv("SOCNAV1_DIR", "/from/env", 1);

@@ -1,5 +1,8 @@
 #include "proxbase/daemon/comms_bridge.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -102,11 +105,12 @@ CommsBridge::CommsBridge(const comms::Participant& participant, Ports& ports,
       base_state_writer_(participant),
       stop_event_writer_(participant),
       comfort_writer_(participant),
-      waitset_(participant) {
+      waitset_(participant),
+      stop_waitset_(participant) {
   std::string error;
   if (!predictor_.configure(comfort, &error)) throw std::invalid_argument("comfort: " + error);
-  waitset_.attach(stop_reader_);
-  waitset_.attach(reset_reader_);
+  stop_waitset_.attach(stop_reader_);
+  stop_waitset_.attach(reset_reader_);
   waitset_.attach(person_reader_);
   waitset_.attach(room_reader_);
   waitset_.attach(approach_reader_);
@@ -117,6 +121,7 @@ CommsBridge::~CommsBridge() { stop(); }
 
 void CommsBridge::start() {
   running_ = true;
+  stop_thread_ = std::thread([this] { run_stops(); });
   thread_ = std::thread([this] { run(); });
 }
 
@@ -124,17 +129,36 @@ void CommsBridge::stop() {
   if (!thread_.joinable()) return;
   running_ = false;
   waitset_.wake();
+  stop_waitset_.wake();
   thread_.join();
+  stop_thread_.join();
 }
 
-void CommsBridge::drain_inputs() {
+void CommsBridge::run_stops() {
+  if (stop_thread_priority_ > 0) {
+    sched_param sp{};
+    sp.sched_priority = stop_thread_priority_;
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0) {
+      std::fprintf(stderr, "proxbase run: warning: stop thread: SCHED_FIFO %d refused (%s)\n",
+                   stop_thread_priority_, std::strerror(rc));
+    }
+  }
+  while (running_.load()) {
+    stop_waitset_.wait(50ms);
+    drain_stops();
+  }
+}
+
+void CommsBridge::drain_stops() {
   bool stop_changed = false;
+  bool stop_taken = false;
   msg::Stop stop{};
   while (stop_reader_.take(stop)) {
     ++stop_.stop_sequence;
     stop_.stop_received = control::monotonic_now();  // own clock: the release debounce's start
     comms::set_string(stop_.source, comms::get_string(stop.source));
     stop_changed = true;
+    stop_taken = true;
     liveliness_.clear_deadline_missed();
   }
   msg::Reset reset{};
@@ -143,7 +167,11 @@ void CommsBridge::drain_inputs() {
     stop_changed = true;
   }
   if (stop_changed) ports_.stop.try_set(stop_);
+  // After the hand-off, so that the safety cycle finds the new sample.
+  if (stop_taken && rt_waker_ != nullptr) rt_waker_->wake_from_non_rt();
+}
 
+void CommsBridge::drain_inputs() {
   msg::PersonPose pose{};
   bool have_pose = false;
   while (person_reader_.take(pose)) have_pose = true;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -263,6 +264,7 @@ std::string Daemon::configure() {
     cp.max_speed = config_.max_speed;
     comms_ = std::make_unique<CommsBridge>(*participant_, *ports_, models_, comfort_config(config_),
                                            cp, &loop_->stats());
+    comms_->set_rt_waker(loop_.get(), std::max(0, config_.fifo_priority - 1));
   } catch (const std::exception& e) {
     return std::string("configure: ") + e.what();
   }

@@ -179,6 +179,25 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   publish(now);
 }
 
+void DaemonLoop::safety_cycle() noexcept {  // RT
+  if (first_cycle_) return;  // the first periodic cycle takes the history of the mailboxes
+  if (!ports_.stop.try_get(stop_)) return;
+  const TimeNs now = control::monotonic_now();
+  control::StopSignals signals;
+  signals.stop_sequence = stop_.stop_sequence;
+  signals.reset_sequence = latch_resets_;  // resets are the periodic cycle's (fault reset first)
+  signals.last_stop_at = stop_.stop_received;
+  latch_.update(now, signals, link_.zero_target_written());
+  if (!latch_.latched()) return;
+  control::ControllerOutputs quick = out_;
+  quick.command = control::DriveCommand::kQuickStop;
+  quick.left_velocity = quick.right_velocity = 0.0;
+  link_.apply(quick);
+  link_.write(bus_, now);
+  bus_.send(firmware_if::encode_sync());  // the drives act on the RPDO at this SYNC
+  ++safety_cycles_;
+}
+
 void DaemonLoop::track_lateness(const control::CycleInfo& info, TimeNs now) noexcept {  // RT
   // Braking is planned with the time before a command bites; under load that is longer than
   // the nominal pipeline: the loop wakes late and the drives' TPDOs arrive late. The worst

@@ -47,6 +47,7 @@ struct LoopStats {
   std::atomic<std::uint32_t> consecutive_overruns{0};
   std::atomic<std::int64_t> last_wake_latency_ns{0};
   std::atomic<std::int64_t> last_cycle_time_ns{0};
+  std::atomic<std::uint64_t> safety_cycles{0};  // immediate cycles run on wake_from_non_rt()
 };
 
 }  // namespace proxbase::control

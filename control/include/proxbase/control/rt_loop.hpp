@@ -1,7 +1,18 @@
 // RtLoop: the fixed-period real-time thread (DESIGN §3). Absolute-deadline sleeps on
-// CLOCK_MONOTONIC (clock_nanosleep TIMER_ABSTIME, so jitter never accumulates), SCHED_FIFO,
+// CLOCK_MONOTONIC (so jitter never accumulates), SCHED_FIFO,
 // mlockall(MCL_CURRENT | MCL_FUTURE) and a pre-faulted stack when permitted (a clear warning
 // otherwise), and per-cycle timing statistics readable from any thread without locks.
+//
+// Immediate safety cycles (the stop fast path). The sleep until the next deadline is a futex
+// wait (FUTEX_WAIT_BITSET, absolute CLOCK_MONOTONIC timeout) on wake_word_. Protocol:
+//   non-RT side: wake_from_non_rt() increments wake_word_ (release) and FUTEX_WAKEs it - one
+//     atomic RMW and one syscall, no lock, never blocks; call it after handing the new input to
+//     the RT side (mailbox try_set), so that the RT side finds it.
+//   RT side: before each wait it compares wake_word_ (acquire) with the count it has served; on
+//     a difference it runs body.safety_cycle() at once and goes back to waiting for the SAME
+//     deadline (the periodic schedule is untouched). A wake racing the compare makes the futex
+//     wait return at once (EAGAIN: the word changed), so none is lost.
+// The body stays the one writer of the bus: the safety cycle runs on the RT thread.
 #pragma once
 
 #include <atomic>
@@ -42,6 +53,9 @@ class RtLoopBody {
  public:
   virtual ~RtLoopBody() = default;
   virtual void cycle(const CycleInfo& info) noexcept = 0;
+  // An immediate, out-of-period cycle asked for by wake_from_non_rt(): only what cannot wait
+  // (e.g. a new Stop onto the bus). Same rules as cycle(). Default: nothing.
+  virtual void safety_cycle() noexcept {}
 };
 
 TimeNs monotonic_now() noexcept;  // CLOCK_MONOTONIC, ns
@@ -65,6 +79,9 @@ class RtLoop {
   void stop();  // asks the loop to end and joins the thread
   bool running() const noexcept { return running_.load(std::memory_order_acquire); }
 
+  // Any thread: run body.safety_cycle() on the RT thread as soon as it can (see the header).
+  void wake_from_non_rt() noexcept;
+
   const LoopStats& stats() const noexcept { return stats_; }
   double period_s() const noexcept { return 1.0 / params_.rate_hz; }
   const RtSetupReport& setup_report() const noexcept { return report_; }
@@ -75,6 +92,7 @@ class RtLoop {
   LoopStats stats_;
   RtSetupReport report_;
   std::atomic<bool> stop_requested_{false};
+  std::atomic<std::uint32_t> wake_word_{0};
   std::atomic<bool> running_{false};
   std::thread thread_;
 };

@@ -6,7 +6,9 @@
 // Timestamps are CanFrame::timestamp_ns (CLOCK_REALTIME) at microsecond resolution, as candump.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <span>
 #include <string>
 #include <string_view>
@@ -17,6 +19,10 @@ namespace proxbase::firmware_if {
 
 inline constexpr std::uint32_t kCanErrFlag = 0x20000000u;  // linux/can.h CAN_ERR_FLAG
 inline constexpr std::size_t kCandumpLineMax = 64 + 16;    // longest line + interface name
+// The largest timestamp seconds parse_candump_line() accepts: seconds * 1e9 + 999999999 ns still
+// fits CanFrame::timestamp_ns (int64).
+inline constexpr std::int64_t kMaxCandumpSeconds =
+    (std::numeric_limits<std::int64_t>::max() - 999'999'999) / 1'000'000'000;
 
 // Formats one line (no newline) into out; returns its length, or -1 if out is too small. No
 // allocation: usable from the RT thread into a pre-allocated buffer. // RT
@@ -30,7 +36,8 @@ struct CandumpParse {
   std::string error;  // why the line was refused (when !ok)
 };
 // Parses one line (trailing newline / whitespace allowed). Timestamps are optional in the
-// input ("vcan0 123#00" parses with timestamp_ns 0); `123##0...` (CAN FD) is refused.
+// input ("vcan0 123#00" parses with timestamp_ns 0); `123##0...` (CAN FD) and timestamps beyond
+// kMaxCandumpSeconds are refused.
 CandumpParse parse_candump_line(std::string_view line);
 
 // Appends frames to a candump log file (not RT: buffered stdio).

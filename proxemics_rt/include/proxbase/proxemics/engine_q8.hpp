@@ -42,15 +42,33 @@ namespace proxbase::proxemics::engine_detail {
 constexpr __mmask16 kAllLanes = 0xFFFF;
 using V16 = Vec<16>;
 
+// The int8 kernels' own 16-lane load, store and sum: engine.hpp's load<16>() etc. carry no
+// target attribute, and clang (unlike GCC, which inlines them regardless) refuses a 512-bit
+// vector passed or returned between functions of different targets as an ABI change. The fuzz
+// build (fuzz/) is clang. The same operations, so GCC's code is unchanged.
+PROXBASE_Q8_INLINE V16 load16(const float* p) noexcept {
+  V16 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+PROXBASE_Q8_INLINE void store16(float* p, V16 v) noexcept {
+  std::memcpy(p, &v, sizeof(v));
+}
+PROXBASE_Q8_INLINE float hsum16(V16 v) noexcept {
+  float s = 0.0f;
+  for (int i = 0; i < 16; ++i) s += v[i];
+  return s;
+}
+
 // q[0..InP) = round(x / scale) as uint8, scale = max(x) / 255 (x >= 0: ReLU outputs; padding
 // lanes are 0). Returns scale (0 when x is all zero: then q = 0 and the layer gives its bias).
 template <int InP>
 PROXBASE_Q8_INLINE float quantize_u8(const float* __restrict x, std::uint8_t* __restrict q) noexcept {
   static_assert(InP % 16 == 0);
-  V16 m = load<16>(x);
+  V16 m = load16(x);
 #pragma GCC unroll 16
   for (int v = 1; v < InP / 16; ++v) {
-    const V16 l = load<16>(x + v * 16);
+    const V16 l = load16(x + v * 16);
     m = l > m ? l : m;
   }
   float mx = m[0];
@@ -58,7 +76,7 @@ PROXBASE_Q8_INLINE float quantize_u8(const float* __restrict x, std::uint8_t* __
   const float inv = mx > 0.0f ? 255.0f / mx : 0.0f;
 #pragma GCC unroll 16
   for (int v = 0; v < InP / 16; ++v) {
-    const V16 scaled = load<16>(x + v * 16) * inv;
+    const V16 scaled = load16(x + v * 16) * inv;
     __m512 f;
     std::memcpy(&f, &scaled, sizeof(f));
     const __m512i i = _mm512_maskz_cvtps_epi32(kAllLanes, f);  // round to nearest even
@@ -81,9 +99,9 @@ PROXBASE_Q8_INLINE void dequant_store(__m512i acc, float sa, const float* ws, co
   const __m512 af = _mm512_maskz_cvtepi32_ps(kAllLanes, acc);
   V16 a;
   std::memcpy(&a, &af, sizeof(a));
-  V16 out = a * (load<16>(ws) * sa) + load<16>(b);
+  V16 out = a * (load16(ws) * sa) + load16(b);
   if constexpr (Relu) out = out > V16{} ? out : V16{};
-  store<16>(y, out);
+  store16(y, out);
 }
 
 // Batch 1: y[0..OutP) = act(b + dequant(q(x) . W8)). x: InP floats >= 0.
@@ -189,8 +207,8 @@ PROXBASE_Q8_INLINE float sg_argmax(const float* __restrict e, const float* __res
 #pragma GCC unroll 8
     for (int v = 0; v < OutP / 16; ++v) {
       V16 acc = V16{};
-      for (int j = 0; j < w; ++j) acc += center[j] * load<16>(ext + v * 16 + j);
-      store<16>(s + v * 16, acc);
+      for (int j = 0; j < w; ++j) acc += center[j] * load16(ext + v * 16 + j);
+      store16(s + v * 16, acc);
     }
     for (int i = 0; i < half; ++i) {
       float acc = 0.0f;
@@ -204,17 +222,17 @@ PROXBASE_Q8_INLINE float sg_argmax(const float* __restrict e, const float* __res
     }
     for (int k = N; k < OutP; ++k) s[k] = kNegInf;
   }
-  V16 m = load<16>(s);
+  V16 m = load16(s);
   V16 total = V16{};
 #pragma GCC unroll 8
   for (int v = 0; v < OutP / 16; ++v) {
-    const V16 x = load<16>(s + v * 16);
+    const V16 x = load16(s + v * 16);
     m = x > m ? x : m;
     total += x - x;  // 0 for a finite lane, NaN for a non-finite one
   }
   float mx = m[0];
   for (int i = 1; i < 16; ++i) mx = m[i] > mx ? m[i] : mx;
-  if (!(hsum<16>(total) == 0.0f) || !std::isfinite(mx)) {
+  if (!(hsum16(total) == 0.0f) || !std::isfinite(mx)) {
     return std::numeric_limits<float>::quiet_NaN();
   }
   int best = 0;

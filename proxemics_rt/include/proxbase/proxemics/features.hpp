@@ -64,8 +64,8 @@ struct Scene {
 
 enum class FeatureStatus : std::uint8_t {
   kOk = 0,
-  kNonFinite,          // NaN/inf in a pose or the room
-  kDegenerateRoom,     // fewer than 3 distinct vertices or zero area
+  kNonFinite,       // NaN/inf in a pose or the room, or a feature beyond float range
+  kDegenerateRoom,  // fewer than 3 distinct vertices or zero area
   kPersonOutsideRoom,
   kRobotOutsideRoom,
 };

@@ -9,8 +9,10 @@
 //   u32 crc32 of every byte before it
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -21,6 +23,10 @@ namespace proxbase::proxemics {
 
 inline constexpr std::uint32_t kModelFileVersion = 1;
 inline constexpr int kScoreClasses = 101;  // scores 0..100
+// The largest model file load_model_file() reads. The engine's network is 14-64-64-64-101
+// (about 60 KB); 16 MiB leaves room for much wider models while a wrong path (a disk image, a log,
+// /dev/zero) is refused before it is read into memory.
+inline constexpr std::size_t kMaxModelFileBytes = std::size_t{16} << 20;
 
 enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1 };
 enum class ScoreMode : std::uint32_t { kExpectation = 0, kArgmax = 1 };
@@ -51,8 +57,12 @@ class ModelFileError : public std::runtime_error {
 
 // Throws ModelFileError naming the problem: truncated, bad magic, wrong version, CRC mismatch,
 // wrong shape (layer chain broken, input != 14, output != 101), non-finite weights.
+// load_model_file() also refuses (naming the path and why) anything but a regular file (a FIFO,
+// a device, a directory) and files larger than kMaxModelFileBytes, and never blocks on open
+// (the daemon's hot-swap watcher calls it on whatever the configured path has become).
 ModelData load_model_file(const std::filesystem::path& path);
-ModelData parse_model_bytes(const std::vector<std::uint8_t>& bytes);
+// The same checks on bytes in memory (what load_model_file() reads; the fuzz harness's entry).
+ModelData parse_model_bytes(std::span<const std::uint8_t> bytes);
 std::vector<std::uint8_t> serialize_model(const ModelData& model);
 void save_model_file(const ModelData& model, const std::filesystem::path& path);  // atomic rename
 

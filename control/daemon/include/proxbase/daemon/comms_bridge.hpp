@@ -3,6 +3,10 @@
 // every StopEvent (with the full scenario and features), ComfortRadius (25 Hz while a person is
 // tracked; the 36-bearing profile computed here with this thread's own ComfortPredictor).
 // Dead-man: a LivelinessMonitor on the Stop reader feeds Ports::liveliness.
+// Stop and Reset have a thread of their own (the stop fast path): it waits on those two readers
+// only, so a Stop is never queued behind this side's other work (a comfort profile takes
+// milliseconds), owns Ports::stop (its one writer) and wakes the RT loop for an immediate safety
+// cycle. It runs SCHED_FIFO just below the RT loop when permitted.
 #pragma once
 
 #include <atomic>
@@ -44,6 +48,13 @@ class CommsBridge {
               const proxemics::ModelSwap<>& models, const proxemics::ComfortConfig& comfort,
               const CommsParams& params, const control::LoopStats* stats);
   ~CommsBridge();
+  // The RT loop to wake for an immediate safety cycle whenever a Stop arrives (the stop fast
+  // path), and the SCHED_FIFO priority of the stop thread (0 = default scheduler); set before
+  // start(). nullptr: the Stop waits for the next period.
+  void set_rt_waker(control::RtLoop* loop, int stop_thread_priority = 0) noexcept {
+    rt_waker_ = loop;
+    stop_thread_priority_ = stop_thread_priority;
+  }
   void start();
   void stop();
 
@@ -51,6 +62,8 @@ class CommsBridge {
 
  private:
   void run();
+  void run_stops();
+  void drain_stops();
   void drain_inputs();
   void publish_base_state(const LoopSnapshot& s);
   void publish_stop_event(const StopRecord& r);
@@ -87,6 +100,10 @@ class CommsBridge {
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> events_published_{0};
   std::thread thread_;
+  control::RtLoop* rt_waker_ = nullptr;
+  int stop_thread_priority_ = 0;
+  comms::WaitSet stop_waitset_;
+  std::thread stop_thread_;
 };
 
 }  // namespace proxbase::daemon

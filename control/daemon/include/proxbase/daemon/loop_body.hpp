@@ -58,11 +58,16 @@ class DaemonLoop final : public control::RtLoopBody {
              const proxemics::ModelSwap<>& models, const proxemics::ComfortConfig& comfort);
 
   void cycle(const control::CycleInfo& info) noexcept override;  // RT
+  // The stop fast path (RtLoop::wake_from_non_rt after a Stop reached ports.stop): takes the
+  // stop mailbox and, if the latch is (now) latched, puts the quick-stop RPDOs and a SYNC on
+  // the bus at once instead of at the next period. Same latch, same writer of the bus. // RT
+  void safety_cycle() noexcept override;
 
   // For tests: the last computed outputs.
   const control::ControllerOutputs& outputs() const noexcept { return out_; }
   const LoopSnapshot& snapshot() const noexcept { return snap_; }
   std::uint64_t gated_cycles() const noexcept { return gated_cycles_; }
+  std::uint64_t safety_cycles() const noexcept { return safety_cycles_; }
 
  private:
   void read_bus(control::TimeNs now) noexcept;                       // RT
@@ -100,6 +105,7 @@ class DaemonLoop final : public control::RtLoopBody {
   double lateness_hold_s_ = 0.0;       // s, decaying maximum of the loop's wake-up lateness
   control::ResetRefusal reset_refusal_ = control::ResetRefusal::kNone;
   std::uint64_t gated_cycles_ = 0;     // cycles in which the gate overrode the controller
+  std::uint64_t safety_cycles_ = 0;    // safety cycles that put a quick stop on the bus
   std::uint32_t handled_resets_ = 0;  // Reset samples seen
   std::uint32_t latch_resets_ = 0;    // Reset samples passed on to the latch (fault reset done)
   std::uint32_t latch_seen_resets_ = 0;  // latch_resets_ as of the previous run_safety

@@ -49,8 +49,13 @@ std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t
 std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops,
                                            const PersonalizeOptions& options);
 
+// Throws StoreError naming the store and SQLite's findings when store.integrity_problems() is
+// not empty: a damaged store can still return rows, and a model must not be fine-tuned on them.
+void require_sound_store(const PreferenceStore& store);
+
 // parent_row: the model_versions row of `base` when it is stored (empty for the general model).
-// Throws std::runtime_error when the person is unknown or has no usable stops.
+// Checks the store first (require_sound_store). Throws std::runtime_error when the person is
+// unknown or has no usable stops.
 PersonalizeResult personalize_person(PreferenceStore& store, const std::string& person,
                                      const proxemics::ModelData& base,
                                      std::optional<std::int64_t> parent_row,

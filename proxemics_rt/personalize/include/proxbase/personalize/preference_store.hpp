@@ -102,6 +102,15 @@ class PreferenceStore {
   PreferenceStore& operator=(const PreferenceStore&) = delete;
 
   int schema_version() const;
+  std::filesystem::path path() const;  // the database file, as SQLite resolved it
+
+  // SQLite's PRAGMA integrity_check on the open file: empty when it answers "ok", else its
+  // findings (at most kMaxIntegrityProblems). Reads every page (milliseconds for a study-sized
+  // store), so tools that learn from the store (`proxbase personalize`) call it first and refuse
+  // a damaged one instead of fine-tuning on whatever rows SQLite can still return. Throws
+  // StoreError when the check itself cannot run.
+  static constexpr int kMaxIntegrityProblems = 20;
+  std::vector<std::string> integrity_problems() const;
 
   // Returns the existing person with that external id, or creates it.
   PersonRecord ensure_person(const std::string& external_id, const std::string& display_name = "");
