@@ -32,6 +32,7 @@ const char* to_string(StopReason reason) noexcept {
     case StopReason::kDriveFeedbackStale: return "drive feedback (TPDO) stale";
     case StopReason::kDriveFeedbackMismatch: return "drive feedback contradicts the command";
     case StopReason::kSafetyFloorReached: return "hard minimum person distance reached";
+    case StopReason::kPersonPoseImplausible: return "person pose implausible (not finite or jumped)";
   }
   return "unknown";
 }

@@ -12,6 +12,7 @@ StopCategory Watchdogs::category_of(StopReason reason) noexcept {
     case StopReason::kComfortDistanceReached:
     case StopReason::kMinDistanceReached:
     case StopReason::kSafetyFloorReached:
+    case StopReason::kPersonPoseImplausible:
       return StopCategory::kCategory2;
     default:
       return StopCategory::kCategory1;
@@ -53,6 +54,7 @@ const WatchdogStatus& Watchdogs::update(TimeNs now, const WatchdogInputs& in) no
     set(StopReason::kLoopOverrun, -1);
   }
   if (params_.dead_man && !in.stop_publisher_alive) set(StopReason::kStopLivelinessLost, -1);
+  if (in.person_pose_implausible) set(StopReason::kPersonPoseImplausible, -1);
   if (!in.have_person_pose) {
     set(StopReason::kNoPersonPose, -1);
   } else if (now - in.person_pose_received > s_to_ns(params_.pose_max_age_s)) {

@@ -2,10 +2,11 @@
 # simulated person on DDS): the demo and its report. Simulation-side code; never linked by RT code.
 add_library(proxbase_sim_scenario STATIC
   src/child_process.cpp src/sim_control_client.cpp src/demo_report.cpp src/hil_rig.cpp
-  src/hil_demo.cpp)
+  src/hil_demo.cpp src/fault_campaign.cpp)
 target_include_directories(proxbase_sim_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_sim_scenario PUBLIC nlohmann_json::nlohmann_json proxbase_comms
-  proxbase_sim_person proxbase_control_config Threads::Threads)
+  proxbase_sim_person proxbase_control_config proxbase_firmware_if proxbase_proxemics_rt
+  Threads::Threads)
 proxbase_target_warnings(proxbase_sim_scenario)
 set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_sim_scenario)
 

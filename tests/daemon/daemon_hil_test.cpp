@@ -355,7 +355,9 @@ TEST_F(DaemonHil, pose_going_stale_mid_approach_halts) {
   EXPECT_TRUE(wait_until([&] { return sim_->speed() < 0.002; }, 3000ms));
 }
 
-TEST_F(DaemonHil, drive_heartbeat_lost_halts_and_drive_quick_stops) {
+// A silent drive: its TPDOs stop first (feedback stale after 10 periods), its heartbeat later
+// (1 s timeout here): the faster check names it.
+TEST_F(DaemonHil, silent_drive_halts_and_drive_quick_stops) {
   start();
   feed_person(2.0, 0.0);
   std::this_thread::sleep_for(300ms);
@@ -364,8 +366,10 @@ TEST_F(DaemonHil, drive_heartbeat_lost_halts_and_drive_quick_stops) {
   EXPECT_EQ(sim_->command("silent 1"), "ok");
   msg::StopEvent e{};
   ASSERT_TRUE(wait_event(e, 5000ms));
-  summary("heartbeat lost", e);
-  EXPECT_EQ(e.reason, proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_HEARTBEAT_LOST);
+  summary("drive silent", e);
+  EXPECT_TRUE(e.reason == proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FEEDBACK_STALE ||
+              e.reason == proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_HEARTBEAT_LOST)
+      << int(e.reason);
   EXPECT_TRUE(wait_until([&] { return sim_->speed() < 0.002; }, 3000ms));
   // The silent drive heard no master heartbeat either: it quick-stopped on its own.
   const auto s = sim_->status();

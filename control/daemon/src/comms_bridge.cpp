@@ -44,6 +44,7 @@ std::uint8_t to_idl_reason(StopReason r) noexcept {
     case StopReason::kDriveFeedbackStale: out = R::kDriveFeedbackStale; break;
     case StopReason::kDriveFeedbackMismatch: out = R::kDriveFeedbackMismatch; break;
     case StopReason::kSafetyFloorReached: out = R::kSafetyFloor; break;
+    case StopReason::kPersonPoseImplausible: out = R::kWatchdogPoseImplausible; break;
   }
   return static_cast<std::uint8_t>(out);
 }

@@ -13,7 +13,8 @@ using control::DriveCommand;
 
 void DriveLink::handle_frames(std::span<const firmware_if::CanFrame> frames, int receive_result,
                               control::TimeNs now) noexcept {  // RT
-  can_error_ = receive_result < 0;
+  // Accumulates over the cycle's receive rounds; feedback() hands it on and clears it.
+  if (receive_result < 0) can_error_ = true;
   for (const auto& f : frames) {
     if (f.is_error_frame) {
       can_error_ = true;
@@ -22,7 +23,11 @@ void DriveLink::handle_frames(std::span<const firmware_if::CanFrame> frames, int
     for (int i = 0; i < 2; ++i) {
       auto& d = *drives_[i];
       const std::uint32_t before = d.emcy_count();
+      const std::uint32_t malformed_before = d.malformed_frames();
       d.handle_frame(f, now);
+      // A frame on a drive's COB-ID that no CiA 402 drive sends (wrong length): another node
+      // is transmitting on its identifiers - the bus can no longer be trusted.
+      if (d.malformed_frames() != malformed_before) can_error_ = true;
       // EMCY 0x0000 ("error reset / no error", sent when a fault clears) is not an emergency:
       // counting it would re-trip the watchdog right after every successful fault reset.
       if (d.emcy_count() != before && d.last_emcy_code() != 0) ++emergencies_[i];
@@ -145,6 +150,7 @@ void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
   }
   last_supervised_ = now;
   wd.can_error = can_error_;
+  can_error_ = false;
   wd.can_bus_off = bus.state == firmware_if::BusState::kBusOff ||
                    bus.state == firmware_if::BusState::kDown;
 }

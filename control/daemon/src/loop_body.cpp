@@ -56,9 +56,30 @@ void DaemonLoop::read_bus(TimeNs now) noexcept {  // RT
   }
 }
 
+void DaemonLoop::take_person(const PersonSample& sample, TimeNs now) noexcept {  // RT
+  const bool finite = std::isfinite(sample.pose.x) && std::isfinite(sample.pose.y) &&
+                      std::isfinite(sample.pose.yaw);
+  if (!finite) {
+    // Never steer by it: the last good pose stays, and the approach halts (implausible).
+    pose_implausible_until_ = now + control::s_to_ns(params_.watchdog.pose_max_age_s);
+    return;
+  }
+  if (person_.count > 0) {
+    const double dt = std::max(control::ns_to_s(sample.received - person_.received), 0.02);
+    const double moved = std::hypot(sample.pose.x - person_.pose.x, sample.pose.y - person_.pose.y);
+    const bool approaching = last_mode_ == control::ControllerMode::kApproaching ||
+                             last_mode_ == control::ControllerMode::kTurning;
+    // A placement between approaches is a new scene; during one, no person moves this fast.
+    if (approaching && moved / dt > params_.watchdog.max_person_speed_mps) {
+      pose_implausible_until_ = now + control::s_to_ns(params_.watchdog.pose_max_age_s);
+    }
+  }
+  person_ = sample;
+}
+
 void DaemonLoop::take_inputs(TimeNs now) noexcept {  // RT
-  (void)now;
-  ports_.person.try_get(person_);
+  PersonSample sample;
+  if (ports_.person.try_get(sample)) take_person(sample, now);
   ports_.room.try_get(room_);
   ports_.stop.try_get(stop_);
   ports_.approach.try_get(approach_);
@@ -69,6 +90,7 @@ void DaemonLoop::take_inputs(TimeNs now) noexcept {  // RT
   in_.person.received = person_.received;
   in_.approach = approach_.request;
   wd_.have_person_pose = in_.person.valid;
+  wd_.person_pose_implausible = now < pose_implausible_until_;
   wd_.person_pose_received = person_.received;
   if (liveliness_.alive) stop_publisher_seen_ = true;
   wd_.stop_publisher_alive = liveliness_.alive || !stop_publisher_seen_;  // see run_safety

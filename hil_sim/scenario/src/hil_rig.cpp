@@ -1,5 +1,9 @@
 #include "proxbase/hil_sim/hil_rig.hpp"
 
+#include <signal.h>
+
+#include <limits>
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -95,6 +99,11 @@ const char* stop_reason_text(std::uint8_t r) {
     case msg::StopReason::kDriveHeartbeatLost: return "drive_heartbeat_lost";
     case msg::StopReason::kCanError: return "can_error";
     case msg::StopReason::kCommandInvalid: return "command_invalid";
+    case msg::StopReason::kDriveNmtState: return "drive_nmt_state";
+    case msg::StopReason::kDriveFeedbackStale: return "drive_feedback_stale";
+    case msg::StopReason::kDriveFeedbackMismatch: return "drive_feedback_mismatch";
+    case msg::StopReason::kSafetyFloor: return "safety_floor";
+    case msg::StopReason::kWatchdogPoseImplausible: return "watchdog_pose_implausible";
   }
   return "unknown";
 }
@@ -102,7 +111,11 @@ const char* stop_reason_text(std::uint8_t r) {
 // ---- PersonNode ------------------------------------------------------------------------------
 
 PersonNode::PersonNode(const comms::Participant& dds, SimControlClient& sim, bool answer)
-    : pose_writer_(dds), room_writer_(dds), stop_(dds, {.source = "virtual_user"}), sim_(sim) {
+    : pose_writer_(dds),
+      room_writer_(dds),
+      stop_(std::make_unique<comms::StopPublisher>(
+          dds, comms::StopPublisher::Options{.source = "virtual_user"})),
+      sim_(sim) {
   if (answer) {
     prompts_ = std::make_unique<comms::Reader<msg::SessionPrompt>>(dds);
     answers_ = std::make_unique<comms::Writer<msg::SessionAnswer>>(dds);
@@ -156,6 +169,28 @@ void PersonNode::place(double x, double y, double yaw, std::vector<WorldPoint> r
   placed_ = true;
   room_writer_.write(m);
   trajectory_.clear();
+}
+
+bool PersonNode::reset() {
+  std::lock_guard lock(mutex_);
+  return stop_ && stop_->reset();
+}
+
+void PersonNode::drop_stop_source() {
+  std::lock_guard lock(mutex_);
+  stop_.reset();
+}
+
+void PersonNode::set_tracker_fault(TrackerFault fault) {
+  std::lock_guard lock(mutex_);
+  tracker_fault_ = fault;
+  if (fault == TrackerFault::kJump && robot_) {
+    // 1.2 m from where the tracker has the person toward the robot (true frame: no tracker
+    // offset in the campaign's rigs).
+    const double dx = robot_->x - person_.x, dy = robot_->y - person_.y;
+    const double d = std::max(1e-6, std::hypot(dx, dy));
+    jump_to_ = {tracked_.x + 1.2 * dx / d, tracked_.y + 1.2 * dy / d};
+  }
 }
 
 void PersonNode::arm(VirtualUser* user) {
@@ -220,7 +255,12 @@ void PersonNode::publish_loop() {
         p.x = tracked_.x;
         p.y = tracked_.y;
         p.yaw = tracked_.yaw;
-        pose_writer_.write(p);
+        if (tracker_fault_ == TrackerFault::kNaN) p.x = p.y = std::numeric_limits<double>::quiet_NaN();
+        if (tracker_fault_ == TrackerFault::kJump) {
+          p.x = jump_to_.x;
+          p.y = jump_to_.y;
+        }
+        if (tracker_fault_ != TrackerFault::kFrozen) pose_writer_.write(p);
       }
     }
     if (prompts_) answer_prompts();
@@ -254,8 +294,8 @@ void PersonNode::record(double t) {
   const double dx = robot_->x - person_.x, dy = robot_->y - person_.y;
   const double c = std::cos(person_.yaw), s = std::sin(person_.yaw);
   trajectory_.push_back({c * dx + s * dy, -s * dx + c * dy});
-  if (user_ != nullptr && user_->update(t, std::hypot(dx, dy))) {
-    stop_.stop();
+  if (user_ != nullptr && user_->update(t, std::hypot(dx, dy)) && stop_) {
+    stop_->stop();
     stop_written_ns_ = realtime_ns();
     user_ = nullptr;
   }
@@ -422,6 +462,20 @@ int HilRig::start() {
     return 4;
   }
   return 0;
+}
+
+void HilRig::kill_daemon() {
+  if (daemon_.pid() > 0) ::kill(daemon_.pid(), SIGKILL);
+  daemon_.stop(std::chrono::milliseconds(500));
+}
+
+void HilRig::kill_simulator() {
+  if (sim_.pid() > 0) ::kill(sim_.pid(), SIGKILL);
+  sim_.stop(std::chrono::milliseconds(500));
+}
+
+std::string HilRig::daemon_model_path() const {
+  return options_.model_path.empty() ? config_.model_path : options_.model_path;
 }
 
 void HilRig::stop() {

@@ -53,6 +53,7 @@ enum class StopReason : std::uint8_t {
   kDriveFeedbackStale = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FEEDBACK_STALE,
   kDriveFeedbackMismatch = proxbase_msgs_msg_dds__StopReason_Constants_DRIVE_FEEDBACK_MISMATCH,
   kSafetyFloor = proxbase_msgs_msg_dds__StopReason_Constants_SAFETY_FLOOR,
+  kWatchdogPoseImplausible = proxbase_msgs_msg_dds__StopReason_Constants_WATCHDOG_POSE_IMPLAUSIBLE,
 };
 
 enum class HaltPolicy : std::uint8_t {

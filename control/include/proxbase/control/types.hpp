@@ -50,8 +50,9 @@ enum class StopReason : std::uint8_t {
   kDriveFeedbackStale = 16,     // cat 1: a drive's TPDO1 older than watchdog.feedback_max_age_periods
   kDriveFeedbackMismatch = 17,  // cat 1: a drive's velocity contradicts what it was commanded
   kSafetyFloorReached = 18,     // cat 2: the hard minimum person distance (safety.*) reached
+  kPersonPoseImplausible = 19,  // cat 2: pose not finite, or jumped faster than a person moves
 };
-inline constexpr StopReason kLastStopReason = StopReason::kSafetyFloorReached;
+inline constexpr StopReason kLastStopReason = StopReason::kPersonPoseImplausible;
 
 const char* to_string(StopReason reason) noexcept;
 

@@ -21,11 +21,13 @@ struct WatchdogParams {
   double feedback_max_age_periods = 5.0;  // SYNC periods; a drive's TPDO1 older than this trips
   double feedback_mismatch_mps = 0.05;    // m/s beyond what the drive's ramps explain
   double feedback_mismatch_s = 0.2;       // s the mismatch must persist before it trips
+  double max_person_speed_mps = 3.0;      // m/s; a tracked person "moving" faster jumped
 };
 
 // Per-cycle observations the daemon gathers (all cheap flags, RT).
 struct WatchdogInputs {
   bool have_person_pose = false;
+  bool person_pose_implausible = false;  // not finite, or a jump during an approach
   TimeNs person_pose_received = 0;  // own monotonic receive time of the latest pose
   std::array<bool, kMaxDrives> drive_heartbeat_ok{true, true};
   std::array<bool, kMaxDrives> drive_emergency{false, false};  // EMCY seen since last reset

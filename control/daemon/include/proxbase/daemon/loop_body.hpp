@@ -72,6 +72,7 @@ class DaemonLoop final : public control::RtLoopBody {
  private:
   void read_bus(control::TimeNs now) noexcept;                       // RT
   void take_inputs(control::TimeNs now) noexcept;                    // RT
+  void take_person(const PersonSample& sample, control::TimeNs now) noexcept;  // RT
   void predict() noexcept;                                           // RT
   void handle_reset(control::TimeNs now) noexcept;                   // RT
   void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
@@ -102,6 +103,7 @@ class DaemonLoop final : public control::RtLoopBody {
   StopSample stop_{};
   ApproachSample approach_{};
   LivelinessSample liveliness_{};
+  control::TimeNs pose_implausible_until_ = 0;  // a non-finite or jumping pose was seen
   double lateness_hold_s_ = 0.0;       // s, decaying maximum of the loop's wake-up lateness
   control::ResetRefusal reset_refusal_ = control::ResetRefusal::kNone;
   std::uint64_t gated_cycles_ = 0;     // cycles in which the gate overrode the controller

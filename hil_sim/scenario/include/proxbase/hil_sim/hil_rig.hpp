@@ -54,6 +54,14 @@ struct TrackerFrame {
 // and, when armed, plays the virtual user who presses Stop after crossing their intended
 // distance plus a reaction delay. With
 // answer_prompts it also answers every SessionPrompt (answer 0), as a tablet would.
+// What the tracker publishes instead of the person's pose (the fault campaign's tracker rows).
+enum class TrackerFault : std::uint8_t {
+  kNone = 0,
+  kNaN,     // x, y = NaN
+  kFrozen,  // nothing more is published (stale)
+  kJump,    // the pose jumps 1.2 m toward the robot and stays there
+};
+
 class PersonNode {
  public:
   PersonNode(const comms::Participant& dds, SimControlClient& sim, bool answer_prompts = false);
@@ -72,7 +80,10 @@ class PersonNode {
              const TrackerFrame& tracker = {});
   void arm(VirtualUser* user);
   void disarm();
-  bool reset() { return stop_.reset(); }
+  bool reset();
+  // The person's stop source goes away (its lease expires: the dead-man's case).
+  void drop_stop_source();
+  void set_tracker_fault(TrackerFault fault);
   std::optional<TruePose> robot();
   std::vector<PersonFramePoint> trajectory();
   std::int64_t stop_written_ns();
@@ -90,7 +101,9 @@ class PersonNode {
 
   comms::Writer<comms::msg::PersonPose> pose_writer_;
   comms::Writer<comms::msg::Room> room_writer_;
-  comms::StopPublisher stop_;
+  std::unique_ptr<comms::StopPublisher> stop_;
+  TrackerFault tracker_fault_ = TrackerFault::kNone;
+  WorldPoint jump_to_{};
   std::unique_ptr<comms::Reader<comms::msg::SessionPrompt>> prompts_;
   std::unique_ptr<comms::Writer<comms::msg::SessionAnswer>> answers_;
   SimControlClient& sim_;
@@ -187,6 +200,12 @@ class HilRig {
   PersonNode& person() { return *person_; }
   DaemonLink& link() { return *link_; }
   std::vector<std::string> daemon_lines() { return daemon_.lines(); }
+  // The fault campaign's process faults: SIGKILL, then reap.
+  void kill_daemon();
+  void kill_simulator();
+  bool daemon_running() { return daemon_.running(); }
+  // The model file the daemon loads and watches.
+  std::string daemon_model_path() const;
 
   // Places the person start_distance_m ahead of the base's true pose so that the base stands at
   // IDL bearing `idl_bearing_rad` of the person; room: vertices in the person's frame (x = the
