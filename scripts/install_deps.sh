@@ -11,6 +11,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev
   libsqlite3-dev sqlite3
   libboost-math-dev
+  stress-ng python3
   clang libclang-rt-14-dev
   can-utils iproute2 kmod
   user-mode-linux

@@ -147,6 +147,7 @@ class LoopRig {
     clock_gettime(CLOCK_MONOTONIC, &t_);
   }
   void run_for(double seconds) { run_cycles(static_cast<int>(seconds / info_.period_s)); }
+  void set_consecutive_overruns(std::uint32_t n) { info_.consecutive_overruns = n; }
   void run_cycles(int n) {
     for (int i = 0; i < n; ++i) {
       person_.pose = person_pose_;
@@ -317,6 +318,20 @@ TEST(DaemonLoop, a_stop_between_cycles_goes_out_in_a_safety_cycle_without_alloca
   EXPECT_TRUE(got) << "the periodic cycles then report the stop";
   r.mutable_body().safety_cycle();  // nothing new in the mailbox: nothing sent
   EXPECT_EQ(r.body().safety_cycles(), 1u);
+}
+
+TEST(DaemonLoop, a_sustained_late_loop_trips_the_overrun_watchdog_with_its_reason) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  r.set_consecutive_overruns(6);  // watchdog.max_consecutive_overruns is 5
+  r.run_cycles(1);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kLoopOverrun);
+  EXPECT_EQ(r.left().last_controlword(), fw::controlword::kCmdQuickStop);
+  r.set_consecutive_overruns(0);
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched) << "latched until Reset";
 }
 
 TEST(DaemonLoop, reset_40_ms_after_a_stop_is_refused_and_says_why) {

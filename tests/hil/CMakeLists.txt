@@ -7,3 +7,20 @@ if(TARGET proxbase_hil_sim_process)
     PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>")
   add_dependencies(hil_drives_test proxbase_hil_sim_process)
 endif()
+
+# The fault campaign (`proxbase faults`, hil_sim/scenario/fault_campaign.hpp): ~2 min in UML.
+if(TARGET proxbase AND TARGET proxbase_hil_sim_process)
+  proxbase_add_hil_test(fault_campaign_hil_test SOURCES fault_campaign_hil_test.cpp
+    LIBS proxbase_sim_scenario nlohmann_json::nlohmann_json TIMEOUT 900)
+  target_compile_definitions(fault_campaign_hil_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")
+  add_dependencies(fault_campaign_hil_test proxbase proxbase_hil_sim_process)
+endif()
+
+# The demo's comfort halts under a bounded CPU load on every host core (stress-ng beside the
+# UML guest): never more than 2 cm closer than predicted.
+if(TARGET proxbase AND TARGET proxbase_hil_sim_process)
+  add_test(NAME loaded_demo_hil_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loaded_demo_hil_test.sh $<TARGET_FILE:proxbase>
+            ${PROXBASE_WITH_VCAN} 80)
+  set_tests_properties(loaded_demo_hil_test PROPERTIES LABELS hil TIMEOUT 900 RUN_SERIAL TRUE)
+endif()
