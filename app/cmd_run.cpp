@@ -1,7 +1,8 @@
 // `proxbase run --config config/robot.yaml [--set key=value]...`: the robot daemon.
 // Prints "proxbase run: active (...)" on stdout once the RT loop runs; any start-up failure
 // exits non-zero with "proxbase run: error: ..." naming what failed (config key, CAN interface,
-// model file, drive SDO/enable). SIGINT/SIGTERM: drives halted and disabled, clean exit 0.
+// model file, drive SDO/enable). SIGINT/SIGTERM: drives halted and disabled, exit 0 - or exit 5
+// when fresh drive feedback did not confirm it (the message says which drive and why).
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -68,10 +69,11 @@ int run_daemon(const RunOptions& o) {
   }
   d.shutdown();
   const auto* stats = d.loop_stats();
-  std::printf("proxbase run: stopped (drives halted and disabled; %llu cycles, %llu overruns)\n",
+  std::printf("proxbase run: stopped (%s; %llu cycles, %llu overruns)\n",
+              d.shutdown_report().c_str(),
               stats ? static_cast<unsigned long long>(stats->cycles.load()) : 0ull,
               stats ? static_cast<unsigned long long>(stats->overruns.load()) : 0ull);
-  return 0;
+  return d.shutdown_report().find("NOT") == std::string::npos ? 0 : 5;
 }
 
 const proxbase::app::CommandRegistrar kRegistrar([](CLI::App& root) {

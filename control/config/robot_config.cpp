@@ -61,7 +61,8 @@ constexpr ParamSpec kTable[] = {
   {"watchdog.feedback_max_age_periods", ParamType::kDouble, "5", "SYNC periods", 1.5, 200.0, "", "a drive whose latest TPDO1 (statusword, velocity) is older than this many loop periods is a category 1 fault"},
   {"watchdog.feedback_mismatch_mps", ParamType::kDouble, "0.05", "m/s", 0.01, 1.0, "", "a wheel whose velocity differs from what its command and the drive's ramps explain by more than this ..."},
   {"watchdog.feedback_mismatch_s", ParamType::kDouble, "0.2", "s", 0.02, 5.0, "", "... for longer than this is a category 1 fault (feedback contradicts the command)"},
-  {"watchdog.max_person_speed_mps", ParamType::kDouble, "3.0", "m/s", 0.5, 20.0, "", "a tracked person whose pose moves faster than this during an approach jumped (tracker fault): category 2 halt; a non-finite pose always is one"},
+  {"watchdog.max_person_speed_mps", ParamType::kDouble, "3.0", "m/s", 0.5, 20.0, "", "a tracked person whose pose moves faster than this once an approach is under way (watchdog.pose_jump_grace_s after it began) jumped (tracker fault): category 2 halt; a non-finite pose always is one"},
+  {"watchdog.pose_jump_grace_s", ParamType::kDouble, "1.0", "s", 0.1, 30.0, "", "the tracker may still be settling on the person this long after an approach began (a scenario places the person as it sends the command): no jump check meanwhile"},
   {"safety.person_radius", ParamType::kDouble, "0.15", "m", 0.05, 1.0, "", "radius of the person's body around their tracked centre"},
   {"safety.robot_radius", ParamType::kDouble, "0.17", "m", 0.05, 1.0, "", "radius of the base around its odometry origin"},
   {"safety.margin", ParamType::kDouble, "0.03", "m", 0.0, 1.0, "", "clearance kept between the two; floor = person_radius + robot_radius + margin, which no model, command or stop_margin can lower"},
@@ -260,6 +261,7 @@ RobotConfig build(const Values& v) {
   c.watchdog.feedback_mismatch_mps = num(v, "watchdog.feedback_mismatch_mps");
   c.watchdog.feedback_mismatch_s = num(v, "watchdog.feedback_mismatch_s");
   c.watchdog.max_person_speed_mps = num(v, "watchdog.max_person_speed_mps");
+  c.watchdog.pose_jump_grace_s = num(v, "watchdog.pose_jump_grace_s");
   c.abort_connection_option = integer(v, "drives.abort_connection_option");
   c.safety.person_radius = num(v, "safety.person_radius");
   c.safety.robot_radius = num(v, "safety.robot_radius");

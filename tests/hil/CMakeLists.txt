@@ -9,9 +9,9 @@ if(TARGET proxbase_hil_sim_process)
 endif()
 
 # The fault campaign (`proxbase faults`, hil_sim/scenario/fault_campaign.hpp): ~2 min in UML.
-if(TARGET proxbase AND TARGET proxbase_hil_sim_process)
+if(TARGET proxbase AND TARGET proxbase_hil_sim_process AND TARGET proxbase_study_hil)
   proxbase_add_hil_test(fault_campaign_hil_test SOURCES fault_campaign_hil_test.cpp
-    LIBS proxbase_sim_scenario nlohmann_json::nlohmann_json TIMEOUT 900)
+    LIBS proxbase_study_hil nlohmann_json::nlohmann_json TIMEOUT 900)
   target_compile_definitions(fault_campaign_hil_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")
   add_dependencies(fault_campaign_hil_test proxbase proxbase_hil_sim_process)
 endif()

@@ -336,6 +336,26 @@ void Daemon::shutdown() {
       }
     }
     (void)start;
+    // Report only what fresh feedback shows (a drive in NMT pre-operational or silent keeps its
+    // last TPDO values forever).
+    const control::TimeNs now = control::monotonic_now();
+    std::string unconfirmed;
+    for (auto* d : {left_.get(), right_.get()}) {
+      const bool fresh = d->has_feedback() && d->feedback_age_ns(now) < 500'000'000;
+      const bool operational = d->heartbeat_seen() && d->nmt_state() == fw::NmtState::kOperational;
+      if (!fresh || !operational || std::abs(d->velocity_mps()) >= 1e-3 ||
+          d->state() == fw::Cia402State::kOperationEnabled) {
+        char why[160];
+        std::snprintf(why, sizeof why, "%snode %u: %s, NMT %s, %s, %.3f m/s",
+                      unconfirmed.empty() ? "" : "; ", d->config().node_id,
+                      fresh ? "feedback fresh" : "no fresh feedback", fw::to_string(d->nmt_state()),
+                      fw::to_string(d->state()), d->velocity_mps());
+        unconfirmed += why;
+      }
+    }
+    shutdown_report_ = unconfirmed.empty()
+                           ? "drives halted and disabled (seen in fresh feedback)"
+                           : "drives NOT confirmed halted and disabled: " + unconfirmed;
     active_ = false;
   }
   if (comms_) comms_->stop();

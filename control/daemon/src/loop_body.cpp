@@ -69,8 +69,12 @@ void DaemonLoop::take_person(const PersonSample& sample, TimeNs now) noexcept { 
     const double moved = std::hypot(sample.pose.x - person_.pose.x, sample.pose.y - person_.pose.y);
     const bool approaching = last_mode_ == control::ControllerMode::kApproaching ||
                              last_mode_ == control::ControllerMode::kTurning;
-    // A placement between approaches is a new scene; during one, no person moves this fast.
-    if (approaching && moved / dt > params_.watchdog.max_person_speed_mps) {
+    // A placement between approaches is a new scene, and the tracker may still be settling on
+    // the person as an approach begins (a scenario places them as it sends the command); once
+    // the approach is under way, no person moves this fast.
+    const bool under_way =
+        approaching && now - approach_began_ > control::s_to_ns(params_.watchdog.pose_jump_grace_s);
+    if (under_way && moved / dt > params_.watchdog.max_person_speed_mps) {
       pose_implausible_until_ = now + control::s_to_ns(params_.watchdog.pose_max_age_s);
     }
   }
@@ -266,6 +270,10 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
   const bool stopping = out_.mode == ControllerMode::kHalting ||
                         out_.mode == ControllerMode::kQuickStopping;
   if (stopping && last_mode_ != out_.mode) trigger_speed_ = speed_at_trigger();
+  const auto moving = [](control::ControllerMode m) {
+    return m == control::ControllerMode::kApproaching || m == control::ControllerMode::kTurning;
+  };
+  if (moving(out_.mode) && !moving(last_mode_)) approach_began_ = now;
   last_mode_ = out_.mode;
   previous_commanded_speed_ = 0.5 * (out_.left_velocity + out_.right_velocity);
 

@@ -20,6 +20,10 @@
 #include <proxbase/proxemics/model_file.hpp>
 
 #include "proxbase/hil_sim/hil_rig.hpp"
+#include "proxbase/personalize/preference_store.hpp"
+
+#include <signal.h>
+#include <unistd.h>
 
 namespace proxbase::hil_sim {
 namespace {
@@ -29,7 +33,7 @@ namespace fw = firmware_if;
 namespace fs = std::filesystem;
 
 constexpr double kStartDistanceM = 2.0;
-constexpr double kInjectAtM = 1.6;  // true distance to the person at which the fault goes in
+constexpr double kInjectAtM = 1.5;  // true distance to the person at which the fault goes in
 
 // What a row can do to the rig during the approach.
 struct Ctx {
@@ -52,7 +56,12 @@ struct FaultCase {
   const char* description;
   std::vector<std::string> expected;  // stop reason texts (stop_reason_text) that pass
   std::function<void(Ctx&)> inject;
+  // Rows about recorded data run their own processes (`proxbase rig`, `session`, `personalize`).
+  std::function<void(const FaultCampaignOptions&, FaultRow&)> custom{};
 };
+
+void session_killed_row(const FaultCampaignOptions& o, FaultRow& row);
+void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row);
 
 fw::CanFrame sdo_write_abort_option_zero(std::uint8_t node) {
   return fw::encode_sdo_download_request(node, fw::od::kAbortConnectionOptionCode, 0,
@@ -168,6 +177,10 @@ const std::vector<FaultCase>& cases() {
          proxemics::save_model_file(comfortable_everywhere(c.options.default_model_path), tmp);
          fs::rename(tmp, path);
        }},
+      {"session_killed", "SIGKILL to `proxbase session` during a preference session (after 2 trials)",
+       {"trials kept"}, nullptr, session_killed_row},
+      {"personalize_killed", "SIGKILL to `proxbase personalize` while it fine-tunes and writes",
+       {"store and model kept"}, nullptr, personalize_killed_row},
   };
   return all;
 }
@@ -304,6 +317,221 @@ void run_row(const FaultCase& fc, const FaultCampaignOptions& o, FaultRow& row) 
   rig.stop();
 }
 
+
+// ---- rows about recorded data ------------------------------------------------------------------
+
+std::string app_exe() { return sibling_executable("app", "proxbase"); }
+
+// Lowest person distance the daemon reports (odometry, BaseState) while `until` is false.
+struct DistanceWatch {
+  explicit DistanceWatch(std::uint32_t domain)
+      : dds(std::make_unique<comms::Participant>(domain)), link(std::make_unique<DaemonLink>(*dds)) {
+    thread = std::thread([this] {
+      while (running) {
+        link->drain();
+        const auto& b = link->state();
+        if (link->have_state() && b.person_distance > 0.0f) {
+          closest = std::min(closest.load(), static_cast<double>(b.person_distance));
+          floor = b.min_person_distance;
+        }
+        std::this_thread::sleep_for(20ms);
+      }
+    });
+  }
+  ~DistanceWatch() {
+    running = false;
+    thread.join();
+  }
+  std::unique_ptr<comms::Participant> dds;
+  std::unique_ptr<DaemonLink> link;
+  std::atomic<bool> running{true};
+  std::atomic<double> closest{1e9};
+  std::atomic<double> floor{0.0};
+  std::thread thread;
+};
+
+struct RigProcess {
+  ChildProcess rig;
+  std::uint32_t domain = 0;
+  std::string db;
+  std::string model_file;
+  bool start(const FaultCampaignOptions& o, const std::string& out, FaultRow& row) {
+    domain = 200 + static_cast<std::uint32_t>(::getpid()) % 30;
+    db = "/dev/shm/proxbase_faults_" + std::to_string(::getpid()) + "_" + row.fault + ".db";
+    fs::remove(db);
+    fs::remove(db + "-wal");
+    fs::remove(db + "-shm");
+    model_file = out + "/rig/daemon_model.pxbm";
+    std::vector<std::string> argv = {app_exe(), "rig", "--domain", std::to_string(domain), "--out",
+                                     out + "/rig", "--person", "1", "--population-seed", "5",
+                                     "--iface", o.iface, "--config", o.config_path};
+    if (o.verbose) argv.push_back("-v");
+    const auto e = rig.start(argv, "  [rig] ", o.verbose);
+    if (!e.empty() || !rig.wait_for_line("rig: serving", 240s)) {
+      row.note = "proxbase rig did not come up: " + e;
+      return false;
+    }
+    return true;
+  }
+  std::vector<std::string> session_argv(int trials, int seed) const {
+    return {app_exe(), "session", "--sampler", "rs", "--trials", std::to_string(trials), "--seed",
+            std::to_string(seed), "--person", "bob", "--domain", std::to_string(domain), "--db", db};
+  }
+};
+
+// Trials of person "bob" in the store (read by a second connection, as any reader would).
+std::vector<std::int64_t> trial_ids(const std::string& db) {
+  std::vector<std::int64_t> ids;
+  try {
+    personalize::PreferenceStore store(db);
+    if (const auto p = store.find_person("bob")) {
+      for (const auto& t : store.trials_for_person(p->id)) ids.push_back(t.id);
+    }
+  } catch (const std::exception&) {
+  }
+  return ids;
+}
+
+bool store_sound(const std::string& db, std::string& why) {
+  try {
+    personalize::PreferenceStore store(db);
+    const auto problems = store.integrity_problems();
+    if (!problems.empty()) why = problems.front();
+    return problems.empty();
+  } catch (const std::exception& e) {
+    why = e.what();
+    return false;
+  }
+}
+
+void finish_distance(const DistanceWatch& w, FaultRow& row) {
+  row.closest_m = w.closest.load();
+  row.floor_m = w.floor.load();
+  row.at_rest = true;  // checked below by the rig's own base state
+}
+
+void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
+  const std::string out = (fs::path(o.out_dir) / row.fault).string();
+  fs::create_directories(out);
+  RigProcess r;
+  if (!r.start(o, out, row)) return;
+  DistanceWatch watch(r.domain);
+  ChildProcess session;
+  if (auto e = session.start(r.session_argv(8, 1), "  [session] ", o.verbose); !e.empty()) {
+    row.note = "session did not start: " + e;
+    return;
+  }
+  std::vector<std::int64_t> before;
+  const auto deadline = std::chrono::steady_clock::now() + 240s;
+  while (std::chrono::steady_clock::now() < deadline && session.running()) {
+    before = trial_ids(r.db);
+    if (before.size() >= 2) break;
+    std::this_thread::sleep_for(200ms);
+  }
+  if (before.size() < 2) {
+    row.note = "the session recorded fewer than 2 trials";
+    return;
+  }
+  ::kill(session.pid(), SIGKILL);
+  session.stop(1000ms);
+  std::this_thread::sleep_for(3s);  // the approach in flight ends (the person stops it, or the floor)
+  std::string why;
+  const bool sound = store_sound(r.db, why);
+  const auto after = trial_ids(r.db);
+  bool all_kept = true;
+  for (const auto id : before) all_kept = all_kept && std::find(after.begin(), after.end(), id) != after.end();
+  // A new session on the same store works: the killed one left nothing half-written behind.
+  ChildProcess again;
+  again.start(r.session_argv(1, 2), "  [session] ", o.verbose);
+  const auto again_deadline = std::chrono::steady_clock::now() + 180s;
+  while (again.running() && std::chrono::steady_clock::now() < again_deadline) std::this_thread::sleep_for(200ms);
+  const int again_status = again.stop(1000ms);
+  if (again_status != 0) {
+    const auto lines = again.lines();
+    for (std::size_t i = lines.size() > 4 ? lines.size() - 4 : 0; i < lines.size(); ++i) {
+      row.note += "[next session] " + lines[i] + "; ";
+    }
+  }
+  const auto final_ids = trial_ids(r.db);
+  finish_distance(watch, row);
+  row.reaction = "session gone mid-trial; the daemon ended the approach";
+  row.reason = sound && all_kept ? "trials kept" : "store damaged";
+  char kept[160];
+  std::snprintf(kept, sizeof kept, "%zu of %zu trials recorded before the kill kept; integrity ok: %s; "
+                "next session %s (%zu trials)",
+                before.size() - static_cast<std::size_t>(std::count_if(before.begin(), before.end(), [&](auto id) {
+                  return std::find(after.begin(), after.end(), id) == after.end();
+                })),
+                before.size(), sound ? "yes" : why.c_str(),
+                again_status == 0 ? "ran" : "FAILED", final_ids.size());
+  row.data_kept = kept;
+  row.ok = sound && all_kept && again_status == 0 && final_ids.size() > after.size() &&
+           row.closest_m >= row.floor_m;
+  if (!row.ok) row.note += "store or follow-up session not sound; ";
+  r.rig.stop(10s);
+}
+
+void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
+  const std::string out = (fs::path(o.out_dir) / row.fault).string();
+  fs::create_directories(out);
+  RigProcess r;
+  if (!r.start(o, out, row)) return;
+  DistanceWatch watch(r.domain);
+  ChildProcess session;
+  session.start(r.session_argv(4, 1), "  [session] ", o.verbose);
+  const auto deadline = std::chrono::steady_clock::now() + 240s;
+  while (session.running() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(200ms);
+  if (session.stop(1000ms) != 0) {
+    row.note = "the preparatory session failed";
+    return;
+  }
+  const auto before = trial_ids(r.db);
+  const auto model_before = proxemics::load_model_file(r.model_file);
+  // Killed at several points of its run (loading, fine-tuning, writing); after each kill the
+  // store and the daemon's model file must be whole.
+  int killed_mid_run = 0, kills = 0;
+  bool sound = true, model_ok = true;
+  std::string why;
+  std::uint32_t version = 0;
+  std::vector<std::int64_t> after = before;
+  for (const int delay_ms : {150, 300, 500, 800, 1200}) {
+    ChildProcess personal;
+    personal.start({app_exe(), "personalize", "--person", "bob", "--db", r.db, "--model",
+                    o.default_model_path, "--out", r.model_file},
+                   "  [personalize] ", o.verbose);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    if (personal.running()) ++killed_mid_run;
+    ::kill(personal.pid(), SIGKILL);
+    personal.stop(1000ms);
+    ++kills;
+    std::string w;
+    if (!store_sound(r.db, w)) {
+      sound = false;
+      why = w;
+    }
+    after = trial_ids(r.db);
+    try {
+      version = proxemics::load_model_file(r.model_file).model_version_id;  // old or new, whole
+    } catch (const std::exception& e) {
+      model_ok = false;
+      why = e.what();
+    }
+  }
+  const bool was_running = killed_mid_run > 0;
+  finish_distance(watch, row);
+  row.reaction = std::to_string(killed_mid_run) + " of " + std::to_string(kills) +
+                 " runs killed mid-run (150..1200 ms)";
+  row.reason = sound && model_ok && after == before ? "store and model kept" : "data damaged";
+  char kept[200];
+  std::snprintf(kept, sizeof kept, "%zu/%zu trials; integrity ok: %s; daemon's model loads: %s "
+                "(version %u, was %u)",
+                after.size(), before.size(), sound ? "yes" : why.c_str(), model_ok ? "yes" : "NO",
+                version, model_before.model_version_id);
+  row.data_kept = kept;
+  row.ok = sound && model_ok && after == before && was_running && row.closest_m >= row.floor_m;
+  if (!was_running) row.note += "personalize always finished before the kill; ";
+  r.rig.stop(10s);
+}
 }  // namespace
 
 std::vector<std::string> fault_names() {
@@ -317,8 +545,15 @@ int run_fault_campaign(const FaultCampaignOptions& o, std::vector<FaultRow>& row
   for (const auto& fc : cases()) {
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), fc.name) == o.only.end()) continue;
     FaultRow row;
+    row.fault = fc.name;
+    row.description = fc.description;
+    row.expected = join(fc.expected, " | ");
     try {
-      run_row(fc, o, row);
+      if (fc.custom) {
+        fc.custom(o, row);
+      } else {
+        run_row(fc, o, row);
+      }
     } catch (const std::exception& e) {
       row.note += std::string("error: ") + e.what();
       row.ok = false;

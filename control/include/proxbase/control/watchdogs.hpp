@@ -22,6 +22,7 @@ struct WatchdogParams {
   double feedback_mismatch_mps = 0.05;    // m/s beyond what the drive's ramps explain
   double feedback_mismatch_s = 0.2;       // s the mismatch must persist before it trips
   double max_person_speed_mps = 3.0;      // m/s; a tracked person "moving" faster jumped
+  double pose_jump_grace_s = 1.0;         // s after an approach began without the jump check
 };
 
 // Per-cycle observations the daemon gathers (all cheap flags, RT).

@@ -83,6 +83,8 @@ class Daemon {
 
   // One line describing the active daemon (for "proxbase run: active (...)").
   std::string describe() const;
+  // After shutdown(): what fresh drive feedback confirmed ("" if the drives were never active).
+  const std::string& shutdown_report() const noexcept { return shutdown_report_; }
   const control::RobotConfig& config() const noexcept { return config_; }
   const control::LoopStats* loop_stats() const noexcept;
   const proxemics::ModelSwap<>& models() const noexcept { return models_; }
@@ -104,6 +106,7 @@ class Daemon {
   std::unique_ptr<control::RtLoop> loop_;
   bool configured_ = false;
   bool active_ = false;
+  std::string shutdown_report_;
 };
 
 }  // namespace proxbase::daemon

@@ -104,6 +104,7 @@ class DaemonLoop final : public control::RtLoopBody {
   ApproachSample approach_{};
   LivelinessSample liveliness_{};
   control::TimeNs pose_implausible_until_ = 0;  // a non-finite or jumping pose was seen
+  control::TimeNs approach_began_ = 0;          // the controller entered turning/approaching
   double lateness_hold_s_ = 0.0;       // s, decaying maximum of the loop's wake-up lateness
   control::ResetRefusal reset_refusal_ = control::ResetRefusal::kNone;
   std::uint64_t gated_cycles_ = 0;     // cycles in which the gate overrode the controller

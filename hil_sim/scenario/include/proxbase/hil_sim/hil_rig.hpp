@@ -163,8 +163,12 @@ class DaemonLink {
 // Daemon overrides for long runs (the HIL study, `proxbase rig`) in a User-Mode Linux guest: a
 // guest starved by its host stalls every process for up to a second now and then; those runs are
 // about preferences, not about the guest's scheduler.
+// Their person is also placed anew as each approach command goes out, so the tracker "jumps"
+// at the start of every approach: the jump check waits longer.
 inline std::vector<std::string> starved_guest_overrides() {
-  return {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0"};
+  return {"drives.heartbeat_timeout_s=2.0", "watchdog.pose_max_age_s=1.0",
+          "watchdog.feedback_max_age_periods=100", "watchdog.feedback_mismatch_s=1.0",
+          "watchdog.pose_jump_grace_s=6.0"};
 }
 
 struct RigOptions {
