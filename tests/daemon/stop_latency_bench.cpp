@@ -2,7 +2,7 @@
 //   stop latency: DDS Stop written (monotonic stamp before write) -> the first RPDO with a
 //     quick-stop controlword handed to the CAN transport (a tap on CanBus::send), over N stops
 //     at 100 Hz, 200 Hz and 1 kHz loops; each stop is followed by a Reset and re-enable. The
-//     Stop goes out in an immediate safety cycle (the comms thread wakes the RT loop), so the
+//     Stop goes out in an immediate safety cycle (the daemon's stop thread wakes the RT loop), so the
 //     figure is not bound to the loop period; the safety-cycle count is printed beside it.
 //   loop timing: wake-up latency p50/p99/p99.9/max and cycle compute time p99 at 200 Hz and
 //     1 kHz, with the predictor (every cycle) and DDS (person pose at 30 Hz, BaseState,

@@ -362,6 +362,33 @@ TEST_F(DriveTest, master_heartbeat_timeout_quick_stops_and_sends_emcy_8130) {
   EXPECT_EQ(cleared[0].error_code, 0x0000);
 }
 
+// 0x6007 on leaving NMT Operational while enabled: 0 drives on, 1 faults, 2 disables, 3 quick-stops.
+TEST_F(DriveTest, leaving_nmt_operational_reacts_per_abort_connection_option_code) {
+  struct Case {
+    std::int16_t option;
+    State expected;
+  };
+  for (const Case c : {Case{0, State::kOperationEnabled}, Case{1, State::kFaultReactionActive},
+                       Case{2, State::kSwitchOnDisabled}, Case{3, State::kQuickStopActive}}) {
+    SCOPED_TRACE(c.option);
+    feed(fw::encode_nmt({fw::NmtCommand::kResetNode, 0}));  // power-on state for each case
+    take();
+    configure_pv(10000, 10000, 50000);
+    ASSERT_EQ(sdo_write(od::kAbortConnectionOptionCode, 0, fw::SdoValue::i16(c.option)).command,
+              fw::SdoCommand::kDownloadResponse);
+    enable();
+    set_target(3000);
+    start_nmt();
+    run_for(0.3, 0.001);
+    ASSERT_EQ(drive_.nmt_state(), fw::NmtState::kOperational);
+    ASSERT_EQ(drive_.power_state(), State::kOperationEnabled);
+    feed(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 0}));
+    EXPECT_EQ(drive_.nmt_state(), fw::NmtState::kPreOperational);
+    EXPECT_EQ(drive_.power_state(), c.expected);
+    if (c.option == 0) EXPECT_GT(drive_.commanded_velocity(), 0.0) << "no reaction: it drives on";
+  }
+}
+
 TEST_F(DriveTest, injected_fault_latches_until_fault_reset_rising_edge) {
   configure_pv(10000, 10000, 50000);
   enable();

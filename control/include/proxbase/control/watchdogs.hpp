@@ -18,7 +18,7 @@ struct WatchdogParams {
   double pose_max_age_s = 0.5;         // s, person pose older than this (receive time) halts
   bool dead_man = true;                // stop-publisher liveliness lost => stop
   int max_consecutive_overruns = 5;    // more than this many overruns in a row halts
-  double feedback_max_age_periods = 5.0;  // SYNC periods; a drive's TPDO1 older than this trips
+  double feedback_max_age_periods = 10.0;  // SYNC periods; a drive's TPDO1 older than this trips
   double feedback_mismatch_mps = 0.05;    // m/s beyond what the drive's ramps explain
   double feedback_mismatch_s = 0.2;       // s the mismatch must persist before it trips
   double max_person_speed_mps = 3.0;      // m/s; a tracked person "moving" faster jumped

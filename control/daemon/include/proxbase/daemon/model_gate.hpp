@@ -19,7 +19,7 @@
 namespace proxbase::daemon {
 
 struct ModelGateParams {
-  double min_comfort_m = 0.35;  // m, safety.model_min_comfort_m
+  double min_comfort_m = 0.4;   // m, safety.model_min_comfort_m
   double max_comfort_m = 3.0;   // m, safety.model_max_comfort_m
 };
 

@@ -4,7 +4,10 @@
 // (with and without the drives' own 0x6007 reaction), a silent drive, EMCY, a drive fault, TPDO
 // loss, link delay and drop, a bus flood, wrong-length frames on a drive's COB-IDs, the daemon
 // killed, the simulator killed, the stop source gone with the dead-man on, the tracker's pose NaN /
-// stale / jumping, and a harmful model hot-swapped in.
+// stale / jumping, a harmful model hot-swapped in (19 rig rows); then SIGKILL during a preference
+// session and during personalize, each on a `proxbase rig` of its own (2 recorded-data rows:
+// the store passes its integrity check, no recorded trial is lost, the daemon's model file is
+// whole, and a next session runs). Built with proxbase_study_hil (needs proxbase_personalize).
 //
 // Each row: the reaction seen (latched quick stop, halt, drives stopped by themselves), the reason
 // reported (StopEvent, else BaseState), the closest TRUE distance to the person (simulator), and
