@@ -385,7 +385,9 @@ TEST_F(DriveTest, leaving_nmt_operational_reacts_per_abort_connection_option_cod
     feed(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 0}));
     EXPECT_EQ(drive_.nmt_state(), fw::NmtState::kPreOperational);
     EXPECT_EQ(drive_.power_state(), c.expected);
-    if (c.option == 0) EXPECT_GT(drive_.commanded_velocity(), 0.0) << "no reaction: it drives on";
+    if (c.option == 0) {
+      EXPECT_GT(drive_.commanded_velocity(), 0.0) << "no reaction: it drives on";
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <thread>
 
@@ -229,7 +230,9 @@ void run_row(const FaultCase& fc, const FaultCampaignOptions& o, FaultRow& row) 
   }
   row.floor_m = rig.robot_config().safety.floor();
   fw::SocketCanBus rogue;
-  if (auto e = rogue.open({.interface = o.iface}); !e.empty()) {
+  fw::SocketCanOptions rogue_options;
+  rogue_options.interface = o.iface;
+  if (auto e = rogue.open(rogue_options); !e.empty()) {
     row.note = "rogue CAN socket: " + e;
     return;
   }
@@ -330,9 +333,12 @@ struct DistanceWatch {
       while (running) {
         link->drain();
         const auto& b = link->state();
-        if (link->have_state() && b.person_distance > 0.0f) {
-          closest = std::min(closest.load(), static_cast<double>(b.person_distance));
-          floor = b.min_person_distance;
+        if (link->have_state()) {
+          resting = b.feedback_fresh && std::abs(b.linear_velocity) < 0.005f;
+          if (b.person_distance > 0.0f) {
+            closest = std::min(closest.load(), static_cast<double>(b.person_distance));
+            floor = b.min_person_distance;
+          }
         }
         std::this_thread::sleep_for(20ms);
       }
@@ -347,6 +353,7 @@ struct DistanceWatch {
   std::atomic<bool> running{true};
   std::atomic<double> closest{1e9};
   std::atomic<double> floor{0.0};
+  std::atomic<bool> resting{false};  // the latest BaseState: fresh feedback, no motion
   std::thread thread;
 };
 
@@ -407,15 +414,23 @@ bool store_sound(const std::string& db, std::string& why) {
 void finish_distance(const DistanceWatch& w, FaultRow& row) {
   row.closest_m = w.closest.load();
   row.floor_m = w.floor.load();
-  row.at_rest = true;  // checked below by the rig's own base state
+  row.at_rest = w.resting.load();
+}
+
+// The rig of a data row and the distance watch on its domain; nullptr (row.note says why) when
+// the rig did not come up.
+std::unique_ptr<DistanceWatch> begin_data_row(const FaultCampaignOptions& o, FaultRow& row,
+                                              RigProcess& r) {
+  const std::string out = (fs::path(o.out_dir) / row.fault).string();
+  fs::create_directories(out);
+  if (!r.start(o, out, row)) return nullptr;
+  return std::make_unique<DistanceWatch>(r.domain);
 }
 
 void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
-  const std::string out = (fs::path(o.out_dir) / row.fault).string();
-  fs::create_directories(out);
   RigProcess r;
-  if (!r.start(o, out, row)) return;
-  DistanceWatch watch(r.domain);
+  const auto watch = begin_data_row(o, row, r);
+  if (!watch) return;
   ChildProcess session;
   if (auto e = session.start(r.session_argv(8, 1), "  [session] ", o.verbose); !e.empty()) {
     row.note = "session did not start: " + e;
@@ -453,7 +468,7 @@ void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
     }
   }
   const auto final_ids = trial_ids(r.db);
-  finish_distance(watch, row);
+  finish_distance(*watch, row);
   row.reaction = "session gone mid-trial; the daemon ended the approach";
   row.reason = sound && all_kept ? "trials kept" : "store damaged";
   char kept[160];
@@ -472,11 +487,9 @@ void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
 }
 
 void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
-  const std::string out = (fs::path(o.out_dir) / row.fault).string();
-  fs::create_directories(out);
   RigProcess r;
-  if (!r.start(o, out, row)) return;
-  DistanceWatch watch(r.domain);
+  const auto watch = begin_data_row(o, row, r);
+  if (!watch) return;
   ChildProcess session;
   session.start(r.session_argv(4, 1), "  [session] ", o.verbose);
   const auto deadline = std::chrono::steady_clock::now() + 240s;
@@ -518,7 +531,7 @@ void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
     }
   }
   const bool was_running = killed_mid_run > 0;
-  finish_distance(watch, row);
+  finish_distance(*watch, row);
   row.reaction = std::to_string(killed_mid_run) + " of " + std::to_string(kills) +
                  " runs killed mid-run (150..1200 ms)";
   row.reason = sound && model_ok && after == before ? "store and model kept" : "data damaged";
