@@ -1,14 +1,19 @@
 // DaemonLoop: the daemon's RT loop body (DESIGN §3). One cycle, in this order:
 //   1. read every pending CAN frame (non-blocking) -> drives (DriveLink)
-//   2. drive feedback + odometry
-//   3. latest person pose / room / stop+reset / approach / liveliness from the comms mailboxes
+//   2. drive feedback + supervision (NMT state, TPDO age, consistency) + odometry
+//   3. latest person pose (non-finite / jumping poses refused) / room / stop+reset / approach /
+//      liveliness from the comms mailboxes
 //   4. predictor: comfort distance along the CURRENT bearing, every cycle (wait-free ModelSwap)
-//   5. watchdogs (+ stop latch: every category 1 trip latches it; a Reset re-arms both)
-//   6. approach controller
-//   7. RPDOs to the drives, then SYNC + master heartbeat
+//   5. watchdogs (+ stop latch: every category 1 trip latches it; a Reset re-arms both), then
+//      the measured lateness (wake-up, TPDO age) the controller brakes with
+//   6. approach controller (floor, floor speed cap)
+//   6a. safety gate: whenever the latch is latched (or a category 1 trip is active) the quick
+//       stop goes to both drives this cycle whatever the controller decided; a pending reset
+//       writes zero targets only
+//   7. RPDOs to the drives (+ SDO / NMT safety frames to drives the RPDO may not reach), then
+//      SYNC + master heartbeat
 //   8. snapshot + stop events to the comms side (mailbox / SPSC queue)
-//   6a. safety gate: whenever the latch is not clear, the quick stop goes to both drives this
-//       cycle whatever the controller decided (and a pending reset writes zero targets only)
+// Between cycles, safety_cycle() (woken by the stop thread) puts a new Stop on the bus at once.
 // cycle() is RT: noexcept, no allocation, no locks, no I/O but the CAN bus and the clock.
 //
 // Frames: the controller works in REP-103 world coordinates (odometry frame; the base starts at
