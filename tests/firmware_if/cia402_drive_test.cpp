@@ -277,6 +277,8 @@ TEST(Cia402Drive, configure_writes_mode_ramps_quick_stop_heartbeats_and_pdo_mapp
   EXPECT_EQ(find_write(w, od::kProfileAcceleration, 0)->value, SdoValue::u32(mps2_to_counts_per_s2(g, 0.5)));
   EXPECT_EQ(find_write(w, od::kQuickStopDeceleration, 0)->value, SdoValue::u32(mps2_to_counts_per_s2(g, 1.5)));
   EXPECT_EQ(find_write(w, od::kQuickStopOptionCode, 0)->value, SdoValue::i16(2));
+  ASSERT_NE(find_write(w, od::kAbortConnectionOptionCode, 0), nullptr) << "0x6007 configured";
+  EXPECT_EQ(find_write(w, od::kAbortConnectionOptionCode, 0)->value, SdoValue::i16(od::kAbortQuickStop));
   EXPECT_EQ(find_write(w, od::kProducerHeartbeatTime, 0)->value, SdoValue::u16(50));
   EXPECT_EQ(find_write(w, od::kConsumerHeartbeatTime, 1)->value, SdoValue::u32(0x007F00FA));
   EXPECT_EQ(find_write(w, od::kRpdo1Mapping, 1)->value, SdoValue::u32(0x60400010));
@@ -353,6 +355,9 @@ TEST(Cia402Drive, config_validation_names_the_bad_field) {
   c = test_config();
   c.wheel.wheel_radius_m = 0;
   EXPECT_NE(Cia402Drive(c).validate_config().find("wheel geometry"), std::string::npos);
+  c = test_config();
+  c.abort_connection_option = od::kAbortNoAction;  // a drive that loses its master drives on
+  EXPECT_NE(Cia402Drive(c).validate_config().find("0x6007"), std::string::npos);
   EXPECT_EQ(Cia402Drive(test_config()).validate_config(), "");
 }
 
