@@ -212,8 +212,7 @@ void ApproachController::update(TimeNs now, double period_s, const ControllerInp
 void ApproachController::run_idle(const ControllerInputs& in, ControllerOutputs& out) noexcept {
   v_cmd_ = w_cmd_ = 0.0;
   write_wheels(0.0, 0.0, out);
-  if (in.latch == StopLatchState::kLatched ||
-      (!in.watchdog.ok() && in.watchdog.category == StopCategory::kCategory1)) {
+  if (quick_stop_required(in)) {
     out.command = DriveCommand::kQuickStop;
     mode_ = ControllerMode::kQuickStopping;
   } else if (in.latch == StopLatchState::kResetPending) {

@@ -31,23 +31,23 @@ const WatchdogStatus& Watchdogs::update(TimeNs now, const WatchdogInputs& in) no
     trip.category = category_of(reason);
     trip.drive_index = drive;
   };
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (in.drive_fault[i]) set(StopReason::kDriveFault, i);
-  }
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (in.drive_emergency[i]) set(StopReason::kDriveEmergency, i);
-  }
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (!in.drive_heartbeat_ok[i]) set(StopReason::kDriveHeartbeatLost, i);
-  }
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (!in.drive_nmt_operational[i]) set(StopReason::kDriveNmtNotOperational, i);
-  }
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (!in.drive_feedback_fresh[i]) set(StopReason::kDriveFeedbackStale, i);
-  }
-  for (int i = 0; i < kMaxDrives; ++i) {
-    if (!in.drive_feedback_consistent[i]) set(StopReason::kDriveFeedbackMismatch, i);
+  // Per-drive checks, highest priority first: (flag, value that trips, reason).
+  const struct {
+    const std::array<bool, kMaxDrives>& flags;
+    bool trips_when;
+    StopReason reason;
+  } drive_checks[] = {
+      {in.drive_fault, true, StopReason::kDriveFault},
+      {in.drive_emergency, true, StopReason::kDriveEmergency},
+      {in.drive_heartbeat_ok, false, StopReason::kDriveHeartbeatLost},
+      {in.drive_nmt_operational, false, StopReason::kDriveNmtNotOperational},
+      {in.drive_feedback_fresh, false, StopReason::kDriveFeedbackStale},
+      {in.drive_feedback_consistent, false, StopReason::kDriveFeedbackMismatch},
+  };
+  for (const auto& check : drive_checks) {
+    for (int i = 0; i < kMaxDrives; ++i) {
+      if (check.flags[i] == check.trips_when) set(check.reason, i);
+    }
   }
   if (in.can_error || in.can_bus_off) set(StopReason::kCanError, -1);
   if (in.consecutive_overruns > params_.max_consecutive_overruns) {

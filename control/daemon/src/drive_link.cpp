@@ -63,7 +63,7 @@ control::TimeNs DriveLink::presumed_stopped_ns(const firmware_if::Cia402Drive& d
   return timeout_ns + static_cast<control::TimeNs>((ramp_s + 0.1) * 1e9);  // +0.1 s motor lag
 }
 
-bool DriveLink::feedback_fresh(int i, control::TimeNs now) const noexcept {  // RT
+bool DriveLink::fresh_now(int i, control::TimeNs now) const noexcept {  // RT
   // Until the loop's own first SYNC, the feedback of the start-up sequence stands: the age
   // counts from whichever is later, so the gap between enabling and the first cycle is no fault.
   const double max_age_s = params_.feedback_max_age_periods * params_.period_s;
@@ -132,7 +132,8 @@ void DriveLink::feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
     in.drives[i].velocity = presumed_stopped ? 0.0 : d.velocity_mps();
     // A drive that lost its heartbeat has, by now, been stopped by its own heartbeat consumer
     // (0x6007 configured at start); any other silence leaves its motion unknown.
-    in.drives[i].fresh = feedback_fresh(i, now) || presumed_stopped;
+    fresh_[i] = fresh_now(i, now);
+    in.drives[i].fresh = fresh_[i] || presumed_stopped;
     wd.drive_heartbeat_ok[i] = !lost;
     // "No heartbeat yet" is the heartbeat watchdog's; a heartbeat that says anything but
     // Operational is this one's.

@@ -67,13 +67,11 @@ void DaemonLoop::take_person(const PersonSample& sample, TimeNs now) noexcept { 
   if (person_.count > 0) {
     const double dt = std::max(control::ns_to_s(sample.received - person_.received), 0.02);
     const double moved = std::hypot(sample.pose.x - person_.pose.x, sample.pose.y - person_.pose.y);
-    const bool approaching = last_mode_ == control::ControllerMode::kApproaching ||
-                             last_mode_ == control::ControllerMode::kTurning;
     // A placement between approaches is a new scene, and the tracker may still be settling on
     // the person as an approach begins (a scenario places them as it sends the command); once
     // the approach is under way, no person moves this fast.
     const bool under_way =
-        approaching && now - approach_began_ > control::s_to_ns(params_.watchdog.pose_jump_grace_s);
+        control::is_moving(last_mode_) && now - approach_began_ > control::s_to_ns(params_.watchdog.pose_jump_grace_s);
     if (under_way && moved / dt > params_.watchdog.max_person_speed_mps) {
       pose_implausible_until_ = now + control::s_to_ns(params_.watchdog.pose_max_age_s);
     }
@@ -159,10 +157,7 @@ void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // R
     status.reason = control::StopReason::kStopLivelinessLost;
     status.category = control::StopCategory::kCategory2;
   }
-  control::StopSignals signals;
-  signals.stop_sequence = stop_.stop_sequence;
-  signals.reset_sequence = latch_resets_;
-  signals.last_stop_at = stop_.stop_received;
+  const control::StopSignals signals = stop_signals();
   const std::uint32_t refused_before = latch_.rejected_resets();
   const bool resetting = latch_resets_ != latch_seen_resets_;
   latch_seen_resets_ = latch_resets_;
@@ -205,15 +200,20 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   publish(now);
 }
 
+control::StopSignals DaemonLoop::stop_signals() const noexcept {  // RT
+  control::StopSignals signals;
+  signals.stop_sequence = stop_.stop_sequence;
+  signals.reset_sequence = latch_resets_;
+  signals.last_stop_at = stop_.stop_received;
+  return signals;
+}
+
 void DaemonLoop::safety_cycle() noexcept {  // RT
   if (first_cycle_) return;  // the first periodic cycle takes the history of the mailboxes
   if (!ports_.stop.try_get(stop_)) return;
   const TimeNs now = control::monotonic_now();
-  control::StopSignals signals;
-  signals.stop_sequence = stop_.stop_sequence;
-  signals.reset_sequence = latch_resets_;  // resets are the periodic cycle's (fault reset first)
-  signals.last_stop_at = stop_.stop_received;
-  latch_.update(now, signals, link_.zero_target_written());
+  // Resets stay the periodic cycle's: latch_resets_ moves only there (fault reset first).
+  latch_.update(now, stop_signals(), link_.zero_target_written());
   if (!latch_.latched()) return;
   control::ControllerOutputs quick = out_;
   quick.command = control::DriveCommand::kQuickStop;
@@ -239,9 +239,7 @@ void DaemonLoop::gate_outputs() noexcept {  // RT
   // the drive command itself independent of it: a latched stop is a quick stop, this cycle,
   // whatever state the controller is in.
   using control::DriveCommand;
-  const bool quick = in_.latch == control::StopLatchState::kLatched ||
-                     (!in_.watchdog.ok() && in_.watchdog.category == control::StopCategory::kCategory1);
-  if (quick) {
+  if (control::quick_stop_required(in_)) {
     if (out_.command != DriveCommand::kQuickStop) ++gated_cycles_;
     out_.command = DriveCommand::kQuickStop;
     out_.left_velocity = out_.right_velocity = 0.0;
@@ -270,10 +268,7 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
   const bool stopping = out_.mode == ControllerMode::kHalting ||
                         out_.mode == ControllerMode::kQuickStopping;
   if (stopping && last_mode_ != out_.mode) trigger_speed_ = speed_at_trigger();
-  const auto moving = [](control::ControllerMode m) {
-    return m == control::ControllerMode::kApproaching || m == control::ControllerMode::kTurning;
-  };
-  if (moving(out_.mode) && !moving(last_mode_)) approach_began_ = now;
+  if (control::is_moving(out_.mode) && !control::is_moving(last_mode_)) approach_began_ = now;
   last_mode_ = out_.mode;
   previous_commanded_speed_ = 0.5 * (out_.left_velocity + out_.right_velocity);
 
@@ -316,7 +311,7 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
     snap_.drive_heartbeat_seen[i] = d.heartbeat_seen();
     snap_.drive_feedback_age_s[i] =
         d.has_feedback() ? std::min(control::ns_to_s(d.feedback_age_ns(now)), 3600.0) : -1.0;
-    snap_.drive_feedback_fresh[i] = link_.feedback_fresh(i, now);
+    snap_.drive_feedback_fresh[i] = link_.feedback_fresh(i);
   }
   snap_.reset_refusal = reset_refusal_;
   snap_.dead_man = params_.watchdog.dead_man;

@@ -93,6 +93,18 @@ struct ControllerInputs {
   std::array<DriveFeedback, kMaxDrives> drives{};  // [0] left, [1] right
 };
 
+// A category 1 stop is in force: the latch is latched, or a category 1 watchdog trip is active
+// (it latches in the same cycle). The controller and the daemon's safety gate both ask this. RT.
+inline bool quick_stop_required(const ControllerInputs& in) noexcept {
+  return in.latch == StopLatchState::kLatched ||
+         (!in.watchdog.ok() && in.watchdog.category == StopCategory::kCategory1);
+}
+
+// The controller drives the base (turning in place or approaching). RT.
+inline bool is_moving(ControllerMode mode) noexcept {
+  return mode == ControllerMode::kApproaching || mode == ControllerMode::kTurning;
+}
+
 struct StopEvent {
   std::uint32_t sequence = 0;           // increments per event
   std::uint32_t approach_sequence = 0;  // the approach it ended

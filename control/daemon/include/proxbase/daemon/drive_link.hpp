@@ -55,8 +55,9 @@ class DriveLink {
   void feedback(control::TimeNs now, const firmware_if::BusStatus& bus,
                 control::ControllerInputs& in, control::WatchdogInputs& wd) noexcept;
 
-  // Feedback of drive i younger than the freshness bound (false before the first TPDO1). // RT
-  bool feedback_fresh(int i, control::TimeNs now) const noexcept;
+  // Feedback of drive i younger than the freshness bound (false before the first TPDO1), as
+  // judged by the latest feedback(). // RT
+  bool feedback_fresh(int i) const noexcept { return fresh_[i]; }
   // Oldest feedback age of the two drives beyond one period, s (0 when both are current). // RT
   double feedback_lateness_s(control::TimeNs now) const noexcept;
 
@@ -90,6 +91,7 @@ class DriveLink {
 
  private:
   void supervise(int i, control::TimeNs now) noexcept;  // consistency model of drive i
+  bool fresh_now(int i, control::TimeNs now) const noexcept;
 
   firmware_if::Cia402Drive* drives_[2];
   DriveSupervisionParams params_;
@@ -99,6 +101,7 @@ class DriveLink {
   control::TimeNs first_write_ns_ = 0;           // the loop's first RPDOs + SYNC
   control::TimeNs safety_sent_[2] = {0, 0};
   bool pdo_doubtful_[2] = {false, false};       // a supervision check of this drive fails
+  bool fresh_[2] = {false, false};              // fresh_now() as of the latest feedback()
   std::uint64_t safety_frames_ = 0;
   bool can_error_ = false;
   bool zero_written_ = true;

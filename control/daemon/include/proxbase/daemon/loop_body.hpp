@@ -82,6 +82,7 @@ class DaemonLoop final : public control::RtLoopBody {
   void handle_reset(control::TimeNs now) noexcept;                   // RT
   void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
   void gate_outputs() noexcept;                                      // RT, step 6a
+  control::StopSignals stop_signals() const noexcept;                // RT, from stop_
   void track_lateness(const control::CycleInfo& info, control::TimeNs now) noexcept;  // RT
 
   // A Reset waits this long for faulted drives to leave Fault before it is refused.
