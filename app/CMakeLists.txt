@@ -1,6 +1,6 @@
 # The `proxbase` executable. Each cmd_*.cpp registers its subcommands (see command_registry.hpp).
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(proxbase main.cpp ${command_sources})
+add_executable(proxbase main.cpp dds_flags.cpp ${command_sources})
 proxbase_target_warnings(proxbase)
 target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(proxbase PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)

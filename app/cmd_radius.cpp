@@ -10,6 +10,7 @@
 #include <string>
 
 #include "command_registry.hpp"
+#include "dds_flags.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
 
@@ -20,7 +21,7 @@ namespace msg = comms::msg;
 using Clock = std::chrono::steady_clock;
 
 struct RadiusFlags {
-  std::uint32_t domain = 0;
+  DdsFlags dds;
   int count = 1;                 // samples to print (0 = until timeout)
   long wait_version = -1;        // -1 = any version
   double timeout_s = 10.0;
@@ -37,7 +38,7 @@ void print_radius(const msg::ComfortRadius& r) {
 
 int run_radius_command(const RadiusFlags& f) {
   comms::use_default_config_if_unset();
-  comms::Participant participant(f.domain);
+  comms::Participant participant(f.dds.domain, tool_security(f.dds, "radius"));
   comms::Reader<msg::ComfortRadius> reader(participant);
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(f.timeout_s));
@@ -55,11 +56,11 @@ int run_radius_command(const RadiusFlags& f) {
   }
   if (f.wait_version >= 0) {
     std::fprintf(stderr, "radius: no ComfortRadius from model version %ld on domain %u within %.0f s "
-                 "(last seen: %ld)\n", f.wait_version, f.domain, f.timeout_s, last_version);
+                 "(last seen: %ld)\n", f.wait_version, f.dds.domain, f.timeout_s, last_version);
     return 1;
   }
   if (printed == 0) {
-    std::fprintf(stderr, "radius: no ComfortRadius on domain %u within %.0f s\n", f.domain, f.timeout_s);
+    std::fprintf(stderr, "radius: no ComfortRadius on domain %u within %.0f s\n", f.dds.domain, f.timeout_s);
     return 1;
   }
   return 0;
@@ -68,7 +69,7 @@ int run_radius_command(const RadiusFlags& f) {
 const CommandRegistrar kRegistrar([](CLI::App& root) {
   auto f = std::make_shared<RadiusFlags>();
   auto* cmd = root.add_subcommand("radius", "print the daemon's ComfortRadius as it arrives over DDS");
-  cmd->add_option("--domain", f->domain, "DDS domain")->capture_default_str();
+  add_dds_flags(cmd, f->dds, "observer");
   cmd->add_option("--count", f->count, "samples to print (0 = until --timeout)")->capture_default_str();
   cmd->add_option("--wait-version", f->wait_version,
                   "wait for a radius from this model version, print it and exit 0");

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "command_registry.hpp"
+#include "dds_flags.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
 #include "proxbase/personalize/scenario.hpp"
@@ -36,7 +37,7 @@ struct SessionFlags {
   std::string sampler = "rs";
   int trials = 10;
   std::string db = "proxbase_preferences.db";
-  std::uint32_t domain = 0;
+  DdsFlags dds;
   double answer_timeout_s = 20;
   double stop_timeout_s = 60;
   double start_distance_m = 2.0;
@@ -132,7 +133,7 @@ int run_session_command(const SessionFlags& f) {
     return 2;
   }
   comms::use_default_config_if_unset();
-  comms::Participant participant(f.domain);
+  comms::Participant participant(f.dds.domain, tool_security(f.dds, "session"));
   auto sampler = make_sampler(f, participant);
   pp::PreferenceStore store(f.db);
   pp::SessionOptions o;
@@ -147,7 +148,7 @@ int run_session_command(const SessionFlags& f) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::printf("session: person %s, sampler %s, %d trials, store %s, DDS domain %u\n",
-              f.person.c_str(), sampler->name().c_str(), f.trials, f.db.c_str(), f.domain);
+              f.person.c_str(), sampler->name().c_str(), f.trials, f.db.c_str(), f.dds.domain);
   std::fflush(stdout);
   const auto result = pp::run_session(participant, store, *sampler,
                                       pp::load_question_set(f.questions), o, print_trial);
@@ -170,7 +171,7 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--trials", f->trials, "approach trials")->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--db", f->db, "preference store (SQLite)")->capture_default_str();
-  cmd->add_option("--domain", f->domain, "DDS domain of the daemon")->capture_default_str();
+  add_dds_flags(cmd, f->dds, "companion");
   cmd->add_option("--answer-timeout", f->answer_timeout_s, "s to wait for the dialogue answer")
       ->capture_default_str();
   cmd->add_option("--stop-timeout", f->stop_timeout_s, "s to wait for the stop of an approach")

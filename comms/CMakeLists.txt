@@ -25,8 +25,21 @@ set_target_properties(proxbase_comms_idl PROPERTIES POSITION_INDEPENDENT_CODE ON
 file(GLOB comms_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(proxbase_comms STATIC ${comms_sources})
 target_include_directories(proxbase_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl CycloneDDS::ddsc Threads::Threads)
+target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl CycloneDDS::ddsc Threads::Threads
+  OpenSSL::Crypto)
+# Cyclone's DDS Security plugins (authentication, access control, crypto), loaded at run time by
+# path from each secured participant's QoS. Debian ships them in libddsc0debian/.
+find_library(PROXBASE_DDS_SECURITY_AUTH_LIB dds_security_auth
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian NO_DEFAULT_PATH)
+find_library(PROXBASE_DDS_SECURITY_AUTH_LIB dds_security_auth)
+if(NOT PROXBASE_DDS_SECURITY_AUTH_LIB)
+  message(FATAL_ERROR "Cyclone DDS security plugins (libdds_security_auth.so) not found: "
+                      "install libddsc0debian (scripts/install_deps.sh)")
+endif()
+get_filename_component(PROXBASE_DDS_SECURITY_LIB_DIR ${PROXBASE_DDS_SECURITY_AUTH_LIB} DIRECTORY)
 target_compile_definitions(proxbase_comms PRIVATE
-  PROXBASE_DDS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/dds")
+  PROXBASE_DDS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/dds"
+  PROXBASE_DDS_SECURITY_LIB_DIR="${PROXBASE_DDS_SECURITY_LIB_DIR}")
 proxbase_target_warnings(proxbase_comms)
 set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_comms)
+add_subdirectory(pki)

@@ -52,6 +52,9 @@ can:
 
 dds:
   domain: 0
+  security:                 # DDS Security on (`security: off` lets anyone on the network command the base; announced)
+    pki: /etc/proxbase/pki  # made once with `proxbase security init /etc/proxbase/pki`
+    identity: daemon        # the robot daemon's participant in that PKI
 
 model:
   path: ../models/default.pxbm   # relative to this file

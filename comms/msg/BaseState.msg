@@ -48,3 +48,4 @@ bool feedback_fresh                # both drives' feedback within the configured
 uint8 reset_refusal                # 0 none, 1 stop not released for the debounce, 2 fault persists
 bool dead_man                      # watchdog.dead_man
 float32 min_person_distance        # m, hard floor
+bool dds_security                  # DDS Security on (false = announced dds.security: off)

@@ -49,6 +49,9 @@ constexpr ParamSpec kTable[] = {
   {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
   {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
   {"dds.domain", ParamType::kInt, "0", "", 0, 232, "", "DDS domain id"},
+  {"dds.security", ParamType::kString, "on", "", 0, 0, "on|off", "DDS Security (authentication, access control, encryption of a person's data); off lets any participant on the network command the base and is announced at start and in BaseState.dds_security. A mapping with the two keys below means on"},
+  {"dds.security.pki", ParamType::kString, "/etc/proxbase/pki", "", 0, 0, "", "PKI folder made by `proxbase security init`; relative paths are relative to this YAML file's folder"},
+  {"dds.security.identity", ParamType::kString, "daemon", "", 0, 0, "", "participant of that PKI this process authenticates as (`proxbase security add`); tools default to their own role"},
   {"model.path", ParamType::kString, "../models/default.pxbm", "", 0, 0, "", "proxemics model file; relative paths are relative to this YAML file's folder"},
   {"model.comfort_threshold", ParamType::kDouble, "50", "score 0..100", 0.0, 100.0, "", "tau: comfort distance = nearest distance whose score is still >= tau"},
   {"model.search", ParamType::kString, "coarse_to_fine", "", 0, 0, "coarse_to_fine|exhaustive", "comfort-distance search along a ray: every model.coarse_stride-th candidate, then the crossing refined (the exhaustive answer on 99.96 % of SocNav1 scenes, ~1/5 of the evaluations), or every 1 cm candidate"},
@@ -173,7 +176,10 @@ void walk(const YAML::Node& map, const std::string& prefix, Values& values,
       continue;
     }
     seen.push_back(name);
-    if (const ParamSpec* spec = find_spec(key)) {
+    const ParamSpec* spec = find_spec(key);
+    // A key that is also a section (dds.security) takes a scalar or a mapping of its sub-keys.
+    if (spec != nullptr && item.second.IsMap() && is_prefix_of_a_key(key)) spec = nullptr;
+    if (spec != nullptr) {
       Value v;
       const std::string err = convert(*spec, item.second, v);
       if (err.empty()) {
@@ -248,6 +254,9 @@ RobotConfig build(const Values& v) {
   c.lock_memory = flag(v, "loop.lock_memory");
   c.can_interface = text(v, "can.interface");
   c.dds_domain = integer(v, "dds.domain");
+  c.dds_security = text(v, "dds.security") == "on";
+  c.dds_security_pki = text(v, "dds.security.pki");
+  c.dds_security_identity = text(v, "dds.security.identity");
   c.model_path = text(v, "model.path");
   c.comfort_threshold = num(v, "model.comfort_threshold");
   c.comfort_search = text(v, "model.search");
@@ -428,11 +437,20 @@ RobotConfig load_robot_config(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   RobotConfig config = parse_robot_config(text.str());
-  const std::filesystem::path model(config.model_path);
-  if (model.is_relative()) {
-    config.model_path = (std::filesystem::path(path).parent_path() / model).lexically_normal();
-  }
+  resolve_relative_paths(config, path);
   return config;
+}
+
+void resolve_relative_paths(RobotConfig& config, const std::string& config_path,
+                            std::span<const std::string_view> keep) {
+  const std::filesystem::path base = std::filesystem::path(config_path).parent_path();
+  const auto resolve = [&](std::string_view key, std::string& value) {
+    if (std::find(keep.begin(), keep.end(), key) != keep.end()) return;
+    const std::filesystem::path p(value);
+    if (p.is_relative()) value = (base / p).lexically_normal().string();
+  };
+  resolve("model.path", config.model_path);
+  resolve("dds.security.pki", config.dds_security_pki);
 }
 
 }  // namespace proxbase::control

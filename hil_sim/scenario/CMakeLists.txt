@@ -5,7 +5,7 @@ add_library(proxbase_sim_scenario STATIC
   src/hil_demo.cpp)
 target_include_directories(proxbase_sim_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_sim_scenario PUBLIC nlohmann_json::nlohmann_json proxbase_comms
-  proxbase_sim_person proxbase_control_config Threads::Threads)
+  proxbase_sim_person proxbase_control_config proxbase_pki Threads::Threads)
 proxbase_target_warnings(proxbase_sim_scenario)
 set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_sim_scenario)
 

@@ -16,3 +16,8 @@ add_dependencies(comms_dds_test comms_stop_publisher_child)
 add_executable(dds_latency_bench dds_latency_bench.cpp)
 target_link_libraries(dds_latency_bench PRIVATE proxbase_comms)
 proxbase_target_warnings(dds_latency_bench)
+
+# Benchmark: the cost of DDS Security (latency and start-up, off vs on in one run).
+add_executable(dds_security_bench dds_security_bench.cpp)
+target_link_libraries(dds_security_bench PRIVATE proxbase_comms proxbase_test_pki)
+proxbase_target_warnings(dds_security_bench)

@@ -84,13 +84,13 @@ int main(int argc, char** argv) {
 
   const pid_t child = fork();
   if (child == 0) {
-    Participant sub(domain);
+    Participant sub(domain, insecure());
     Reader<msg::Stop> reader(sub, bench_qos(), "bench/latency");
     receive_and_report(reader, samples, "two processes (network):");
     _exit(0);
   }
   {
-    Participant pub(domain);
+    Participant pub(domain, insecure());
     Writer<msg::Stop> writer(pub, bench_qos(), "bench/latency");
     if (!writer.wait_for_readers(1, 10s)) {
       std::fprintf(stderr, "no match with the child\n");
@@ -102,8 +102,8 @@ int main(int argc, char** argv) {
     waitpid(child, &status, 0);
   }
   {
-    Participant pub(domain);
-    Participant sub(domain);
+    Participant pub(domain, insecure());
+    Participant sub(domain, insecure());
     Writer<msg::Stop> writer(pub, bench_qos(), "bench/latency_local");
     Reader<msg::Stop> reader(sub, bench_qos(), "bench/latency_local");
     writer.wait_for_readers(1, 10s);

@@ -46,11 +46,11 @@ bool take_within(Reader<T>& reader, T& out, std::chrono::nanoseconds timeout) {
 }
 
 TEST_F(DdsTest, a_late_joining_reader_still_receives_the_latched_stop) {
-  Participant publisher_side(domain_);
+  Participant publisher_side(domain_, insecure());
   StopPublisher publisher(publisher_side, {.source = "tablet"});
   ASSERT_TRUE(publisher.stop());
 
-  Participant late_side(domain_);  // joins after the stop was written
+  Participant late_side(domain_, insecure());  // joins after the stop was written
   Reader<msg::Stop> reader(late_side);
   msg::Stop stop{};
   ASSERT_TRUE(take_within(reader, stop, 5s));
@@ -60,10 +60,10 @@ TEST_F(DdsTest, a_late_joining_reader_still_receives_the_latched_stop) {
 }
 
 TEST_F(DdsTest, reset_follows_stop_with_increasing_sequence_numbers) {
-  Participant sub(domain_);
+  Participant sub(domain_, insecure());
   Reader<msg::Stop> stops(sub);
   Reader<msg::Reset> resets(sub);
-  Participant pub(domain_);
+  Participant pub(domain_, insecure());
   StopPublisher publisher(pub, {.source = "operator"});
   ASSERT_TRUE(publisher.stop_writer().wait_for_readers(1, 5s));
   ASSERT_TRUE(publisher.reset_writer().wait_for_readers(1, 5s));
@@ -83,7 +83,7 @@ TEST_F(DdsTest, reset_follows_stop_with_increasing_sequence_numbers) {
 }
 
 TEST_F(DdsTest, liveliness_monitor_reports_lost_after_the_stop_publisher_process_is_killed) {
-  Participant sub(domain_);
+  Participant sub(domain_, insecure());
   LivelinessMonitor monitor;
   Reader<msg::Stop> stops(sub, qos::stop(), topic::kStop, &monitor);
   EXPECT_EQ(monitor.status().state, LivelinessMonitor::State::kNeverSeen);
@@ -117,11 +117,11 @@ TEST_F(DdsTest, liveliness_monitor_reports_lost_after_the_stop_publisher_process
 }
 
 TEST_F(DdsTest, liveliness_monitor_reports_lost_when_the_publisher_is_destroyed) {
-  Participant sub(domain_);
+  Participant sub(domain_, insecure());
   LivelinessMonitor monitor;
   Reader<msg::Stop> stops(sub, qos::stop(), topic::kStop, &monitor);
   {
-    Participant pub(domain_);
+    Participant pub(domain_, insecure());
     StopPublisher publisher(pub, {});
     ASSERT_TRUE(monitor.wait_for(LivelinessMonitor::State::kAlive, 10s));
   }
@@ -144,7 +144,7 @@ void fill(msg::ComfortRadius& c) {
 }
 
 TEST_F(DdsTest, comfort_radius_round_trip_preserves_every_field) {
-  Participant p(domain_);
+  Participant p(domain_, insecure());
   Reader<msg::ComfortRadius> reader(p);
   Writer<msg::ComfortRadius> writer(p);
   ASSERT_TRUE(writer.wait_for_readers(1, 5s));
@@ -165,7 +165,7 @@ TEST_F(DdsTest, comfort_radius_round_trip_preserves_every_field) {
 }
 
 TEST_F(DdsTest, stop_event_with_full_scenario_round_trips_and_reaches_a_late_joiner) {
-  Participant p(domain_);
+  Participant p(domain_, insecure());
   Writer<msg::StopEvent> writer(p);
   msg::StopEvent e;
   std::memset(&e, 0, sizeof e);
@@ -204,7 +204,7 @@ TEST_F(DdsTest, stop_event_with_full_scenario_round_trips_and_reaches_a_late_joi
 }
 
 TEST_F(DdsTest, session_prompt_and_answer_round_trip) {
-  Participant p(domain_);
+  Participant p(domain_, insecure());
   Reader<msg::SessionPrompt> prompts(p);
   Writer<msg::SessionPrompt> prompt_writer(p);
   Reader<msg::SessionAnswer> answers(p);
@@ -240,7 +240,7 @@ TEST_F(DdsTest, session_prompt_and_answer_round_trip) {
 }
 
 TEST_F(DdsTest, a_volatile_approach_command_is_not_replayed_to_a_late_joiner) {
-  Participant p(domain_);
+  Participant p(domain_, insecure());
   Writer<msg::ApproachCommand> writer(p);
   msg::ApproachCommand c{};
   c.sequence_number = 1;
@@ -251,7 +251,7 @@ TEST_F(DdsTest, a_volatile_approach_command_is_not_replayed_to_a_late_joiner) {
 }
 
 TEST_F(DdsTest, one_waitset_wakes_for_any_attached_reader_and_on_wake) {
-  Participant p(domain_);
+  Participant p(domain_, insecure());
   Reader<msg::PersonPose> poses(p);
   Reader<msg::Room> rooms(p);
   WaitSet ws(p);

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   }
   using namespace proxbase::comms;
   use_default_config_if_unset();
-  Participant participant(static_cast<std::uint32_t>(std::atoi(argv[1])));
+  Participant participant(static_cast<std::uint32_t>(std::atoi(argv[1])), insecure());
   StopPublisher publisher(participant, {.source = "child"});
   if (argc > 2 && std::strcmp(argv[2], "stop") == 0) {
     publisher.stop();

@@ -13,17 +13,15 @@ proxbase_add_unit_test(model_gate_test SOURCES model_gate_test.cpp LIBS proxbase
 
 if(TARGET proxbase_hil_sim_process)
   proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
-    LIBS proxbase_daemon proxbase_sim_scenario nlohmann_json::nlohmann_json TIMEOUT 420)
+    LIBS proxbase_daemon proxbase_sim_scenario proxbase_test_pki nlohmann_json::nlohmann_json
+    TIMEOUT 420)
   target_compile_definitions(daemon_hil_test PRIVATE
-    PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>"
-    PROXBASE_STOP_CHILD_EXE="$<TARGET_FILE:daemon_stop_publisher_child>")
-  add_executable(daemon_stop_publisher_child stop_publisher_child.cpp)
-  target_link_libraries(daemon_stop_publisher_child PRIVATE proxbase_comms)
-  proxbase_target_warnings(daemon_stop_publisher_child)
-  add_dependencies(daemon_hil_test proxbase_hil_sim_process daemon_stop_publisher_child)
+    PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>")
+  add_dependencies(daemon_hil_test proxbase_hil_sim_process dds_peer)
 endif()
 
 add_executable(stop_latency_bench stop_latency_bench.cpp)
-target_link_libraries(stop_latency_bench PRIVATE proxbase_daemon proxbase_hil_sim CLI11::CLI11)
+target_link_libraries(stop_latency_bench PRIVATE proxbase_daemon proxbase_hil_sim proxbase_test_pki
+  CLI11::CLI11)
 target_compile_definitions(stop_latency_bench PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 proxbase_target_warnings(stop_latency_bench)

@@ -31,6 +31,7 @@
 #include "proxbase/hil_sim/child_process.hpp"
 #include "proxbase/hil_sim/sim_control_client.hpp"
 #include "test_model.hpp"
+#include "test_pki.hpp"
 
 extern char** environ;
 
@@ -115,7 +116,10 @@ struct World {
     static World w;
     return w;
   }
-  World() : participant((comms::use_default_config_if_unset(), 0u)),
+  // The test process holds the daemon too: one identity for both ('in-process', every role),
+  // from the throw-away PKI of this process.
+  World() : participant((comms::use_default_config_if_unset(), 0u),
+                        comms::SecuritySettings{true, proxbase::testing::test_pki(), "in-process"}),
             pose_writer(participant), room_writer(participant), approach_writer(participant),
             event_reader(participant), state_reader(participant), comfort_reader(participant) {}
 
@@ -145,7 +149,8 @@ class DaemonHil : public ::testing::Test {
     overrides.insert(overrides.end(),
                      {"loop.rate_hz=50", "drives.left.inverted=false", "can.interface=vcan0",
                       "model.path=" + model_.string(), "loop.lock_memory=false",
-                      "drives.heartbeat_timeout_s=1.0"});
+                      "drives.heartbeat_timeout_s=1.0",
+                      "dds.security.pki=" + proxbase::testing::test_pki(), "dds.security.identity=in-process"});
     auto cfg = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", overrides);
     daemon_ = std::make_unique<daemon::Daemon>(cfg);
     const std::string c = daemon_->configure();
@@ -405,7 +410,8 @@ TEST_F(DaemonHil, injected_drive_fault_halts_is_reported_and_recovers_only_via_r
 
 TEST_F(DaemonHil, killed_stop_publisher_with_dead_man_on_halts) {
   start({"watchdog.dead_man=true"}, /*tablet=*/false);  // the child is the only stop source
-  pid_t child = spawn({PROXBASE_STOP_CHILD_EXE});
+  pid_t child = spawn({PROXBASE_DDS_PEER_EXE, "0", proxbase::testing::test_pki(), "companion",
+                       "hold-stop-source"});
   ASSERT_GT(child, 0);
   feed_person(2.0, 0.0);
   msg::BaseState b{};

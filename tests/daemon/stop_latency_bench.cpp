@@ -30,6 +30,7 @@
 #include "proxbase/hil_sim/sim_bus.hpp"
 #include "sim_fixture.hpp"
 #include "test_model.hpp"
+#include "test_pki.hpp"
 
 namespace {
 
@@ -98,7 +99,9 @@ struct Rig {
     config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
                                  {"loop.rate_hz=" + std::to_string(rate_hz),
                                   "model.path=" + model.string(),
-                                  "watchdog.stop_release_debounce_s=0.02"});
+                                  "watchdog.stop_release_debounce_s=0.02",
+                                  "dds.security.pki=" + proxbase::testing::test_pki(),
+                                  "dds.security.identity=in-process"});
     sim = std::make_unique<hil_sim::SimBus>(*transport.sim, daemon::testing::sim_config_for(config),
                                             iface.empty() ? "inproc" : iface);
     sim->power_on(0.0);
@@ -174,7 +177,9 @@ int main(int argc, char** argv) {
   const auto model = std::filesystem::temp_directory_path() / "stop_latency_bench.pxbm";
   daemon::testing::write_test_model(model, 1);
   comms::use_default_config_if_unset();
-  comms::Participant participant(0);
+  // The daemon runs in this process: one identity for both (DDS Security's cost between
+  // processes is dds_security_bench's).
+  comms::Participant participant(0, {true, proxbase::testing::test_pki(), "in-process"});
   const char* transport = iface.empty() ? "in-process bus (host)" : iface.c_str();
 
   // ---- stop latency at three loop rates ------------------------------------------------------

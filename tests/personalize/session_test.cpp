@@ -54,7 +54,7 @@ class FakeDaemon {
     std::set<std::uint32_t> comfort_halt_trials, unanswered_trials, silent_trials;
   };
   FakeDaemon(std::uint32_t domain, Plan plan)
-      : participant_(domain), plan_(std::move(plan)), commands_(participant_), resets_(participant_),
+      : participant_(domain, pc::insecure()), plan_(std::move(plan)), commands_(participant_), resets_(participant_),
         prompts_(participant_), events_(participant_), answers_(participant_) {
     thread_ = std::thread([this] { run(); });
   }
@@ -177,7 +177,7 @@ class SessionTest : public ::testing::Test {
 
 TEST_F(SessionTest, records_every_trial_with_its_stop_source_prompts_and_resets_after_user_stops) {
   FakeDaemon daemon(domain_, {.comfort_halt_trials = {2}, .unanswered_trials = {3}, .silent_trials = {}});
-  pc::Participant participant(domain_);
+  pc::Participant participant(domain_, pc::insecure());
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   pp::RandomSampler sampler({}, 7);
   std::vector<int> progress;
@@ -224,7 +224,7 @@ TEST_F(SessionTest, records_every_trial_with_its_stop_source_prompts_and_resets_
 TEST_F(SessionTest, a_comfort_distance_halt_is_not_a_preference_for_fine_tuning) {
   FakeDaemon daemon(domain_, {.comfort_halt_trials = {1, 2, 3, 4}, .unanswered_trials = {},
                               .silent_trials = {}});
-  pc::Participant participant(domain_);
+  pc::Participant participant(domain_, pc::insecure());
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   pp::RandomSampler sampler({}, 3);
   const auto result = pp::run_session(participant, store, sampler, questions(), options(4));
@@ -243,7 +243,7 @@ TEST_F(SessionTest, cancellation_cancels_the_approach_in_flight_and_keeps_what_w
   std::atomic<bool> cancel{false};
   FakeDaemon daemon(domain_, {.comfort_halt_trials = {}, .unanswered_trials = {}, .silent_trials = {3}});
   daemon.cancel_on_silent = &cancel;
-  pc::Participant participant(domain_);
+  pc::Participant participant(domain_, pc::insecure());
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   pp::RandomSampler sampler({}, 5);
   auto o = options(6);
@@ -261,7 +261,7 @@ TEST_F(SessionTest, cancellation_cancels_the_approach_in_flight_and_keeps_what_w
 
 TEST_F(SessionTest, personalize_on_a_session_with_a_planted_preference_writes_a_loadable_model) {
   FakeDaemon daemon(domain_, {.comfort_halt_trials = {4}, .unanswered_trials = {}, .silent_trials = {}});
-  pc::Participant participant(domain_);
+  pc::Participant participant(domain_, pc::insecure());
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   auto o = options(12);
   o.answer_timeout = 50ms;

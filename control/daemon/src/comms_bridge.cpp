@@ -98,6 +98,7 @@ CommsBridge::CommsBridge(const comms::Participant& participant, Ports& ports,
       models_(models),
       params_(params),
       stats_(stats),
+      secure_(participant.secure()),
       stop_reader_(participant, comms::qos::stop(), comms::topic::kStop, &liveliness_),
       reset_reader_(participant),
       person_reader_(participant),
@@ -262,6 +263,7 @@ void CommsBridge::publish_base_state(const LoopSnapshot& s) {
   b.reset_refusal = static_cast<std::uint8_t>(s.reset_refusal);
   b.dead_man = s.dead_man;
   b.min_person_distance = static_cast<float>(s.min_person_distance);
+  b.dds_security = secure_;
   b.comfort_distance = s.comfort_valid ? static_cast<float>(s.comfort_distance) : 0.0f;
   b.person_distance = static_cast<float>(s.person_distance);
   b.approach_sequence = s.approach_sender_sequence;

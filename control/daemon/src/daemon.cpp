@@ -74,19 +74,23 @@ control::RobotConfig load_config(const std::string& path,
                                 std::to_string(e.mark.line + 1) + ": " + e.msg});
   }
   if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  bool model_overridden = false;
+  // A path given with --set is relative to the working directory, not to the file.
+  std::vector<std::string_view> keep;
   for (const auto& o : overrides) {
     apply_override(root, o);
-    model_overridden = model_overridden || o.rfind("model.path=", 0) == 0;
+    for (std::string_view key : {"model.path", "dds.security.pki"}) {
+      if (o.rfind(std::string(key) + "=", 0) == 0) keep.push_back(key);
+    }
   }
   YAML::Emitter out;
   out << root;
   control::RobotConfig config = control::parse_robot_config(out.c_str());
-  const std::filesystem::path model(config.model_path);
-  if (model.is_relative() && !model_overridden) {
-    config.model_path = (std::filesystem::path(path).parent_path() / model).lexically_normal();
-  }
+  control::resolve_relative_paths(config, path, keep);
   return config;
+}
+
+comms::SecuritySettings dds_security(const control::RobotConfig& c, const std::string& identity) {
+  return {c.dds_security, c.dds_security_pki, identity.empty() ? c.dds_security_identity : identity};
 }
 
 fw::Cia402DriveConfig drive_config(const control::RobotConfig& c, bool left) {
@@ -211,6 +215,10 @@ std::string Daemon::configure() {
       config_.model_path, models_, comfort_config(config_),
       ModelGateParams{config_.safety.model_min_comfort_m, config_.safety.model_max_comfort_m});
   if (std::string err = watcher_->reload(); !err.empty()) return err;
+  // Credentials before hardware: a daemon that could not be commanded safely never opens the bus.
+  if (std::string err = comms::check_security(dds_security(config_)); !err.empty()) {
+    return "DDS Security refuses start: " + err;
+  }
 
   if (bus_ == nullptr) {
     auto socket_bus = std::make_unique<fw::SocketCanBus>();
@@ -238,10 +246,15 @@ std::string Daemon::configure() {
 
   try {
     comms::use_default_config_if_unset();
+    const comms::SecuritySettings security = dds_security(config_);
+    if (!security.enabled) {
+      std::fprintf(stderr, "proxbase run: WARNING: DDS Security is OFF (dds.security: off): any "
+                   "participant on the network may command the base; BaseState.dds_security = false\n");
+    }
     participant_ = std::make_unique<comms::Participant>(
-        static_cast<std::uint32_t>(config_.dds_domain));
+        static_cast<std::uint32_t>(config_.dds_domain), security);
   } catch (const std::exception& e) {
-    return std::string("DDS (key 'dds.domain'): ") + e.what();
+    return std::string("DDS: ") + e.what();
   }
 
   for (auto* d : {left_.get(), right_.get()}) {
@@ -290,11 +303,11 @@ std::string Daemon::describe() const {
   char line[512];
   std::snprintf(line, sizeof line,
                 "can %s, drives %d/%d, loop %.0f Hz, dds domain %d, model %s (version %u), "
-                "dead-man %s, distance floor %.2f m",
+                "dead-man %s, distance floor %.2f m, dds security %s",
                 config_.can_interface.c_str(), config_.left.node_id, config_.right.node_id,
                 config_.loop_rate_hz, config_.dds_domain, config_.model_path.c_str(),
                 models_.version(), config_.watchdog.dead_man ? "on" : "OFF (announced)",
-                config_.safety.floor());
+                config_.safety.floor(), comms::describe(dds_security(config_)).c_str());
   return line;
 }
 

@@ -327,8 +327,10 @@ std::string app_exe() { return sibling_executable("app", "proxbase"); }
 
 // Lowest person distance the daemon reports (odometry, BaseState) while `until` is false.
 struct DistanceWatch {
-  explicit DistanceWatch(std::uint32_t domain)
-      : dds(std::make_unique<comms::Participant>(domain)), link(std::make_unique<DaemonLink>(*dds)) {
+  // As the rig's companion (DaemonLink also writes commands); the rig made the PKI.
+  DistanceWatch(std::uint32_t domain, const std::string& pki_dir)
+      : dds(std::make_unique<comms::Participant>(domain, comms::SecuritySettings{true, pki_dir, "companion"})),
+        link(std::make_unique<DaemonLink>(*dds)) {
     thread = std::thread([this] {
       while (running) {
         link->drain();
@@ -362,6 +364,7 @@ struct RigProcess {
   std::uint32_t domain = 0;
   std::string db;
   std::string model_file;
+  std::string pki_dir;  // the rig's throw-away PKI (HilRig makes it in its --out folder)
   bool start(const FaultCampaignOptions& o, const std::string& out, FaultRow& row) {
     domain = 200 + static_cast<std::uint32_t>(::getpid()) % 30;
     db = "/dev/shm/proxbase_faults_" + std::to_string(::getpid()) + "_" + row.fault + ".db";
@@ -369,6 +372,7 @@ struct RigProcess {
     fs::remove(db + "-wal");
     fs::remove(db + "-shm");
     model_file = out + "/rig/daemon_model.pxbm";
+    pki_dir = out + "/rig/pki";
     std::vector<std::string> argv = {app_exe(), "rig", "--domain", std::to_string(domain), "--out",
                                      out + "/rig", "--person", "1", "--population-seed", "5",
                                      "--iface", o.iface, "--config", o.config_path};
@@ -382,7 +386,8 @@ struct RigProcess {
   }
   std::vector<std::string> session_argv(int trials, int seed) const {
     return {app_exe(), "session", "--sampler", "rs", "--trials", std::to_string(trials), "--seed",
-            std::to_string(seed), "--person", "bob", "--domain", std::to_string(domain), "--db", db};
+            std::to_string(seed), "--person", "bob", "--domain", std::to_string(domain), "--db", db,
+            "--set", "dds.security.pki=" + pki_dir};
   }
 };
 
@@ -424,7 +429,7 @@ std::unique_ptr<DistanceWatch> begin_data_row(const FaultCampaignOptions& o, Fau
   const std::string out = (fs::path(o.out_dir) / row.fault).string();
   fs::create_directories(out);
   if (!r.start(o, out, row)) return nullptr;
-  return std::make_unique<DistanceWatch>(r.domain);
+  return std::make_unique<DistanceWatch>(r.domain, r.pki_dir);
 }
 
 void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {

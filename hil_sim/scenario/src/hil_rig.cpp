@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include <proxbase/comms/config.hpp>
+#include <proxbase/pki/pki.hpp>
 
 namespace proxbase::hil_sim {
 namespace {
@@ -59,7 +60,8 @@ std::vector<std::string> simulator_argv(const control::RobotConfig& rc, const Ri
   return argv;
 }
 
-std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain) {
+std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
+                                     const comms::SecuritySettings& security) {
   char rate[32];
   std::snprintf(rate, sizeof rate, "%.6g", o.loop_rate_hz);
   std::vector<std::string> argv = {sibling_executable("app", "proxbase"), "run", "--config",
@@ -71,6 +73,10 @@ std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain) 
       // a 1 s heartbeat timeout keeps the runs about approaches, not about UML's scheduler.
       "drives.heartbeat_timeout_s=1.0"};
   if (!o.model_path.empty()) sets.push_back("model.path=" + o.model_path);
+  if (security.enabled) {
+    sets.push_back("dds.security.pki=" + security.pki_dir);
+    sets.push_back("dds.security.identity=daemon");
+  }
   for (const auto& kv : sets) {
     argv.push_back("--set");
     argv.push_back(kv);
@@ -417,7 +423,26 @@ int HilRig::start() {
                                  : 1 + static_cast<std::uint32_t>(::getpid()) % 200;
   socket_ = "/tmp/proxbase_rig_" + std::to_string(::getpid()) + ".sock";
   comms::use_default_config_if_unset();
-  dds_ = std::make_unique<comms::Participant>(domain_);
+  const bool off = !config_.dds_security ||
+                   std::find(options_.daemon_overrides.begin(), options_.daemon_overrides.end(),
+                             "dds.security=off") != options_.daemon_overrides.end();
+  if (off) {
+    security_ = comms::insecure();
+    std::printf("%s: WARNING: DDS Security OFF (dds.security=off)\n", p);
+  } else {
+    // A throw-away PKI per start: nothing of an earlier run's identities is trusted.
+    const std::string pki_dir = out + "/pki";
+    fs::remove_all(pki_dir);
+    pki::InitOptions init;
+    init.identity.days = 2;
+    init.ca_days = 2;
+    pki::init_pki(pki_dir, init);
+    pki::add_identity(pki_dir, kRigIdentity, {"companion", "tracker"}, init.identity);
+    security_ = {true, pki_dir, kRigIdentity};
+    std::printf("%s: DDS Security on, throw-away PKI %s (daemon as 'daemon', rig as '%s')\n", p,
+                pki_dir.c_str(), kRigIdentity);
+  }
+  dds_ = std::make_unique<comms::Participant>(domain_, security_);
   started_ = true;
 
   std::printf("%s: starting simulated drives on %s (bus log %s/bus.log)\n", p,
@@ -435,7 +460,7 @@ int HilRig::start() {
   }
   std::printf("%s: starting the daemon (proxbase run, %.0f Hz loop, DDS domain %u)\n", p,
               options_.loop_rate_hz, domain_);
-  if (auto err = daemon_.start(daemon_argv(options_, domain_), "  [daemon] ", options_.verbose);
+  if (auto err = daemon_.start(daemon_argv(options_, domain_, security_), "  [daemon] ", options_.verbose);
       !err.empty()) {
     std::fprintf(stderr, "%s: %s\n", p, err.c_str());
     return 3;

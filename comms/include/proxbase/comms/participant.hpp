@@ -8,6 +8,8 @@
 
 #include <dds/dds.h>
 
+#include "proxbase/comms/security.hpp"
+
 namespace proxbase::comms {
 
 // Owns one Cyclone entity handle; deletes it (and its children) on destruction.
@@ -31,22 +33,36 @@ class Entity {
 // Throws std::runtime_error("<what>: <Cyclone reason>") when rc < 0; returns rc otherwise.
 dds_return_t check_dds(dds_return_t rc, std::string_view what);
 
+// Settings for a participant that runs without DDS Security: tests of DDS mechanics and an
+// operator's explicit `dds.security: off`. Never the default of anything.
+SecuritySettings insecure();
+
 class Participant {
  public:
-  // domain_id: DDS domain (0..232). config: Cyclone configuration, either XML text
-  // ("<CycloneDDS>...") or a "file://..." URI; empty = CYCLONEDDS_URI or Cyclone's defaults
-  // (see use_default_config_if_unset() in config.hpp). A config applies to the whole domain in
-  // this process and only when this is the first participant of that domain here.
-  explicit Participant(std::uint32_t domain_id = 0, std::string_view config = {});
+  // domain_id: DDS domain (0..232). security: the identity this participant authenticates as
+  // (check_security() runs first and its message is the exception's), or insecure().
+  // config: Cyclone configuration, either XML text ("<CycloneDDS>...") or a "file://..." URI;
+  // empty = CYCLONEDDS_URI or Cyclone's defaults (see use_default_config_if_unset() in
+  // config.hpp). A config applies to the whole domain in this process and only when this is the
+  // first participant of that domain here.
+  //
+  // One process holds one security identity per domain (Cyclone 0.10 would run every further
+  // participant as the first one): a participant asking for another identity, or for none beside
+  // a secured one, throws std::runtime_error while the first one lives.
+  Participant(std::uint32_t domain_id, const SecuritySettings& security,
+              std::string_view config = {});
   ~Participant();
-  Participant(Participant&&) noexcept = default;
-  Participant& operator=(Participant&&) noexcept = default;
+  Participant(Participant&& other) noexcept;
+  Participant& operator=(Participant&&) = delete;
 
   dds_entity_t handle() const { return participant_.get(); }
   std::uint32_t domain_id() const { return domain_id_; }
+  bool secure() const { return secure_; }
 
  private:
   std::uint32_t domain_id_;
+  bool secure_ = false;
+  std::string identity_key_;  // what this participant registered in the process-wide table
   Entity domain_;       // set only when this participant created the domain with a config
   Entity participant_;  // declared after domain_: destroyed first
 };

@@ -96,6 +96,11 @@ struct RobotConfig {
   // can / dds / model
   std::string can_interface = "vcan0";
   int dds_domain = 0;
+  // dds.security: on (the table's default) with a PKI folder (relative to the YAML file) and the
+  // identity this process runs as; off only when the file says so (announced).
+  bool dds_security = true;
+  std::string dds_security_pki;
+  std::string dds_security_identity;
   std::string model_path = "../models/default.pxbm";  // relative to the YAML file
   double comfort_threshold = 50.0;       // tau, score 0..100
   std::string comfort_search = "coarse_to_fine";  // coarse_to_fine | exhaustive
@@ -119,7 +124,12 @@ struct RobotConfig {
 
 // Parses YAML text (an empty document gives all defaults). Throws ConfigError.
 RobotConfig parse_robot_config(const std::string& yaml_text);
-// Reads and parses a file; a missing or unreadable file is a ConfigError too.
+// Reads and parses a file; a missing or unreadable file is a ConfigError too. Relative paths
+// (model.path, dds.security.pki) are resolved against the file's folder.
 RobotConfig load_robot_config(const std::string& path);
+// Resolves the relative path keys of `config` against the folder of `config_path`, except those
+// in `keep` (e.g. a path given on the command line, already relative to the working directory).
+void resolve_relative_paths(RobotConfig& config, const std::string& config_path,
+                            std::span<const std::string_view> keep = {});
 
 }  // namespace proxbase::control

@@ -73,6 +73,7 @@ class CommsBridge {
   const proxemics::ModelSwap<>& models_;
   CommsParams params_;
   const control::LoopStats* stats_;
+  bool secure_;  // BaseState.dds_security
   proxemics::ComfortPredictor predictor_;
   comms::LivelinessMonitor liveliness_;
   comms::Reader<comms::msg::Stop> stop_reader_;

@@ -40,6 +40,10 @@ control::RobotConfig load_config(const std::string& path,
 firmware_if::Cia402DriveConfig drive_config(const control::RobotConfig& config, bool left);
 LoopParams loop_params(const control::RobotConfig& config);
 proxemics::ComfortConfig comfort_config(const control::RobotConfig& config);
+// dds.security of the configuration; a non-empty `identity` replaces dds.security.identity (a
+// tool runs as its own role on the robot's PKI).
+comms::SecuritySettings dds_security(const control::RobotConfig& config,
+                                     const std::string& identity = {});
 
 class CommsBridge;
 

@@ -182,7 +182,13 @@ struct RigOptions {
   bool answer_prompts = false;                // the person answers SessionPrompts
   bool verbose = false;                       // echo the children's output
   std::string log_prefix = "demo";            // progress lines start with "<prefix>: "
+  // DDS Security (on unless the config or daemon_overrides say dds.security=off): a throw-away
+  // PKI is made in <out_dir>/pki at every start; the daemon runs as 'daemon' and the rig (the
+  // person, their tracker and their tablet) as 'rig' (roles companion + tracker).
 };
+
+// The rig's identity in its throw-away PKI.
+inline constexpr const char* kRigIdentity = "rig";
 
 // Starts the simulator, the daemon and the person; stop() (or the destructor) ends them.
 class HilRig {
@@ -199,6 +205,8 @@ class HilRig {
 
   const control::RobotConfig& robot_config() const { return config_; }
   std::uint32_t domain() const { return domain_; }
+  // What the rig's participant runs as; pki_dir is where a test finds the other identities.
+  const comms::SecuritySettings& security() const { return security_; }
   comms::Participant& dds() { return *dds_; }
   SimControlClient& control() { return control_; }
   PersonNode& person() { return *person_; }
@@ -228,6 +236,7 @@ class HilRig {
   RigOptions options_;
   control::RobotConfig config_;
   std::uint32_t domain_ = 0;
+  comms::SecuritySettings security_;
   std::string socket_;
   std::unique_ptr<comms::Participant> dds_;
   ChildProcess sim_;

@@ -1,0 +1,95 @@
+#include "proxbase/comms/openssl_handles.hpp"
+
+#include <openssl/asn1.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+
+namespace proxbase::comms::ossl {
+
+std::string last_error() {
+  const unsigned long code = ERR_get_error();
+  ERR_clear_error();
+  if (code == 0) return "";
+  char text[256];
+  ERR_error_string_n(code, text, sizeof text);
+  return text;
+}
+
+namespace {
+
+Bio open_file(const std::string& path, std::string* error) {
+  Bio bio(BIO_new_file(path.c_str(), "r"));
+  if (!bio) {
+    ERR_clear_error();
+    *error = "cannot read";
+  }
+  return bio;
+}
+
+}  // namespace
+
+Cert read_certificate(const std::string& path, std::string* error) {
+  Bio bio = open_file(path, error);
+  if (!bio) return nullptr;
+  Cert cert(PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr));
+  if (!cert) *error = "not a PEM certificate (" + last_error() + ")";
+  return cert;
+}
+
+Key read_private_key(const std::string& path, std::string* error) {
+  Bio bio = open_file(path, error);
+  if (!bio) return nullptr;
+  Key key(PEM_read_bio_PrivateKey(bio.get(), nullptr, nullptr, nullptr));
+  if (!key) *error = "not an unencrypted PEM private key (" + last_error() + ")";
+  return key;
+}
+
+std::string subject_text(const X509* cert) {
+  Bio out(BIO_new(BIO_s_mem()));
+  X509_NAME_print_ex(out.get(), X509_get_subject_name(cert), 0, XN_FLAG_RFC2253);
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(out.get(), &data);
+  return std::string(data, static_cast<std::size_t>(n));
+}
+
+std::time_t to_time_t(const ASN1_TIME* t) {
+  struct tm tm {};
+  if (ASN1_TIME_to_tm(t, &tm) != 1) return 0;
+  return timegm(&tm);
+}
+
+std::string time_text(const ASN1_TIME* t) {
+  const std::time_t seconds = to_time_t(t);
+  struct tm tm {};
+  gmtime_r(&seconds, &tm);
+  char text[40];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", &tm);
+  return text;
+}
+
+std::optional<std::string> read_signed_document(const std::string& path, X509* signer_ca,
+                                                std::string* error) {
+  Bio bio = open_file(path, error);
+  if (!bio) return std::nullopt;
+  BIO* content_raw = nullptr;
+  Pkcs7 p7(SMIME_read_PKCS7(bio.get(), &content_raw));
+  Bio content(content_raw);
+  if (!p7) {
+    *error = "not an S/MIME signed document (" + last_error() + ")";
+    return std::nullopt;
+  }
+  Store store(X509_STORE_new());
+  X509_STORE_add_cert(store.get(), signer_ca);
+  Bio out(BIO_new(BIO_s_mem()));
+  // PKCS7_TEXT: the signed content carries a text/plain MIME header (smime -sign -text), which
+  // Cyclone expects too; verification strips it.
+  if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
+    *error = "signature does not verify against the permissions CA (" + last_error() + ")";
+    return std::nullopt;
+  }
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(out.get(), &data);
+  return std::string(data, static_cast<std::size_t>(n));
+}
+
+}  // namespace proxbase::comms::ossl
