@@ -20,7 +20,7 @@ struct SecurityFlags {
   long days = 365;
   long ca_days = 3650;
   std::string not_before;  // YYYY-MM-DD (UTC); "" = now
-  std::uint32_t domain_min = 0, domain_max = 232;
+  std::uint32_t domain_min = 0, domain_max = 230;
 };
 
 std::time_t parse_date(const std::string& text) {

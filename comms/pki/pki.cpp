@@ -218,7 +218,7 @@ std::pair<std::uint32_t, std::uint32_t> governance_domains(const fs::path& dir) 
     if (at == std::string::npos) return fallback;
     return static_cast<std::uint32_t>(std::stoul(xml.substr(at + open.size())));
   };
-  return {number("min", 0), number("max", 232)};
+  return {number("min", 0), number("max", 230)};
 }
 
 std::vector<std::string> split_roles(const std::string& text) {
@@ -302,7 +302,7 @@ void init_pki(const std::string& dir_text, const InitOptions& o) {
     fail(dir_text, "exists and is not empty (a PKI is made once; add participants with "
                    "`proxbase security add`)");
   }
-  if (o.domain_min > o.domain_max || o.domain_max > 232) fail(dir_text, "bad domain range");
+  if (o.domain_min > o.domain_max || o.domain_max > 230) fail(dir_text, "bad domain range");
   std::error_code ec;
   fs::create_directories(dir / "private", ec);
   if (ec) fail((dir / "private").string(), ec.message());

@@ -109,9 +109,9 @@ std::unique_ptr<dds_qos_t, QosDeleter> security_qos(const SecuritySettings& s) {
 Participant::Participant(std::uint32_t domain_id, const SecuritySettings& security,
                          std::string_view config)
     : domain_id_(domain_id), secure_(security.enabled) {
-  if (domain_id > 232) {
+  if (domain_id > 230) {
     throw std::invalid_argument("DDS domain id " + std::to_string(domain_id) +
-                                " out of range 0..232");
+                                " out of range 0..230");
   }
   if (std::string err = check_security(security); !err.empty()) {
     throw std::runtime_error(err);

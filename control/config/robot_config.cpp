@@ -48,7 +48,7 @@ constexpr ParamSpec kTable[] = {
   {"loop.fifo_priority", ParamType::kInt, "80", "", 0, 99, "", "SCHED_FIFO priority of the RT thread (when permitted); 0 = no SCHED_FIFO (default scheduler: single-CPU guests such as the UML HIL harness, where an RT thread would starve the simulator and DDS)"},
   {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
   {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
-  {"dds.domain", ParamType::kInt, "0", "", 0, 232, "", "DDS domain id"},
+  {"dds.domain", ParamType::kInt, "0", "", 0, 230, "", "DDS domain id (Cyclone DDS: 0..230)"},
   {"dds.security", ParamType::kString, "on", "", 0, 0, "on|off", "DDS Security (authentication, access control, encryption of a person's data); off lets any participant on the network command the base and is announced at start and in BaseState.dds_security. A mapping with the two keys below means on"},
   {"dds.security.pki", ParamType::kString, "/etc/proxbase/pki", "", 0, 0, "", "PKI folder made by `proxbase security init`; relative paths are relative to this YAML file's folder"},
   {"dds.security.identity", ParamType::kString, "daemon", "", 0, 0, "", "participant of that PKI this process authenticates as (`proxbase security add`); tools default to their own role"},

@@ -11,6 +11,12 @@ proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
 proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon)
 proxbase_add_unit_test(model_gate_test SOURCES model_gate_test.cpp LIBS proxbase_daemon)
 
+# DDS Security with the real plugins on the host loopback (other identities: tests/support/dds_peer).
+proxbase_add_unit_test(dds_security_test SOURCES dds_security_test.cpp
+  LIBS proxbase_daemon proxbase_hil_sim proxbase_sim_scenario proxbase_test_pki)
+target_compile_definitions(dds_security_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")
+add_dependencies(dds_security_test dds_peer proxbase)
+
 if(TARGET proxbase_hil_sim_process)
   proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
     LIBS proxbase_daemon proxbase_sim_scenario proxbase_test_pki nlohmann_json::nlohmann_json

@@ -39,7 +39,7 @@ SecuritySettings insecure();
 
 class Participant {
  public:
-  // domain_id: DDS domain (0..232). security: the identity this participant authenticates as
+  // domain_id: DDS domain (0..230). security: the identity this participant authenticates as
   // (check_security() runs first and its message is the exception's), or insecure().
   // config: Cyclone configuration, either XML text ("<CycloneDDS>...") or a "file://..." URI;
   // empty = CYCLONEDDS_URI or Cyclone's defaults (see use_default_config_if_unset() in

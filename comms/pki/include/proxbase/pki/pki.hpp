@@ -33,7 +33,7 @@ struct InitOptions {
   long ca_days = 3650;
   IdentityOptions identity;     // for the default participants
   std::uint32_t domain_min = 0;  // domains the governance and the grants cover
-  std::uint32_t domain_max = 232;
+  std::uint32_t domain_max = 230;
   // Also add one participant per role, named after it (daemon, companion, tracker, observer).
   bool default_identities = true;
 };
