@@ -322,8 +322,8 @@ void init_pki(const std::string& dir_text, const InitOptions& o) {
   write_file(dir / "governance.xml", governance);
   write_file(dir / "governance.p7s", smime_sign(governance, perm.cert.get(), perm.key.get()));
   if (o.default_identities) {
-    for (const auto& role : comms::roles()) {
-      add_identity(dir_text, std::string(role.name), {std::string(role.name)}, o.identity);
+    for (const char* role : {"daemon", "companion", "tracker", "observer"}) {
+      add_identity(dir_text, role, {role}, o.identity);
     }
   }
 }

@@ -36,12 +36,15 @@ constexpr std::array<const char*, 5> kCompanionWrites = {t::kStop, t::kReset, t:
 constexpr std::array<const char*, 7> kCompanionReads = {t::kBaseState, t::kComfortRadius, t::kStopEvent, t::kSessionPrompt, t::kSessionAnswer, t::kPersonPose, t::kRoom};
 constexpr std::array<const char*, 2> kTrackerWrites = {t::kPersonPose, t::kRoom};
 constexpr std::array<const char*, 2> kObserverReads = {t::kComfortRadius, t::kBaseState};
+// The HIL rig's simulated world (never on a robot): it follows the trials to play the person.
+constexpr std::array<const char*, 3> kSimulatorReads = {t::kApproachCommand, t::kStopEvent, t::kBaseState};
 
-constexpr std::array<Role, 4> kRoles = {{
+constexpr std::array<Role, 5> kRoles = {{
   {"daemon", "the robot daemon: drives the base; publishes its state, stop events and the comfort radius", kDaemonWrites, kDaemonReads},
   {"companion", "the person's side: Stop, Reset, approach commands and the session's questions and answers", kCompanionWrites, kCompanionReads},
   {"tracker", "the person tracker: where people are and the room, nothing else", kTrackerWrites, {}},
   {"observer", "read-only consumers (navigation, `proxbase radius`): comfort radius and base state", {}, kObserverReads},
+  {"simulator", "the HIL rig's simulated world only (never on a robot): follows the approach commands to play the person", {}, kSimulatorReads},
 }};
 // clang-format on
 

@@ -8,7 +8,7 @@ endif()
 proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
   LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
 
-proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon)
+proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon proxbase_test_pki)
 proxbase_add_unit_test(model_gate_test SOURCES model_gate_test.cpp LIBS proxbase_daemon)
 
 # DDS Security with the real plugins on the host loopback (other identities: tests/support/dds_peer).

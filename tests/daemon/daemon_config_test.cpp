@@ -8,6 +8,7 @@
 
 #include "proxbase/daemon/daemon.hpp"
 #include "test_model.hpp"
+#include "test_pki.hpp"
 
 namespace {
 
@@ -63,7 +64,9 @@ TEST(DaemonConfig, missing_model_file_refuses_configure_naming_the_file) {
 TEST(DaemonConfig, missing_can_interface_refuses_configure_naming_the_interface) {
   const auto model = std::filesystem::temp_directory_path() / "daemon_config_test.pxbm";
   daemon::testing::write_test_model(model, 1);
-  auto c = daemon::load_config(kConfig, {"model.path=" + model.string(), "can.interface=nocan7"});
+  // Valid credentials: the security check (before the bus) passes and the bus is what fails.
+  auto c = daemon::load_config(kConfig, {"model.path=" + model.string(), "can.interface=nocan7",
+                                         "dds.security.pki=" + proxbase::testing::test_pki()});
   daemon::Daemon d(c);
   const std::string err = d.configure();
   EXPECT_NE(err.find("nocan7"), std::string::npos) << err;

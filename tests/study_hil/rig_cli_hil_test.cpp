@@ -72,7 +72,9 @@ TEST(RigCliHil, session_and_personalize_commands_against_the_rig_record_stops_an
                       "  [rig] ", true),
             "");
   ASSERT_TRUE(rig.wait_for_line("rig: serving", 240s)) << "the rig did not come up";
-  const std::string common = " --person bob --domain " + domain + " --db " + db.string();
+  // The rig's throw-away PKI: the tools run as their own roles in it (companion, observer).
+  const std::string pki = " --set dds.security.pki=" + (out / "rig" / "pki").string();
+  const std::string common = " --person bob --domain " + domain + " --db " + db.string() + pki;
 
   const auto rs = proxbase("session --sampler rs --trials 3 --seed 1" + common, out / "rs.log");
   ASSERT_EQ(rs.status, 0);
@@ -110,7 +112,7 @@ TEST(RigCliHil, session_and_personalize_commands_against_the_rig_record_stops_an
   EXPECT_EQ(installed.model_version_id, general.model_version_id + 1);
 
   // Hot swap: the running daemon's ComfortRadius comes from the personal model ...
-  const auto radius = proxbase("radius --domain " + domain + " --wait-version " +
+  const auto radius = proxbase("radius --domain " + domain + pki + " --wait-version " +
                                    std::to_string(installed.model_version_id) + " --timeout 30",
                                out / "radius.log");
   EXPECT_EQ(radius.status, 0);

@@ -437,7 +437,7 @@ int HilRig::start() {
     init.identity.days = 2;
     init.ca_days = 2;
     pki::init_pki(pki_dir, init);
-    pki::add_identity(pki_dir, kRigIdentity, {"companion", "tracker"}, init.identity);
+    pki::add_identity(pki_dir, kRigIdentity, {"companion", "tracker", "simulator"}, init.identity);
     security_ = {true, pki_dir, kRigIdentity};
     std::printf("%s: DDS Security on, throw-away PKI %s (daemon as 'daemon', rig as '%s')\n", p,
                 pki_dir.c_str(), kRigIdentity);

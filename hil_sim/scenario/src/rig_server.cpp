@@ -124,12 +124,14 @@ class RigServer {
   int approaches_ = 0, person_stops_ = 0;
 };
 
-void write_ready_file(const std::string& path, std::uint32_t domain, const std::string& model) {
+void write_ready_file(const std::string& path, std::uint32_t domain, const std::string& model,
+                      const comms::SecuritySettings& security) {
   if (path.empty()) return;
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
     out << "domain " << domain << "\nmodel " << model << "\n";
+    if (security.enabled) out << "pki " << security.pki_dir << "\n";
   }
   fs::rename(tmp, path);  // a watcher never reads half a file
 }
@@ -159,12 +161,16 @@ int serve_rig(const RigServeOptions& o) {
   }
   std::printf("rig: serving on DDS domain %u (CAN %s); the daemon watches %s\n", rig.domain(),
               ro.iface.c_str(), ro.model_path.c_str());
+  if (rig.security().enabled) {
+    std::printf("rig: DDS Security on; clients join with --set dds.security.pki=%s\n",
+                rig.security().pki_dir.c_str());
+  }
   std::printf("rig: simulated person %d of population seed %llu: front %.2f m, side %.2f m, "
               "asymmetry %+.2f m, reaction %.2f s\n",
               profile.id, static_cast<unsigned long long>(o.population_seed), profile.front_m,
               profile.side_m, profile.asymmetry_m, profile.reaction_delay_mean_s);
   std::fflush(stdout);
-  write_ready_file(o.ready_file, rig.domain(), ro.model_path);
+  write_ready_file(o.ready_file, rig.domain(), ro.model_path, rig.security());
 
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(o.serve_seconds));

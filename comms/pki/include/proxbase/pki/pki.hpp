@@ -34,7 +34,8 @@ struct InitOptions {
   IdentityOptions identity;     // for the default participants
   std::uint32_t domain_min = 0;  // domains the governance and the grants cover
   std::uint32_t domain_max = 230;
-  // Also add one participant per role, named after it (daemon, companion, tracker, observer).
+  // Also add one participant per robot role, named after it (daemon, companion, tracker,
+  // observer; not the rig's 'simulator').
   bool default_identities = true;
 };
 

@@ -184,7 +184,8 @@ struct RigOptions {
   std::string log_prefix = "demo";            // progress lines start with "<prefix>: "
   // DDS Security (on unless the config or daemon_overrides say dds.security=off): a throw-away
   // PKI is made in <out_dir>/pki at every start; the daemon runs as 'daemon' and the rig (the
-  // person, their tracker and their tablet) as 'rig' (roles companion + tracker).
+  // person, their tracker and their tablet) as 'rig' (roles companion + tracker + simulator).
+  // Outside clients of the rig (`proxbase session`, `radius`) use <out_dir>/pki.
 };
 
 // The rig's identity in its throw-away PKI.
