@@ -48,17 +48,20 @@ for _ in $(seq 900); do
 done
 [[ -f "$out/rig.ready" ]] || { echo "rig not ready after 180 s:"; cat "$out/rig.log"; exit 1; }
 model_file=$(awk '/^model /{print $2}' "$out/rig.ready")
+# The rig's throw-away DDS Security PKI: the tools join as their own roles in it.
+pki=$(awk '/^pki /{print $2}' "$out/rig.ready")
+sec=(--set "dds.security.pki=$pki")
 grep -E '^rig: (serving|simulated person)' "$out/rig.log"
 
 step() { echo; echo "== $*"; }
 # Runs `proxbase session`, its output shown and kept in $out/<name>.txt.
 session() {
   local name=$1; shift
-  "$bin" session --person "$person" --domain "$domain" --db "$db" "$@" | tee "$out/$name.txt"
+  "$bin" session --person "$person" --domain "$domain" --db "$db" "${sec[@]}" "$@" | tee "$out/$name.txt"
 }
 session_id() { awk '/^session [0-9]+ /{print $2}' "$out/$1.txt"; }
 step "ComfortRadius from the general model"
-"$bin" radius --domain "$domain" --count 1
+"$bin" radius --domain "$domain" "${sec[@]}" --count 1
 step "session 1: RS, 6 trials (held out for validation)"
 session validation --sampler rs --trials 6 --seed 11
 step "session 2: ATL, 18 trials (training), sqlite3 reading the store meanwhile"
@@ -84,7 +87,7 @@ step "personalize: train on the ATL session, validate on the first RS one, into 
   | tee "$out/personalize.txt"
 version=$(sed -n 's/.*-> .* (version \([0-9]*\))$/\1/p' "$out/personalize.txt")
 step "hot swap: wait for ComfortRadius from model version $version"
-"$bin" radius --domain "$domain" --wait-version "$version" --timeout 30
+"$bin" radius --domain "$domain" "${sec[@]}" --wait-version "$version" --timeout 30
 step "session 4: the same 8 RS test bearings with the personal model"
 session test_personal --sampler rs --trials 8 --seed 99
 step "summary"

@@ -23,10 +23,12 @@ namespace t = topic;
 constexpr std::array<const char*, 10> kAllTopics = {
   t::kStop, t::kReset, t::kApproachCommand, t::kPersonPose, t::kRoom, t::kSessionAnswer,
   t::kBaseState, t::kStopEvent, t::kComfortRadius, t::kSessionPrompt};
-// Where a person is, how their home is laid out, when they stopped the robot, what they answered
-// and how close they like it: encrypted. Commands and the base's state: signed.
-constexpr std::array<const char*, 6> kEncrypted = {
-  t::kPersonPose, t::kRoom, t::kSessionAnswer, t::kStopEvent, t::kComfortRadius, t::kSessionPrompt};
+// Where a person is, how their home is laid out, whom the robot approaches, when they stopped it,
+// what they answered and how close they like it: encrypted. Stop, Reset (the latency-critical
+// path, no personal data) and the base's state: signed.
+constexpr std::array<const char*, 7> kEncrypted = {
+  t::kPersonPose, t::kRoom, t::kApproachCommand, t::kSessionAnswer, t::kStopEvent,
+  t::kComfortRadius, t::kSessionPrompt};
 
 constexpr std::array<const char*, 4> kDaemonWrites = {t::kBaseState, t::kStopEvent, t::kComfortRadius, t::kSessionPrompt};
 constexpr std::array<const char*, 6> kDaemonReads = {t::kStop, t::kReset, t::kApproachCommand, t::kPersonPose, t::kRoom, t::kSessionAnswer};

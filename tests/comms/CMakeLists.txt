@@ -21,3 +21,5 @@ proxbase_target_warnings(dds_latency_bench)
 add_executable(dds_security_bench dds_security_bench.cpp)
 target_link_libraries(dds_security_bench PRIVATE proxbase_comms proxbase_test_pki)
 proxbase_target_warnings(dds_security_bench)
+
+proxbase_add_unit_test(pki_test SOURCES pki_test.cpp LIBS proxbase_pki)

@@ -4,7 +4,13 @@
 // process as the first one's identity). What a rogue, an unprivileged or an unauthenticated
 // participant tries never reaches the loop; a credential that is expired, tampered with or
 // signed by the wrong CA refuses start naming the file.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <linux/if_packet.h>
+#include <net/ethernet.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -13,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -81,6 +88,59 @@ class Peer {
   std::string err_;
 };
 
+// Every packet on the loopback interface while it runs (AF_PACKET; needs CAP_NET_RAW).
+class LoopbackCapture {
+ public:
+  LoopbackCapture() {
+    fd_ = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    if (fd_ < 0) return;
+    sockaddr_ll addr{};
+    addr.sll_family = AF_PACKET;
+    addr.sll_protocol = htons(ETH_P_ALL);
+    addr.sll_ifindex = static_cast<int>(if_nametoindex("lo"));
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+      return;
+    }
+    thread_ = std::thread([this] {
+      std::vector<char> buf(70000);
+      while (running_) {
+        pollfd p{fd_, POLLIN, 0};
+        if (::poll(&p, 1, 50) <= 0) continue;
+        const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
+        if (n > 0) {
+          std::lock_guard lock(mutex_);
+          bytes_.append(buf.data(), static_cast<std::size_t>(n));
+          ++packets_;
+        }
+      }
+    });
+  }
+  ~LoopbackCapture() {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool ok() const { return fd_ >= 0; }
+  bool saw(const std::string& text) {
+    std::lock_guard lock(mutex_);
+    return bytes_.find(text) != std::string::npos;
+  }
+  long packets() {
+    std::lock_guard lock(mutex_);
+    return packets_;
+  }
+
+ private:
+  int fd_ = -1;
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+  std::mutex mutex_;
+  std::string bytes_;
+  long packets_ = 0;
+};
+
 PeerResult run_peer(std::uint32_t domain, const std::string& pki, const std::string& identity,
                     const std::string& action, int seconds = 5) {
   return Peer(domain, pki, identity, action, seconds).result();
@@ -125,7 +185,7 @@ class DdsSecurity : public ::testing::Test {
     approaches_ = std::make_unique<comms::Writer<msg::ApproachCommand>>(*dds_);
     feeder_ = std::thread([this] {
       msg::PersonPose p{};
-      comms::set_string(p.person_id, "p1");
+      comms::set_string(p.person_id, kPerson);
       p.x = 2.0;
       p.yaw = M_PI;
       while (feeding_) {
@@ -200,6 +260,25 @@ class DdsSecurity : public ::testing::Test {
   std::thread feeder_;
   msg::BaseState last_{};
   bool seen_ = false;
+
+ public:
+  // The person's id: in PersonPose, ApproachCommand, ComfortRadius and StopEvent, all encrypted.
+  static constexpr const char* kPerson = "secret-person-77";
+
+ protected:
+  void approach_and_wait_moving() {
+    msg::ApproachCommand c{};
+    c.stamp = comms::now_stamp();
+    comms::set_string(c.person_id, kPerson);
+    c.start_distance = 2.0f;
+    c.speed_limit = 0.3f;
+    c.min_distance = 0.5f;
+    c.halt_policy = static_cast<std::uint8_t>(msg::HaltPolicy::kHaltOnUserStop);
+    c.sequence_number = 1;
+    approaches_->write(c);
+    ASSERT_TRUE(wait_state([](const msg::BaseState& b) { return std::abs(b.linear_velocity) > 0.05f; }, 8s))
+        << "the approach did not start";
+  }
 };
 
 TEST_F(DdsSecurity, the_daemon_announces_security_on_in_base_state) {
@@ -245,17 +324,7 @@ TEST_F(DdsSecurity, a_reader_without_credentials_never_receives_stop_events) {
   Peer companion(domain_, test_pki(), "companion", "read-stop-events", 8);
   Peer tracker(domain_, test_pki(), "tracker", "read-stop-events", 8);
   std::this_thread::sleep_for(2s);  // the secured reader matched (handshake) before the event
-  msg::ApproachCommand c{};
-  c.stamp = comms::now_stamp();
-  comms::set_string(c.person_id, "p1");
-  c.start_distance = 2.0f;
-  c.speed_limit = 0.3f;
-  c.min_distance = 0.5f;
-  c.halt_policy = static_cast<std::uint8_t>(msg::HaltPolicy::kHaltOnUserStop);
-  c.sequence_number = 1;
-  approaches_->write(c);
-  ASSERT_TRUE(wait_state([](const msg::BaseState& b) { return std::abs(b.linear_velocity) > 0.05f; }, 8s))
-      << "the approach did not start";
+  approach_and_wait_moving();
   tablet_->stop();
   ASSERT_TRUE(wait_state([](const msg::BaseState& b) { return b.stop_latched; }, 5s));
   const PeerResult p = passive.result();
@@ -266,6 +335,26 @@ TEST_F(DdsSecurity, a_reader_without_credentials_never_receives_stop_events) {
   EXPECT_TRUE(ok.said("matched 1")) << ok.all();
   EXPECT_FALSE(ok.said("received 0")) << "control: the companion may read StopEvent\n" << ok.all();
   EXPECT_EQ(t.exit_code, 4) << "the tracker has no read permission on StopEvent\n" << t.all();
+}
+
+TEST_F(DdsSecurity, on_the_wire_a_persons_data_is_ciphertext_while_a_stop_is_only_signed) {
+  LoopbackCapture capture;
+  if (!capture.ok()) GTEST_SKIP() << "no AF_PACKET socket on lo (needs CAP_NET_RAW): run as root";
+  // A reader in another process: the person's data must cross the loopback to reach it.
+  Peer companion(domain_, test_pki(), "companion", "read-stop-events", 10);
+  std::this_thread::sleep_for(2s);
+  approach_and_wait_moving();
+  // The companion's Stop (source "dds_peer", signed only) crosses the wire to the daemon ...
+  const PeerResult stop = run_peer(domain_, test_pki(), "companion", "stop");
+  ASSERT_EQ(stop.exit_code, 0) << stop.all();
+  ASSERT_TRUE(wait_state([](const msg::BaseState& b) { return b.stop_latched; }, 5s));
+  const PeerResult events = companion.result();
+  ASSERT_FALSE(events.said("received 0")) << "the StopEvent never reached the companion\n" << events.all();
+  EXPECT_GT(capture.packets(), 0);
+  // ... and is readable there (the capture works and sees DDS payloads in the clear) ...
+  EXPECT_TRUE(capture.saw("dds_peer")) << "control: the signed Stop's source should be visible";
+  // ... while the StopEvent, the poses and the command that carry the person's id do not show it.
+  EXPECT_FALSE(capture.saw(kPerson)) << "the person's id crossed the loopback in the clear";
 }
 
 // ---- start refusals: the daemon's configure() and `proxbase run` ----------------------------

@@ -62,9 +62,9 @@ struct Role {
 std::span<const Role> roles();
 const Role* find_role(std::string_view name);
 
-// Topics carrying a person's data (where they are, their stops, their answers, their comfort):
-// the governance encrypts their payload. Every other topic is signed (authenticated, tamper-
-// evident) but readable by a party that already holds a valid identity.
+// Topics carrying a person's data (where they are, who is approached, their stops, their answers,
+// their comfort): the governance encrypts their payload. The others (Stop, Reset, BaseState) are
+// signed (authenticated, tamper-evident) but readable by a party holding a valid identity.
 std::span<const char* const> encrypted_topics();
 std::span<const char* const> all_topics();
 
