@@ -232,7 +232,8 @@ class DdsSecurity : public ::testing::Test {
         << "the companion's Stop did not latch the base";
     EXPECT_EQ(last_.stop_reason, proxbase_msgs_msg_dds__StopReason_Constants_USER_STOP);
   }
-  // Still latched, not approaching, and no trace of the intruder's approach sequence 9001.
+  // Still latched, not approaching, no trace of the intruder's approach sequence 9001, and the
+  // person where the real tracker has them.
   void expect_latch_holds(std::chrono::milliseconds for_how_long) {
     const auto until = std::chrono::steady_clock::now() + for_how_long;
     while (std::chrono::steady_clock::now() < until) {
@@ -241,6 +242,7 @@ class DdsSecurity : public ::testing::Test {
         ASSERT_TRUE(last_.stop_latched) << "the latch was released";
         ASSERT_NE(last_.approach_sequence, 9001u) << "the intruder's approach reached the loop";
         ASSERT_LT(std::abs(last_.linear_velocity), 0.01f) << "the base moved";
+        ASSERT_LT(last_.person_distance, 3.0f) << "a spoofed person pose was taken";
       }
     }
   }
@@ -298,14 +300,22 @@ TEST_F(DdsSecurity, the_companion_stop_latches_the_base_and_its_reset_releases_i
 TEST_F(DdsSecurity, a_participant_certified_by_another_ca_is_never_matched_and_the_latch_holds) {
   latch_with_companion_stop();
   std::this_thread::sleep_for(300ms);
-  // The rogue holds a complete, self-consistent PKI of its own, with the companion role in it.
+  const float person_distance = last_.person_distance;
+  // The rogue holds a complete, self-consistent PKI of its own, with the companion and tracker
+  // roles in it; the second intruder has no credentials at all.
   Peer reset(domain_, rogue_pki(), "companion", "reset", 4);
   Peer approach(domain_, rogue_pki(), "companion", "approach", 4);
-  const PeerResult rr = reset.result();
-  const PeerResult ra = approach.result();
-  EXPECT_TRUE(rr.said("matched 0")) << rr.all();
-  EXPECT_TRUE(ra.said("matched 0")) << ra.all();
+  Peer pose(domain_, rogue_pki(), "tracker", "pose", 4);
+  Peer bare_reset(domain_, "off", "-", "reset", 4);
+  Peer bare_approach(domain_, "off", "-", "approach", 4);
+  Peer bare_pose(domain_, "off", "-", "pose", 4);
+  for (Peer* p : {&reset, &approach, &pose, &bare_reset, &bare_approach, &bare_pose}) {
+    const PeerResult r = p->result();
+    EXPECT_TRUE(r.said("matched 0")) << r.all();
+  }
   expect_latch_holds(2s);
+  // The spoofed person 3.5 m away never replaced the tracked one at 2 m.
+  EXPECT_NEAR(last_.person_distance, person_distance, 0.05);
 }
 
 TEST_F(DdsSecurity, a_tracker_identity_may_not_write_reset_or_approach_commands) {

@@ -24,3 +24,10 @@ if(TARGET proxbase AND TARGET proxbase_hil_sim_process)
             ${PROXBASE_WITH_VCAN} 80)
   set_tests_properties(loaded_demo_hil_test PROPERTIES LABELS hil TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
+
+# The command plane under attack in the rig (DDS Security on, intruders as dds_peer processes).
+if(TARGET proxbase AND TARGET proxbase_hil_sim_process)
+  proxbase_add_hil_test(security_hil_test SOURCES security_hil_test.cpp
+    LIBS proxbase_sim_scenario proxbase_test_pki TIMEOUT 600)
+  add_dependencies(security_hil_test proxbase proxbase_hil_sim_process dds_peer)
+endif()

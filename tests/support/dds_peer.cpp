@@ -3,7 +3,8 @@
 // a PKI, or without security, does one thing and reports it on stdout.
 //
 //   dds_peer DOMAIN PKI_DIR|off IDENTITY ACTION [SECONDS]
-//   ACTION: hold-stop-source | stop | reset | approach | read-stop-events | read-base-state
+//   ACTION: hold-stop-source | stop | reset | approach | pose | read-stop-events | read-base-state
+//   (pose: a PersonPose of "sim_person" at (3.5, 0) m, 30 Hz for SECONDS)
 //
 // Lines: "matched N" (readers or writers matched within the wait), "sent", "received N",
 // "latched 0|1", "ready". Exit: 0 done, 3 the participant was refused, 4 the endpoint was refused
@@ -74,6 +75,25 @@ int act(const pc::Participant& p, const std::string& action, int seconds) {
     std::printf("sent\n");
     std::fflush(stdout);
     std::this_thread::sleep_for(1s);
+    return 0;
+  }
+  if (action == "pose") {
+    pc::Writer<pc::msg::PersonPose> writer(p);
+    std::printf("writing\n");
+    std::fflush(stdout);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    int matched = 0;
+    while (std::chrono::steady_clock::now() < deadline) {
+      pc::msg::PersonPose pose{};
+      pose.stamp = pc::now_stamp();
+      pc::set_string(pose.person_id, "sim_person");
+      pose.x = 3.5;
+      pose.yaw = 3.14159;
+      writer.write(pose);
+      matched = std::max(matched, writer.matched_readers());
+      std::this_thread::sleep_for(33ms);
+    }
+    std::printf("matched %d\nsent\n", matched);
     return 0;
   }
   if (action == "read-stop-events" || action == "read-base-state") {

@@ -106,8 +106,13 @@ std::string sibling_executable(const std::string& dir, const std::string& name) 
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const auto candidate = self.parent_path().parent_path() / dir / name;
-    if (std::filesystem::exists(candidate)) return candidate.string();
+    // build/<module>/<exe> beside build/<dir>/<name>; from a test (build/tests/<module>/) one
+    // level further up.
+    auto root = self.parent_path().parent_path();
+    for (int up = 0; up < 2 && !root.empty(); ++up, root = root.parent_path()) {
+      const auto candidate = root / dir / name;
+      if (std::filesystem::exists(candidate)) return candidate.string();
+    }
   }
   return name;
 }

@@ -47,7 +47,8 @@ class ChildProcess {
   bool eof_ = false;
 };
 
-// Path of an executable built beside this one (build/app/proxbase -> build/<dir>/<name>), or
+// Path of an executable built beside this one (build/app/proxbase -> build/<dir>/<name>; from a
+// test binary, build/tests/<module>/ -> build/<dir>/<name>), or
 // `name` itself (found on PATH) when it is not there.
 std::string sibling_executable(const std::string& dir, const std::string& name);
 
