@@ -2,7 +2,9 @@
 // latency between two processes on the host loopback, with security off and on in one run, and
 // the time from creating a participant to its first match (with security: the authentication
 // handshake and the key exchange), which is what it adds to the daemon's start.
-// Usage: dds_security_bench [samples=1000] [rate_hz=200]
+// Usage: dds_security_bench [samples=1000] [rate_hz=200] [rounds=3]
+// Off and on alternate `rounds` times (the machine's load drifts); the table gives the median
+// over the rounds of each round's median / p99.
 // Security on: a throw-away PKI (test_pki.hpp); Stop goes companion -> daemon, BaseState
 // daemon -> observer, on the real topics with their QoS, so the governance's protection of each
 // (Stop signed, every RTPS message signed, discovery encrypted) is what is measured.
@@ -117,15 +119,34 @@ Phase run_phase(std::uint32_t domain, bool secure, const char* writer_id, const 
 int main(int argc, char** argv) {
   const int samples = argc > 1 ? std::atoi(argv[1]) : 1000;
   const int rate_hz = argc > 2 ? std::atoi(argv[2]) : 200;
+  const int rounds = std::max(1, argc > 3 ? std::atoi(argv[3]) : 3);
   use_default_config_if_unset();
   proxbase::testing::test_pki();  // made before any fork
   const auto domain = static_cast<std::uint32_t>(1 + std::random_device{}() % 230);
-  std::printf("DDS Security cost, two processes on loopback, %d samples at %d Hz, domain %u\n",
-              samples, rate_hz, domain);
+  std::printf("DDS Security cost, two processes on loopback, %d samples at %d Hz, %d rounds, "
+              "domain %u\n", samples, rate_hz, rounds, domain);
+  std::vector<Phase> stops[2], states[2];
+  for (int round = 0; round < rounds; ++round) {
+    for (int secure = 0; secure < 2; ++secure) {
+      stops[secure].push_back(run_phase<msg::Stop>(domain, secure, "companion", "daemon", samples, rate_hz));
+      states[secure].push_back(run_phase<msg::BaseState>(domain, secure, "daemon", "observer", samples, rate_hz));
+    }
+  }
+  const auto median_of = [](const std::vector<Phase>& v, auto field) {
+    std::vector<double> x;
+    for (const auto& p : v) x.push_back(field(p));
+    std::sort(x.begin(), x.end());
+    return x[x.size() / 2];
+  };
   Phase stop[2], state[2];
-  for (int secure = 0; secure < 2; ++secure) {
-    stop[secure] = run_phase<msg::Stop>(domain, secure, "companion", "daemon", samples, rate_hz);
-    state[secure] = run_phase<msg::BaseState>(domain, secure, "daemon", "observer", samples, rate_hz);
+  for (int s = 0; s < 2; ++s) {
+    stop[s].rx.median_us = median_of(stops[s], [](const Phase& p) { return p.rx.median_us; });
+    stop[s].rx.p99_us = median_of(stops[s], [](const Phase& p) { return p.rx.p99_us; });
+    stop[s].match_ms = median_of(stops[s], [](const Phase& p) { return p.match_ms; });
+    stop[s].rx.received = static_cast<int>(median_of(stops[s], [](const Phase& p) { return p.rx.received; }));
+    state[s].rx.median_us = median_of(states[s], [](const Phase& p) { return p.rx.median_us; });
+    state[s].rx.p99_us = median_of(states[s], [](const Phase& p) { return p.rx.p99_us; });
+    state[s].rx.received = static_cast<int>(median_of(states[s], [](const Phase& p) { return p.rx.received; }));
   }
   std::printf("\n| figure | security off | security on | on / off |\n|---|---|---|---|\n");
   const auto row = [](const char* what, double off, double on) {

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -94,14 +95,19 @@ Transport make_transport(const std::string& iface) {
 double us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
 
 struct Rig {
-  Rig(const std::string& iface, double rate_hz, const std::filesystem::path& model)
+  Rig(const std::string& iface, double rate_hz, const std::filesystem::path& model,
+      bool secure = true)
       : transport(make_transport(iface)), tap(*transport.master) {
-    config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
-                                 {"loop.rate_hz=" + std::to_string(rate_hz),
-                                  "model.path=" + model.string(),
-                                  "watchdog.stop_release_debounce_s=0.02",
-                                  "dds.security.pki=" + proxbase::testing::test_pki(),
-                                  "dds.security.identity=in-process"});
+    std::vector<std::string> sets = {"loop.rate_hz=" + std::to_string(rate_hz),
+                                     "model.path=" + model.string(),
+                                     "watchdog.stop_release_debounce_s=0.02"};
+    if (secure) {
+      sets.push_back("dds.security.pki=" + proxbase::testing::test_pki());
+      sets.push_back("dds.security.identity=in-process");
+    } else {
+      sets.push_back("dds.security=off");
+    }
+    config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", sets);
     sim = std::make_unique<hil_sim::SimBus>(*transport.sim, daemon::testing::sim_config_for(config),
                                             iface.empty() ? "inproc" : iface);
     sim->power_on(0.0);
@@ -179,8 +185,27 @@ int main(int argc, char** argv) {
   comms::use_default_config_if_unset();
   // The daemon runs in this process: one identity for both (DDS Security's cost between
   // processes is dds_security_bench's).
-  comms::Participant participant(0, {true, proxbase::testing::test_pki(), "in-process"});
+
   const char* transport = iface.empty() ? "in-process bus (host)" : iface.c_str();
+
+  // ---- daemon start: configure + activate, DDS Security off vs on ---------------------------
+  // (no other participant in the process: each start creates the DDS domain, and with security
+  // loads the plugins and checks the credentials)
+  {
+    std::vector<std::int64_t> start_ns[2];
+    for (int i = 0; i < 5; ++i) {
+      for (int secure = 0; secure < 2; ++secure) {
+        const std::int64_t t0 = control::monotonic_now();
+        Rig rig(iface, 200.0, model, secure == 1);
+        start_ns[secure].push_back(control::monotonic_now() - t0);
+      }
+    }
+    std::printf("\ndaemon start (configure + activate, drives enabled over SDO), 5 runs each: "
+                "security off median %.1f ms, on %.1f ms\n",
+                us(pct(start_ns[0], 0.5)) / 1e3, us(pct(start_ns[1], 0.5)) / 1e3);
+  }
+  std::optional<comms::Participant> participant;
+  participant.emplace(0, comms::SecuritySettings{true, proxbase::testing::test_pki(), "in-process"});
 
   // ---- stop latency at three loop rates ------------------------------------------------------
   std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s\n", transport);
@@ -189,9 +214,9 @@ int main(int argc, char** argv) {
   for (double rate : {100.0, 200.0, 1000.0}) {
     std::vector<std::int64_t> lat;
     Rig rig(iface, rate, model);
-    comms::StopPublisher stopper(participant, {});
-    comms::Reader<msg::BaseState> states(participant);
-    PersonFeed feed(participant);
+    comms::StopPublisher stopper(*participant, {});
+    comms::Reader<msg::BaseState> states(*participant);
+    PersonFeed feed(*participant);
     std::this_thread::sleep_for(500ms);
     for (int i = 0; i < stops; ++i) {
       const auto deadline = std::chrono::steady_clock::now() + 3s;
@@ -225,7 +250,7 @@ int main(int argc, char** argv) {
               "cycle p99 / period |\n|---|---|---|---|---|---|---|---|---|\n");
   for (double rate : {200.0, 1000.0}) {
     Rig rig(iface, rate, model);
-    PersonFeed feed(participant);
+    PersonFeed feed(*participant);
     std::this_thread::sleep_for(std::chrono::duration<double>(duration_s));
     const auto& s = *rig.d->loop_stats();
     std::printf("| %.0f Hz | %llu | %llu | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f %% |\n", rate,
