@@ -141,6 +141,27 @@ TEST(RobotConfig, relative_model_path_resolves_against_the_file) {
   EXPECT_EQ(c.model_path.front(), '/');
 }
 
+TEST(RobotConfig, dds_security_is_on_by_default_and_off_only_when_the_file_says_so) {
+  const RobotConfig d = parse_robot_config("");
+  EXPECT_TRUE(d.dds_security);
+  EXPECT_EQ(d.dds_security_pki, "/etc/proxbase/pki");
+  EXPECT_EQ(d.dds_security_identity, "daemon");
+  EXPECT_FALSE(parse_robot_config("dds:\n  security: off\n").dds_security);
+  const RobotConfig m = parse_robot_config("dds:\n  security:\n    pki: /srv/pki\n    identity: d2\n");
+  EXPECT_TRUE(m.dds_security);
+  EXPECT_EQ(m.dds_security_pki, "/srv/pki");
+  EXPECT_EQ(m.dds_security_identity, "d2");
+  expect_error("dds:\n  security: maybe\n", "dds.security", "is not one of on|off");
+  expect_error("dds:\n  security:\n    pkey: x\n", "dds.security.pkey", "unknown key");
+}
+
+TEST(RobotConfig, the_committed_robot_yaml_runs_secured_on_the_installed_pki) {
+  const RobotConfig c = load_robot_config(PROXBASE_SOURCE_DIR "/config/robot.yaml");
+  EXPECT_TRUE(c.dds_security);
+  EXPECT_EQ(c.dds_security_pki, "/etc/proxbase/pki");
+  EXPECT_EQ(c.dds_security_identity, "daemon");
+}
+
 TEST(RobotConfig, unit_conversions) {
   const RobotConfig c = parse_robot_config(
       "geometry:\n  wheel_radius: 0.1\ndrives:\n  gear_ratio: 2\n  encoder_counts_per_rev: 1000\n");
