@@ -98,17 +98,13 @@ void write_file(const fs::path& path, const std::string& text, mode_t mode = 064
 std::string pem_of(X509* cert) {
   ossl::Bio bio(BIO_new(BIO_s_mem()));
   PEM_write_bio_X509(bio.get(), cert);
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(bio.get(), &data);
-  return std::string(data, static_cast<std::size_t>(n));
+  return ossl::mem_text(bio.get());
 }
 
 std::string pem_of(EVP_PKEY* key) {
   ossl::Bio bio(BIO_new(BIO_s_mem()));
   PEM_write_bio_PrivateKey(bio.get(), key, nullptr, nullptr, 0, nullptr, nullptr);
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(bio.get(), &data);
-  return std::string(data, static_cast<std::size_t>(n));
+  return ossl::mem_text(bio.get());
 }
 
 // S/MIME, detached, text/plain content: what `openssl smime -sign -text` writes.
@@ -122,9 +118,7 @@ std::string smime_sign(const std::string& document, X509* signer, EVP_PKEY* key)
   if (SMIME_write_PKCS7(out.get(), p7.get(), again.get(), kFlags) != 1) {
     throw PkiError("S/MIME writing: " + openssl_reason());
   }
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(out.get(), &data);
-  return std::string(data, static_cast<std::size_t>(n));
+  return ossl::mem_text(out.get());
 }
 
 std::string xml_time(std::time_t t) {
@@ -178,8 +172,7 @@ std::string permissions_xml(const std::string& grant, const std::string& subject
     << topics_xml("publish", publish) << topics_xml("subscribe", subscribe)
     << "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n  </permissions>\n</dds>\n";
   // The roles line rides inside the signed document: `show` reads it back from there.
-  std::string text = s.str();
-  return text;
+  return s.str();
 }
 
 bool valid_name(const std::string& name) {

@@ -6,6 +6,12 @@
 
 namespace proxbase::comms::ossl {
 
+std::string mem_text(BIO* bio) {
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(bio, &data);
+  return std::string(data, static_cast<std::size_t>(n));
+}
+
 std::string last_error() {
   const unsigned long code = ERR_get_error();
   ERR_clear_error();
@@ -47,9 +53,7 @@ Key read_private_key(const std::string& path, std::string* error) {
 std::string subject_text(const X509* cert) {
   Bio out(BIO_new(BIO_s_mem()));
   X509_NAME_print_ex(out.get(), X509_get_subject_name(cert), 0, XN_FLAG_RFC2253);
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(out.get(), &data);
-  return std::string(data, static_cast<std::size_t>(n));
+  return mem_text(out.get());
 }
 
 std::time_t to_time_t(const ASN1_TIME* t) {
@@ -87,9 +91,7 @@ std::optional<std::string> read_signed_document(const std::string& path, X509* s
     *error = "signature does not verify against the permissions CA (" + last_error() + ")";
     return std::nullopt;
   }
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(out.get(), &data);
-  return std::string(data, static_cast<std::size_t>(n));
+  return mem_text(out.get());
 }
 
 }  // namespace proxbase::comms::ossl

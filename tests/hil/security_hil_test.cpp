@@ -1,6 +1,6 @@
 // The command plane under attack, end to end on real vcan in the HIL rig (UML): the daemon
 // process on config/robot.yaml with DDS Security on (the rig's throw-away PKI). After the
-// person's Stop has latched the base mid-approach, intruders try what issue 11 found open: a
+// person's Stop has latched the base mid-approach, intruders try what was open before security: a
 // participant of another PKI and one without credentials send Reset, an ApproachCommand with
 // min_distance 0.01 m, and a second PersonPose of the same person 3.5 m away. None of it reaches
 // the daemon: the base stays latched where it stopped, the person stays where the tracker has

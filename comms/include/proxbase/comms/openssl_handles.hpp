@@ -30,6 +30,9 @@ using Pkcs7 = std::unique_ptr<PKCS7, Free>;
 using Store = std::unique_ptr<X509_STORE, Free>;
 using StoreCtx = std::unique_ptr<X509_STORE_CTX, Free>;
 
+// What a memory BIO holds, as a string.
+std::string mem_text(BIO* bio);
+
 // The oldest queued OpenSSL error as text ("" when none); clears the queue.
 std::string last_error();
 
