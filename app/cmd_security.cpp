@@ -67,6 +67,15 @@ int run_add(const SecurityFlags& f) {
   });
 }
 
+int run_revoke(const SecurityFlags& f) {
+  return guarded([&] {
+    pki::revoke_identity(f.dir, f.name);
+    std::printf("security: '%s' revoked in %s/identity_ca.crl; restart the daemon and the other "
+                "participants so that they load it\n", f.name.c_str(), f.dir.c_str());
+    return 0;
+  });
+}
+
 int run_show(const SecurityFlags& f) {
   return guarded([&] {
     const pki::PkiInfo info = pki::inspect_pki(f.dir);
@@ -105,6 +114,12 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   add->add_option("--days", f->days, "validity, days")->capture_default_str();
   add->add_option("--not-before", f->not_before, "start of validity, YYYY-MM-DD UTC (default now)");
   add->callback([f] { exit_code() = run_add(*f); });
+
+  auto* revoke = cmd->add_subcommand("revoke", "withdraw a participant (a lost tablet): its "
+                                               "certificate goes on the identity CA's revocation list");
+  revoke->add_option("name", f->name, "participant name")->required();
+  revoke->add_option("--pki", f->dir, "PKI folder")->required();
+  revoke->callback([f] { exit_code() = run_revoke(*f); });
 
   auto* show = cmd->add_subcommand("show", "who may write and read what, and when each "
                                            "certificate expires; exit 1 if any part is unusable");

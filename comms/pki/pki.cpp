@@ -354,6 +354,48 @@ void add_identity(const std::string& dir_text, const std::string& name,
   write_file(id / "permissions.p7s", smime_sign(doc, perm_ca.cert.get(), perm_ca.key.get()));
 }
 
+void revoke_identity(const std::string& dir_text, const std::string& name) {
+  const fs::path dir(dir_text);
+  const Authority id_ca = load_authority(dir, "identity_ca");
+  const std::string cert_path = (dir / "identities" / name / "cert.pem").string();
+  std::string err;
+  const ossl::Cert cert = ossl::read_certificate(cert_path, &err);
+  if (!cert) fail(cert_path, err + " (no participant '" + name + "' in " + dir_text + ")");
+  const fs::path crl_path = dir / "identity_ca.crl";
+  ossl::Crl crl(X509_CRL_new());
+  X509_CRL_set_version(crl.get(), 1);  // v2
+  X509_CRL_set_issuer_name(crl.get(), X509_get_subject_name(id_ca.cert.get()));
+  if (fs::exists(crl_path)) {
+    const ossl::Crl old = ossl::read_crl(crl_path.string(), &err);
+    if (!old) fail(crl_path.string(), err);
+    const STACK_OF(X509_REVOKED)* entries = X509_CRL_get_REVOKED(old.get());
+    for (int i = 0; i < sk_X509_REVOKED_num(entries); ++i) {
+      const X509_REVOKED* r = sk_X509_REVOKED_value(entries, i);
+      if (ASN1_INTEGER_cmp(X509_REVOKED_get0_serialNumber(r), X509_get_serialNumber(cert.get())) == 0) {
+        return;  // already revoked
+      }
+      X509_CRL_add0_revoked(crl.get(), X509_REVOKED_dup(r));
+    }
+  }
+  const std::time_t now = std::time(nullptr);
+  X509_REVOKED* entry = X509_REVOKED_new();
+  X509_REVOKED_set_serialNumber(entry, X509_get_serialNumber(cert.get()));
+  ASN1_TIME* when = ASN1_TIME_set(nullptr, now);
+  X509_REVOKED_set_revocationDate(entry, when);
+  X509_CRL_add0_revoked(crl.get(), entry);
+  X509_CRL_set1_lastUpdate(crl.get(), when);
+  // Valid as long as the CA: an expired list would make every handshake fail.
+  X509_CRL_set1_nextUpdate(crl.get(), X509_get0_notAfter(id_ca.cert.get()));
+  ASN1_TIME_free(when);
+  X509_CRL_sort(crl.get());
+  if (X509_CRL_sign(crl.get(), id_ca.key.get(), EVP_sha256()) <= 0) {
+    fail(crl_path.string(), "signing: " + openssl_reason());
+  }
+  ossl::Bio bio(BIO_new(BIO_s_mem()));
+  PEM_write_bio_X509_CRL(bio.get(), crl.get());
+  write_file(crl_path, ossl::mem_text(bio.get()));
+}
+
 PkiInfo inspect_pki(const std::string& dir_text) {
   const fs::path dir(dir_text);
   PkiInfo info;

@@ -50,6 +50,14 @@ Key read_private_key(const std::string& path, std::string* error) {
   return key;
 }
 
+Crl read_crl(const std::string& path, std::string* error) {
+  Bio bio = open_file(path, error);
+  if (!bio) return nullptr;
+  Crl crl(PEM_read_bio_X509_CRL(bio.get(), nullptr, nullptr, nullptr));
+  if (!crl) *error = "not a PEM certificate revocation list (" + last_error() + ")";
+  return crl;
+}
+
 std::string subject_text(const X509* cert) {
   Bio out(BIO_new(BIO_s_mem()));
   X509_NAME_print_ex(out.get(), X509_get_subject_name(cert), 0, XN_FLAG_RFC2253);

@@ -101,6 +101,10 @@ std::unique_ptr<dds_qos_t, QosDeleter> security_qos(const SecuritySettings& s) {
   dds_qset_prop(qos.get(), "dds.sec.access.permissions_ca", file_uri(f.permissions_ca).c_str());
   dds_qset_prop(qos.get(), "dds.sec.access.governance", file_uri(f.governance).c_str());
   dds_qset_prop(qos.get(), "dds.sec.access.permissions", file_uri(f.permissions).c_str());
+  // Revoked identities: a peer presenting one fails the handshake (Cyclone reads it at start).
+  if (!f.crl.empty()) {
+    dds_qset_prop(qos.get(), "org.eclipse.cyclonedds.sec.auth.crl", file_uri(f.crl).c_str());
+  }
   return qos;
 }
 

@@ -97,9 +97,11 @@ std::string chain_error(X509* cert, X509* ca) {
 SecurityFiles security_files(std::string_view pki_dir, std::string_view identity) {
   const std::filesystem::path dir(pki_dir);
   const std::filesystem::path id = dir / "identities" / identity;
+  const std::filesystem::path crl = dir / "identity_ca.crl";
   return {(dir / "identity_ca.pem").string(),  (dir / "permissions_ca.pem").string(),
           (dir / "governance.p7s").string(),   (id / "cert.pem").string(),
-          (id / "key.pem").string(),           (id / "permissions.p7s").string()};
+          (id / "key.pem").string(),           (id / "permissions.p7s").string(),
+          std::filesystem::exists(crl) ? crl.string() : std::string()};
 }
 
 std::string check_security(const SecuritySettings& s) {
@@ -131,8 +133,29 @@ std::string check_security(const SecuritySettings& s) {
     return file_error(f.identity_certificate, "not issued by the identity CA " + f.identity_ca +
                                                   " (" + err + ")");
   }
+  if (!f.crl.empty()) {
+    const ossl::Crl crl = ossl::read_crl(f.crl, &err);
+    if (!crl) return file_error(f.crl, err);
+    if (X509_CRL_verify(crl.get(), X509_get0_pubkey(id_ca.get())) != 1) {
+      ossl::last_error();
+      return file_error(f.crl, "not signed by the identity CA " + f.identity_ca);
+    }
+    X509_REVOKED* revoked = nullptr;
+    if (X509_CRL_get0_by_serial(crl.get(), &revoked, X509_get_serialNumber(cert.get())) == 1) {
+      return file_error(f.identity_certificate,
+                        "revoked on " + ossl::time_text(X509_REVOKED_get0_revocationDate(revoked)) +
+                            " (" + f.crl + ")");
+    }
+  }
   const ossl::Key key = ossl::read_private_key(f.private_key, &err);
   if (!key) return file_error(f.private_key, err);
+  // A key any user of the machine can read is a leaked identity (group read is allowed: the
+  // daemon's service group).
+  const auto perms = std::filesystem::status(f.private_key).permissions();
+  if ((perms & (std::filesystem::perms::others_read | std::filesystem::perms::others_write)) !=
+      std::filesystem::perms::none) {
+    return file_error(f.private_key, "readable or writable by other users (chmod 600 or 640)");
+  }
   if (X509_check_private_key(cert.get(), key.get()) != 1) {
     ossl::last_error();
     return file_error(f.private_key, "does not belong to " + f.identity_certificate);

@@ -95,6 +95,47 @@ TEST(Pki, add_combines_roles_and_refuses_an_unknown_role_or_a_bad_name) {
   fs::remove_all(dir);
 }
 
+TEST(Pki, a_private_key_other_users_can_read_is_refused_naming_the_file) {
+  const fs::path dir = fresh_dir("perm");
+  pki::init_pki(dir.string());
+  const fs::path key = dir / "identities/companion/key.pem";
+  fs::permissions(key, fs::perms::others_read, fs::perm_options::add);
+  const std::string err = comms::check_security({true, dir.string(), "companion"});
+  EXPECT_NE(err.find(key.string()), std::string::npos) << err;
+  EXPECT_NE(err.find("other users"), std::string::npos) << err;
+  fs::remove_all(dir);
+}
+
+TEST(Pki, a_revoked_identity_is_refused_and_the_others_stay_usable) {
+  const fs::path dir = fresh_dir("revoke");
+  pki::init_pki(dir.string());
+  pki::revoke_identity(dir.string(), "companion");
+  pki::revoke_identity(dir.string(), "companion");  // idempotent
+  pki::revoke_identity(dir.string(), "observer");   // the list keeps earlier entries
+  for (const char* name : {"companion", "observer"}) {
+    const std::string err = comms::check_security({true, dir.string(), name});
+    EXPECT_NE(err.find("revoked on"), std::string::npos) << name << ": " << err;
+    EXPECT_NE(err.find("cert.pem"), std::string::npos) << err;
+  }
+  EXPECT_EQ(comms::check_security({true, dir.string(), "daemon"}), "");
+  EXPECT_EQ(comms::security_files(dir.string(), "daemon").crl, (dir / "identity_ca.crl").string());
+  EXPECT_THROW(pki::revoke_identity(dir.string(), "nobody"), pki::PkiError);
+  fs::remove_all(dir);
+}
+
+TEST(Pki, a_revocation_list_not_signed_by_the_identity_ca_is_refused_naming_it) {
+  const fs::path a = fresh_dir("crl_a"), b = fresh_dir("crl_b");
+  pki::init_pki(a.string());
+  pki::init_pki(b.string());
+  pki::revoke_identity(b.string(), "tracker");
+  fs::copy_file(b / "identity_ca.crl", a / "identity_ca.crl");
+  const std::string err = comms::check_security({true, a.string(), "daemon"});
+  EXPECT_NE(err.find((a / "identity_ca.crl").string()), std::string::npos) << err;
+  EXPECT_NE(err.find("not signed by the identity CA"), std::string::npos) << err;
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
 TEST(Pki, an_identity_of_another_pki_is_not_issued_by_this_identity_ca) {
   const fs::path a = fresh_dir("a"), b = fresh_dir("b");
   pki::init_pki(a.string());

@@ -318,6 +318,25 @@ TEST_F(DdsSecurity, a_participant_certified_by_another_ca_is_never_matched_and_t
   EXPECT_NEAR(last_.person_distance, person_distance, 0.05);
 }
 
+TEST_F(DdsSecurity, a_revoked_tablet_with_its_own_copy_of_the_pki_is_never_matched) {
+  latch_with_companion_stop();
+  std::this_thread::sleep_for(300ms);
+  // The lost tablet's copy predates the revocation: no revocation list in it.
+  const fs::path stolen = copy_of_test_pki("stolen");
+  fs::remove(stolen / "identity_ca.crl");
+  Peer reset(domain_, stolen.string(), "lost-tablet", "reset", 4);
+  Peer approach(domain_, stolen.string(), "lost-tablet", "approach", 4);
+  for (Peer* p : {&reset, &approach}) {
+    const PeerResult r = p->result();
+    EXPECT_TRUE(r.said("matched 0")) << r.all();
+  }
+  expect_latch_holds(2s);
+  // With the current list, the tablet's own start is refused, naming its certificate.
+  const PeerResult own = run_peer(domain_, test_pki(), "lost-tablet", "reset");
+  EXPECT_EQ(own.exit_code, 3) << own.all();
+  EXPECT_TRUE(own.said("revoked on")) << own.all();
+}
+
 TEST_F(DdsSecurity, a_tracker_identity_may_not_write_reset_or_approach_commands) {
   latch_with_companion_stop();
   std::this_thread::sleep_for(300ms);

@@ -1,6 +1,7 @@
 // A throw-away DDS Security PKI for one test process, made at first use under a fresh folder in
 // /tmp: the four role identities of `proxbase security init`, plus 'in-process' (every role: a
-// test process that holds the daemon and the test's own endpoints runs as one identity). And a
+// test process that holds the daemon and the test's own endpoints runs as one identity) and
+// 'lost-tablet' (a companion, revoked). And a
 // second, unrelated PKI ("rogue": another identity CA, another permissions CA).
 #pragma once
 
@@ -21,6 +22,9 @@ inline std::string make_throwaway_pki(const char* tag) {
   o.ca_days = 2;
   pki::init_pki(dir, o);
   pki::add_identity(dir, "in-process", {"daemon", "companion", "tracker", "observer"}, o.identity);
+  // A tablet that was lost: a companion whose certificate is on the revocation list.
+  pki::add_identity(dir, "lost-tablet", {"companion"}, o.identity);
+  pki::revoke_identity(dir, "lost-tablet");
   return dir;
 }
 

@@ -391,6 +391,16 @@ struct RigProcess {
   }
 };
 
+// The last lines a child printed, for a row's note: why it ended early.
+std::string tail_of(ChildProcess& child, std::size_t n = 3) {
+  const auto lines = child.lines();
+  std::string s;
+  for (std::size_t i = lines.size() > n ? lines.size() - n : 0; i < lines.size(); ++i) {
+    s += (s.empty() ? "" : " | ") + lines[i];
+  }
+  return s.empty() ? "(no output)" : s;
+}
+
 // Trials of person "bob" in the store (read by a second connection, as any reader would).
 std::vector<std::int64_t> trial_ids(const std::string& db) {
   std::vector<std::int64_t> ids;
@@ -449,7 +459,7 @@ void session_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
     std::this_thread::sleep_for(200ms);
   }
   if (before.size() < 2) {
-    row.note = "the session recorded fewer than 2 trials";
+    row.note = "the session recorded fewer than 2 trials; it said: " + tail_of(session);
     return;
   }
   ::kill(session.pid(), SIGKILL);
@@ -500,7 +510,7 @@ void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
   const auto deadline = std::chrono::steady_clock::now() + 240s;
   while (session.running() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(200ms);
   if (session.stop(1000ms) != 0) {
-    row.note = "the preparatory session failed";
+    row.note = "the preparatory session failed; it said: " + tail_of(session);
     return;
   }
   const auto before = trial_ids(r.db);

@@ -22,6 +22,7 @@ struct Free {
   void operator()(PKCS7* p) const noexcept { PKCS7_free(p); }
   void operator()(X509_STORE* p) const noexcept { X509_STORE_free(p); }
   void operator()(X509_STORE_CTX* p) const noexcept { X509_STORE_CTX_free(p); }
+  void operator()(X509_CRL* p) const noexcept { X509_CRL_free(p); }
 };
 using Bio = std::unique_ptr<BIO, Free>;
 using Cert = std::unique_ptr<X509, Free>;
@@ -29,6 +30,7 @@ using Key = std::unique_ptr<EVP_PKEY, Free>;
 using Pkcs7 = std::unique_ptr<PKCS7, Free>;
 using Store = std::unique_ptr<X509_STORE, Free>;
 using StoreCtx = std::unique_ptr<X509_STORE_CTX, Free>;
+using Crl = std::unique_ptr<X509_CRL, Free>;
 
 // What a memory BIO holds, as a string.
 std::string mem_text(BIO* bio);
@@ -39,6 +41,7 @@ std::string last_error();
 // nullptr with *error set ("cannot read", "not a PEM certificate: ...") on failure.
 Cert read_certificate(const std::string& path, std::string* error);
 Key read_private_key(const std::string& path, std::string* error);
+Crl read_crl(const std::string& path, std::string* error);
 
 // Subject as RFC 2253 text ("CN=daemon,O=proxbase"), the form permissions documents use.
 std::string subject_text(const X509* cert);

@@ -37,13 +37,17 @@ struct SecurityFiles {
   std::string identity_certificate;  // identities/<name>/cert.pem
   std::string private_key;           // identities/<name>/key.pem
   std::string permissions;           // identities/<name>/permissions.p7s
+  std::string crl;                   // identity_ca.crl: revoked identities (`security revoke`);
+                                     // "" when the PKI has revoked none
 };
 
 SecurityFiles security_files(std::string_view pki_dir, std::string_view identity);
 
 // "" when the identity's files exist, parse, chain to their CAs, are within their validity and
-// the signed documents verify against the permissions CA and name this identity; otherwise one
-// message naming the file and what is wrong with it.
+// not revoked (the CRL, when there is one, signed by the identity CA), the
+// private key is not open to other users, and the signed documents verify against the
+// permissions CA and name this identity; otherwise one message naming the file and what is
+// wrong with it.
 std::string check_security(const SecuritySettings& settings);
 
 // One line for logs and start-up banners: "on (identity 'daemon', PKI /etc/proxbase/pki)" or

@@ -9,6 +9,7 @@
 //   identity_ca.pem  permissions_ca.pem  governance.xml  governance.p7s
 //   private/identity_ca.key.pem  private/permissions_ca.key.pem      (0600, folder 0700)
 //   identities/<name>/cert.pem  key.pem (0600)  permissions.xml  permissions.p7s
+//   identity_ca.crl  (once something was revoked)
 #pragma once
 
 #include <cstdint>
@@ -47,6 +48,12 @@ void init_pki(const std::string& dir, const InitOptions& options = {});
 // an earlier participant of that name. Throws PkiError (unknown role, bad name, no such PKI).
 void add_identity(const std::string& dir, const std::string& name,
                   const std::vector<std::string>& roles, const IdentityOptions& options = {});
+
+// Revokes participant NAME: its certificate's serial goes into identity_ca.crl (signed by the
+// identity CA, valid as long as the CA), which every participant of this PKI loads at start: a
+// lost or stolen device is refused even with its own copy of its credentials. Participants
+// already running keep their matches until restarted.
+void revoke_identity(const std::string& dir, const std::string& name);
 
 struct IdentityInfo {
   std::string name;
