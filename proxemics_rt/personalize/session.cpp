@@ -44,7 +44,8 @@ void store_answer(PreferenceStore& store, std::int64_t trial_row, const std::str
 class SessionLink {
  public:
   SessionLink(comms::Participant& p, const SessionOptions& o)
-      : options_(o), commands_(p), resets_(p), prompts_(p), events_(p), answers_(p), states_(p) {}
+      : options_(o), secure_(p.secure()), commands_(p), resets_(p), prompts_(p), events_(p),
+        answers_(p), states_(p) {}
 
   void connect() {
     if (!commands_.wait_for_readers(1, options_.connect_timeout)) {
@@ -72,7 +73,10 @@ class SessionLink {
   }
 
   void wait_readers_settled() {
-    constexpr auto kSettle = std::chrono::milliseconds(500);
+    // With DDS Security every remote participant first completes its own authentication
+    // handshake (measured ~130 ms each on the host, seconds in a loaded UML guest), so readers
+    // match one by one: a longer quiet time before the count is taken as settled.
+    const auto kSettle = std::chrono::milliseconds(secure_ ? 2500 : 500);
     const auto deadline = Clock::now() + options_.connect_timeout;
     auto count = commands_.matched_readers();
     auto since = Clock::now();
@@ -191,6 +195,7 @@ class SessionLink {
 
  private:
   const SessionOptions& options_;
+  bool secure_;
   comms::Writer<msg::ApproachCommand> commands_;
   comms::Writer<msg::Reset> resets_;
   comms::Writer<msg::SessionPrompt> prompts_;
