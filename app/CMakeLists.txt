@@ -1,6 +1,8 @@
 # The `proxbase` executable. Each cmd_*.cpp registers its subcommands (see command_registry.hpp).
-file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(proxbase main.cpp dds_flags.cpp ${command_sources})
+add_executable(proxbase main.cpp dds_flags.cpp
+  cmd_demo.cpp cmd_drive_demo.cpp cmd_faults.cpp cmd_model.cpp cmd_personalize.cpp
+  cmd_predict.cpp cmd_radius.cpp cmd_rig.cpp cmd_run.cpp cmd_security.cpp cmd_session.cpp
+  cmd_study.cpp)
 proxbase_target_warnings(proxbase)
 target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(proxbase PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -11,6 +13,4 @@ target_compile_definitions(proxbase PRIVATE
   PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}"
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # `proxbase demo` / `drive-demo` start the drive simulator as a child process: build it with the app.
-if(TARGET proxbase_hil_sim_process)
-  add_dependencies(proxbase proxbase_hil_sim_process)
-endif()
+add_dependencies(proxbase proxbase_hil_sim_process)

@@ -1,7 +1,7 @@
-// proxbase personalize: fine-tune the output layer on one person's stored trials (issue 5
-// item 5). The work is personalize_person() (proxbase/personalize/personalize.hpp): person stops
-// only, outliers removed, validation on held-out RS trials, model file written atomically, a
-// model version stored. On the robot pass --out <the daemon's model.path>: the daemon's model
+// proxbase personalize: fine-tune the output layer on one person's stored trials. The work is
+// personalize_person() (proxbase/personalize/personalize.hpp): person stops only, outliers
+// removed, validation on held-out RS trials, model file written atomically, a model version
+// stored. On the robot pass --out <the daemon's model.path>: the daemon's model
 // watcher hot-swaps the new file without stopping the loop. A store that fails SQLite's integrity
 // check is refused (exit 2) before anything is read from it.
 #include <cstdio>

@@ -1,4 +1,4 @@
-// proxbase session: a preference session against the running daemon over DDS (issue 5 item 2).
+// proxbase session: a preference session against the running daemon over DDS.
 // The logic is run_session() (proxbase/personalize/session.hpp); this file parses flags, builds
 // the sampler, prints progress and turns SIGINT/SIGTERM into a clean end (every trial already
 // printed is committed in the store).

@@ -1,4 +1,4 @@
-// proxbase study: the study's protocol on simulated people (issue 5 item 7). By default on the
+// proxbase study: the study's protocol on simulated people. By default on the
 // HIL rig (hil_sim/scenario/hil_study.hpp): the drive simulator on vcan, the daemon, preference
 // sessions over DDS, the SQLite store, personalize and the daemon's hot swap. --in-process: the
 // fast mode (hil_sim's simulated approach). Both share the protocol, labels, fine-tuning,

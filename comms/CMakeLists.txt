@@ -22,8 +22,9 @@ target_include_directories(proxbase_comms_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR}
 target_link_libraries(proxbase_comms_idl PUBLIC CycloneDDS::ddsc)
 set_target_properties(proxbase_comms_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-file(GLOB comms_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(proxbase_comms STATIC ${comms_sources})
+add_library(proxbase_comms STATIC
+  src/config.cpp src/endpoint.cpp src/liveliness_monitor.cpp src/openssl_handles.cpp
+  src/participant.cpp src/security.cpp src/stop_publisher.cpp)
 target_include_directories(proxbase_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl CycloneDDS::ddsc Threads::Threads
   OpenSSL::Crypto)

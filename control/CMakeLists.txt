@@ -2,9 +2,10 @@
 # the YAML configuration (non-RT library) and the daemon that wires them to the drives and DDS.
 #   proxbase_control_rt     (src/)     RT path: no allocation, no exceptions, no blocking.
 #   proxbase_control_config (config/)  robot.yaml loading and validation (yaml-cpp, non-RT).
-#   proxbase_daemon         (daemon/)  owns the RT thread; built once its dependencies exist.
-file(GLOB control_rt_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(proxbase_control_rt STATIC ${control_rt_sources})
+#   proxbase_daemon         (daemon/)  owns the RT thread.
+add_library(proxbase_control_rt STATIC
+  src/approach_controller.cpp src/odometry.cpp src/perf_counter.cpp src/rt_loop.cpp
+  src/stop_latch.cpp src/types.cpp src/watchdogs.cpp)
 target_include_directories(proxbase_control_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_control_rt PUBLIC Threads::Threads)
 target_compile_options(proxbase_control_rt PRIVATE -O2)
@@ -12,17 +13,12 @@ proxbase_target_warnings(proxbase_control_rt)
 proxbase_rt_target(proxbase_control_rt)
 set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_control_rt)
 
-file(GLOB control_config_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cpp)
-if(control_config_sources)
-  add_library(proxbase_control_config STATIC ${control_config_sources})
-  target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt PRIVATE yaml-cpp)
-  proxbase_target_warnings(proxbase_control_config)
-  target_compile_definitions(proxbase_control_config PUBLIC
-    PROXBASE_DEFAULT_ROBOT_CONFIG="${CMAKE_SOURCE_DIR}/config/robot.yaml")
-  set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_control_config)
-endif()
+add_library(proxbase_control_config STATIC config/robot_config.cpp)
+target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt PRIVATE yaml-cpp)
+proxbase_target_warnings(proxbase_control_config)
+target_compile_definitions(proxbase_control_config PUBLIC
+  PROXBASE_DEFAULT_ROBOT_CONFIG="${CMAKE_SOURCE_DIR}/config/robot.yaml")
+set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_control_config)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/CMakeLists.txt)
-  add_subdirectory(daemon)
-endif()
+add_subdirectory(daemon)

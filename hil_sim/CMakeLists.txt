@@ -13,9 +13,7 @@ target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if PRIVATE nlohm
 proxbase_target_warnings(proxbase_hil_sim)
 
 # Simulated person / population model lives in person/ (its own library).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/person/CMakeLists.txt)
-  add_subdirectory(person)
-endif()
+add_subdirectory(person)
 
 # The simulator process (not linked into the proxbase executable: it is a separate process).
 add_executable(proxbase_hil_sim_process src/main.cpp)
@@ -24,6 +22,4 @@ target_link_libraries(proxbase_hil_sim_process PRIVATE proxbase_hil_sim CLI11::C
 proxbase_target_warnings(proxbase_hil_sim_process)
 
 # Whole-process HIL scenarios (the demo) live in scenario/ (their own library).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenario/CMakeLists.txt)
-  add_subdirectory(scenario)
-endif()
+add_subdirectory(scenario)

@@ -23,24 +23,6 @@ function(proxbase_add_unit_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
-# proxbase_add_unit_tests_per_file(LIBS ...): one unit-test binary per *_test.cpp of the calling
-# folder (by glob, so owners add test files without editing CMake); LIBS that are not targets
-# (an optional library not built) are skipped.
-function(proxbase_add_unit_tests_per_file)
-  cmake_parse_arguments(arg "" "" "LIBS" ${ARGN})
-  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-  set(libs)
-  foreach(lib ${arg_LIBS})
-    if(TARGET ${lib})
-      list(APPEND libs ${lib})
-    endif()
-  endforeach()
-  foreach(src ${test_sources})
-    get_filename_component(name ${src} NAME_WE)
-    proxbase_add_unit_test(${name} SOURCES ${src} LIBS ${libs})
-  endforeach()
-endfunction()
-
 # proxbase_add_hil_test(<name> SOURCES ... LIBS ... [TIMEOUT s]): a gtest binary that needs real
 # vcan0/vcan1; ctest runs the whole binary once through with_vcan.sh (native vcan or UML).
 function(proxbase_add_hil_test name)
@@ -58,8 +40,6 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize demo bench study_hil)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil)
+  add_subdirectory(${module})
 endforeach()

@@ -1,4 +1,4 @@
-# Simulated people (DESIGN §6, issue 5 item 6): the population model of preferred approach
+# Simulated people (DESIGN §6): the population model of preferred approach
 # distances and the VirtualUser that decides when to press Stop. Pure C++ (no I/O), so the
 # in-process study, the HIL simulator and the DDS-driven session can all use it.
 add_library(proxbase_sim_person STATIC
@@ -10,6 +10,4 @@ set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_sim_person)
 # The in-process study (proxemics_rt/personalize/study.cpp, same owner) runs these simulated
 # people; linking here keeps proxemics_rt/CMakeLists.txt untouched (proxemics_rt is configured
 # first, so the target exists).
-if(TARGET proxbase_personalize)
-  target_link_libraries(proxbase_personalize PUBLIC proxbase_sim_person)
-endif()
+target_link_libraries(proxbase_personalize PUBLIC proxbase_sim_person)

@@ -12,11 +12,9 @@ set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_sim_scenario
 # proxbase_study_hil: the personalisation study's trial source on this rig (`proxbase study`'s
 # default mode): preference sessions against the daemon over DDS, the simulator on vcan; and
 # the rig kept up for outside clients (`proxbase rig`).
-if(TARGET proxbase_personalize)
-  # ... and the fault campaign (`proxbase faults`): rig faults and the recorded-data rows.
-  add_library(proxbase_study_hil STATIC src/hil_study.cpp src/rig_server.cpp src/fault_campaign.cpp)
-  target_link_libraries(proxbase_study_hil PUBLIC proxbase_sim_scenario proxbase_personalize
-    proxbase_firmware_if proxbase_proxemics_rt)
-  proxbase_target_warnings(proxbase_study_hil)
-  set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_study_hil)
-endif()
+# ... and the fault campaign (`proxbase faults`): rig faults and the recorded-data rows.
+add_library(proxbase_study_hil STATIC src/hil_study.cpp src/rig_server.cpp src/fault_campaign.cpp)
+target_link_libraries(proxbase_study_hil PUBLIC proxbase_sim_scenario proxbase_personalize
+  proxbase_firmware_if proxbase_proxemics_rt)
+proxbase_target_warnings(proxbase_study_hil)
+set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_study_hil)

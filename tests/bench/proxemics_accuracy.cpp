@@ -1,4 +1,4 @@
-// Accuracy cost of the predictor's speed choices (issue 3), measured with the committed model on
+// Accuracy cost of the predictor's speed choices, measured with the committed model on
 // SocNav1 (not a test: prints figures). Run:
 //   build/tests/bench/proxemics_accuracy [--data DIR] [--model FILE] [--bearings N]
 // 1. Scores: the engine's fp32 and int8 scores of the single-person test items (MAE against the

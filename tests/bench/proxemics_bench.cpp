@@ -1,4 +1,4 @@
-// Proxemics speed table (issue 3 goals). Run:
+// Proxemics speed table (goals in the README). Run:
 //   build/tests/bench/proxemics_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // Every row is built with the same flags (-O3, the compiler's default arch); the engine picks its
 // kernel set at run time. After the Google Benchmark output a summary prints each median beside

@@ -8,6 +8,4 @@ proxbase_add_unit_test(control_odometry_test SOURCES odometry_test.cpp LIBS prox
 proxbase_add_unit_test(control_rt_loop_test SOURCES rt_loop_test.cpp LIBS proxbase_control_rt)
 proxbase_add_unit_test(control_allocation_test
   SOURCES allocation_test.cpp LIBS proxbase_control_rt proxbase_limit_malloc)
-if(TARGET proxbase_control_config)
-  proxbase_add_unit_test(control_config_test SOURCES config_test.cpp LIBS proxbase_control_config)
-endif()
+proxbase_add_unit_test(control_config_test SOURCES config_test.cpp LIBS proxbase_control_config)

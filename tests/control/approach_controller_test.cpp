@@ -211,7 +211,7 @@ TEST(ApproachController, halt_on_user_stop_drives_past_comfort_until_stopped) {
 }
 
 TEST(ApproachController, no_command_or_margin_brings_the_base_inside_the_distance_floor) {
-  // An ApproachCommand asking for 0.01 m (the case): the floor (0.35 m) holds.
+  // An ApproachCommand asking for 0.01 m (the case that once got through): the floor (0.35 m) holds.
   Harness g = make_harness(0.0, 0.0);
   g.approach();
   g.in.approach.halt_at_comfort = false;

@@ -94,7 +94,7 @@ TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {
 }
 
 TEST(RobotConfig, unsafe_combinations_are_refused) {
-  // The case: a quick stop weaker than the normal deceleration.
+  // The case that once got through: a quick stop weaker than the normal deceleration.
   expect_error("limits:\n  quick_stop_decel: 0.6\n", "limits.quick_stop_decel",
                "at least limits.max_decel");
   expect_error("controller:\n  stop_margin: -0.1\n", "controller.stop_margin", "out of range");
@@ -108,7 +108,7 @@ TEST(RobotConfig, unsafe_combinations_are_refused) {
 }
 
 TEST(RobotConfig, a_key_given_twice_is_refused_not_last_wins) {
-  // The case: max_speed 0.15, then 0.9 in the same section.
+  // The case that once got through: max_speed 0.15, then 0.9 in the same section.
   expect_error("limits:\n  max_speed: 0.15\n  max_speed: 0.9\n", "limits.max_speed",
                "given twice");
   expect_error("limits:\n  max_speed: 0.15\nlimits:\n  accel: 0.4\n", "limits", "given twice");

@@ -62,7 +62,7 @@ TEST(StopLatch, momentary_stop_sample_releases_only_debounce_after_it_arrived) {
   s.last_stop_at = 10 * kMs;  // a DDS Stop: an edge, no level
   latch.update(10 * kMs, s, true);
   ASSERT_TRUE(latch.latched());
-  s.reset_sequence = 1;  // Reset 40 ms after the Stop (the case)
+  s.reset_sequence = 1;  // Reset 40 ms after the Stop (the case that once got through)
   latch.update(50 * kMs, s, true);
   EXPECT_EQ(latch.state(), StopLatchState::kLatched);
   EXPECT_EQ(latch.rejected_resets(), 1u);

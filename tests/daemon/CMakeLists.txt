@@ -1,10 +1,6 @@
 # Daemon tests: host unit tests (loop body over InProcessBus + in-process simulated drives,
 # config refusals) and HIL tests (proxbase_hil_sim child on vcan0, daemon in-process, real
 # Cyclone DDS). stop_latency_bench is a benchmark (built, never run by ctest).
-if(NOT TARGET proxbase_daemon OR NOT TARGET proxbase_hil_sim)
-  return()
-endif()
-
 proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
   LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
 
@@ -17,14 +13,12 @@ proxbase_add_unit_test(dds_security_test SOURCES dds_security_test.cpp
 target_compile_definitions(dds_security_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")
 add_dependencies(dds_security_test dds_peer proxbase)
 
-if(TARGET proxbase_hil_sim_process)
-  proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
-    LIBS proxbase_daemon proxbase_sim_scenario proxbase_test_pki nlohmann_json::nlohmann_json
-    TIMEOUT 420)
-  target_compile_definitions(daemon_hil_test PRIVATE
-    PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>")
-  add_dependencies(daemon_hil_test proxbase_hil_sim_process dds_peer)
-endif()
+proxbase_add_hil_test(daemon_hil_test SOURCES daemon_hil_test.cpp
+  LIBS proxbase_daemon proxbase_sim_scenario proxbase_test_pki nlohmann_json::nlohmann_json
+  TIMEOUT 420)
+target_compile_definitions(daemon_hil_test PRIVATE
+  PROXBASE_HIL_SIM_EXE="$<TARGET_FILE:proxbase_hil_sim_process>")
+add_dependencies(daemon_hil_test proxbase_hil_sim_process dds_peer)
 
 add_executable(stop_latency_bench stop_latency_bench.cpp)
 target_link_libraries(stop_latency_bench PRIVATE proxbase_daemon proxbase_hil_sim proxbase_test_pki

@@ -29,11 +29,6 @@ namespace {
 using namespace proxbase;
 using daemon::testing::InProcessRig;
 
-control::RobotConfig test_config() {
-  return daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
-                             {"loop.rate_hz=1000", "model.path=/dev/null"});
-}
-
 void sleep_until(timespec& t, long period_ns) {
   t.tv_nsec += period_ns;
   while (t.tv_nsec >= 1'000'000'000) {
@@ -44,7 +39,12 @@ void sleep_until(timespec& t, long period_ns) {
 }
 
 TEST(DaemonLoop, steady_state_cycles_make_no_allocation_and_no_page_fault_with_hot_swap) {
-  const control::RobotConfig cfg = test_config();
+  // This case is about allocations over a whole approach: the in-process simulator thread may be
+  // held off for more than 10 ms on a loaded 2-core host (ctest -j2), which the default feedback
+  // supervision (10 periods at 1 kHz) rightly calls stale. Supervision has its own cases below.
+  const control::RobotConfig cfg = daemon::load_config(
+      PROXBASE_SOURCE_DIR "/config/robot.yaml",
+      {"loop.rate_hz=1000", "model.path=/dev/null", "watchdog.feedback_max_age_periods=150"});
   InProcessRig rig(cfg);
   auto ports = std::make_unique<daemon::Ports>();
   proxemics::ModelSwap<> models;
@@ -353,7 +353,7 @@ TEST(DaemonLoop, reset_40_ms_after_a_stop_is_refused_and_says_why) {
   EXPECT_EQ(r.body().snapshot().reset_refusal, control::ResetRefusal::kNone);
 }
 
-// The one-frame attack: NMT "enter pre-operational" to all nodes during an approach, with
+// The one-frame attack: NMT "enter pre-operational" to all nodes during an approach, with
 // the drives' own abort-connection reaction (0x6007) removed by the same rogue node: the master
 // sees the NMT state in the heartbeats, latches a category 1 stop with its reason and reaches the
 // drives by SDO (served in Pre-operational), which quick-stops them.

@@ -29,7 +29,7 @@ TEST(ModelGate, a_model_with_a_plausible_comfort_distance_passes) {
 }
 
 TEST(ModelGate, comfortable_everywhere_is_refused_naming_the_probe) {
-  // Valid file, valid shape: comfortable at every distance (the hot-swapped model).
+  // Valid file, valid shape: comfortable at every distance (a harmful hot-swapped model).
   const auto why =
       daemon::check_model_plausibility(comfort_test_model(2, TestModelShape{0.0, 0.0, 0.0, 12}), {}, kGate);
   EXPECT_NE(why.find("probe 'bearing"), std::string::npos) << why;

@@ -1,4 +1,4 @@
-// Grouped cross-validation folds (issue 3: 10-fold CV grouped by scenario identifier).
+// Grouped cross-validation folds (10-fold CV grouped by scenario identifier).
 #include <gtest/gtest.h>
 
 #include <algorithm>

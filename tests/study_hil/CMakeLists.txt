@@ -1,10 +1,6 @@
 # The HIL study (`proxbase study`'s default mode) end to end: the proxbase executable starts the
 # drive simulator on vcan and the daemon, runs preference sessions over DDS into the SQLite
 # store, personalizes and hot-swaps the daemon's model; one person, few trials.
-if(NOT TARGET proxbase OR NOT TARGET proxbase_personalize OR NOT TARGET proxbase_hil_sim_process)
-  return()
-endif()
-
 proxbase_add_hil_test(study_hil_test SOURCES study_hil_test.cpp
   LIBS proxbase_personalize nlohmann_json::nlohmann_json TIMEOUT 420)
 target_compile_definitions(study_hil_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")

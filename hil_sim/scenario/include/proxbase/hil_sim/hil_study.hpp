@@ -1,4 +1,4 @@
-// The personalisation study on the HIL rig (`proxbase study`, its default mode; issue 5 item 7).
+// The personalisation study on the HIL rig (`proxbase study`, its default mode).
 // The protocol, evaluation and report are personalize::run_study()'s; this is its trial source:
 //   - trials: for each set (RS validation, RS test, RS training, each ATL batch) one preference
 //     session through personalize::run_session() (the code of `proxbase session`): an

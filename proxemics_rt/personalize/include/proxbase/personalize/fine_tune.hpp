@@ -40,7 +40,7 @@ struct FineTuneOptions {
   double sord_width = 7.0710678;  // score points; = learn::TrainConfig sord_scale 0.01 (squared)
   bool keep_best_on_validation = true;
   ValidationMetric select_by = ValidationMetric::kScoreMae;
-  // Experimental, off (the recipe freezes every hidden layer): also train the last hidden
+  // Experimental, off (the study's recipe freezes every hidden layer): also train the last hidden
   // layer (backpropagated through the output layer; the layers before it stay frozen).
   bool train_last_hidden = false;
   std::uint64_t seed = 0;       // mini-batch shuffling

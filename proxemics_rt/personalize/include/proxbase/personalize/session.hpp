@@ -1,4 +1,4 @@
-// A preference session against the running daemon over DDS (DESIGN §6, issue 5 item 2): the
+// A preference session against the running daemon over DDS (DESIGN §6): the
 // logic behind `proxbase session`. Per trial:
 //   1. the sampler's bearing -> ApproachCommand (HALT_ON_USER_STOP, trial id, sequence number);
 //   2. wait for the StopEvent echoing that sequence. USER_STOP is the person's preference;

@@ -1,4 +1,4 @@
-// The study reproduced in-process (issue 5 item 7, the study's §III-A / §IV-A protocol) on
+// The study reproduced in-process (the study's §III-A / §IV-A protocol) on
 // simulated people: for each person, RS trials for validation and test, ATL and RS training sets
 // of equal size, outlier removal over the person's stops, fine-tuning of the general model on
 // each training set, and evaluation of the general model, FT-ATL and FT-RS on the test trials.

@@ -1,4 +1,4 @@
-// The study report's per-person bar chart (issue 5 item 7): one hand-written SVG file, no
+// The study report's per-person bar chart: one hand-written SVG file, no
 // plotting dependency. Two panels share the person axis: the test-score MAE and the comfort-
 // distance error (cm, against the person's test stops) of the general model, FT-ATL and FT-RS,
 // one group of three bars per person, with value axes, tick labels, person labels and a legend.
