@@ -40,6 +40,6 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil)
+foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app)
   add_subdirectory(${module})
 endforeach()

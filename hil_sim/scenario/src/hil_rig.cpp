@@ -64,7 +64,8 @@ std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
                                      const comms::SecuritySettings& security) {
   char rate[32];
   std::snprintf(rate, sizeof rate, "%.6g", o.loop_rate_hz);
-  std::vector<std::string> argv = {sibling_executable("app", "proxbase"), "run", "--config",
+  // The robot's own executable, as deployed (proxbase run is the same daemon).
+  std::vector<std::string> argv = {sibling_executable("app", "proxbased"), "--config",
                                    o.config_path};
   std::vector<std::string> sets = {
       "can.interface=" + o.iface, std::string("loop.rate_hz=") + rate,
@@ -458,7 +459,7 @@ int HilRig::start() {
     for (const auto& l : sim_.lines()) std::fprintf(stderr, "  [hil_sim] %s\n", l.c_str());
     return 3;
   }
-  std::printf("%s: starting the daemon (proxbase run, %.0f Hz loop, DDS domain %u)\n", p,
+  std::printf("%s: starting the daemon (proxbased, %.0f Hz loop, DDS domain %u)\n", p,
               options_.loop_rate_hz, domain_);
   if (auto err = daemon_.start(daemon_argv(options_, domain_, security_), "  [daemon] ", options_.verbose);
       !err.empty()) {
