@@ -101,6 +101,12 @@ std::string pem_of(X509* cert) {
   return ossl::mem_text(bio.get());
 }
 
+std::string pem_of(X509_CRL* crl) {
+  ossl::Bio bio(BIO_new(BIO_s_mem()));
+  PEM_write_bio_X509_CRL(bio.get(), crl);
+  return ossl::mem_text(bio.get());
+}
+
 std::string pem_of(EVP_PKEY* key) {
   ossl::Bio bio(BIO_new(BIO_s_mem()));
   PEM_write_bio_PrivateKey(bio.get(), key, nullptr, nullptr, 0, nullptr, nullptr);
@@ -391,9 +397,7 @@ void revoke_identity(const std::string& dir_text, const std::string& name) {
   if (X509_CRL_sign(crl.get(), id_ca.key.get(), EVP_sha256()) <= 0) {
     fail(crl_path.string(), "signing: " + openssl_reason());
   }
-  ossl::Bio bio(BIO_new(BIO_s_mem()));
-  PEM_write_bio_X509_CRL(bio.get(), crl.get());
-  write_file(crl_path, ossl::mem_text(bio.get()));
+  write_file(crl_path, pem_of(crl.get()));
 }
 
 PkiInfo inspect_pki(const std::string& dir_text) {

@@ -32,30 +32,28 @@ Bio open_file(const std::string& path, std::string* error) {
   return bio;
 }
 
+// One PEM object of a file, read by `read` (PEM_read_bio_X509, ...); `what` names it in the error.
+template <class Handle, class Reader>
+Handle read_pem(const std::string& path, std::string* error, Reader read, const char* what) {
+  Bio bio = open_file(path, error);
+  if (!bio) return nullptr;
+  Handle h(read(bio.get(), nullptr, nullptr, nullptr));
+  if (!h) *error = std::string("not ") + what + " (" + last_error() + ")";
+  return h;
+}
+
 }  // namespace
 
 Cert read_certificate(const std::string& path, std::string* error) {
-  Bio bio = open_file(path, error);
-  if (!bio) return nullptr;
-  Cert cert(PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr));
-  if (!cert) *error = "not a PEM certificate (" + last_error() + ")";
-  return cert;
+  return read_pem<Cert>(path, error, PEM_read_bio_X509, "a PEM certificate");
 }
 
 Key read_private_key(const std::string& path, std::string* error) {
-  Bio bio = open_file(path, error);
-  if (!bio) return nullptr;
-  Key key(PEM_read_bio_PrivateKey(bio.get(), nullptr, nullptr, nullptr));
-  if (!key) *error = "not an unencrypted PEM private key (" + last_error() + ")";
-  return key;
+  return read_pem<Key>(path, error, PEM_read_bio_PrivateKey, "an unencrypted PEM private key");
 }
 
 Crl read_crl(const std::string& path, std::string* error) {
-  Bio bio = open_file(path, error);
-  if (!bio) return nullptr;
-  Crl crl(PEM_read_bio_X509_CRL(bio.get(), nullptr, nullptr, nullptr));
-  if (!crl) *error = "not a PEM certificate revocation list (" + last_error() + ")";
-  return crl;
+  return read_pem<Crl>(path, error, PEM_read_bio_X509_CRL, "a PEM certificate revocation list");
 }
 
 std::string subject_text(const X509* cert) {

@@ -118,7 +118,7 @@ Participant::Participant(std::uint32_t domain_id, const SecuritySettings& securi
                                 " out of range 0..230");
   }
   if (std::string err = check_security(security); !err.empty()) {
-    throw std::runtime_error(err);
+    throw SecurityError(err);
   }
   const std::string key = identity_key(security);
   register_identity(domain_id, key);

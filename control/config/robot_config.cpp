@@ -332,6 +332,41 @@ RobotConfig parse_node(const YAML::Node& root) {
   return config;
 }
 
+std::vector<std::string> split_key(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(key);
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+// Sets root[a][b]... = value, creating maps on the way. Throws ConfigError on a bad override.
+void apply_override(YAML::Node& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError(
+        {"key '" + assignment + "': --set expects key=value (e.g. loop.rate_hz=100)"});
+  }
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  const auto parts = split_key(key);
+  std::vector<YAML::Node> chain{root};
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node parent = chain.back();
+    if (parent[parts[i]] && !parent[parts[i]].IsMap()) {
+      throw ConfigError({"key '" + key + "': '" + parts[i] + "' is not a section"});
+    }
+    chain.push_back(parent[parts[i]]);
+  }
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError({"key '" + key + "': value '" + text + "' is not YAML: " + e.msg});
+  }
+  chain.back()[parts.back()] = value;
+}
+
 std::string join(const std::vector<std::string>& errors) {
   std::string s = "invalid configuration:";
   for (const auto& e : errors) s += "\n  " + e;
@@ -451,6 +486,35 @@ void resolve_relative_paths(RobotConfig& config, const std::string& config_path,
   };
   resolve("model.path", config.model_path);
   resolve("dds.security.pki", config.dds_security_pki);
+}
+
+RobotConfig load_robot_config(const std::string& path, const std::vector<std::string>& overrides) {
+  if (overrides.empty()) return load_robot_config(path);
+  std::ifstream in(path);
+  if (!in) throw ConfigError({"key '<file>': cannot read config file '" + path + "'"});
+  std::ostringstream text;
+  text << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    throw ConfigError({"key '<file>': YAML syntax error at line " +
+                                std::to_string(e.mark.line + 1) + ": " + e.msg});
+  }
+  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  // A path given with --set is relative to the working directory, not to the file.
+  std::vector<std::string_view> keep;
+  for (const auto& o : overrides) {
+    apply_override(root, o);
+    for (std::string_view key : {"model.path", "dds.security.pki"}) {
+      if (o.rfind(std::string(key) + "=", 0) == 0) keep.push_back(key);
+    }
+  }
+  YAML::Emitter out;
+  out << root;
+  RobotConfig config = parse_robot_config(out.c_str());
+  resolve_relative_paths(config, path, keep);
+  return config;
 }
 
 }  // namespace proxbase::control

@@ -1,7 +1,5 @@
 #include "proxbase/daemon/daemon.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,73 +18,9 @@ namespace fw = firmware_if;
 namespace px = proxemics;
 using namespace std::chrono_literals;
 
-namespace {
-
-std::vector<std::string> split_key(const std::string& key) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(key);
-  while (std::getline(in, part, '.')) parts.push_back(part);
-  return parts;
-}
-
-// Sets root[a][b]... = value, creating maps on the way. Throws ConfigError on a bad override.
-void apply_override(YAML::Node& root, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw control::ConfigError(
-        {"key '" + assignment + "': --set expects key=value (e.g. loop.rate_hz=100)"});
-  }
-  const std::string key = assignment.substr(0, eq);
-  const std::string text = assignment.substr(eq + 1);
-  const auto parts = split_key(key);
-  std::vector<YAML::Node> chain{root};
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    YAML::Node parent = chain.back();
-    if (parent[parts[i]] && !parent[parts[i]].IsMap()) {
-      throw control::ConfigError({"key '" + key + "': '" + parts[i] + "' is not a section"});
-    }
-    chain.push_back(parent[parts[i]]);
-  }
-  YAML::Node value;
-  try {
-    value = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw control::ConfigError({"key '" + key + "': value '" + text + "' is not YAML: " + e.msg});
-  }
-  chain.back()[parts.back()] = value;
-}
-
-}  // namespace
-
 control::RobotConfig load_config(const std::string& path,
                                  const std::vector<std::string>& overrides) {
-  if (overrides.empty()) return control::load_robot_config(path);
-  std::ifstream in(path);
-  if (!in) throw control::ConfigError({"key '<file>': cannot read config file '" + path + "'"});
-  std::ostringstream text;
-  text << in.rdbuf();
-  YAML::Node root;
-  try {
-    root = YAML::Load(text.str());
-  } catch (const YAML::Exception& e) {
-    throw control::ConfigError({"key '<file>': YAML syntax error at line " +
-                                std::to_string(e.mark.line + 1) + ": " + e.msg});
-  }
-  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  // A path given with --set is relative to the working directory, not to the file.
-  std::vector<std::string_view> keep;
-  for (const auto& o : overrides) {
-    apply_override(root, o);
-    for (std::string_view key : {"model.path", "dds.security.pki"}) {
-      if (o.rfind(std::string(key) + "=", 0) == 0) keep.push_back(key);
-    }
-  }
-  YAML::Emitter out;
-  out << root;
-  control::RobotConfig config = control::parse_robot_config(out.c_str());
-  control::resolve_relative_paths(config, path, keep);
-  return config;
+  return control::load_robot_config(path, overrides);
 }
 
 comms::SecuritySettings dds_security(const control::RobotConfig& c, const std::string& identity) {
@@ -215,9 +149,21 @@ std::string Daemon::configure() {
       config_.model_path, models_, comfort_config(config_),
       ModelGateParams{config_.safety.model_min_comfort_m, config_.safety.model_max_comfort_m});
   if (std::string err = watcher_->reload(); !err.empty()) return err;
-  // Credentials before hardware: a daemon that could not be commanded safely never opens the bus.
-  if (std::string err = comms::check_security(dds_security(config_)); !err.empty()) {
-    return "DDS Security refuses start: " + err;
+  // DDS (and its credentials, checked as the participant is made) before hardware: a daemon that
+  // could not be commanded safely never opens the bus.
+  try {
+    comms::use_default_config_if_unset();
+    const comms::SecuritySettings security = dds_security(config_);
+    if (!security.enabled) {
+      std::fprintf(stderr, "proxbase run: WARNING: DDS Security is OFF (dds.security: off): any "
+                   "participant on the network may command the base; BaseState.dds_security = false\n");
+    }
+    participant_ = std::make_unique<comms::Participant>(
+        static_cast<std::uint32_t>(config_.dds_domain), security);
+  } catch (const comms::SecurityError& e) {
+    return std::string("DDS Security refuses start: ") + e.what();
+  } catch (const std::exception& e) {
+    return std::string("DDS: ") + e.what();
   }
 
   if (bus_ == nullptr) {
@@ -243,19 +189,6 @@ std::string Daemon::configure() {
   mc.heartbeat_period = std::chrono::milliseconds(
       static_cast<long>(config_.heartbeat_period_s * 1e3));
   master_ = std::make_unique<fw::CanopenMaster>(mc);
-
-  try {
-    comms::use_default_config_if_unset();
-    const comms::SecuritySettings security = dds_security(config_);
-    if (!security.enabled) {
-      std::fprintf(stderr, "proxbase run: WARNING: DDS Security is OFF (dds.security: off): any "
-                   "participant on the network may command the base; BaseState.dds_security = false\n");
-    }
-    participant_ = std::make_unique<comms::Participant>(
-        static_cast<std::uint32_t>(config_.dds_domain), security);
-  } catch (const std::exception& e) {
-    return std::string("DDS: ") + e.what();
-  }
 
   for (auto* d : {left_.get(), right_.get()}) {
     if (std::string err = d->configure(*bus_); !err.empty()) return "drive configure: " + err;

@@ -48,25 +48,16 @@ std::vector<std::string> simulator_argv(const control::RobotConfig& rc, const Ri
           "--track-width", num(rc.track_width),
           "--gear-ratio", num(rc.gear_ratio),
           "--encoder-cpr", num(rc.encoder_counts_per_rev)};
-  // The simulated motors are mounted as the daemon will believe: the configuration file's
-  // mounting unless a --set override for the daemon says otherwise.
-  bool left = rc.left.inverted, right = rc.right.inverted;
-  for (const auto& kv : o.daemon_overrides) {
-    if (kv.rfind("drives.left.inverted=", 0) == 0) left = kv.substr(kv.find('=') + 1) == "true";
-    if (kv.rfind("drives.right.inverted=", 0) == 0) right = kv.substr(kv.find('=') + 1) == "true";
-  }
-  if (left) argv.push_back("--left-inverted");
-  if (right) argv.push_back("--right-inverted");
+  // The simulated motors are mounted as the daemon believes (rc has the daemon's overrides).
+  if (rc.left.inverted) argv.push_back("--left-inverted");
+  if (rc.right.inverted) argv.push_back("--right-inverted");
   return argv;
 }
 
-std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
-                                     const comms::SecuritySettings& security) {
+// The rig's own overrides of the daemon's configuration (the caller's come after them).
+std::vector<std::string> rig_sets(const RigOptions& o, std::uint32_t domain) {
   char rate[32];
   std::snprintf(rate, sizeof rate, "%.6g", o.loop_rate_hz);
-  // The robot's own executable, as deployed (proxbase run is the same daemon).
-  std::vector<std::string> argv = {sibling_executable("app", "proxbased"), "--config",
-                                   o.config_path};
   std::vector<std::string> sets = {
       "can.interface=" + o.iface, std::string("loop.rate_hz=") + rate,
       "dds.domain=" + std::to_string(domain),
@@ -74,6 +65,17 @@ std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
       // a 1 s heartbeat timeout keeps the runs about approaches, not about UML's scheduler.
       "drives.heartbeat_timeout_s=1.0"};
   if (!o.model_path.empty()) sets.push_back("model.path=" + o.model_path);
+  return sets;
+}
+
+// The daemon as the rig starts it: the configuration file, the rig's overrides, the throw-away
+// PKI (when security is on), then the caller's overrides.
+std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
+                                     const comms::SecuritySettings& security) {
+  // The robot's own executable, as deployed (proxbase run is the same daemon).
+  std::vector<std::string> argv = {sibling_executable("app", "proxbased"), "--config",
+                                   o.config_path};
+  std::vector<std::string> sets = rig_sets(o, domain);
   if (security.enabled) {
     sets.push_back("dds.security.pki=" + security.pki_dir);
     sets.push_back("dds.security.identity=daemon");
@@ -417,17 +419,18 @@ HilRig::~HilRig() { stop(); }
 int HilRig::start() {
   namespace fs = std::filesystem;
   const char* p = options_.log_prefix.c_str();
-  config_ = control::load_robot_config(options_.config_path);
-  fs::create_directories(options_.out_dir);
-  const std::string out = fs::absolute(options_.out_dir).string();
   domain_ = options_.domain != 0 ? options_.domain
                                  : 1 + static_cast<std::uint32_t>(::getpid()) % 200;
+  // The daemon's configuration as it will run (all but the throw-away PKI's location): the
+  // simulator's geometry and mounting and the security choice come from it.
+  std::vector<std::string> sets = rig_sets(options_, domain_);
+  sets.insert(sets.end(), options_.daemon_overrides.begin(), options_.daemon_overrides.end());
+  config_ = control::load_robot_config(options_.config_path, sets);
+  fs::create_directories(options_.out_dir);
+  const std::string out = fs::absolute(options_.out_dir).string();
   socket_ = "/tmp/proxbase_rig_" + std::to_string(::getpid()) + ".sock";
   comms::use_default_config_if_unset();
-  const bool off = !config_.dds_security ||
-                   std::find(options_.daemon_overrides.begin(), options_.daemon_overrides.end(),
-                             "dds.security=off") != options_.daemon_overrides.end();
-  if (off) {
+  if (!config_.dds_security) {
     security_ = comms::insecure();
     std::printf("%s: WARNING: DDS Security OFF (dds.security=off)\n", p);
   } else {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -33,6 +34,13 @@ class Entity {
 // Throws std::runtime_error("<what>: <Cyclone reason>") when rc < 0; returns rc otherwise.
 dds_return_t check_dds(dds_return_t rc, std::string_view what);
 
+// A participant refused because its credentials failed check_security() (the message names the
+// file); other construction failures are plain std::runtime_error.
+class SecurityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Settings for a participant that runs without DDS Security: tests of DDS mechanics and an
 // operator's explicit `dds.security: off`. Never the default of anything.
 SecuritySettings insecure();
@@ -40,7 +48,7 @@ SecuritySettings insecure();
 class Participant {
  public:
   // domain_id: DDS domain (0..230). security: the identity this participant authenticates as
-  // (check_security() runs first and its message is the exception's), or insecure().
+  // (check_security() runs first; a failure throws SecurityError with its message), or insecure().
   // config: Cyclone configuration, either XML text ("<CycloneDDS>...") or a "file://..." URI;
   // empty = CYCLONEDDS_URI or Cyclone's defaults (see use_default_config_if_unset() in
   // config.hpp). A config applies to the whole domain in this process and only when this is the

@@ -127,6 +127,10 @@ RobotConfig parse_robot_config(const std::string& yaml_text);
 // Reads and parses a file; a missing or unreadable file is a ConfigError too. Relative paths
 // (model.path, dds.security.pki) are resolved against the file's folder.
 RobotConfig load_robot_config(const std::string& path);
+// ... with `key=value` overrides (dotted keys, YAML values; `--set` on the command lines) applied
+// before the validation, so an override is checked like the file. A relative path given as an
+// override is relative to the working directory, not to the file.
+RobotConfig load_robot_config(const std::string& path, const std::vector<std::string>& overrides);
 // Resolves the relative path keys of `config` against the folder of `config_path`, except those
 // in `keep` (e.g. a path given on the command line, already relative to the working directory).
 void resolve_relative_paths(RobotConfig& config, const std::string& config_path,

@@ -29,10 +29,8 @@
 
 namespace proxbase::daemon {
 
-// Loads a robot.yaml and applies `key=value` overrides (dotted keys, YAML values) before the
-// validation, so an override is checked like the file. A relative model.path in the FILE is
-// relative to the file's folder; one given as an override is relative to the working directory.
-// Throws control::ConfigError naming the key.
+// control::load_robot_config(path, overrides): the robot.yaml with `--set key=value` overrides,
+// validated together. Throws control::ConfigError naming the key.
 control::RobotConfig load_config(const std::string& path,
                                  const std::vector<std::string>& overrides);
 
