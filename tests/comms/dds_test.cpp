@@ -22,10 +22,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::uint32_t random_domain() {
-  std::random_device rd;
-  return 1 + rd() % 230;
-}
+// ctest runs each case as its own process, two at a time: the process id, not a random draw
+// (1 in 230 that two concurrent cases share a domain and read each other's samples), picks it.
+std::uint32_t random_domain() { return 1 + static_cast<std::uint32_t>(::getpid()) % 230; }
 
 class DdsTest : public ::testing::Test {
  protected:

@@ -33,10 +33,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-std::uint32_t random_domain() {
-  std::random_device rd;
-  return 1 + rd() % 230;
-}
+// ctest runs each case as its own process, two at a time: the process id, not a random draw
+// (1 in 230 that two concurrent cases share a domain and read each other's samples), picks it.
+std::uint32_t random_domain() { return 1 + static_cast<std::uint32_t>(::getpid()) % 230; }
 
 constexpr double kPlantedStopM = 1.2;  // m, the person's planted preference
 // The person's stop in trial `id`: the planted preference with a little stop-timing spread.
