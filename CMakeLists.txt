@@ -51,13 +51,15 @@ if(PROXBASE_FUZZ)
   add_subdirectory(control EXCLUDE_FROM_ALL)
   add_subdirectory(fuzz)
 else()
-  # Module order follows the dependency order; the RT targets never link the non-RT ones.
+  # Module order follows the dependency order; the RT targets never link the non-RT ones and
+  # the product never links the simulator (checked below).
   add_subdirectory(firmware_if)
   add_subdirectory(proxemics_rt)
   add_subdirectory(comms)
   add_subdirectory(control)
+  add_subdirectory(learning)
   add_subdirectory(hil_sim)
   add_subdirectory(app)
   add_subdirectory(tests)
-  proxbase_check_rt_targets()
+  proxbase_check_architecture()
 endif()

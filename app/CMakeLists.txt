@@ -1,23 +1,40 @@
-# The `proxbase` executable. Each cmd_*.cpp registers its subcommands (see command_registry.hpp).
-add_executable(proxbase main.cpp dds_flags.cpp daemon_main.cpp
-  cmd_demo.cpp cmd_drive_demo.cpp cmd_faults.cpp cmd_model.cpp cmd_personalize.cpp
-  cmd_predict.cpp cmd_radius.cpp cmd_rig.cpp cmd_run.cpp cmd_security.cpp cmd_session.cpp
-  cmd_study.cpp)
-proxbase_target_warnings(proxbase)
-target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(proxbase PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
-# Link every module library that exists (modules add themselves to PROXBASE_APP_LIBRARIES).
-get_property(app_libs GLOBAL PROPERTY PROXBASE_APP_LIBRARIES)
-target_link_libraries(proxbase PRIVATE ${app_libs})
-target_compile_definitions(proxbase PRIVATE
-  PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}"
-  PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-# `proxbase demo` / `drive-demo` start the drive simulator as a child process: build it with the app.
-add_dependencies(proxbase proxbase_hil_sim_process proxbased)
-
-# proxbased: the robot daemon alone. Its link line is the product's RT stack and DDS, nothing
-# else; tests/app checks that no simulator, training or preference-store symbol is in it.
+# The three executables. Each cmd_*.cpp registers its subcommands (command_registry.hpp); main.cpp
+# is the same for both command executables, named by PROXBASE_PROGRAM.
+#   proxbased      the robot daemon alone: the RT core, DDS and the configuration, nothing else
+#                  (tests/app checks that no simulator, training or preference-store symbol is in it).
+#   proxbase       the tools a robot's operator runs: run (the daemon, as `proxbased`), train,
+#                  eval, model, predict, session, personalize, radius, security.
+#   proxbase-sim   the simulator side: demo, drive-demo, rig, study, faults (simulated drives and
+#                  people; never installed on a robot).
 add_executable(proxbased proxbased.cpp daemon_main.cpp)
 target_include_directories(proxbased PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(proxbased PRIVATE proxbase_daemon CLI11::CLI11)
 proxbase_target_warnings(proxbased)
+proxbase_product_target(proxbased)
+
+add_executable(proxbase main.cpp dds_flags.cpp daemon_main.cpp sim_alias.cpp
+  cmd_model.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp cmd_security.cpp
+  cmd_session.cpp)
+target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_personalize
+  proxbase_session proxbase_pki CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(proxbase PRIVATE PROXBASE_PROGRAM="proxbase"
+  PROXBASE_PROGRAM_ABOUT="proxbase: the tools of a person-aware approach controller for a CiA 402 differential-drive base"
+  PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(proxbase)
+proxbase_product_target(proxbase)
+
+add_executable(proxbase-sim main.cpp cmd_demo.cpp cmd_drive_demo.cpp cmd_faults.cpp cmd_rig.cpp
+  cmd_study.cpp)
+target_include_directories(proxbase-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(proxbase-sim PRIVATE proxbase_study_hil proxbase_sim_study
+  proxbase_sim_scenario proxbase_learn CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(proxbase-sim PRIVATE PROXBASE_PROGRAM="proxbase-sim"
+  PROXBASE_PROGRAM_ABOUT="proxbase-sim: the hardware-in-the-loop simulator side of proxbase: simulated drives on vcan, simulated people"
+  PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(proxbase-sim)
+proxbase_sim_target(proxbase-sim)
+# The simulator-side commands start the drive simulator and the daemon as child processes.
+add_dependencies(proxbase-sim proxbase_hil_sim_process proxbased)
+# `proxbase demo` etc. forward to proxbase-sim (sim_alias.cpp): build it with the tools.
+add_dependencies(proxbase proxbase-sim)

@@ -1,4 +1,4 @@
-// `proxbase demo`: the HIL demo (README's main job). Logic: hil_sim/scenario/hil_demo.hpp.
+// `proxbase-sim demo`: the HIL demo (README's main job). Logic: hil_sim/scenario/hil_demo.hpp.
 #include <cstdio>
 #include <filesystem>
 

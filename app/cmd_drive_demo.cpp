@@ -1,8 +1,8 @@
-// `proxbase drive-demo`: the foundation's HIL demo. Starts the simulated drives
+// `proxbase-sim drive-demo`: the foundation's HIL demo. Starts the simulated drives
 // (proxbase_hil_sim) on a vcan interface, configures and enables both wheel drives as the
 // CANopen master, spins them through a velocity profile (ramp to 0.3 m/s, hold, reverse on an
 // arc, quick stop) and prints what happened plus the candump bus log's path.
-// Run it with real vcan: scripts/with_vcan.sh build/app/proxbase drive-demo
+// Run it with real vcan: scripts/with_vcan.sh build/app/proxbase-sim drive-demo
 #include <time.h>
 #include <unistd.h>
 

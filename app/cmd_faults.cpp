@@ -1,4 +1,4 @@
-// `proxbase faults`: the fault campaign on the HIL rig. Logic: hil_sim/scenario/fault_campaign.hpp.
+// `proxbase-sim faults`: the fault campaign on the HIL rig. Logic: hil_sim/scenario/fault_campaign.hpp.
 #include <cstdio>
 #include <fstream>
 #include <memory>

@@ -11,15 +11,15 @@
 #include <nlohmann/json.hpp>
 
 #include "command_registry.hpp"
-#include "proxbase/proxemics/learn/evaluate.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
-#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/learn/evaluate.hpp"
+#include "proxbase/learn/socnav1.hpp"
+#include "proxbase/learn/trainer.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::app {
 namespace {
 
-namespace pl = proxemics::learn;
+namespace pl = learn;
 namespace pp = proxemics;
 
 struct HyperFlags {

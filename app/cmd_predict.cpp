@@ -15,7 +15,7 @@
 #include "command_registry.hpp"
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/engine.hpp"
-#include "proxbase/proxemics/learn/predict_line.hpp"
+#include "proxbase/learn/predict_line.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::app {
@@ -66,8 +66,8 @@ int run_predict(const PredictOptions& options) {
   for (int n = 1; std::getline(*in, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     ++lines;
-    const pr::learn::PredictLineResult r =
-        pr::learn::predict_jsonl_line(line, n, source, *engine, *predictor);
+    const learn::PredictLineResult r =
+        learn::predict_jsonl_line(line, n, source, *engine, *predictor);
     if (!r.ok) {
       ++failures;
       std::cerr << "proxbase predict: line " << n << " refused: " << r.error << "\n";

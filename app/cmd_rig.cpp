@@ -1,4 +1,4 @@
-// `proxbase rig`: the HIL rig kept up for outside clients (`proxbase session`, `proxbase
+// `proxbase-sim rig`: the HIL rig kept up for outside clients (`proxbase session`, `proxbase
 // personalize --out <the daemon's model file>`, `proxbase radius`, any DDS consumer) until
 // Ctrl-C. The logic is hil_sim::serve_rig() (proxbase/hil_sim/rig_server.hpp).
 #include <net/if.h>
@@ -24,7 +24,7 @@ int run_rig_command(hil_sim::RigServeOptions o) {
   if (::if_nametoindex(o.rig.iface.c_str()) == 0) {
     std::fprintf(stderr,
                  "proxbase rig: no CAN interface %s here; run it as `scripts/with_vcan.sh -- "
-                 "build/app/proxbase rig ...` (native vcan or User-Mode Linux)\n",
+                 "build/app/proxbase-sim rig ...` (native vcan or User-Mode Linux)\n",
                  o.rig.iface.c_str());
     return 2;
   }

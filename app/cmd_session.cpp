@@ -1,5 +1,5 @@
 // proxbase session: a preference session against the running daemon over DDS.
-// The logic is run_session() (proxbase/personalize/session.hpp); this file parses flags, builds
+// The logic is run_session() (proxbase/session/session.hpp); this file parses flags, builds
 // the sampler, prints progress and turns SIGINT/SIGTERM into a clean end (every trial already
 // printed is committed in the store).
 #include <atomic>
@@ -18,8 +18,8 @@
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
 #include "proxbase/personalize/scenario.hpp"
-#include "proxbase/personalize/session.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/session/session.hpp"
+#include "proxbase/learn/socnav1.hpp"
 
 namespace proxbase::app {
 namespace {
@@ -78,7 +78,7 @@ proxemics::Scene current_scene(const comms::Participant& p) {
 
 std::unique_ptr<pp::BearingSampler> make_sampler(const SessionFlags& f, const comms::Participant& p) {
   if (f.sampler == "rs") return pp::make_random_sampler({}, f.seed);
-  namespace pl = proxemics::learn;
+  namespace pl = learn;
   const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
   std::vector<proxemics::FeatureVector> dev;
   for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
@@ -87,7 +87,7 @@ std::unique_ptr<pp::BearingSampler> make_sampler(const SessionFlags& f, const co
   return std::make_unique<pp::AtlSampler>(current_scene(p), std::move(dev), o);
 }
 
-void print_trial(const pp::SessionTrialReport& r) {
+void print_trial(const proxbase::session::SessionTrialReport& r) {
   std::printf("trial %2d/%d  bearing %+6.1f deg  %-12s", r.index + 1, r.planned,
               pp::rad_to_deg(r.bearing_rad), pp::to_string(r.source));
   if (r.stop_distance_m) {
@@ -108,7 +108,7 @@ void print_trial(const pp::SessionTrialReport& r) {
 
 // How far the robot's running model was from the person's own stops: what personalisation is
 // meant to shrink.
-void print_model_error(const std::vector<pp::SessionTrialReport>& trials) {
+void print_model_error(const std::vector<proxbase::session::SessionTrialReport>& trials) {
   std::vector<double> errors_cm;
   std::uint32_t version = 0;
   for (const auto& r : trials) {
@@ -136,7 +136,7 @@ int run_session_command(const SessionFlags& f) {
   comms::Participant participant(f.dds.domain, tool_security(f.dds, "session"));
   auto sampler = make_sampler(f, participant);
   pp::PreferenceStore store(f.db);
-  pp::SessionOptions o;
+  proxbase::session::SessionOptions o;
   o.person = f.person;
   o.trials = f.trials;
   o.start_distance_m = f.start_distance_m;
@@ -150,7 +150,7 @@ int run_session_command(const SessionFlags& f) {
   std::printf("session: person %s, sampler %s, %d trials, store %s, DDS domain %u\n",
               f.person.c_str(), sampler->name().c_str(), f.trials, f.db.c_str(), f.dds.domain);
   std::fflush(stdout);
-  const auto result = pp::run_session(participant, store, *sampler,
+  const auto result = proxbase::session::run_session(participant, store, *sampler,
                                       pp::load_question_set(f.questions), o, print_trial);
   std::printf("session %lld %s: %zu trials recorded, %d person stops\n",
               static_cast<long long>(result.session_id), result.end_reason.c_str(),

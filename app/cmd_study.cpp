@@ -13,15 +13,15 @@
 
 #include "command_registry.hpp"
 #include "proxbase/hil_sim/hil_study.hpp"
-#include "proxbase/personalize/study.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
-#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/hil_sim/study.hpp"
+#include "proxbase/learn/socnav1.hpp"
+#include "proxbase/learn/trainer.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::app {
 namespace {
 
-namespace pl = proxemics::learn;
+namespace pl = learn;
 namespace pp = personalize;
 
 struct StudyFlags {
@@ -30,7 +30,7 @@ struct StudyFlags {
   std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
   std::string socnav1;
   std::string out = "study_report";
-  pp::StudyOptions options;
+  proxbase::hil_sim::StudyOptions options;
   // HIL mode
   std::string iface = "vcan0";
   std::string config = PROXBASE_SOURCE_DIR "/config/robot.yaml";
@@ -65,9 +65,9 @@ int run_study_command(const StudyFlags& f) {
   std::vector<proxemics::FeatureVector> dev;
   for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
   const auto started = std::chrono::steady_clock::now();
-  pp::StudyResult result;
+  proxbase::hil_sim::StudyResult result;
   if (f.in_process) {
-    result = pp::run_study(general, dev, f.options);
+    result = proxbase::hil_sim::run_study(general, dev, f.options);
   } else {
     hil_sim::HilStudyOptions h;
     h.rig.iface = f.iface;
@@ -82,9 +82,9 @@ int run_study_command(const StudyFlags& f) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  pp::write_study_report(result, f.out);
+  proxbase::hil_sim::write_study_report(result, f.out);
   if (f.json) {
-    std::cout << pp::summary_json(result) << '\n';
+    std::cout << proxbase::hil_sim::summary_json(result) << '\n';
   } else {
     const auto& s = result.summary;
     std::printf("%zu people: test MAE general %.2f, FT-ATL %.2f (%.1f%% lower, p=%.2g), FT-RS %.2f "

@@ -1,4 +1,4 @@
-// proxbase: one executable, one subcommand per job (run, demo, train, eval, predict, ...).
+// proxbase and proxbase-sim: one subcommand per job; PROXBASE_PROGRAM says which executable.
 #include <cstdio>
 #include <exception>
 
@@ -16,16 +16,16 @@ int& exit_code() {
 }  // namespace proxbase::app
 
 int main(int argc, char** argv) {
-  CLI::App root{"proxbase: person-aware approach controller for a CiA 402 differential-drive base"};
+  CLI::App root{PROXBASE_PROGRAM_ABOUT, PROXBASE_PROGRAM};
   root.require_subcommand(1);
-  root.set_version_flag("--version", "proxbase 0.1.0");
+  root.set_version_flag("--version", PROXBASE_PROGRAM " 0.1.0");
   for (auto& add : proxbase::app::command_adders()) add(root);
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return root.exit(e);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "proxbase: error: %s\n", e.what());
+    std::fprintf(stderr, PROXBASE_PROGRAM ": error: %s\n", e.what());
     return 1;
   }
   return proxbase::app::exit_code();

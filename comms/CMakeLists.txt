@@ -1,8 +1,8 @@
-# comms: Cyclone DDS interface (DESIGN §7).
+# comms: Cyclone DDS interface (docs/design.md §7).
 #   proxbase_comms_idl  idlc-generated C for comms/idl/*.idl, compiled as C (STATIC).
 #   proxbase_comms      C++ wrappers over the Cyclone C API (Participant, Writer<T>, Reader<T>,
 #                       QoS profiles, liveliness monitor) + header-only RT hand-off (mailbox.hpp).
-# Nothing here but mailbox.hpp may be used from the RT thread.
+#   proxbase_comms_mailbox  header-only RT hand-off (mailbox/): the one part the RT thread uses.
 set(idl_dir ${CMAKE_CURRENT_SOURCE_DIR}/idl)
 idlc_generate(TARGET proxbase_comms_idl_gen
   FILES ${idl_dir}/builtin_interfaces.idl ${idl_dir}/proxbase_msgs.idl
@@ -22,12 +22,17 @@ target_include_directories(proxbase_comms_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR}
 target_link_libraries(proxbase_comms_idl PUBLIC CycloneDDS::ddsc)
 set_target_properties(proxbase_comms_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The wait-free RT hand-off (header-only, no DDS): the only part of comms the RT core links.
+add_library(proxbase_comms_mailbox INTERFACE)
+target_include_directories(proxbase_comms_mailbox INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/mailbox/include)
+proxbase_rt_target(proxbase_comms_mailbox)
+
 add_library(proxbase_comms STATIC
   src/config.cpp src/endpoint.cpp src/liveliness_monitor.cpp src/openssl_handles.cpp
   src/participant.cpp src/security.cpp src/stop_publisher.cpp)
 target_include_directories(proxbase_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl CycloneDDS::ddsc Threads::Threads
-  OpenSSL::Crypto)
+target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl proxbase_comms_mailbox
+  CycloneDDS::ddsc Threads::Threads OpenSSL::Crypto)
 # Cyclone's DDS Security plugins (authentication, access control, crypto), loaded at run time by
 # path from each secured participant's QoS. Debian ships them in libddsc0debian/.
 find_library(PROXBASE_DDS_SECURITY_AUTH_LIB dds_security_auth
@@ -42,5 +47,5 @@ target_compile_definitions(proxbase_comms PRIVATE
   PROXBASE_DDS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/dds"
   PROXBASE_DDS_SECURITY_LIB_DIR="${PROXBASE_DDS_SECURITY_LIB_DIR}")
 proxbase_target_warnings(proxbase_comms)
-set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_comms)
+proxbase_product_target(proxbase_comms)
 add_subdirectory(pki)

@@ -11,7 +11,6 @@ target_link_libraries(proxbase_control_rt PUBLIC Threads::Threads)
 target_compile_options(proxbase_control_rt PRIVATE -O2)
 proxbase_target_warnings(proxbase_control_rt)
 proxbase_rt_target(proxbase_control_rt)
-set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_control_rt)
 
 add_library(proxbase_control_config STATIC config/robot_config.cpp)
 target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -19,6 +18,6 @@ target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt PRIVATE
 proxbase_target_warnings(proxbase_control_config)
 target_compile_definitions(proxbase_control_config PUBLIC
   PROXBASE_DEFAULT_ROBOT_CONFIG="${CMAKE_SOURCE_DIR}/config/robot.yaml")
-set_property(GLOBAL APPEND PROPERTY PROXBASE_APP_LIBRARIES proxbase_control_config)
+proxbase_product_target(proxbase_control_config)
 
 add_subdirectory(daemon)

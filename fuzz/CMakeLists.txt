@@ -13,13 +13,13 @@ function(proxbase_add_fuzzer name)
   target_compile_definitions(${name} PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endfunction()
 
-# The SocNav1 parser and the predict line are two files of proxbase_proxemics_learn; the rest of
+# The SocNav1 parser and the predict line are two files of proxbase_learn; the rest of
 # that library (trainer, evaluation: Eigen-heavy) is not needed here and would be most of the
 # instrumented build's time on 2 cores, so the two are compiled on their own.
 add_library(proxbase_fuzz_learn STATIC
-  ${CMAKE_SOURCE_DIR}/proxemics_rt/learn/socnav1.cpp
-  ${CMAKE_SOURCE_DIR}/proxemics_rt/learn/predict_line.cpp)
-target_include_directories(proxbase_fuzz_learn PUBLIC ${CMAKE_SOURCE_DIR}/proxemics_rt/learn/include)
+  ${CMAKE_SOURCE_DIR}/learning/train/socnav1.cpp
+  ${CMAKE_SOURCE_DIR}/learning/train/predict_line.cpp)
+target_include_directories(proxbase_fuzz_learn PUBLIC ${CMAKE_SOURCE_DIR}/learning/train/include)
 target_link_libraries(proxbase_fuzz_learn PUBLIC proxbase_proxemics_rt nlohmann_json::nlohmann_json)
 target_compile_definitions(proxbase_fuzz_learn PUBLIC
   PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")

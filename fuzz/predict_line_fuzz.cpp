@@ -13,7 +13,7 @@
 #include <string>
 
 #include "fuzz_check.hpp"
-#include "proxbase/proxemics/learn/predict_line.hpp"
+#include "proxbase/learn/predict_line.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace pr = proxbase::proxemics;
@@ -45,8 +45,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string line(reinterpret_cast<const char*>(data), size);
-  const pr::learn::PredictLineResult r =
-      pr::learn::predict_jsonl_line(line, 7, "<stdin>", *engine, *predictor);
+  const proxbase::learn::PredictLineResult r =
+      proxbase::learn::predict_jsonl_line(line, 7, "<stdin>", *engine, *predictor);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(r.json);  // throws on invalid UTF-8 too

@@ -8,9 +8,9 @@
 #include <string>
 
 #include "fuzz_check.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/learn/socnav1.hpp"
 
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 
 namespace {
 

@@ -11,6 +11,7 @@ add_library(proxbase_hil_sim STATIC
 target_include_directories(proxbase_hil_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 proxbase_target_warnings(proxbase_hil_sim)
+proxbase_sim_target(proxbase_hil_sim)
 
 # Simulated person / population model lives in person/ (its own library).
 add_subdirectory(person)
@@ -20,6 +21,12 @@ add_executable(proxbase_hil_sim_process src/main.cpp)
 set_target_properties(proxbase_hil_sim_process PROPERTIES OUTPUT_NAME proxbase_hil_sim)
 target_link_libraries(proxbase_hil_sim_process PRIVATE proxbase_hil_sim CLI11::CLI11)
 proxbase_target_warnings(proxbase_hil_sim_process)
+proxbase_sim_target(proxbase_hil_sim_process)
 
-# Whole-process HIL scenarios (the demo) live in scenario/ (their own library).
+# The personalisation study (protocol, population, report, chart) lives in study/: it simulates
+# people, so it is simulator code even though it runs the product's learning libraries.
+add_subdirectory(study)
+
+# Whole-process HIL scenarios (the demo, the rig, the HIL study, the fault campaign) live in
+# scenario/ (their own libraries).
 add_subdirectory(scenario)

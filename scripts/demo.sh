@@ -5,4 +5,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 bash scripts/build.sh
-exec scripts/with_vcan.sh --timeout 900 -- build/app/proxbase ${PROXBASE_DEMO:-demo} "$@"
+exec scripts/with_vcan.sh --timeout 900 -- build/app/proxbase-sim ${PROXBASE_DEMO:-demo} "$@"

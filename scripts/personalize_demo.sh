@@ -32,7 +32,7 @@ domain=$((100 + $$ % 100))
 db=/dev/shm/proxbase_personalize_$$.db
 rm -f "$db" "$db-wal" "$db-shm"
 
-"$bin" rig --domain "$domain" --person 2 --population-seed 7 --out "$out/rig" \
+"${bin}-sim" rig --domain "$domain" --person 2 --population-seed 7 --out "$out/rig" \
   --ready-file "$out/rig.ready" >"$out/rig.log" 2>&1 &
 rig_pid=$!
 finish() {

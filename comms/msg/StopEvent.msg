@@ -17,4 +17,4 @@ proxbase_msgs/Pose2D person_pose       # world frame
 proxbase_msgs/Pose2D robot_pose        # world frame, at rest
 uint32 room_vertex_count               # 3..64
 proxbase_msgs/Point2D[64] room         # m, world frame, CCW
-float32[14] features                   # DESIGN section 5, model order
+float32[14] features                   # docs/design.md section 5, model order

@@ -38,7 +38,7 @@ bool StopLatch::update(TimeNs now, const StopSignals& signals,
   const bool was_clear = state_ == StopLatchState::kClear;
   const bool new_stop = signals.stop_sequence != last_stop_sequence_;
   last_stop_sequence_ = signals.stop_sequence;
-  // A stop acts at once, with no debounce (DESIGN §4).
+  // A stop acts at once, with no debounce (docs/design.md §4).
   if (signals.stop_asserted || new_stop) trigger(now);
 
   if (signals.stop_asserted) {

@@ -1,7 +1,7 @@
 // GCC reports -Wpsabi for the always-inlined vector helpers at the end of the TU, after any
 // push/pop would have ended (see engine.hpp): silenced for this file.
 #pragma GCC diagnostic ignored "-Wpsabi"
-#include "proxbase/proxemics/engine.hpp"
+#include "engine_impl.hpp"
 
 namespace proxbase::proxemics {
 

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# proxbased carries the robot's product code only: no simulator (proxbase::hil_sim), no training
-# (proxbase::proxemics::learn), no personalisation or preference store (proxbase::personalize,
-# sqlite3). Usage: links_only_the_product.sh PROXBASED
+# An executable carries only the code it is for. Usage:
+#   links_only_the_product.sh EXE EXPECTED_SYMBOL FORBIDDEN_REGEX WHAT
+# passes when `nm -C EXE` holds EXPECTED_SYMBOL (so the check looks at the right binary) and no
+# symbol matches FORBIDDEN_REGEX (WHAT names the forbidden parts in the messages).
 set -euo pipefail
-symbols=$(nm -C "$1")
-grep -q 'proxbase::daemon::Daemon::configure' <<<"$symbols" || { echo "no daemon in $1?"; exit 1; }
-if found=$(grep -E 'proxbase::hil_sim|proxbase::proxemics::learn|proxbase::personalize|sqlite3_' <<<"$symbols" | head -5) && [[ -n "$found" ]]; then
-  echo "proxbased links code that does not belong on the robot:"
+exe=$1 expected=$2 forbidden=$3 what=$4
+symbols=$(nm -C "$exe")
+grep -qF "$expected" <<<"$symbols" || { echo "no $expected in $exe?"; exit 1; }
+if found=$(grep -E "$forbidden" <<<"$symbols" | head -5) && [[ -n "$found" ]]; then
+  echo "$(basename "$exe") links $what:"
   echo "$found"
   exit 1
 fi
-echo "proxbased: $(wc -l <<<"$symbols") symbols, none from the simulator, training or the preference store"
+echo "$(basename "$exe"): $(wc -l <<<"$symbols") symbols, none from $what"

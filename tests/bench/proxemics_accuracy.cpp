@@ -18,12 +18,12 @@
 
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/engine.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
-#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/learn/socnav1.hpp"
+#include "proxbase/learn/trainer.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace pr = proxbase::proxemics;
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 
 namespace {
 

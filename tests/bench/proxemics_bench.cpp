@@ -18,6 +18,7 @@
 
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/engine.hpp"
+#include "engine_kernels.hpp"  // the vector helpers, for the peak-FLOP/s probe
 #include "proxbase/proxemics/model_file.hpp"
 #include "random_model.hpp"
 

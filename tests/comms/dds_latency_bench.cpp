@@ -29,7 +29,7 @@ std::int64_t mono_ns() {
       .count();
 }
 
-// Deep history so that no sample is dropped at 1 kHz (DESIGN §7).
+// Deep history so that no sample is dropped at 1 kHz (docs/design.md §7).
 QosProfile bench_qos() {
   QosProfile q = qos::stop();
   q.history_depth = 1024;

@@ -1,6 +1,6 @@
 // The daemon's RT loop body on the host: InProcessBus + hil_sim's simulated drives, the REAL
 // predictor (handmade model with a known comfort distance), mailboxes fed from a separate
-// "comms" thread. Checks the DESIGN §3 promise (zero heap allocations and zero minor page faults
+// "comms" thread. Checks the docs/design.md §3 promise (zero heap allocations and zero minor page faults
 // per cycle in steady state, over >= 10,000 cycles, with a hot swap in the middle) and that the
 // base halts at the predicted comfort distance.
 #include <gtest/gtest.h>

@@ -9,8 +9,8 @@ add_dependencies(hil_drives_test proxbase_hil_sim_process)
 # The fault campaign (`proxbase faults`, hil_sim/scenario/fault_campaign.hpp): ~2 min in UML.
 proxbase_add_hil_test(fault_campaign_hil_test SOURCES fault_campaign_hil_test.cpp
   LIBS proxbase_study_hil nlohmann_json::nlohmann_json TIMEOUT 900)
-target_compile_definitions(fault_campaign_hil_test PRIVATE PROXBASE_APP_EXE="$<TARGET_FILE:proxbase>")
-add_dependencies(fault_campaign_hil_test proxbase proxbase_hil_sim_process)
+target_compile_definitions(fault_campaign_hil_test PRIVATE PROXBASE_SIM_EXE="$<TARGET_FILE:proxbase-sim>")
+add_dependencies(fault_campaign_hil_test proxbase proxbase-sim proxbase_hil_sim_process)
 
 # The demo's comfort halts under a bounded CPU load on every host core (stress-ng beside the
 # UML guest): never more than 2 cm closer than predicted.

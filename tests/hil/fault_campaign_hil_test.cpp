@@ -21,7 +21,7 @@ TEST(FaultCampaign, every_fault_stops_the_base_short_of_the_floor_naming_its_rea
                    ("proxbase_faults_" + std::to_string(::getpid()));
   std::filesystem::create_directories(out);
   const std::string json = (out / "faults.json").string();
-  const std::string command = std::string(PROXBASE_APP_EXE) + " faults --out " + out.string() +
+  const std::string command = std::string(PROXBASE_SIM_EXE) + " faults --out " + out.string() +
                               " --json " + json + " --markdown " + (out / "faults.md").string();
   const int status = std::system(command.c_str());
   std::ifstream in(json);

@@ -32,14 +32,14 @@
 #include "proxbase/personalize/samplers.hpp"
 #include "proxbase/personalize/scenario.hpp"
 #include "proxbase/personalize/stats.hpp"
-#include "proxbase/personalize/study.hpp"
-#include "proxbase/personalize/study_chart.hpp"
-#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/hil_sim/study.hpp"
+#include "proxbase/hil_sim/study_chart.hpp"
+#include "proxbase/learn/socnav1.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace pp = proxbase::personalize;
 namespace pr = proxbase::proxemics;
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 namespace hs = proxbase::hil_sim;
 
 namespace {
@@ -66,8 +66,8 @@ std::vector<double> list(const std::string& s) {
   return out;
 }
 
-pp::StudyOptions options_from(const std::map<std::string, std::string>& kv, std::uint64_t seed) {
-  pp::StudyOptions o;
+proxbase::hil_sim::StudyOptions options_from(const std::map<std::string, std::string>& kv, std::uint64_t seed) {
+  proxbase::hil_sim::StudyOptions o;
   o.seed = seed;
   auto num = [&](const char* k, auto& field) {
     if (kv.count(k)) field = static_cast<std::remove_reference_t<decltype(field)>>(std::stod(kv.at(k)));
@@ -109,18 +109,18 @@ struct Trial {
 };
 
 std::vector<Trial> run_trials(hs::VirtualUser& user, const hs::PersonProfile& p,
-                              const std::vector<double>& bearings, const pp::StudyOptions& o) {
+                              const std::vector<double>& bearings, const proxbase::hil_sim::StudyOptions& o) {
   std::vector<Trial> out;
   for (double b : bearings) {
     const auto r = hs::simulate_approach(user, b, o.approach);
     if (r.stopped_by_person)
-      out.push_back({b, r.stop_distance_m, pp::expected_stop_distance_m(p, b, o.approach)});
+      out.push_back({b, r.stop_distance_m, proxbase::hil_sim::expected_stop_distance_m(p, b, o.approach)});
   }
   return out;
 }
 
 std::vector<pp::LabelledExample> labels_of(const std::vector<Trial>& trials,
-                                           const pp::StudyOptions& o) {
+                                           const proxbase::hil_sim::StudyOptions& o) {
   std::vector<pp::LabelledExample> out;
   std::int64_t id = 0;
   for (const auto& t : trials) {
@@ -132,7 +132,7 @@ std::vector<pp::LabelledExample> labels_of(const std::vector<Trial>& trials,
   return out;
 }
 
-void flag(std::vector<Trial>& a, std::vector<Trial>& b, const pp::StudyOptions& o, int id) {
+void flag(std::vector<Trial>& a, std::vector<Trial>& b, const proxbase::hil_sim::StudyOptions& o, int id) {
   if (!o.remove_outliers) return;
   std::vector<double> bearings, d;
   for (auto* set : {&a, &b})
@@ -148,7 +148,7 @@ void flag(std::vector<Trial>& a, std::vector<Trial>& b, const pp::StudyOptions& 
     for (auto& t : *set) t.outlier = flags[i++];
 }
 
-int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
+int dev(const pr::ModelData& general, const proxbase::hil_sim::StudyOptions& o) {
   const auto population = hs::draw_population(o.people, o.seed, o.population);
   std::vector<double> abs_expected, abs_stop, signed_expected, val_mae, lr_won, seconds;
   std::vector<double> abs_expected_general, train_cross, general_train_cross, near_signed,
@@ -230,7 +230,7 @@ int dev(const pr::ModelData& general, const pp::StudyOptions& o) {
 
 // Outlier removal on simulated sessions (51 stops per person at RS bearings, as the study's
 // total): clean stops kept, planted gross outliers (|stop - expected stop| > 25 cm) caught.
-int outliers(const pp::StudyOptions& o) {
+int outliers(const proxbase::hil_sim::StudyOptions& o) {
   const auto population = hs::draw_population(o.people, o.seed, o.population);
   int clean = 0, clean_kept = 0, gross = 0, gross_caught = 0, flagged = 0, flagged_gross = 0;
   for (const auto& profile : population) {
@@ -245,7 +245,7 @@ int outliers(const pp::StudyOptions& o) {
       b.push_back(bearing);
       d.push_back(r.stop_distance_m);
       const double off =
-          std::abs(r.stop_distance_m - pp::expected_stop_distance_m(profile, bearing, o.approach));
+          std::abs(r.stop_distance_m - proxbase::hil_sim::expected_stop_distance_m(profile, bearing, o.approach));
       kind.push_back(user.outlier_trial() ? (off > 0.25 ? 2 : 1) : 0);
     }
     auto opts = o.outliers;
@@ -268,13 +268,13 @@ int outliers(const pp::StudyOptions& o) {
 }
 
 int study(const pr::ModelData& general, const std::vector<pr::FeatureVector>& domain,
-          const pp::StudyOptions& o, const std::string& out) {
-  const auto r = pp::run_study(general, domain, o);
+          const proxbase::hil_sim::StudyOptions& o, const std::string& out) {
+  const auto r = proxbase::hil_sim::run_study(general, domain, o);
   std::vector<double> floor_cm;
   for (const auto& p : r.people) {
     double sum = 0;
     for (const auto& t : p.test)
-      sum += 100 * std::abs(pp::expected_stop_distance_m(p.profile, t.bearing_rad, o.approach) -
+      sum += 100 * std::abs(proxbase::hil_sim::expected_stop_distance_m(p.profile, t.bearing_rad, o.approach) -
                             t.stop_distance_m);
     floor_cm.push_back(sum / static_cast<double>(std::max<std::size_t>(p.test.size(), 1)));
   }
@@ -285,10 +285,10 @@ int study(const pr::ModelData& general, const std::vector<pr::FeatureVector>& do
   }
   std::printf("%s\n{\"oracle_floor_cm_vs_test_stops_median\":%.2f,\"outliers_removed\":%d,"
               "\"planted_outliers\":%d}\n",
-              pp::summary_json(r).c_str(), pp::median(floor_cm), removed, planted);
+              proxbase::hil_sim::summary_json(r).c_str(), pp::median(floor_cm), removed, planted);
   if (!out.empty()) {
-    pp::write_study_report(r, out);
-    pp::write_study_chart(r, out);
+    proxbase::hil_sim::write_study_report(r, out);
+    proxbase::hil_sim::write_study_chart(r, out);
   }
   return 0;
 }

@@ -1,6 +1,6 @@
 // run_session() against a real Cyclone DDS peer: a thread in the test plays the daemon (answers
 // ApproachCommands with StopEvents, counts Resets) and the tablet (answers SessionPrompts).
-#include "proxbase/personalize/session.hpp"
+#include "proxbase/session/session.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -125,7 +125,7 @@ class FakeDaemon {
     e.room_vertex_count = 4;
     for (int i = 0; i < 4; ++i) e.room[i] = {corners[i][0], corners[i][1]};
     pr::FeatureVector f{};
-    EXPECT_EQ(pr::compute_features(pp::scene_from_stop_event(e), f), pr::FeatureStatus::kOk);
+    EXPECT_EQ(pr::compute_features(proxbase::session::scene_from_stop_event(e), f), pr::FeatureStatus::kOk);
     std::copy(f.begin(), f.end(), std::begin(e.features));
     events_.write(e);
   }
@@ -160,8 +160,8 @@ class SessionTest : public ::testing::Test {
   void TearDown() override {
     if (std::getenv("PROXBASE_KEEP_TEST_DIR") == nullptr) fs::remove_all(dir_);
   }
-  pp::SessionOptions options(int trials) const {
-    pp::SessionOptions o;
+  proxbase::session::SessionOptions options(int trials) const {
+    proxbase::session::SessionOptions o;
     o.person = "alice";
     o.trials = trials;
     o.answer_timeout = 300ms;
@@ -180,8 +180,8 @@ TEST_F(SessionTest, records_every_trial_with_its_stop_source_prompts_and_resets_
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   pp::RandomSampler sampler({}, 7);
   std::vector<int> progress;
-  const auto result = pp::run_session(participant, store, sampler, questions(), options(5),
-                                      [&](const pp::SessionTrialReport& r) { progress.push_back(r.index); });
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), options(5),
+                                      [&](const proxbase::session::SessionTrialReport& r) { progress.push_back(r.index); });
 
   EXPECT_EQ(result.end_reason, "completed");
   EXPECT_EQ(progress, (std::vector<int>{0, 1, 2, 3, 4}));
@@ -226,7 +226,7 @@ TEST_F(SessionTest, a_comfort_distance_halt_is_not_a_preference_for_fine_tuning)
   pc::Participant participant(domain_, pc::insecure());
   pp::PreferenceStore store(dir_ / "prefs.sqlite");
   pp::RandomSampler sampler({}, 3);
-  const auto result = pp::run_session(participant, store, sampler, questions(), options(4));
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), options(4));
   EXPECT_EQ(result.person_stops, 0);
   for (const auto& t : store.trials_for_session(result.session_id)) {
     EXPECT_EQ(t.stop_source, pp::StopSource::kComfortHalt);
@@ -247,7 +247,7 @@ TEST_F(SessionTest, cancellation_cancels_the_approach_in_flight_and_keeps_what_w
   pp::RandomSampler sampler({}, 5);
   auto o = options(6);
   o.cancel = &cancel;
-  const auto result = pp::run_session(participant, store, sampler, questions(), o);
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), o);
   EXPECT_EQ(result.end_reason, "interrupted");
   const auto trials = store.trials_for_session(result.session_id);
   ASSERT_EQ(trials.size(), 3u);
@@ -265,7 +265,7 @@ TEST_F(SessionTest, personalize_on_a_session_with_a_planted_preference_writes_a_
   auto o = options(12);
   o.answer_timeout = 50ms;
   pp::RandomSampler sampler({}, 11);
-  const auto session = pp::run_session(participant, store, sampler, questions(), o);
+  const auto session = proxbase::session::run_session(participant, store, sampler, questions(), o);
   ASSERT_EQ(session.person_stops, 11);
 
   const auto general = pt::random_hidden_model(16, 5);

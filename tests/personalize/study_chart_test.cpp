@@ -1,4 +1,4 @@
-#include "proxbase/personalize/study_chart.hpp"
+#include "proxbase/hil_sim/study_chart.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,12 +17,12 @@ namespace {
 
 // A hand-made result: person i has MAE general 20 + i, FT-ATL 8 + i, FT-RS 6 + 2i and comfort
 // errors 30 + i, 10 + i, 4 + i cm.
-pp::StudyResult made_up_result(int people) {
-  pp::StudyResult r;
+proxbase::hil_sim::StudyResult made_up_result(int people) {
+  proxbase::hil_sim::StudyResult r;
   r.options.people = people;
   r.options.seed = 7;
   for (int i = 0; i < people; ++i) {
-    pp::PersonResult p;
+    proxbase::hil_sim::PersonResult p;
     p.profile.id = 100 + i;
     p.general.mae = 20 + i;
     p.atl.mae = 8 + i;
@@ -93,7 +93,7 @@ std::vector<Element> parse_elements(const std::string& doc, std::string& error) 
 }  // namespace
 
 TEST(StudyChart, is_well_formed_svg_with_one_bar_group_per_person_in_each_panel) {
-  const auto svg = pp::study_chart_svg(made_up_result(5));
+  const auto svg = proxbase::hil_sim::study_chart_svg(made_up_result(5));
   std::string error;
   const auto elements = parse_elements(svg, error);
   ASSERT_TRUE(error.empty()) << error;
@@ -124,7 +124,7 @@ TEST(StudyChart, is_well_formed_svg_with_one_bar_group_per_person_in_each_panel)
 TEST(StudyChart, bar_heights_are_proportional_to_the_values_from_a_common_baseline) {
   const auto result = made_up_result(6);
   std::string error;
-  const auto elements = parse_elements(pp::study_chart_svg(result), error);
+  const auto elements = parse_elements(proxbase::hil_sim::study_chart_svg(result), error);
   ASSERT_TRUE(error.empty()) << error;
   std::map<std::string, double> baseline, axis_max;
   std::map<std::string, std::vector<std::pair<double, double>>> bars;  // panel -> (value, h)
@@ -165,12 +165,12 @@ TEST(StudyChart, bar_heights_are_proportional_to_the_values_from_a_common_baseli
 TEST(StudyChart, write_study_chart_creates_the_svg_file_in_the_report_dir) {
   const auto dir = std::filesystem::temp_directory_path() / "proxbase_study_chart_test";
   std::filesystem::remove_all(dir);
-  pp::write_study_chart(made_up_result(3), dir);
-  std::ifstream in(dir / pp::kStudyChartFile);
+  proxbase::hil_sim::write_study_chart(made_up_result(3), dir);
+  std::ifstream in(dir / proxbase::hil_sim::kStudyChartFile);
   ASSERT_TRUE(in.good());
   std::stringstream ss;
   ss << in.rdbuf();
-  EXPECT_EQ(ss.str(), pp::study_chart_svg(made_up_result(3)));
+  EXPECT_EQ(ss.str(), proxbase::hil_sim::study_chart_svg(made_up_result(3)));
   std::filesystem::remove_all(dir);
 }
 
@@ -178,7 +178,7 @@ TEST(StudyChart, a_missing_comfort_distance_draws_an_empty_bar_not_a_broken_docu
   auto result = made_up_result(2);
   result.people[1].rs.comfort_cm = std::nan("");
   std::string error;
-  const auto elements = parse_elements(pp::study_chart_svg(result), error);
+  const auto elements = parse_elements(proxbase::hil_sim::study_chart_svg(result), error);
   ASSERT_TRUE(error.empty()) << error;
   int empty = 0;
   for (const auto& e : elements)

@@ -1,4 +1,4 @@
-#include "proxbase/personalize/study.hpp"
+#include "proxbase/hil_sim/study.hpp"
 
 #include <gtest/gtest.h>
 
@@ -28,8 +28,8 @@ std::vector<pr::FeatureVector> front_training_domain() {
   return out;
 }
 
-pp::StudyOptions small_study() {
-  pp::StudyOptions o;
+proxbase::hil_sim::StudyOptions small_study() {
+  proxbase::hil_sim::StudyOptions o;
   o.people = 5;
   o.seed = 11;
   o.learning_rates = {1e-3, 3e-3};
@@ -39,7 +39,7 @@ pp::StudyOptions small_study() {
 
 TEST(Study, fine_tuning_beats_the_general_model_on_simulated_people) {
   const auto general = pt::default_shape_model(5);
-  const auto result = pp::run_study(general, front_training_domain(), small_study());
+  const auto result = proxbase::hil_sim::run_study(general, front_training_domain(), small_study());
   ASSERT_EQ(result.people.size(), 5u);
   const auto& s = result.summary;
   std::printf("[figures] MAE general %.2f, FT-ATL %.2f, FT-RS %.2f; median cm %.1f / %.1f / %.1f;"
@@ -59,14 +59,14 @@ TEST(Study, same_seed_same_report) {
   const auto general = pt::default_shape_model(6);
   auto o = small_study();
   o.people = 3;
-  const auto a = pp::run_study(general, front_training_domain(), o);
-  const auto b = pp::run_study(general, front_training_domain(), o);
+  const auto a = proxbase::hil_sim::run_study(general, front_training_domain(), o);
+  const auto b = proxbase::hil_sim::run_study(general, front_training_domain(), o);
   const auto strip = [](std::string j) {  // wall-clock seconds differ run to run
     return j.substr(0, j.find("\"max_fine_tune_seconds\""));
   };
-  EXPECT_EQ(strip(pp::summary_json(a)), strip(pp::summary_json(b)));
+  EXPECT_EQ(strip(proxbase::hil_sim::summary_json(a)), strip(proxbase::hil_sim::summary_json(b)));
   const auto dir = std::filesystem::temp_directory_path() / "proxbase_study_test";
-  pp::write_study_report(a, dir);
+  proxbase::hil_sim::write_study_report(a, dir);
   for (const char* f : {"report.md", "people.csv", "summary.json"})
     EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
 }

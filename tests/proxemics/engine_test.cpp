@@ -1,6 +1,9 @@
 // Engine<14, 16, 101> is instantiated here: GCC notes -Wpsabi for the inlined vector helpers.
 #pragma GCC diagnostic ignored "-Wpsabi"
 #include "proxbase/proxemics/engine.hpp"
+// A network of the test's own shape needs the engine's private definitions.
+#include "engine_impl.hpp"
+#include "engine_load.hpp"
 
 #include <gtest/gtest.h>
 

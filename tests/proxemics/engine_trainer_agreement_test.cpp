@@ -7,7 +7,7 @@
 #include <random>
 
 #include "proxbase/proxemics/engine.hpp"
-#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/learn/trainer.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 #include "proxbase/proxemics/savitzky_golay.hpp"
 #include "random_model.hpp"

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "proxbase/proxemics/learn/evaluate.hpp"
+#include "proxbase/learn/evaluate.hpp"
 
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 
 namespace {
 

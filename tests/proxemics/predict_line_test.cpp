@@ -1,7 +1,7 @@
 // `proxbase predict`'s per-line work (learn/predict_line.hpp): a scored line's keys, and bad
 // lines reported as results (never thrown) so the next line still runs.
 #pragma GCC diagnostic ignored "-Wpsabi"  // engine.hpp vector helpers
-#include "proxbase/proxemics/learn/predict_line.hpp"
+#include "proxbase/learn/predict_line.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-// SocNav1 loader: the counts DESIGN §5 states as facts, mirroring, and error messages.
-#include "proxbase/proxemics/learn/socnav1.hpp"
+// SocNav1 loader: the counts docs/design.md §5 states as facts, mirroring, and error messages.
+#include "proxbase/learn/socnav1.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 namespace pp = proxbase::proxemics;
 
 namespace {

@@ -1,11 +1,11 @@
 // Trainer: SORD targets, analytical gradients against finite differences, determinism.
-#include "proxbase/proxemics/learn/trainer.hpp"
+#include "proxbase/learn/trainer.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-namespace pl = proxbase::proxemics::learn;
+namespace pl = proxbase::learn;
 namespace pp = proxbase::proxemics;
 
 namespace {

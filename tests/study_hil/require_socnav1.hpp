@@ -6,12 +6,12 @@
 
 #include <filesystem>
 
-#include "proxbase/proxemics/learn/socnav1.hpp"
+#include "proxbase/learn/socnav1.hpp"
 
 #define PROXBASE_REQUIRE_SOCNAV1()                                                             \
-  if (!std::filesystem::is_directory(proxbase::proxemics::learn::resolve_socnav1_dir() /      \
+  if (!std::filesystem::is_directory(proxbase::learn::resolve_socnav1_dir() /      \
                                      "raw_data")) {                                            \
     GTEST_SKIP() << "SocNav1 not found at "                                                    \
-                 << proxbase::proxemics::learn::resolve_socnav1_dir()                          \
+                 << proxbase::learn::resolve_socnav1_dir()                          \
                  << " (set SOCNAV1_DIR to run the study and ATL tests)";                       \
   }

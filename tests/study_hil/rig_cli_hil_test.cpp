@@ -60,14 +60,14 @@ TEST(RigCliHil, session_and_personalize_commands_against_the_rig_record_stops_an
   const fs::path out = fs::temp_directory_path() / ("rig_cli_hil_" + std::to_string(::getpid()));
   fs::remove_all(out);
   fs::create_directories(out);
-  // tmpfs: under UML every fsync on the host file system stalls the whole guest (DESIGN §9).
+  // tmpfs: under UML every fsync on the host file system stalls the whole guest (docs/design.md §9).
   const fs::path db = fs::path("/dev/shm") / ("rig_cli_hil_" + std::to_string(::getpid()) + ".db");
   const std::string domain = std::to_string(150 + ::getpid() % 50);
   const fs::path model_file = out / "rig" / "daemon_model.pxbm";
   const auto general = proxbase::proxemics::load_model_file(PROXBASE_SOURCE_DIR "/models/default.pxbm");
 
   proxbase::hil_sim::ChildProcess rig;
-  ASSERT_EQ(rig.start({PROXBASE_APP_EXE, "rig", "--domain", domain, "--out", (out / "rig").string(),
+  ASSERT_EQ(rig.start({PROXBASE_SIM_EXE, "rig", "--domain", domain, "--out", (out / "rig").string(),
                        "--person", "1", "--population-seed", "5"},
                       "  [rig] ", true),
             "");

@@ -37,7 +37,7 @@ TEST(StudyHil, one_person_study_records_person_stops_fine_tunes_and_the_daemon_h
   const fs::path out = fs::temp_directory_path() / ("study_hil_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";
-  const std::string cmd = std::string(PROXBASE_APP_EXE) + " study --people 1 --seed 3" +
+  const std::string cmd = std::string(PROXBASE_SIM_EXE) + " study --people 1 --seed 3" +
                           " --trials " + std::to_string(kTraining) + " --atl-batch " +
                           std::to_string(kAtlBatch) + " --validation-trials " +
                           std::to_string(kValidation) + " --test-trials " + std::to_string(kTest) +

@@ -324,6 +324,7 @@ void run_row(const FaultCase& fc, const FaultCampaignOptions& o, FaultRow& row) 
 // ---- rows about recorded data ------------------------------------------------------------------
 
 std::string app_exe() { return sibling_executable("app", "proxbase"); }
+std::string sim_exe() { return sibling_executable("app", "proxbase-sim"); }
 
 // Lowest person distance the daemon reports (odometry, BaseState) while `until` is false.
 struct DistanceWatch {
@@ -373,7 +374,7 @@ struct RigProcess {
     fs::remove(db + "-shm");
     model_file = out + "/rig/daemon_model.pxbm";
     pki_dir = out + "/rig/pki";
-    std::vector<std::string> argv = {app_exe(), "rig", "--domain", std::to_string(domain), "--out",
+    std::vector<std::string> argv = {sim_exe(), "rig", "--domain", std::to_string(domain), "--out",
                                      out + "/rig", "--person", "1", "--population-seed", "5",
                                      "--iface", o.iface, "--config", o.config_path};
     if (o.verbose) argv.push_back("-v");

@@ -61,7 +61,7 @@ std::vector<std::string> rig_sets(const RigOptions& o, std::uint32_t domain) {
   std::vector<std::string> sets = {
       "can.interface=" + o.iface, std::string("loop.rate_hz=") + rate,
       "dds.domain=" + std::to_string(domain),
-      // Under User-Mode Linux a process can be descheduled for several 100 ms (DESIGN §9):
+      // Under User-Mode Linux a process can be descheduled for several 100 ms (docs/design.md §9):
       // a 1 s heartbeat timeout keeps the runs about approaches, not about UML's scheduler.
       "drives.heartbeat_timeout_s=1.0"};
   if (!o.model_path.empty()) sets.push_back("model.path=" + o.model_path);

@@ -15,7 +15,7 @@
 #include <proxbase/personalize/preference_store.hpp>
 #include <proxbase/personalize/questions.hpp>
 #include <proxbase/personalize/scenario.hpp>
-#include <proxbase/personalize/session.hpp>
+#include <proxbase/session/session.hpp>
 #include <proxbase/proxemics/model_file.hpp>
 
 namespace proxbase::hil_sim {
@@ -65,10 +65,10 @@ class FixedBearings final : public pp::BearingSampler {
   std::size_t next_ = 0;
 };
 
-class HilStudySource final : public pp::StudyTrialSource {
+class HilStudySource final : public StudyTrialSource {
  public:
   HilStudySource(HilRig& rig, pp::PreferenceStore& store, std::vector<pp::DialogueItem> questions,
-                 const pp::StudyOptions& o, const HilStudyOptions& h, std::filesystem::path models,
+                 const StudyOptions& o, const HilStudyOptions& h, std::filesystem::path models,
                  std::filesystem::path daemon_model, std::uint32_t general_version)
       : rig_(rig),
         store_(store),
@@ -95,12 +95,12 @@ class HilStudySource final : public pp::StudyTrialSource {
     std::fflush(stdout);
   }
 
-  std::vector<pp::SimTrial> run_trials(const std::vector<double>& bearings,
-                                       pp::StudySet set) override {
+  std::vector<SimTrial> run_trials(const std::vector<double>& bearings,
+                                       StudySet set) override {
     if (bearings.empty()) return {};
-    const bool atl = set == pp::StudySet::kAtlTraining;
+    const bool atl = set == StudySet::kAtlTraining;
     std::vector<bool> planted(bearings.size(), false);
-    pp::SessionOptions so;
+    proxbase::session::SessionOptions so;
     so.person = person_;
     so.trials = static_cast<int>(bearings.size());
     so.start_distance_m = h_.start_distance_m;
@@ -151,12 +151,12 @@ class HilStudySource final : public pp::StudyTrialSource {
       return true;
     };
     so.approach_sent = [&](int) { rig_.person().arm(&*user_); };
-    const auto progress = [&](const pp::SessionTrialReport& r) {
+    const auto progress = [&](const proxbase::session::SessionTrialReport& r) {
       rig_.person().disarm();
       const auto [gap, query] = rig_.person().take_max_gaps();
       late_stop_ = rig_.person().stop_written_ns() > 0 && r.source != pp::StopSource::kPerson;
       if (!h_.progress) return;
-      std::printf("  %-12s %2zu/%zu  bearing %+6.1f deg  %-11s", pp::to_string(set),
+      std::printf("  %-12s %2zu/%zu  bearing %+6.1f deg  %-11s", to_string(set),
                   offset_ + static_cast<std::size_t>(r.index) + 1, bearings.size(), pp::rad_to_deg(r.bearing_rad), pp::to_string(r.source));
       if (r.stop_distance_m) {
         std::printf(" at %.3f m", *r.stop_distance_m);
@@ -174,7 +174,7 @@ class HilStudySource final : public pp::StudyTrialSource {
     // a new session, the faulted trial's bearing again (the faulted trial stays recorded as
     // "aborted"). Bounded: kMaxFaults per set.
     constexpr int kMaxFaults = 5;
-    std::vector<pp::SessionTrialReport> trials;
+    std::vector<proxbase::session::SessionTrialReport> trials;
     std::vector<bool> trial_planted;
     std::size_t done = 0;
     int faults = 0;
@@ -184,7 +184,7 @@ class HilStudySource final : public pp::StudyTrialSource {
                                                 bearings.end()));
       so.trials = static_cast<int>(bearings.size() - done);
       offset_ = done;
-      const auto result = pp::run_session(rig_.dds(), store_, sampler, questions_, so, progress);
+      const auto result = proxbase::session::run_session(rig_.dds(), store_, sampler, questions_, so, progress);
       rig_.person().disarm();
       sessions_[set].push_back(result.session_id);
       for (const auto& r : result.trials) {
@@ -195,7 +195,7 @@ class HilStudySource final : public pp::StudyTrialSource {
       done += result.trials.size();
       if (result.end_reason == "completed") break;
       if (result.end_reason != "base_fault" || ++faults > kMaxFaults) {
-        throw std::runtime_error("study: the " + std::string(pp::to_string(set)) + " session of " +
+        throw std::runtime_error("study: the " + std::string(to_string(set)) + " session of " +
                                  person_ + " ended " + result.end_reason);
       }
       if (done > 0) --done;  // run the faulted trial's bearing again
@@ -205,7 +205,7 @@ class HilStudySource final : public pp::StudyTrialSource {
       std::fflush(stdout);
       if (!recover()) throw std::runtime_error("study: the base did not recover from a fault after Reset");
     }
-    std::vector<pp::SimTrial> out;
+    std::vector<SimTrial> out;
     for (std::size_t k = 0; k < trials.size(); ++k) {
       const auto& r = trials[k];
       ++stats_.approaches;
@@ -215,7 +215,7 @@ class HilStudySource final : public pp::StudyTrialSource {
       }
       if (r.source != pp::StopSource::kPerson || !r.stop_distance_m) continue;
       ++stats_.person_stops;
-      pp::SimTrial t;
+      SimTrial t;
       t.bearing_rad = r.bearing_rad;
       t.stop_distance_m = *r.stop_distance_m;
       t.planted_outlier = trial_planted[k];
@@ -226,7 +226,7 @@ class HilStudySource final : public pp::StudyTrialSource {
     return out;
   }
 
-  void flag_outliers(pp::PersonResult& r) override {
+  void flag_outliers(PersonResult& r) override {
     const auto record = store_.find_person(person_);
     if (!record) return;
     const auto ids = pp::outlier_stop_ids(pp::person_stops(store_, record->id), options_for(r));
@@ -238,12 +238,12 @@ class HilStudySource final : public pp::StudyTrialSource {
     }
   }
 
-  pp::FineTuneResult fine_tune(const pr::ModelData& general, pp::StudySet training,
-                               const pp::PersonResult& r) override {
-    const bool atl = training == pp::StudySet::kAtlTraining;
+  pp::FineTuneResult fine_tune(const pr::ModelData& general, StudySet training,
+                               const PersonResult& r) override {
+    const bool atl = training == StudySet::kAtlTraining;
     pp::PersonalizeOptions po = options_for(r);
     po.training_sessions = sessions_[training];
-    po.validation_sessions = sessions_[pp::StudySet::kValidation];
+    po.validation_sessions = sessions_[StudySet::kValidation];
     po.fine_tune.new_model_version_id = version_for(r.profile.id, atl);
     const auto file = models_ / (person_ + (atl ? "_ft_atl.pxbm" : "_ft_rs.pxbm"));
     auto p = pp::personalize_person(store_, person_, general, std::nullopt, file, po);
@@ -258,7 +258,7 @@ class HilStudySource final : public pp::StudyTrialSource {
     return {std::move(p.model), p.report};
   }
 
-  void end_person(pp::PersonResult& r, const pp::FineTuneResult* atl,
+  void end_person(PersonResult& r, const pp::FineTuneResult* atl,
                   const pp::FineTuneResult* rs) override {
     const pp::FineTuneResult* installed = atl != nullptr ? atl : rs;
     if (installed != nullptr) {
@@ -294,10 +294,10 @@ class HilStudySource final : public pp::StudyTrialSource {
     return false;
   }
 
-  pp::PersonalizeOptions options_for(const pp::PersonResult& r) const {
+  pp::PersonalizeOptions options_for(const PersonResult& r) const {
     pp::PersonalizeOptions po;
     po.remove_outliers = o_.remove_outliers;
-    po.outliers = pp::person_outlier_options(o_, r.profile.id);
+    po.outliers = person_outlier_options(o_, r.profile.id);
     po.labels = o_.labels;
     po.fine_tune = o_.fine_tune;
     po.learning_rates = o_.learning_rates;
@@ -311,7 +311,7 @@ class HilStudySource final : public pp::StudyTrialSource {
   HilRig& rig_;
   pp::PreferenceStore& store_;
   std::vector<pp::DialogueItem> questions_;
-  const pp::StudyOptions& o_;
+  const StudyOptions& o_;
   const HilStudyOptions& h_;
   std::filesystem::path models_, daemon_model_;
   std::uint32_t general_version_;
@@ -320,8 +320,8 @@ class HilStudySource final : public pp::StudyTrialSource {
   bool late_stop_ = false;  // the last trial's Stop came after the base's own halt
   std::size_t offset_ = 0;  // index in the set of the current session's first trial
   std::string person_;
-  std::map<pp::StudySet, std::vector<std::int64_t>> sessions_;
-  pp::HilPersonStats stats_;
+  std::map<StudySet, std::vector<std::int64_t>> sessions_;
+  HilPersonStats stats_;
   Clock::time_point begun_;
 };
 
@@ -329,15 +329,15 @@ namespace fs = std::filesystem;
 
 int run_with_store(const pr::ModelData& general,
                    const std::vector<pr::FeatureVector>& training_domain,
-                   const pp::StudyOptions& options, HilStudyOptions& h, const fs::path& db,
-                   const fs::path& daemon_model, pp::StudyResult& result);
+                   const StudyOptions& options, HilStudyOptions& h, const fs::path& db,
+                   const fs::path& daemon_model, StudyResult& result);
 
 }  // namespace
 
 int run_hil_study(const pr::ModelData& general,
                   const std::vector<pr::FeatureVector>& training_domain,
-                  const pp::StudyOptions& options, HilStudyOptions h,
-                  pp::StudyResult& result) {
+                  const StudyOptions& options, HilStudyOptions h,
+                  StudyResult& result) {
   fs::create_directories(h.out_dir / "models");
   const fs::path daemon_model = fs::absolute(h.out_dir / "models" / "daemon_model.pxbm");
   pr::save_model_file(general, daemon_model);  // the daemon starts on the general model
@@ -369,8 +369,8 @@ namespace {
 
 int run_with_store(const pr::ModelData& general,
                    const std::vector<pr::FeatureVector>& training_domain,
-                   const pp::StudyOptions& options, HilStudyOptions& h, const fs::path& db,
-                   const fs::path& daemon_model, pp::StudyResult& result) {
+                   const StudyOptions& options, HilStudyOptions& h, const fs::path& db,
+                   const fs::path& daemon_model, StudyResult& result) {
   h.rig.model_path = daemon_model.string();
   h.rig.answer_prompts = true;
   h.rig.out_dir = h.out_dir.string();
@@ -395,7 +395,7 @@ int run_with_store(const pr::ModelData& general,
   HilStudySource source(rig, store, std::move(questions), options, h, h.out_dir / "models",
                         daemon_model, general.model_version_id);
   try {
-    result = pp::run_study(general, training_domain, options, source);
+    result = run_study(general, training_domain, options, source);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "study: %s\n", e.what());
     const auto lines = rig.daemon_lines();

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include <proxbase/comms/endpoint.hpp>
-#include <proxbase/personalize/study.hpp>
+#include <proxbase/hil_sim/study.hpp>
 
 #include "proxbase/hil_sim/hil_study.hpp"
 
@@ -37,7 +37,7 @@ class RigServer {
   RigServer(HilRig& rig, const PersonProfile& profile, std::uint64_t seed)
       : rig_(rig),
         user_(profile, seed),
-        room_(room_in_person_frame(personalize::default_study_room())),
+        room_(room_in_person_frame(default_study_room())),
         commands_(rig.dds()),
         events_(rig.dds()) {}
 
@@ -154,7 +154,7 @@ int serve_rig(const RigServeOptions& o) {
   const PersonProfile& profile = population.back();
   HilRig rig(ro);
   if (const int rc = rig.start(); rc != 0) return rc;
-  RigServer server(rig, profile, personalize::person_seed(o.population_seed, profile.id));
+  RigServer server(rig, profile, person_seed(o.population_seed, profile.id));
   if (!server.prepare()) {
     std::fprintf(stderr, "rig: the daemon reports no comfort radius for the placed person\n");
     return 5;

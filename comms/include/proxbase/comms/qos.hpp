@@ -1,4 +1,4 @@
-// QoS profiles of the proxbase topics (DESIGN §7; table in comms/README.md). A reader and a
+// QoS profiles of the proxbase topics (docs/design.md §7; table in comms/README.md). A reader and a
 // writer match only when the writer offers at least what the reader requests, so both sides of
 // a topic take the same profile from TopicTraits<T>::qos() unless there is a reason not to.
 #pragma once

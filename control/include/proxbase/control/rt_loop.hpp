@@ -1,4 +1,4 @@
-// RtLoop: the fixed-period real-time thread (DESIGN §3). Absolute-deadline sleeps on
+// RtLoop: the fixed-period real-time thread (docs/design.md §3). Absolute-deadline sleeps on
 // CLOCK_MONOTONIC (so jitter never accumulates), SCHED_FIFO,
 // mlockall(MCL_CURRENT | MCL_FUTURE) and a pre-faulted stack when permitted (a clear warning
 // otherwise), and per-cycle timing statistics readable from any thread without locks.

@@ -1,4 +1,4 @@
-// The category 1 stop latch (DESIGN §4): a DDS Stop latches at once; only an explicit Reset,
+// The category 1 stop latch (docs/design.md §4): a DDS Stop latches at once; only an explicit Reset,
 // with the stop signal cleared (debounced) and a zero target already written, releases it.
 //
 // Release debounce: the stop source counts as released release_debounce_s after its level

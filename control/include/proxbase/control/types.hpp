@@ -22,7 +22,7 @@ struct Pose2d {
 // Wraps an angle to (-pi, pi].
 double wrap_angle(double a) noexcept;
 
-// IEC 60204-1 stop categories as this base uses them (DESIGN §4).
+// IEC 60204-1 stop categories as this base uses them (docs/design.md §4).
 enum class StopCategory : std::uint8_t {
   kNone = 0,
   kCategory1 = 1,  // quick-stop ramp (0x6085), then power off; latched

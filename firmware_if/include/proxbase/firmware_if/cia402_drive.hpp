@@ -13,7 +13,7 @@
 //      5. CanopenMaster::cycle() sends SYNC (the drives apply RPDO1 and answer TPDO1/TPDO2 on it)
 //         and the master heartbeat.
 //
-// Safety behaviour (DESIGN section 4):
+// Safety behaviour (docs/design.md section 4):
 //  * The target velocity sent is 0 unless the drive reports Operation Enabled and the master is
 //    commanding enable operation; request_enable() and request_fault_reset() also reset the
 //    commanded target to 0, so a leftover target can never make a motor jump on (re-)enable.

@@ -1,5 +1,5 @@
 // The simulated drive's object dictionary: exactly the objects of firmware_if's od::kObjects
-// (DESIGN §4), each sub-index a little-endian value of at most 4 bytes. SDO access goes through
+// (docs/design.md §4), each sub-index a little-endian value of at most 4 bytes. SDO access goes through
 // read()/write(), which return the CiA 301 abort code on refusal; the drive model itself uses
 // the typed get/set accessors, which bypass the access checks (a drive updates its own
 // read-only objects such as the statusword).

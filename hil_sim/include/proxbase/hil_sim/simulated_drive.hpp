@@ -2,7 +2,7 @@
 // master sees it on the bus. Pure and deterministic: the caller passes simulated time in and
 // collects the frames the drive sends; nothing here touches a socket or a clock.
 //
-// What it models (DESIGN §4), because stop distances depend on it:
+// What it models (docs/design.md §4), because stop distances depend on it:
 //  - NMT: Initialisation -> boot-up message -> Pre-operational; start/stop/pre-op/reset node/
 //    reset communication. SDO in Pre-operational and Operational, PDOs only in Operational.
 //  - Heartbeat producer (0x1017, ms) and consumer (0x1016 sub 1 = (node << 16) | timeout ms):
@@ -21,7 +21,7 @@
 //  - PDOs per the mapping objects (defaults = the codec's fixed layout): RPDO1 applied on SYNC
 //    (transmission type <= 240) or on arrival (254/255); TPDO1/TPDO2 sent on every n-th SYNC.
 //  - The exact CiA 402 power state machine, all transitions 0..16 driven by the controlword
-//    (fault reset on the rising edge of bit 7), statusword per the DESIGN masks plus voltage
+//    (fault reset on the rising edge of bit 7), statusword per the docs/design.md §4 masks plus voltage
 //    enabled (4), remote (9), target reached (10) and speed = 0 (12).
 //  - Profile velocity: the commanded velocity ramps toward 0x60FF at 0x6083 (speeding up) or
 //    0x6084 (slowing down); halt (bit 8) ramps to zero on 0x6084; quick stop per 0x605A

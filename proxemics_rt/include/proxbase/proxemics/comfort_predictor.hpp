@@ -1,4 +1,4 @@
-// Comfort distance along an approach ray and the comfort-radius profile (DESIGN §5). RT-safe.
+// Comfort distance along an approach ray and the comfort-radius profile (docs/design.md §5). RT-safe.
 //
 // Geometry (scene frame and orientation convention of features.hpp, metres / RADIANS): the
 // approach bearing theta is measured from the person's facing, in the scene's orientation sense

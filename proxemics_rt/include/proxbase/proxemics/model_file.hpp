@@ -1,4 +1,4 @@
-// The proxemics model file: a small versioned binary with CRC32 (DESIGN §5), and its in-memory
+// The proxemics model file: a small versioned binary with CRC32 (docs/design.md §5), and its in-memory
 // form ModelData. Loading is NOT real-time (it allocates and does I/O): load, then hand the
 // ModelData to the fixed-memory engine's loader outside the loop.
 //

@@ -1,4 +1,4 @@
-// Hot swap of the proxemics model under a running control loop (DESIGN §5): two engines, the
+// Hot swap of the proxemics model under a running control loop (docs/design.md §5): two engines, the
 // RT side reads the current one, publish() loads the idle one and flips atomically.
 //
 // Protocol (ingress/egress counters, RCU-like; readers wait-free, one atomic RMW each way):

@@ -11,7 +11,7 @@
 //   * the first (w-1)/2 outputs: the polynomial fitted to the FIRST full window, evaluated at the
 //     output's position (rows 0..(w-1)/2-1), and symmetrically for the last (w-1)/2 outputs with
 //     the LAST full window. This is scipy.signal.savgol_filter(..., mode='interp').
-// Caveat measured on SocNav1 (DESIGN §5): a wide window with order 1 fits a line over the last
+// Caveat measured on SocNav1 (docs/design.md §5): a wide window with order 1 fits a line over the last
 // 61 classes, which can drag a peak near 100 to the edge; the model file chooses the parameters.
 #pragma once
 

@@ -68,7 +68,7 @@ class DriveLink {
   double left_position() const noexcept { return drives_[0]->position_m(); }   // m at the rim
   double right_position() const noexcept { return drives_[1]->position_m(); }  // m
 
-  // Turns the decision into driver requests (DESIGN §4 mapping). // RT
+  // Turns the decision into driver requests (docs/design.md §4 mapping). // RT
   void apply(const control::ControllerOutputs& out) noexcept;
 
   // Operator reset: EMCYs seen so far no longer trip the watchdog. // RT

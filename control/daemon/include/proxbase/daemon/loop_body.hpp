@@ -1,4 +1,4 @@
-// DaemonLoop: the daemon's RT loop body (DESIGN §3). One cycle, in this order:
+// DaemonLoop: the daemon's RT loop body (docs/design.md §3). One cycle, in this order:
 //   1. read every pending CAN frame (non-blocking) -> drives (DriveLink)
 //   2. drive feedback + supervision (NMT state, TPDO age, consistency) + odometry
 //   3. latest person pose (non-finite / jumping poses refused) / room / stop+reset / approach /

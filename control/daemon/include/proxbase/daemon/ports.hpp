@@ -1,5 +1,5 @@
 // Ports: the lock-free hand-off between the daemon's comms side (DDS threads) and its RT loop
-// (DESIGN §3). Every box has exactly one writer thread and one reader thread:
+// (docs/design.md §3). Every box has exactly one writer thread and one reader thread:
 //   comms -> RT : latest person pose, room, stop/reset counters, approach command, liveliness
 //   RT -> comms : latest loop snapshot (BaseState material), stop events (queue: none lost)
 // All samples are trivially copyable and fixed-size; receive times are the daemon's OWN

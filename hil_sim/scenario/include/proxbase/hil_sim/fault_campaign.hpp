@@ -1,11 +1,11 @@
-// The fault campaign (`proxbase faults`): every fault the Stop must survive, each from a fresh
+// The fault campaign (`proxbase-sim faults`): every fault the Stop must survive, each from a fresh
 // HIL rig (drive simulator on vcan, the daemon `proxbase run`, a simulated person on DDS) and
 // injected during an approach toward a person 2 m ahead: NMT commands to one and to all nodes
 // (with and without the drives' own 0x6007 reaction), a silent drive, EMCY, a drive fault, TPDO
 // loss, link delay and drop, a bus flood, wrong-length frames on a drive's COB-IDs, the daemon
 // killed, the simulator killed, the stop source gone with the dead-man on, the tracker's pose NaN /
 // stale / jumping, a harmful model hot-swapped in (19 rig rows); then SIGKILL during a preference
-// session and during personalize, each on a `proxbase rig` of its own (2 recorded-data rows:
+// session and during personalize, each on a `proxbase-sim rig` of its own (2 recorded-data rows:
 // the store passes its integrity check, no recorded trial is lost, the daemon's model file is
 // whole, and a next session runs). Built with proxbase_study_hil (needs proxbase_personalize).
 //

@@ -17,7 +17,7 @@ struct DemoOptions {
   std::string iface = "vcan0";
   std::string config_path;                  // robot.yaml (default: config/robot.yaml of the tree)
   std::vector<std::string> daemon_overrides;  // extra `--set key=value` for the daemon
-  double loop_rate_hz = 100.0;              // Hz; UML cannot keep 1 kHz (DESIGN §9)
+  double loop_rate_hz = 100.0;              // Hz; UML cannot keep 1 kHz (docs/design.md §9)
   std::vector<double> bearings_deg = {-90, -67.5, -45, -22.5, 0, 22.5, 45, 67.5, 90};
   double start_distance_m = 2.0;
   double speed_mps = 0.33;

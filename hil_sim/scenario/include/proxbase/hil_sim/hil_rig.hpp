@@ -1,4 +1,4 @@
-// The HIL rig shared by `proxbase demo` and the HIL study (`proxbase study`): the drive simulator
+// The HIL rig shared by `proxbase-sim demo` and the HIL study (`proxbase-sim study`): the drive simulator
 // (proxbase_hil_sim on vcan, a child process), the robot daemon (`proxbase run`, a child
 // process), a simulated person on DDS (PersonNode) and the client side of the daemon's DDS
 // interface (DaemonLink). Real processes, a real CAN bus, real Cyclone DDS.
@@ -160,7 +160,7 @@ class DaemonLink {
   std::uint32_t sequence_ = 0;
 };
 
-// Daemon overrides for long runs (the HIL study, `proxbase rig`) in a User-Mode Linux guest: a
+// Daemon overrides for long runs (the HIL study, `proxbase-sim rig`) in a User-Mode Linux guest: a
 // guest starved by its host stalls every process for up to a second now and then; those runs are
 // about preferences, not about the guest's scheduler.
 // Their person is also placed anew as each approach command goes out, so the tracker "jumps"
@@ -175,7 +175,7 @@ struct RigOptions {
   std::string iface = "vcan0";
   std::string config_path;                    // robot.yaml
   std::vector<std::string> daemon_overrides;  // extra `--set key=value` for the daemon
-  double loop_rate_hz = 100.0;                // Hz; UML cannot keep 1 kHz (DESIGN §9)
+  double loop_rate_hz = 100.0;                // Hz; UML cannot keep 1 kHz (docs/design.md §9)
   std::uint32_t domain = 0;                   // DDS domain (0 = pick one from the pid)
   std::string out_dir = "demo_out";           // bus.log
   std::string model_path;                     // the daemon's model.path ("" = the config's)

@@ -1,7 +1,7 @@
-// The personalisation study on the HIL rig (`proxbase study`, its default mode).
-// The protocol, evaluation and report are personalize::run_study()'s; this is its trial source:
+// The personalisation study on the HIL rig (`proxbase-sim study`, its default mode).
+// The protocol, evaluation and report are run_study()'s; this is its trial source:
 //   - trials: for each set (RS validation, RS test, RS training, each ATL batch) one preference
-//     session through personalize::run_session() (the code of `proxbase session`): an
+//     session through proxbase::session::run_session() (the code of `proxbase session`): an
 //     ApproachCommand over DDS to the daemon (`proxbase run`, a child process driving the
 //     simulated CiA 402 drives on vcan), the person's VirtualUser pressing Stop over DDS when the
 //     simulator's TRUE pose crosses their intended distance (+ reaction delay), the StopEvent
@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "proxbase/hil_sim/hil_rig.hpp"
-#include "proxbase/personalize/study.hpp"
+#include "proxbase/hil_sim/study.hpp"
 
 namespace proxbase::hil_sim {
 
@@ -41,7 +41,7 @@ struct HilStudyOptions {
   bool progress = true;                // one line per trial
 };
 
-// A room given in the scene frame around the person (e.g. personalize::default_study_room()) in
+// A room given in the scene frame around the person (e.g. default_study_room()) in
 // the person's frame of the rig (x = the facing direction, y = the person's left), so that the
 // daemon sees the same room around the person wherever the rig places them.
 std::vector<WorldPoint> room_in_person_frame(const proxemics::Scene& scene);
@@ -50,7 +50,7 @@ std::vector<WorldPoint> room_in_person_frame(const proxemics::Scene& scene);
 // did not start, or 5 when the run failed (message on stderr); `result` is filled on 0.
 int run_hil_study(const proxemics::ModelData& general,
                   const std::vector<proxemics::FeatureVector>& training_domain,
-                  const personalize::StudyOptions& options, HilStudyOptions hil,
-                  personalize::StudyResult& result);
+                  const StudyOptions& options, HilStudyOptions hil,
+                  StudyResult& result);
 
 }  // namespace proxbase::hil_sim

@@ -1,4 +1,4 @@
-// `proxbase rig`: the HIL rig kept up for outside clients, so that `proxbase session`,
+// `proxbase-sim rig`: the HIL rig kept up for outside clients, so that `proxbase session`,
 // `proxbase personalize` and any DDS consumer of ComfortRadius run against it exactly as they
 // would against the robot.
 //
@@ -28,7 +28,7 @@ struct RigServeOptions {
   RigOptions rig;                      // rig.model_path "" = out_dir/daemon_model.pxbm
   std::string base_model;              // copied to the daemon's model file at start
   int person = 0;                      // which person of the population (0-based)
-  std::uint64_t population_seed = 1;   // the population draw (as `proxbase study --seed`)
+  std::uint64_t population_seed = 1;   // the population draw (as `proxbase-sim study --seed`)
   std::string ready_file;              // written ("domain <D>\nmodel <path>\n") once serving
   double serve_seconds = 0;            // 0 = until *cancel
   const std::atomic<bool>* cancel = nullptr;

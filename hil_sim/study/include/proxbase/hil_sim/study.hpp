@@ -1,0 +1,169 @@
+// The study reproduced in-process (the study's §III-A / §IV-A protocol) on
+// simulated people: for each person, RS trials for validation and test, ATL and RS training sets
+// of equal size, outlier removal over the person's stops, fine-tuning of the general model on
+// each training set, and evaluation of the general model, FT-ATL and FT-RS on the test trials.
+// The labels, fine-tuning and evaluation are the same functions the on-robot path uses; where
+// the trials come from is a StudyTrialSource: hil_sim's simulated approach in-process
+// (run_study), or real preference sessions against the daemon over DDS and the drive simulator
+// on vcan (hil_sim/scenario's HIL study, `proxbase study` by default).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "proxbase/hil_sim/simulated_person.hpp"
+#include "proxbase/personalize/fine_tune.hpp"
+#include "proxbase/personalize/isolation_forest.hpp"
+#include "proxbase/personalize/labels.hpp"
+#include "proxbase/personalize/offline_model.hpp"
+#include "proxbase/personalize/samplers.hpp"
+#include "proxbase/personalize/stats.hpp"
+
+namespace proxbase::hil_sim {
+
+// A 7 m x 5 m conference room, the person seated in the middle facing the long side.
+proxemics::Scene default_study_room();
+
+struct StudyOptions {
+  int people = 24;
+  std::uint64_t seed = 1;
+  int training_trials = 18;    // per condition (ATL and RS: equal size)
+  int atl_batch = 6;           // ATL retrains after each labelled batch
+  int validation_trials = 6;   // RS
+  int test_trials = 9;         // RS
+  bool remove_outliers = true;
+  personalize::StopOutlierOptions outliers;
+  // Learning rates tried on the validation trials (the best one per person is kept). The
+  // study's single setting is {5e-5}; see docs/personalization.md for the measurement.
+  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  personalize::FineTuneOptions fine_tune;
+  personalize::LabelOptions labels;
+  personalize::ComfortOptions comfort;
+  PopulationOptions population;
+  ApproachOptions approach;
+  personalize::BearingRange range;
+  personalize::AtlSampler::Options atl;
+  proxemics::Scene room = default_study_room();  // room and person pose (robot pose ignored)
+};
+
+struct SimTrial {
+  double bearing_rad = 0;
+  double stop_distance_m = 0;
+  bool outlier = false;        // flagged by the Isolation Forest
+  bool planted_outlier = false;  // the simulated person's distracted press (ground truth)
+  std::int64_t trial_row = 0;    // preference-store id (HIL study); 0 in-process
+  std::optional<proxemics::Scene> scene;  // the recorded scene (HIL); in-process: options.room
+};
+
+// What a HIL study measured for one person (absent in-process).
+struct HilPersonStats {
+  int approaches = 0;                 // trials run, all sets
+  int person_stops = 0;               // of which the person stopped
+  int base_faults = 0;                // sessions ended by a watchdog/fault, Reset and resumed
+  std::vector<double> trial_overhead_s;  // per trial: whole trial step - the robot's travel time
+  std::vector<double> travel_s;          // per trial: approach command -> base at rest
+  double seconds = 0;                 // wall time of this person (trials, fine-tuning, swap)
+  std::int64_t atl_model_row = 0, rs_model_row = 0;  // model_versions rows in the store
+  std::uint32_t installed_model_version = 0;  // FT-ATL model written to the daemon's model path
+  std::uint32_t daemon_model_version = 0;     // what ComfortRadius reported afterwards (0 = none)
+  double swap_seconds = 0;            // model file written -> ComfortRadius reports it
+};
+
+struct ConditionResult {
+  double mae = 0;            // score MAE on the test labels
+  double comfort_cm = 0;     // mean |comfort distance - stop distance| over the test trials
+  // mean |comfort distance - the person's expected stop| at the test bearings (the simulated
+  // ground truth: preferred distance minus mean reaction travel and braking; no trial noise)
+  double comfort_truth_cm = 0;
+  double bearing_sd_deg = 0; // spread of the training bearings (0 for the general model)
+  double learning_rate = 0;
+  personalize::FineTuneReport report;
+};
+
+struct PersonResult {
+  PersonProfile profile;
+  ConditionResult general, atl, rs;
+  double ks_atl_vs_rs = 0;   // KS statistic between the ATL and RS training bearings
+  int outliers_removed = 0;
+  int planted_outliers = 0;
+  std::vector<SimTrial> atl_train, rs_train, validation, test;
+  std::optional<HilPersonStats> hil;
+};
+
+struct StudySummary {
+  double mean_mae_general = 0, sd_mae_general = 0;
+  double mean_mae_atl = 0, sd_mae_atl = 0;
+  double mean_mae_rs = 0, sd_mae_rs = 0;
+  double improvement_atl = 0, improvement_rs = 0;  // relative to general, fraction
+  double median_cm_general = 0, median_cm_atl = 0, median_cm_rs = 0;
+  double median_truth_cm_general = 0, median_truth_cm_atl = 0, median_truth_cm_rs = 0;
+  personalize::PairedTTest rs_vs_atl, rs_vs_general, atl_vs_general, atl_vs_rs;  // Table I rows (lower-tailed)
+  personalize::Correlation spread_vs_mae;   // bearing sd vs MAE, ATL and RS models pooled
+  personalize::Correlation ks_vs_atl_mae;   // KS(ATL, RS) vs FT-ATL MAE
+  double max_fine_tune_seconds = 0;
+  // HIL study only (0 in-process): pooled over every trial of every person.
+  double median_trial_overhead_s = 0, p90_trial_overhead_s = 0, median_travel_s = 0;
+  double median_person_seconds = 0;
+  int model_swaps_confirmed = 0;      // people whose FT model the daemon reported
+};
+
+struct StudyResult {
+  StudyOptions options;
+  std::string mode = "in-process";    // or "hil"
+  std::vector<PersonResult> people;
+  StudySummary summary;
+};
+
+enum class StudySet { kValidation, kTest, kRsTraining, kAtlTraining };
+const char* to_string(StudySet set) noexcept;
+
+// Where a person's trials come from, and how a training set becomes a fine-tuned model. The
+// protocol (which bearings, in which order, ATL retrained after each batch), the evaluation and
+// the report are run_person()'s, the same for every source.
+class StudyTrialSource {
+ public:
+  virtual ~StudyTrialSource() = default;
+  virtual std::string mode() const = 0;
+  virtual void begin_person(const PersonProfile& profile, std::uint64_t seed) = 0;
+  // Approaches at these bearings (scene convention); the trials the person stopped, in order
+  // (a halt or a timeout is not a preference).
+  virtual std::vector<SimTrial> run_trials(const std::vector<double>& bearings, StudySet set) = 0;
+  // Flags r's trials as Isolation-Forest outliers over all the person's stops; sets
+  // r.outliers_removed.
+  virtual void flag_outliers(PersonResult& r) = 0;
+  // The general model fine-tuned on training (kRsTraining or kAtlTraining), validated on
+  // r.validation (outliers skipped).
+  virtual personalize::FineTuneResult fine_tune(const proxemics::ModelData& general, StudySet training,
+                                   const PersonResult& r) = 0;
+  virtual void end_person(PersonResult& /*r*/, const personalize::FineTuneResult* /*atl*/,
+                          const personalize::FineTuneResult* /*rs*/) {}
+};
+
+// training_domain: features of the SocNav1 dev scenarios (the ATL sampler model's class 0).
+// The in-process study (hil_sim's simulated approach).
+StudyResult run_study(const proxemics::ModelData& general,
+                      const std::vector<proxemics::FeatureVector>& training_domain,
+                      const StudyOptions& options);
+// The same protocol on any trial source (the HIL study passes its DDS/vcan source).
+StudyResult run_study(const proxemics::ModelData& general,
+                      const std::vector<proxemics::FeatureVector>& training_domain,
+                      const StudyOptions& options, StudyTrialSource& source);
+
+// The outlier options run_person uses for this person (the forest's seed varies per person).
+personalize::StopOutlierOptions person_outlier_options(const StudyOptions& options, int person_id);
+
+// The seed of one person's trials (their VirtualUser, samplers) in a study of this seed.
+std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept;
+
+// Where this person, on average, stops the robot approaching at that bearing.
+double expected_stop_distance_m(const PersonProfile& person, double bearing_rad,
+                                const ApproachOptions& approach);
+
+// Writes report.md, people.csv and summary.json into dir (created if needed).
+void write_study_report(const StudyResult& result, const std::filesystem::path& dir);
+std::string summary_json(const StudyResult& result);
+
+}  // namespace proxbase::hil_sim

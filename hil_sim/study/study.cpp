@@ -1,0 +1,420 @@
+#include "proxbase/hil_sim/study.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "proxbase/personalize/scenario.hpp"
+#include "proxbase/hil_sim/study_chart.hpp"
+
+namespace proxbase::hil_sim {
+
+using namespace personalize;
+
+namespace pr = proxbase::proxemics;
+namespace hs = proxbase::hil_sim;
+
+pr::Scene default_study_room() {
+  return rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+}
+
+std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept {
+  return study_seed * 1000003u + static_cast<std::uint64_t>(person_id) * 101u;
+}
+
+double expected_stop_distance_m(const hs::PersonProfile& person, double bearing_rad,
+                                const hs::ApproachOptions& a) {
+  return person.preferred_distance_m(bearing_rad) - a.speed_mps * person.reaction_delay_mean_s -
+         a.speed_mps * a.speed_mps / (2.0 * a.decel_mps2);
+}
+
+const char* to_string(StudySet set) noexcept {
+  switch (set) {
+    case StudySet::kValidation: return "validation";
+    case StudySet::kTest: return "test";
+    case StudySet::kRsTraining: return "rs_training";
+    case StudySet::kAtlTraining: return "atl_training";
+  }
+  return "unknown";
+}
+
+StopOutlierOptions person_outlier_options(const StudyOptions& o, int person_id) {
+  StopOutlierOptions opts = o.outliers;
+  opts.forest.seed ^= static_cast<std::uint64_t>(person_id) * 7919u;
+  return opts;
+}
+
+namespace {
+
+std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, const pr::Scene& room,
+                                       const LabelOptions& options, bool skip_outliers) {
+  std::vector<LabelledExample> out;
+  std::int64_t id = 0;
+  for (const auto& t : trials) {
+    ++id;
+    if (skip_outliers && t.outlier) continue;
+    auto e = labels_from_stop(t.scene.value_or(room), t.bearing_rad, t.stop_distance_m, options,
+                              t.trial_row != 0 ? t.trial_row : id);
+    out.insert(out.end(), e.begin(), e.end());
+  }
+  return out;
+}
+
+ConditionResult evaluate(const pr::ModelData& model, const std::vector<SimTrial>& test,
+                         const hs::PersonProfile& person, const StudyOptions& o) {
+  const OfflineModel m(model);
+  const auto examples = labels_of(test, o.room, o.labels, /*skip_outliers=*/false);
+  std::vector<pr::FeatureVector> f;
+  for (const auto& e : examples) f.push_back(e.features);
+  ConditionResult r;
+  r.mae = mean_absolute_error(m.scores(f), examples);
+  double cm = 0, truth = 0;
+  for (const auto& t : test) {
+    const double c = comfort_distance(m, t.scene.value_or(o.room), t.bearing_rad, o.comfort);
+    cm += 100.0 * std::abs(c - t.stop_distance_m);
+    truth += 100.0 * std::abs(c - expected_stop_distance_m(person, t.bearing_rad, o.approach));
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(test.size(), 1));
+  r.comfort_cm = cm / n;
+  r.comfort_truth_cm = truth / n;
+  return r;
+}
+
+std::vector<double> bearings_deg(const std::vector<SimTrial>& trials) {
+  std::vector<double> out;
+  for (const auto& t : trials) out.push_back(rad_to_deg(t.bearing_rad));
+  return out;
+}
+
+// hil_sim's simulated approach, in-process: no daemon, no DDS, no vcan.
+class InProcessSource final : public StudyTrialSource {
+ public:
+  explicit InProcessSource(const StudyOptions& o) : o_(o) {}
+  std::string mode() const override { return "in-process"; }
+  void begin_person(const hs::PersonProfile& profile, std::uint64_t seed) override {
+    user_.emplace(profile, seed);
+  }
+  std::vector<SimTrial> run_trials(const std::vector<double>& bearings, StudySet) override {
+    std::vector<SimTrial> out;
+    for (double b : bearings) {
+      const auto outcome = hs::simulate_approach(*user_, b, o_.approach);
+      if (!outcome.stopped_by_person) continue;  // not a preference
+      SimTrial t;
+      t.bearing_rad = b;
+      t.stop_distance_m = outcome.stop_distance_m;
+      t.planted_outlier = user_->outlier_trial();
+      out.push_back(t);
+    }
+    return out;
+  }
+  void flag_outliers(PersonResult& r) override {
+    std::vector<SimTrial*> all;
+    for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+      for (auto& t : *set) all.push_back(&t);
+    std::vector<double> b, d;
+    for (auto* t : all) {
+      b.push_back(t->bearing_rad);
+      d.push_back(t->stop_distance_m);
+    }
+    const auto flags = flag_outlier_stops(b, d, person_outlier_options(o_, r.profile.id));
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      all[i]->outlier = flags[i];
+      r.outliers_removed += flags[i] ? 1 : 0;
+    }
+  }
+  FineTuneResult fine_tune(const pr::ModelData& general, StudySet training,
+                           const PersonResult& r) override {
+    const bool skip = o_.remove_outliers;
+    const auto& set = training == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
+    return fine_tune_selecting_learning_rate(general, labels_of(set, o_.room, o_.labels, skip),
+                                             labels_of(r.validation, o_.room, o_.labels, skip),
+                                             o_.fine_tune, o_.learning_rates);
+  }
+
+ private:
+  const StudyOptions& o_;
+  std::optional<hs::VirtualUser> user_;
+};
+
+std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, StudySet set,
+                                                  PersonResult& r, const StudyOptions& o,
+                                                  StudyTrialSource& source) {
+  auto& condition = set == StudySet::kAtlTraining ? r.atl : r.rs;
+  const auto& train = set == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
+  bool usable = false;
+  for (const auto& t : train) usable = usable || !(o.remove_outliers && t.outlier);
+  if (!usable) {
+    condition = evaluate(general, r.test, r.profile, o);
+    return std::nullopt;
+  }
+  auto ft = source.fine_tune(general, set, r);
+  condition = evaluate(ft.model, r.test, r.profile, o);
+  condition.report = ft.report;
+  condition.bearing_sd_deg = sample_sd(bearings_deg(train));
+  condition.learning_rate = ft.report.learning_rate;
+  return ft;
+}
+
+PersonResult run_person(const pr::ModelData& general,
+                        const std::vector<pr::FeatureVector>& training_domain,
+                        const hs::PersonProfile& profile, const StudyOptions& o,
+                        StudyTrialSource& source) {
+  const std::uint64_t s = person_seed(o.seed, profile.id);
+  source.begin_person(profile, s);
+  PersonResult r;
+  r.profile = profile;
+  RandomSampler validation_sampler(o.range, s + 1), test_sampler(o.range, s + 2),
+      rs_sampler(o.range, s + 3);
+  r.validation = source.run_trials(validation_sampler.next_batch(o.validation_trials),
+                                   StudySet::kValidation);
+  r.test = source.run_trials(test_sampler.next_batch(o.test_trials), StudySet::kTest);
+  r.rs_train = source.run_trials(rs_sampler.next_batch(o.training_trials), StudySet::kRsTraining);
+
+  AtlSampler::Options atl_options = o.atl;
+  atl_options.range = o.range;
+  atl_options.seed = s + 4;
+  AtlSampler atl(o.room, training_domain, atl_options);
+  while (static_cast<int>(r.atl_train.size()) < o.training_trials) {
+    const int n = std::min(o.atl_batch, o.training_trials - static_cast<int>(r.atl_train.size()));
+    const auto batch = source.run_trials(atl.next_batch(n), StudySet::kAtlTraining);
+    std::vector<LabelledTrial> labelled;
+    for (const auto& t : batch) {
+      LabelledTrial lt{t.bearing_rad, t.stop_distance_m, {}};
+      pr::compute_features(scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, t.stop_distance_m),
+                           lt.features);
+      labelled.push_back(lt);
+      r.atl_train.push_back(t);
+    }
+    if (batch.empty()) break;  // the person never stops: nothing to learn from
+    atl.observe(labelled);     // the study's retrain after each labelled batch
+  }
+
+  for (const auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+    for (const auto& t : *set) r.planted_outliers += t.planted_outlier ? 1 : 0;
+  if (o.remove_outliers) source.flag_outliers(r);
+  r.general = evaluate(general, r.test, r.profile, o);
+  const auto atl_ft = fine_tune_condition(general, StudySet::kAtlTraining, r, o, source);
+  const auto rs_ft = fine_tune_condition(general, StudySet::kRsTraining, r, o, source);
+  r.ks_atl_vs_rs = ks_statistic_two_sample(bearings_deg(r.atl_train), bearings_deg(r.rs_train));
+  source.end_person(r, atl_ft ? &*atl_ft : nullptr, rs_ft ? &*rs_ft : nullptr);
+  return r;
+}
+
+StudySummary summarise(const std::vector<PersonResult>& people) {
+  std::vector<double> g, a, rs, cg, ca, cr, tg, ta, tr, spread, spread_mae, ks;
+  StudySummary s;
+  for (const auto& p : people) {
+    g.push_back(p.general.mae);
+    a.push_back(p.atl.mae);
+    rs.push_back(p.rs.mae);
+    cg.push_back(p.general.comfort_cm);
+    ca.push_back(p.atl.comfort_cm);
+    cr.push_back(p.rs.comfort_cm);
+    tg.push_back(p.general.comfort_truth_cm);
+    ta.push_back(p.atl.comfort_truth_cm);
+    tr.push_back(p.rs.comfort_truth_cm);
+    spread.push_back(p.atl.bearing_sd_deg);
+    spread_mae.push_back(p.atl.mae);
+    spread.push_back(p.rs.bearing_sd_deg);
+    spread_mae.push_back(p.rs.mae);
+    ks.push_back(p.ks_atl_vs_rs);
+    s.max_fine_tune_seconds = std::max({s.max_fine_tune_seconds, p.atl.report.seconds,
+                                        p.rs.report.seconds});
+  }
+  s.mean_mae_general = mean(g);
+  s.sd_mae_general = sample_sd(g);
+  s.mean_mae_atl = mean(a);
+  s.sd_mae_atl = sample_sd(a);
+  s.mean_mae_rs = mean(rs);
+  s.sd_mae_rs = sample_sd(rs);
+  s.improvement_atl = s.mean_mae_general > 0 ? 1.0 - s.mean_mae_atl / s.mean_mae_general : 0.0;
+  s.improvement_rs = s.mean_mae_general > 0 ? 1.0 - s.mean_mae_rs / s.mean_mae_general : 0.0;
+  s.median_cm_general = median(cg);
+  s.median_cm_atl = median(ca);
+  s.median_cm_rs = median(cr);
+  s.median_truth_cm_general = median(tg);
+  s.median_truth_cm_atl = median(ta);
+  s.median_truth_cm_rs = median(tr);
+  if (people.size() >= 2) {
+    s.rs_vs_atl = paired_t_test_lower(rs, a);
+    s.rs_vs_general = paired_t_test_lower(rs, g);
+    s.atl_vs_general = paired_t_test_lower(a, g);
+    s.atl_vs_rs = paired_t_test_lower(a, rs);
+  }
+  if (people.size() >= 3) {
+    s.spread_vs_mae = spearman(spread, spread_mae);
+    s.ks_vs_atl_mae = spearman(ks, a);
+  }
+  std::vector<double> overhead, travel, person_s;
+  for (const auto& p : people) {
+    if (!p.hil) continue;
+    overhead.insert(overhead.end(), p.hil->trial_overhead_s.begin(), p.hil->trial_overhead_s.end());
+    travel.insert(travel.end(), p.hil->travel_s.begin(), p.hil->travel_s.end());
+    person_s.push_back(p.hil->seconds);
+    s.model_swaps_confirmed += p.hil->installed_model_version != 0 &&
+                               p.hil->daemon_model_version == p.hil->installed_model_version;
+  }
+  if (!overhead.empty()) {
+    s.median_trial_overhead_s = median(overhead);
+    std::sort(overhead.begin(), overhead.end());
+    s.p90_trial_overhead_s = overhead[static_cast<std::size_t>(0.9 * static_cast<double>(overhead.size() - 1))];
+  }
+  if (!travel.empty()) s.median_travel_s = median(travel);
+  if (!person_s.empty()) s.median_person_seconds = median(person_s);
+  return s;
+}
+
+}  // namespace
+
+StudyResult run_study(const pr::ModelData& general,
+                      const std::vector<pr::FeatureVector>& training_domain,
+                      const StudyOptions& options, StudyTrialSource& source) {
+  StudyResult result;
+  result.options = options;
+  result.mode = source.mode();
+  const auto population = hs::draw_population(options.people, options.seed, options.population);
+  for (const auto& profile : population)
+    result.people.push_back(run_person(general, training_domain, profile, options, source));
+  result.summary = summarise(result.people);
+  return result;
+}
+
+StudyResult run_study(const pr::ModelData& general,
+                      const std::vector<pr::FeatureVector>& training_domain,
+                      const StudyOptions& options) {
+  InProcessSource source(options);
+  return run_study(general, training_domain, options, source);
+}
+
+namespace {
+nlohmann::json ttest_json(const PairedTTest& t) {
+  return {{"mean_a", t.mean_a}, {"sd_a", t.sd_a}, {"mean_b", t.mean_b}, {"sd_b", t.sd_b},
+          {"t", t.t},           {"df", t.df},     {"p_lower", t.p_lower}};
+}
+std::string fmt(double v, int digits = 2) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+std::string ttest_row(const char* a, const char* b, const PairedTTest& t) {
+  return std::string("| ") + a + " | " + b + " | " + fmt(t.mean_a) + " (" + fmt(t.sd_a) + ") | " +
+         fmt(t.mean_b) + " (" + fmt(t.sd_b) + ") | " + fmt(t.p_lower, 4) + " | " +
+         std::to_string(t.df) + " | " + fmt(t.t) + " |\n";
+}
+}  // namespace
+
+std::string summary_json(const StudyResult& r) {
+  const auto& s = r.summary;
+  nlohmann::json j;
+  j["people"] = r.people.size();
+  j["seed"] = r.options.seed;
+  j["training_trials"] = r.options.training_trials;
+  j["mae"] = {{"general", {{"mean", s.mean_mae_general}, {"sd", s.sd_mae_general}}},
+              {"atl", {{"mean", s.mean_mae_atl}, {"sd", s.sd_mae_atl}}},
+              {"rs", {{"mean", s.mean_mae_rs}, {"sd", s.sd_mae_rs}}}};
+  j["relative_improvement"] = {{"atl", s.improvement_atl}, {"rs", s.improvement_rs}};
+  j["median_comfort_error_cm"] = {
+      {"general", s.median_cm_general}, {"atl", s.median_cm_atl}, {"rs", s.median_cm_rs}};
+  j["median_comfort_error_vs_expected_stop_cm"] = {{"general", s.median_truth_cm_general},
+                                                   {"atl", s.median_truth_cm_atl},
+                                                   {"rs", s.median_truth_cm_rs}};
+  j["t_tests"] = {{"rs_lt_atl", ttest_json(s.rs_vs_atl)},
+                  {"rs_lt_general", ttest_json(s.rs_vs_general)},
+                  {"atl_lt_general", ttest_json(s.atl_vs_general)},
+                  {"atl_lt_rs", ttest_json(s.atl_vs_rs)}};
+  j["spearman_bearing_sd_vs_mae"] = {{"r", s.spread_vs_mae.r}, {"p", s.spread_vs_mae.p_two_sided},
+                                     {"df", s.spread_vs_mae.df}};
+  j["spearman_ks_vs_atl_mae"] = {{"r", s.ks_vs_atl_mae.r}, {"p", s.ks_vs_atl_mae.p_two_sided},
+                                 {"df", s.ks_vs_atl_mae.df}};
+  j["max_fine_tune_seconds"] = s.max_fine_tune_seconds;
+  j["mode"] = r.mode;
+  if (r.mode == "hil") {
+    nlohmann::json people = nlohmann::json::array();
+    for (const auto& p : r.people) {
+      if (!p.hil) continue;
+      people.push_back({{"person", p.profile.id},
+                        {"approaches", p.hil->approaches},
+                        {"person_stops", p.hil->person_stops},
+                        {"base_faults", p.hil->base_faults},
+                        {"seconds", p.hil->seconds},
+                        {"atl_model_row", p.hil->atl_model_row},
+                        {"rs_model_row", p.hil->rs_model_row},
+                        {"installed_model_version", p.hil->installed_model_version},
+                        {"daemon_model_version", p.hil->daemon_model_version},
+                        {"swap_seconds", p.hil->swap_seconds},
+                        {"mae_general", p.general.mae},
+                        {"mae_atl", p.atl.mae},
+                        {"mae_rs", p.rs.mae}});
+    }
+    j["hil"] = {{"median_trial_overhead_s", s.median_trial_overhead_s},
+                {"p90_trial_overhead_s", s.p90_trial_overhead_s},
+                {"median_travel_s", s.median_travel_s},
+                {"median_person_seconds", s.median_person_seconds},
+                {"model_swaps_confirmed", s.model_swaps_confirmed},
+                {"people", people}};
+  }
+  return j.dump(2);
+}
+
+void write_study_report(const StudyResult& r, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "people.csv");
+    csv << "person,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
+           "comfort_cm_ft_atl,comfort_cm_ft_rs,truth_cm_general,truth_cm_ft_atl,truth_cm_ft_rs,"
+           "lr_ft_atl,lr_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
+           "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs\n";
+    for (const auto& p : r.people)
+      csv << p.profile.id << ',' << p.profile.front_m << ',' << p.profile.side_m << ','
+          << p.profile.asymmetry_m << ',' << p.general.mae << ',' << p.atl.mae << ',' << p.rs.mae
+          << ',' << p.general.comfort_cm << ',' << p.atl.comfort_cm << ',' << p.rs.comfort_cm
+          << ',' << p.general.comfort_truth_cm << ',' << p.atl.comfort_truth_cm << ','
+          << p.rs.comfort_truth_cm << ',' << p.atl.learning_rate << ',' << p.rs.learning_rate
+          << ',' << p.atl.bearing_sd_deg << ',' << p.rs.bearing_sd_deg << ',' << p.ks_atl_vs_rs
+          << ',' << p.outliers_removed << ',' << p.planted_outliers << ','
+          << p.atl.report.seconds << ',' << p.rs.report.seconds << '\n';
+  }
+  std::ofstream(dir / "summary.json") << summary_json(r) << '\n';
+  const auto& s = r.summary;
+  std::ofstream md(dir / "report.md");
+  md << "# Personalisation study (simulated people, " << (r.mode == "hil" ? "HIL: daemon + drive simulator on vcan, DDS sessions" : "in-process") << ")\n\n"
+     << r.people.size() << " people, seed " << r.options.seed << ", " << r.options.training_trials
+     << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
+     << r.options.validation_trials << " RS validation and " << r.options.test_trials
+     << " RS test trials per person.\n\n"
+     << "| model | test MAE mean (sd) | vs general | median comfort-distance error vs test stops |"
+        " vs the person's expected stop |\n| --- | --- | --- | --- | --- |\n"
+     << "| general | " << fmt(s.mean_mae_general) << " (" << fmt(s.sd_mae_general) << ") | - | "
+     << fmt(s.median_cm_general, 1) << " cm | " << fmt(s.median_truth_cm_general, 1) << " cm |\n"
+     << "| FT-ATL | " << fmt(s.mean_mae_atl) << " (" << fmt(s.sd_mae_atl) << ") | "
+     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_cm_atl, 1) << " cm | "
+     << fmt(s.median_truth_cm_atl, 1) << " cm |\n"
+     << "| FT-RS | " << fmt(s.mean_mae_rs) << " (" << fmt(s.sd_mae_rs) << ") | "
+     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_cm_rs, 1) << " cm | "
+     << fmt(s.median_truth_cm_rs, 1) << " cm |\n\n"
+     << "Lower-tailed paired t-tests (the study's Table I):\n\n"
+     << "| A | B | mean (sd) A | mean (sd) B | p | df | t |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+     << ttest_row("RS", "ATL", s.rs_vs_atl) << ttest_row("RS", "not FT", s.rs_vs_general)
+     << ttest_row("ATL", "not FT", s.atl_vs_general) << ttest_row("ATL", "RS", s.atl_vs_rs)
+     << "\nSpearman, training-bearing sd vs MAE (ATL and RS models pooled): r(" << s.spread_vs_mae.df
+     << ") = " << fmt(s.spread_vs_mae.r) << ", p = " << fmt(s.spread_vs_mae.p_two_sided, 4)
+     << ".\nSpearman, KS(ATL, RS bearings) vs FT-ATL MAE: r(" << s.ks_vs_atl_mae.df
+     << ") = " << fmt(s.ks_vs_atl_mae.r) << ", p = " << fmt(s.ks_vs_atl_mae.p_two_sided, 4)
+     << ".\n\nSlowest fine-tuning (all learning rates tried): " << fmt(s.max_fine_tune_seconds, 3)
+     << " s.\n";
+  if (r.mode == "hil") {
+    md << "\nHIL: per-trial overhead beyond the robot's travel time, median " << fmt(s.median_trial_overhead_s, 3)
+       << " s (p90 " << fmt(s.p90_trial_overhead_s, 3) << " s); travel time median "
+       << fmt(s.median_travel_s, 2) << " s; one person " << fmt(s.median_person_seconds, 1)
+       << " s (median); the daemon reported the person's FT-ATL model version for "
+       << s.model_swaps_confirmed << " of " << r.people.size() << " people.\n";
+  }
+  md << "\nPer person: people.csv; chart: " << kStudyChartFile << ".\n";
+  write_study_chart(r, dir);
+}
+
+}  // namespace proxbase::hil_sim

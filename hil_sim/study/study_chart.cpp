@@ -1,0 +1,176 @@
+#include "proxbase/hil_sim/study_chart.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace proxbase::hil_sim {
+
+using namespace personalize;
+
+namespace {
+
+struct Condition {
+  const char* key;    // data-condition attribute
+  const char* label;  // legend text
+  const char* colour;
+};
+constexpr std::array<Condition, 3> kConditions{{{"general", "general model", "#8c8c8c"},
+                                                {"ft_atl", "FT-ATL", "#1f77b4"},
+                                                {"ft_rs", "FT-RS", "#ff7f0e"}}};
+
+// Layout, px.
+constexpr double kLeft = 70, kRight = 20, kTop = 80, kPanelHeight = 220, kPanelGap = 70,
+                 kBottom = 50, kBar = 9, kGroupGap = 10;
+constexpr int kTicks = 5;
+
+struct Panel {
+  const char* id;
+  const char* title;
+  const char* unit;
+  double (*value)(const ConditionResult&);
+};
+constexpr std::array<Panel, 2> kPanels{
+    {{"mae", "Test score MAE (score points)", "", [](const ConditionResult& c) { return c.mae; }},
+     {"comfort_cm", "Comfort-distance error vs the test stops (cm)", " cm",
+      [](const ConditionResult& c) { return c.comfort_cm; }}}};
+
+const ConditionResult& condition_of(const PersonResult& p, std::size_t k) {
+  return k == 0 ? p.general : (k == 1 ? p.atl : p.rs);
+}
+
+// Smallest 1, 2, 2.5 or 5 times a power of ten that is >= v (1 for v <= 0 or non-finite).
+double nice_ceiling(double v) {
+  if (!(v > 0) || !std::isfinite(v)) return 1.0;
+  const double p = std::pow(10.0, std::floor(std::log10(v)));
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
+    if (m * p >= v * (1 - 1e-12)) return m * p;
+  return 10.0 * p;
+}
+
+std::string num(double v, int digits = 2) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+void write_panel(std::ostream& os, const StudyResult& r, const Panel& panel, double top,
+                 double plot_width) {
+  double largest = 0;
+  for (const auto& p : r.people)
+    for (std::size_t k = 0; k < kConditions.size(); ++k) {
+      const double v = panel.value(condition_of(p, k));
+      if (std::isfinite(v)) largest = std::max(largest, v);
+    }
+  const double axis_max = nice_ceiling(largest);
+  const double base = top + kPanelHeight;
+  const double px_per_unit = kPanelHeight / axis_max;
+  os << "<g class=\"panel\" id=\"" << panel.id << "\" data-axis-max=\"" << axis_max
+     << "\" data-baseline=\"" << num(base) << "\" data-px-per-unit=\"" << px_per_unit << "\">\n"
+     << "<text class=\"panel-title\" x=\"" << num(kLeft) << "\" y=\"" << num(top - 12)
+     << "\" font-size=\"14\" font-weight=\"bold\">" << escape(panel.title) << "</text>\n";
+  // Value axis with gridlines.
+  for (int t = 0; t <= kTicks; ++t) {
+    const double v = axis_max * t / kTicks;
+    const double y = base - v * px_per_unit;
+    os << "<line class=\"grid\" x1=\"" << num(kLeft) << "\" y1=\"" << num(y) << "\" x2=\""
+       << num(kLeft + plot_width) << "\" y2=\"" << num(y)
+       << "\" stroke=\"#e0e0e0\" stroke-width=\"1\"/>\n"
+       << "<text class=\"tick\" x=\"" << num(kLeft - 6) << "\" y=\"" << num(y + 4)
+       << "\" font-size=\"11\" text-anchor=\"end\">" << num(v, axis_max < 5 ? 1 : 0) << "</text>\n";
+  }
+  os << "<line class=\"axis\" x1=\"" << num(kLeft) << "\" y1=\"" << num(top) << "\" x2=\""
+     << num(kLeft) << "\" y2=\"" << num(base) << "\" stroke=\"#000\" stroke-width=\"1\"/>\n"
+     << "<line class=\"axis\" x1=\"" << num(kLeft) << "\" y1=\"" << num(base) << "\" x2=\""
+     << num(kLeft + plot_width) << "\" y2=\"" << num(base)
+     << "\" stroke=\"#000\" stroke-width=\"1\"/>\n";
+  const double group = kConditions.size() * kBar + kGroupGap;
+  for (std::size_t i = 0; i < r.people.size(); ++i) {
+    const auto& p = r.people[i];
+    const double x0 = kLeft + kGroupGap / 2 + static_cast<double>(i) * group;
+    os << "<g class=\"person\" data-person=\"" << p.profile.id << "\">\n";
+    for (std::size_t k = 0; k < kConditions.size(); ++k) {
+      const double v = panel.value(condition_of(p, k));
+      const double h = std::isfinite(v) ? std::clamp(v, 0.0, axis_max) * px_per_unit : 0.0;
+      os << "<rect class=\"bar\" data-condition=\"" << kConditions[k].key << "\" data-value=\""
+         << (std::isfinite(v) ? num(v, 4) : std::string("NaN")) << "\" x=\""
+         << num(x0 + static_cast<double>(k) * kBar) << "\" y=\"" << num(base - h, 4)
+         << "\" width=\"" << num(kBar - 1) << "\" height=\"" << num(h, 4) << "\" fill=\""
+         << kConditions[k].colour << "\"><title>person " << p.profile.id << ", "
+         << kConditions[k].label << ": "
+         << (std::isfinite(v) ? num(v, 2) + panel.unit : std::string("n/a")) << "</title></rect>\n";
+    }
+    os << "<text class=\"person-label\" x=\"" << num(x0 + kConditions.size() * kBar / 2.0)
+       << "\" y=\"" << num(base + 16) << "\" font-size=\"11\" text-anchor=\"middle\">"
+       << p.profile.id << "</text>\n</g>\n";
+  }
+  os << "<text class=\"axis-label\" x=\"" << num(kLeft + plot_width / 2) << "\" y=\""
+     << num(base + 34) << "\" font-size=\"12\" text-anchor=\"middle\">person</text>\n</g>\n";
+}
+
+}  // namespace
+
+std::string study_chart_svg(const StudyResult& r) {
+  const double group = kConditions.size() * kBar + kGroupGap;
+  const double plot_width = std::max(1.0, static_cast<double>(r.people.size())) * group;
+  const double width = kLeft + plot_width + kRight;
+  const double height =
+      kTop + kPanels.size() * kPanelHeight + (kPanels.size() - 1) * kPanelGap + kBottom;
+  std::ostringstream os;
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+     << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << num(width)
+     << "\" height=\"" << num(height) << "\" viewBox=\"0 0 " << num(width) << ' ' << num(height)
+     << "\" font-family=\"sans-serif\">\n"
+     << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
+     << "\" fill=\"#fff\"/>\n"
+     << "<text class=\"title\" x=\"" << num(kLeft) << "\" y=\"22\" font-size=\"16\">"
+     << escape("Personalisation study: " + std::to_string(r.people.size()) + " people, seed " +
+               std::to_string(r.options.seed) + ", " + std::to_string(r.options.training_trials) +
+               " training trials per condition")
+     << "</text>\n";
+  // Legend, top right.
+  double lx = std::max(kLeft, width - kRight - 330);
+  os << "<g class=\"legend\">\n";
+  for (const auto& c : kConditions) {
+    os << "<rect x=\"" << num(lx) << "\" y=\"30\" width=\"12\" height=\"12\" fill=\"" << c.colour
+       << "\"/>\n<text x=\"" << num(lx + 16) << "\" y=\"40\" font-size=\"12\">" << c.label
+       << "</text>\n";
+    lx += 110;
+  }
+  os << "</g>\n";
+  for (std::size_t k = 0; k < kPanels.size(); ++k)
+    write_panel(os, r, kPanels[k], kTop + static_cast<double>(k) * (kPanelHeight + kPanelGap),
+                plot_width);
+  os << "</svg>\n";
+  return os.str();
+}
+
+void write_study_chart(const StudyResult& r, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const auto path = dir / kStudyChartFile;
+  std::ofstream out(path);
+  out << study_chart_svg(r);
+  out.close();
+  if (!out) throw std::runtime_error("write_study_chart: cannot write " + path.string());
+}
+
+}  // namespace proxbase::hil_sim

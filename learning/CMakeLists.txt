@@ -1,0 +1,35 @@
+# learning: the non-RT libraries that make and adapt models. None of them is linked by an RT
+# target (checked at configure time); none includes a simulator header.
+#   proxbase_learn        (train/)        SocNav1 loader, trainer, random search, evaluation.
+#   proxbase_personalize  (personalize/)  preference store (SQLite), labels from stops, bearing
+#                                         samplers, Isolation Forest, output-layer fine-tuning.
+#   proxbase_session      (session/)      the preference-session client: runs trials against the
+#                                         daemon over DDS and records them in the store.
+add_library(proxbase_learn STATIC
+  train/evaluate.cpp train/predict_line.cpp train/socnav1.cpp train/trainer.cpp)
+target_include_directories(proxbase_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
+target_link_libraries(proxbase_learn PUBLIC proxbase_proxemics_rt Eigen3::Eigen
+  nlohmann_json::nlohmann_json)
+target_compile_options(proxbase_learn PRIVATE -O3)
+target_compile_definitions(proxbase_learn PUBLIC
+  PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
+proxbase_target_warnings(proxbase_learn)
+proxbase_product_target(proxbase_learn)
+
+add_library(proxbase_personalize STATIC
+  personalize/fine_tune.cpp personalize/isolation_forest.cpp personalize/labels.cpp
+  personalize/offline_model.cpp personalize/personalize.cpp personalize/preference_store.cpp
+  personalize/questions.cpp personalize/samplers.cpp personalize/scenario.cpp
+  personalize/sha256.cpp personalize/stats.cpp)
+target_include_directories(proxbase_personalize PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/personalize/include)
+target_link_libraries(proxbase_personalize PUBLIC proxbase_learn proxbase_proxemics_rt
+  SQLite::SQLite3 Boost::boost nlohmann_json::nlohmann_json)
+proxbase_target_warnings(proxbase_personalize)
+proxbase_product_target(proxbase_personalize)
+
+add_library(proxbase_session STATIC session/session.cpp)
+target_include_directories(proxbase_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/session/include)
+target_link_libraries(proxbase_session PUBLIC proxbase_personalize proxbase_comms)
+proxbase_target_warnings(proxbase_session)
+proxbase_product_target(proxbase_session)

@@ -1,0 +1,102 @@
+// A preference session against the running daemon over DDS (docs/design.md §6): the
+// logic behind `proxbase session`. Per trial:
+//   1. the sampler's bearing -> ApproachCommand (HALT_ON_USER_STOP, trial id, sequence number);
+//   2. wait for the StopEvent echoing that sequence. USER_STOP is the person's preference;
+//      COMFORT_DISTANCE / MIN_DISTANCE are the base's own halts (personalize::StopSource::kComfortHalt), a
+//      CANCELLED one is kOperator, no event within stop_timeout is kTimeout (a CANCEL is then
+//      sent so the base does not keep going), anything else (watchdogs, faults) kAborted and the
+//      session ends: a fault needs an operator, not an automatic Reset;
+//   3. record the trial with the full scenario (committed before the next step);
+//   4. publish a SessionPrompt from the question set, wait for the SessionAnswer (or the timeout)
+//      and store the answer text ("" = none) on the recorded trial;
+//   5. after a USER_STOP publish Reset: the user's stop is latched and would block the next
+//      approach.
+// Cancellation (`cancel` set, e.g. from a SIGINT handler) is checked every poll (~10 ms): an
+// approach in flight is cancelled and recorded as kAborted, the session ends "interrupted".
+// Bearings: samplers and the store use the scene convention (scenario.hpp); the IDL bearing is
+// its negation (the scene frame is mirrored, see daemon/loop_body.hpp).
+// Not for the RT thread (allocates, blocks, does I/O).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "proxbase/comms/participant.hpp"
+#include "proxbase/comms/types.hpp"
+#include "proxbase/personalize/preference_store.hpp"
+#include "proxbase/personalize/questions.hpp"
+#include "proxbase/personalize/samplers.hpp"
+
+namespace proxbase::session {
+
+struct SessionOptions {
+  std::string person;               // external id (store) and ApproachCommand.person_id
+  int trials = 10;
+  double start_distance_m = 2.0;    // m, where each approach starts (docs/design.md §6: ~2 m)
+  double speed_mps = 0.33;          // m/s, the study's approach speed
+  double min_distance_m = 0.3;      // m, safety floor: the base halts here (MIN_DISTANCE)
+  std::chrono::milliseconds connect_timeout{10'000};  // wait for the daemon's readers
+  std::chrono::milliseconds stop_timeout{60'000};     // approach -> StopEvent
+  std::chrono::milliseconds answer_timeout{20'000};   // prompt -> SessionAnswer
+  std::chrono::milliseconds release_timeout{5'000};   // Reset -> BaseState with the stop released
+  std::string source = "session";   // Reset.source
+  std::uint64_t seed = 1;           // dialogue order
+  const std::atomic<bool>* cancel = nullptr;  // optional; true = stop as soon as possible
+  // Optional hooks for a scripted rig (the HIL study): before_approach(index, bearing) runs
+  // before each ApproachCommand (place the person, wait for the base; false ends the session
+  // "interrupted"); approach_sent(index) right after it is written (arm a virtual user).
+  std::function<bool(int index, double bearing_rad)> before_approach;
+  std::function<void(int index)> approach_sent;
+};
+
+// One finished trial, as reported to the progress callback.
+struct SessionTrialReport {
+  int index = 0;                    // 0-based
+  int planned = 0;
+  double bearing_rad = 0;           // scene convention, as stored
+  personalize::StopSource source = personalize::StopSource::kTimeout;
+  std::optional<double> stop_distance_m;
+  std::uint8_t stop_reason = 0;     // StopEvent.reason (0 on timeout)
+  std::optional<double> predicted_comfort_m;  // the robot's model along this bearing, m
+  std::optional<std::uint32_t> model_version; // ... and its version
+  std::int64_t trial_row = 0;       // id in the trials table
+  std::string object;               // the prompt's object
+  std::string answer;               // "" = no answer / timed out
+  bool answered = false;
+  bool reset_sent = false;
+  bool released = true;             // after reset_sent: the base reported the stop released
+  std::string scenario_json = "{}";  // as recorded
+  // Timing (s): the whole trial step (hook, approach, record, dialogue, Reset); the approach
+  // (ApproachCommand written -> StopEvent.stamp, the base at rest: the robot's travel time).
+  double trial_s = 0;
+  double travel_s = 0;
+};
+
+struct SessionResult {
+  std::int64_t session_id = 0;
+  std::string end_reason;           // "completed", "interrupted", "base_fault"
+  std::vector<SessionTrialReport> trials;
+  int person_stops = 0;
+};
+
+using SessionProgress = std::function<void(const SessionTrialReport&)>;
+
+// Runs the session on `participant`'s domain. Throws std::runtime_error when the daemon's
+// approach reader does not match within connect_timeout (nothing is stored then) or on store
+// errors. The session row is ended ("completed"/"interrupted"/"base_fault") before returning.
+SessionResult run_session(comms::Participant& participant, personalize::PreferenceStore& store,
+                          personalize::BearingSampler& sampler, const std::vector<personalize::DialogueItem>& questions,
+                          const SessionOptions& options, const SessionProgress& progress = {});
+
+// StopEvent reason -> what the store records (see the list above).
+personalize::StopSource stop_source_for_reason(std::uint8_t reason) noexcept;
+
+// The scene of a StopEvent (world/REP-103 -> scene frame), JSON as in scenario.hpp.
+proxemics::Scene scene_from_stop_event(const comms::msg::StopEvent& event) noexcept;
+
+}  // namespace proxbase::session

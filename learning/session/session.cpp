@@ -1,0 +1,360 @@
+#include "proxbase/session/session.hpp"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/personalize/scenario.hpp"
+
+namespace proxbase::session {
+
+using namespace personalize;
+namespace {
+
+namespace msg = comms::msg;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+constexpr auto kPoll = 10ms;
+
+bool cancelled(const SessionOptions& o) {
+  return o.cancel != nullptr && o.cancel->load(std::memory_order_relaxed);
+}
+
+// The store commits the trial before the dialogue; the answer arrives later and is set on the
+// committed row (PreferenceStore has no per-column update, the handle is its escape hatch).
+void store_answer(PreferenceStore& store, std::int64_t trial_row, const std::string& answer) {
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(store.handle(), "UPDATE trials SET answer = ?1 WHERE id = ?2", -1, &stmt,
+                         nullptr) != SQLITE_OK) {
+    throw StoreError(std::string("store answer: ") + sqlite3_errmsg(store.handle()));
+  }
+  sqlite3_bind_text(stmt, 1, answer.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(stmt, 2, trial_row);
+  const int rc = sqlite3_step(stmt);
+  sqlite3_finalize(stmt);
+  if (rc != SQLITE_DONE) {
+    throw StoreError(std::string("store answer: ") + sqlite3_errmsg(store.handle()));
+  }
+}
+
+class SessionLink {
+ public:
+  SessionLink(comms::Participant& p, const SessionOptions& o)
+      : options_(o), secure_(p.secure()), commands_(p), resets_(p), prompts_(p), events_(p),
+        answers_(p), states_(p) {}
+
+  void connect() {
+    if (!commands_.wait_for_readers(1, options_.connect_timeout)) {
+      throw std::runtime_error(
+          "session: no daemon on this DDS domain (nobody reads rt/proxemics/approach_command)");
+    }
+    // Other readers of the commands (a logger, a UI, the HIL rig's person) are discovered on
+    // their own schedule, and the command topic is volatile: one written before a reader matched
+    // never reaches it. Wait until the count of matched readers has settled.
+    wait_readers_settled();
+    // The event reader must be matched before the first approach or its StopEvent may be missed.
+    const auto deadline = Clock::now() + options_.connect_timeout;
+    while (events_.matched_writers() < 1 && Clock::now() < deadline) std::this_thread::sleep_for(kPoll);
+    if (events_.matched_writers() < 1) {
+      throw std::runtime_error("session: the daemon publishes no rt/proxemics/stop_event");
+    }
+    // StopEvent is transient-local: a new reader is handed the daemon's earlier events, whose
+    // approach_sequence numbers an earlier session (or process) used too. Drop that history and
+    // number this session's commands from the wall clock (ms), so no old event can match.
+    msg::StopEvent old{};
+    while (events_.take(old)) {
+    }
+    command_sequence_ = static_cast<std::uint32_t>(wall_clock_ns() / 1'000'000);
+    prompt_sequence_ = command_sequence_;  // the same for answers to earlier prompts
+  }
+
+  void wait_readers_settled() {
+    // With DDS Security every remote participant first completes its own authentication
+    // handshake (measured ~130 ms each on the host, seconds in a loaded UML guest), so readers
+    // match one by one: a longer quiet time before the count is taken as settled.
+    const auto kSettle = std::chrono::milliseconds(secure_ ? 2500 : 500);
+    const auto deadline = Clock::now() + options_.connect_timeout;
+    auto count = commands_.matched_readers();
+    auto since = Clock::now();
+    while (Clock::now() - since < kSettle && Clock::now() < deadline) {
+      std::this_thread::sleep_for(kPoll);
+      const auto now_count = commands_.matched_readers();
+      if (now_count != count) count = now_count, since = Clock::now();
+    }
+  }
+
+  std::uint32_t approach(double idl_bearing, std::uint32_t trial_id, msg::HaltPolicy policy) {
+    msg::ApproachCommand c{};
+    c.stamp = comms::now_stamp();
+    comms::set_string(c.person_id, options_.person);
+    c.bearing = static_cast<float>(idl_bearing);
+    c.start_distance = static_cast<float>(options_.start_distance_m);
+    c.speed_limit = static_cast<float>(options_.speed_mps);
+    c.min_distance = static_cast<float>(options_.min_distance_m);
+    c.halt_policy = static_cast<std::uint8_t>(policy);
+    c.trial_id = trial_id;
+    c.sequence_number = ++command_sequence_;
+    if (!commands_.write(c)) throw std::runtime_error("session: ApproachCommand not written");
+    return command_sequence_;
+  }
+
+  // The StopEvent of `sequence`; nullopt on timeout or cancellation (cancel_seen tells which).
+  std::optional<msg::StopEvent> wait_event(std::uint32_t sequence, std::chrono::milliseconds timeout,
+                                           bool honour_cancel, bool* cancel_seen) {
+    const auto deadline = Clock::now() + timeout;
+    msg::StopEvent e{};
+    while (Clock::now() < deadline) {
+      while (events_.take(e)) {
+        if (e.approach_sequence == sequence) return e;
+      }
+      if (honour_cancel && cancelled(options_)) {
+        if (cancel_seen != nullptr) *cancel_seen = true;
+        return std::nullopt;
+      }
+      events_.wait(kPoll);
+    }
+    return std::nullopt;
+  }
+
+  std::uint32_t prompt(const DialogueItem& item, std::uint32_t trial_id) {
+    msg::SessionPrompt p{};
+    p.stamp = comms::now_stamp();
+    comms::set_string(p.person_id, options_.person);
+    p.trial_id = trial_id;
+    p.prompt_id = ++prompt_sequence_;
+    comms::set_string(p.object, item.object);
+    comms::set_string(p.question, item.question);
+    for (std::size_t i = 0; i < 2; ++i) {
+      comms::set_string(p.answers[i], item.answers[i]);
+      comms::set_string(p.replies[i], item.replies[i]);
+    }
+    p.timeout = static_cast<float>(
+        std::chrono::duration<double>(options_.answer_timeout).count());
+    if (!prompts_.write(p)) throw std::runtime_error("session: SessionPrompt not written");
+    return prompt_sequence_;
+  }
+
+  // Answer index 0/1, -1 for an explicit NO_ANSWER, nullopt on timeout / cancellation.
+  std::optional<int> wait_answer(std::uint32_t prompt_id) {
+    const auto deadline = Clock::now() + options_.answer_timeout;
+    msg::SessionAnswer a{};
+    while (Clock::now() < deadline && !cancelled(options_)) {
+      while (answers_.take(a)) {
+        if (a.prompt_id == prompt_id) return a.answer_index;
+      }
+      answers_.wait(kPoll);
+    }
+    return std::nullopt;
+  }
+
+  void reset() {
+    msg::BaseState old{};
+    while (states_.take(old)) {
+    }  // states from before this Reset (see wait_released)
+    msg::Reset r{};
+    r.stamp = comms::now_stamp();
+    comms::set_string(r.source, options_.source);
+    r.sequence_number = ++reset_sequence_;
+    if (!resets_.write(r)) throw std::runtime_error("session: Reset not written");
+  }
+
+  // A person who presses Stop just after the base halted by itself (at the comfort or minimum
+  // distance) latches a stop after the trial has ended; the next approach would be refused.
+  // Release it before the next approach. False when a Reset does not release it.
+  bool release_stale_stop(std::chrono::milliseconds timeout) {
+    if (states_.matched_writers() < 1) return true;
+    msg::BaseState s{};
+    bool latched = false, seen = false;
+    while (states_.take(s)) latched = s.stop_latched, seen = true;
+    if (!seen || !latched) return true;
+    reset();
+    return wait_released(timeout);
+  }
+
+  // After a Reset the daemon releases the latched stop a cycle or two later, and DDS does not
+  // order Reset and ApproachCommand (two topics): a command that overtakes the Reset is refused
+  // by the still-latched base. So wait until the base reports the latch released (every state
+  // taken here was published after the stop latched: reset() dropped the older ones). True at
+  // once against a peer that publishes no BaseState (a scripted test daemon).
+  bool wait_released(std::chrono::milliseconds timeout) {
+    if (states_.matched_writers() < 1) return true;
+    const auto deadline = Clock::now() + timeout;
+    msg::BaseState s{};
+    while (Clock::now() < deadline) {
+      while (states_.take(s)) {
+        if (!s.stop_latched) return true;
+      }
+      states_.wait(kPoll);
+    }
+    return false;
+  }
+
+ private:
+  const SessionOptions& options_;
+  bool secure_;
+  comms::Writer<msg::ApproachCommand> commands_;
+  comms::Writer<msg::Reset> resets_;
+  comms::Writer<msg::SessionPrompt> prompts_;
+  comms::Reader<msg::StopEvent> events_;
+  comms::Reader<msg::SessionAnswer> answers_;
+  comms::Reader<msg::BaseState> states_;
+  std::uint32_t command_sequence_ = 0, prompt_sequence_ = 0, reset_sequence_ = 0;
+};
+
+bool is_base_fault(std::uint8_t reason) {
+  const auto s = stop_source_for_reason(reason);
+  return s == StopSource::kAborted;
+}
+
+}  // namespace
+
+StopSource stop_source_for_reason(std::uint8_t reason) noexcept {
+  switch (static_cast<msg::StopReason>(reason)) {
+    case msg::StopReason::kUserStop: return StopSource::kPerson;
+    case msg::StopReason::kComfortDistance:
+    case msg::StopReason::kMinDistance: return StopSource::kComfortHalt;
+    case msg::StopReason::kCancelled: return StopSource::kOperator;
+    default: return StopSource::kAborted;
+  }
+}
+
+proxemics::Scene scene_from_stop_event(const msg::StopEvent& e) noexcept {
+  proxemics::Scene s;
+  s.person = proxemics::scene_point_from_rep103({e.person_pose.x, e.person_pose.y});
+  s.person_orientation = proxemics::scene_orientation_from_rep103_yaw(e.person_pose.theta);
+  s.robot = proxemics::scene_point_from_rep103({e.robot_pose.x, e.robot_pose.y});
+  s.robot_orientation = proxemics::scene_orientation_from_rep103_yaw(e.robot_pose.theta);
+  const int n = static_cast<int>(std::min<std::uint32_t>(e.room_vertex_count, msg::kRoomMaxVertices));
+  for (int i = 0; i < n; ++i) {
+    const auto& v = e.room[i];
+    s.room.vertices[static_cast<std::size_t>(i)] = proxemics::scene_point_from_rep103({v.x, v.y});
+  }
+  s.room.count = n;
+  return s;
+}
+
+SessionResult run_session(comms::Participant& participant, PreferenceStore& store,
+                          BearingSampler& sampler, const std::vector<DialogueItem>& questions,
+                          const SessionOptions& o, const SessionProgress& progress) {
+  if (o.trials <= 0) throw std::invalid_argument("session: --trials must be > 0");
+  if (questions.empty()) throw std::invalid_argument("session: empty question set");
+  SessionLink link(participant, o);
+  link.connect();
+  DialoguePicker picker(questions, o.seed);
+
+  const auto person = store.ensure_person(o.person);
+  SessionResult result;
+  result.session_id = store.begin_session(person.id, sampler.name(), o.trials);
+  result.end_reason = "completed";
+  std::vector<double> bearings;
+  for (int i = 0; i < o.trials; ++i) {
+    if (cancelled(o)) {
+      result.end_reason = "interrupted";
+      break;
+    }
+    if (bearings.empty()) bearings = sampler.next_batch(1);
+    const double bearing = bearings.front();
+    bearings.erase(bearings.begin());
+
+    const auto trial_begin = Clock::now();
+    if (o.before_approach && !o.before_approach(i, bearing)) {
+      result.end_reason = "interrupted";
+      break;
+    }
+    SessionTrialReport r;
+    r.index = i;
+    r.planned = o.trials;
+    r.bearing_rad = bearing;
+    const auto trial_id = static_cast<std::uint32_t>(i + 1);
+    TrialRecord t;
+    t.session_id = result.session_id;
+    t.trial_index = i;
+    t.bearing_rad = bearing;
+    t.start_distance_m = o.start_distance_m;
+    t.speed_mps = o.speed_mps;
+    t.started_at_ns = wall_clock_ns();
+    if (!link.release_stale_stop(o.release_timeout)) {
+      result.end_reason = "base_fault";  // latched and a Reset does not release it
+      break;
+    }
+    const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop);
+    const std::int64_t sent_ns = wall_clock_ns();
+    if (o.approach_sent) o.approach_sent(i);
+    bool interrupted = false;
+    auto event = link.wait_event(seq, o.stop_timeout, true, &interrupted);
+    if (!event) {
+      // Timed out or interrupted: halt the base before anything else.
+      const auto cancel_seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kCancel);
+      event = link.wait_event(cancel_seq, 2s, false, nullptr);
+      r.source = interrupted ? StopSource::kAborted : StopSource::kTimeout;
+    } else {
+      r.source = stop_source_for_reason(event->reason);
+    }
+    t.stopped_at_ns = wall_clock_ns();
+    t.stop_source = r.source;
+    if (event) {
+      r.stop_reason = event->reason;
+      if (std::isfinite(event->stop_distance) && event->stop_distance > 0) {
+        r.stop_distance_m = event->stop_distance;
+      }
+      const auto scene = scene_from_stop_event(*event);
+      t.scenario_json = scene_to_json(scene);
+      r.travel_s = 1e-9 * static_cast<double>(comms::to_nanoseconds(event->stamp) - sent_ns);
+      std::copy(std::begin(event->features), std::end(event->features), t.features.begin());
+      if (std::isfinite(event->predicted_comfort_distance) && event->predicted_comfort_distance > 0) {
+        t.predicted_comfort_m = r.predicted_comfort_m = event->predicted_comfort_distance;
+      }
+      if (event->model_version != 0) t.model_version = r.model_version = event->model_version;
+      if (std::isfinite(event->bearing) && r.source == StopSource::kPerson) {
+        t.bearing_rad = r.bearing_rad = wrap_angle(-static_cast<double>(event->bearing));
+      }
+    } else {
+      t.scenario_json = "{}";
+    }
+    t.stop_distance_m = r.stop_distance_m;
+    r.trial_row = store.record_trial(t);
+    if (r.source == StopSource::kPerson) {
+      ++result.person_stops;
+      if (r.stop_distance_m) {
+        sampler.observe({LabelledTrial{t.bearing_rad, *r.stop_distance_m, t.features}});
+      }
+    }
+    if (r.source == StopSource::kPerson || r.source == StopSource::kComfortHalt) {
+      const auto& item = picker.next();
+      r.object = item.object;
+      const auto answer = link.wait_answer(link.prompt(item, trial_id));
+      if (answer && (*answer == 0 || *answer == 1)) {
+        r.answered = true;
+        r.answer = item.answers[static_cast<std::size_t>(*answer)];
+        store_answer(store, r.trial_row, r.answer);
+      }
+    }
+    if (event && event->reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop)) {
+      link.reset();
+      r.reset_sent = true;
+      r.released = link.wait_released(o.release_timeout);
+    }
+    r.scenario_json = t.scenario_json;
+    r.trial_s = std::chrono::duration<double>(Clock::now() - trial_begin).count();
+    result.trials.push_back(r);
+    if (progress) progress(r);
+    if (interrupted) {
+      result.end_reason = "interrupted";
+      break;
+    }
+    if ((event && is_base_fault(event->reason)) || !r.released) {
+      result.end_reason = "base_fault";  // a stop a Reset does not release: the base is faulted
+      break;
+    }
+  }
+  store.end_session(result.session_id, result.end_reason);
+  return result;
+}
+
+}  // namespace proxbase::session

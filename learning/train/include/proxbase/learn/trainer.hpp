@@ -1,0 +1,114 @@
+// Offline trainer (not RT): an MLP over the 14 features with soft ordinal labels (SORD) and the
+// KL-divergence loss, on the CPU with Eigen, single thread, deterministic given the seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "proxbase/proxemics/model_file.hpp"
+#include "proxbase/learn/socnav1.hpp"
+
+namespace proxbase::learn {
+
+// Raw (unnormalised) features and labels of a set of items.
+struct Examples {
+  Eigen::MatrixXd x;  // kFeatureCount x N
+  Eigen::VectorXd y;  // N scores, 0..100
+  std::vector<std::string> identifiers;
+  int size() const { return static_cast<int>(y.size()); }
+};
+Examples make_examples(const std::vector<SocNavItem>& items);
+Examples select(const Examples& e, const std::vector<int>& columns);
+
+enum class OptimizerKind { kSgd, kAdamW };
+enum class Reduction { kMean, kSum };    // of the per-sample KL over a batch
+enum class SordMetric { kAbsolute, kSquared };
+
+// Defaults: the best of `proxbase search --trials 30 --seed 7 --hidden 64,64,64 --seeds 3`
+// (dev MAE averaged over 3 seeds; see docs/proxemics.md). They reproduce models/default.pxbm.
+struct TrainConfig {
+  std::vector<int> hidden{64, 64, 64};  // widths of the ReLU hidden layers
+  OptimizerKind optimizer = OptimizerKind::kSgd;
+  double learning_rate = 0.00378294;
+  double momentum = 0.6;                // SGD only (the study: 0.6)
+  double beta1 = 0.9;                   // AdamW only
+  double beta2 = 0.999;
+  double weight_decay = 0.00391814;         // SGD: L2 in the gradient; AdamW: decoupled
+  Reduction reduction = Reduction::kMean;
+  int batch_size = 32;
+  // Early stopping on dev MAE. The argmax dev MAE can sit on the predict-the-mode plateau for
+  // more than 60 epochs before it starts to fall (a cv10 fold stopped at epoch 61 with a model
+  // no better than the training mean), and 300 epochs cut the default run at its best epoch:
+  // 1200 / 200 was never worse on dev for seeds 1-5 (docs/proxemics.md).
+  int max_epochs = 1200;
+  int patience = 200;                   // epochs without a dev improvement
+  SordMetric sord_metric = SordMetric::kSquared;
+  double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
+  int sg_window = 5;                    // Savitzky-Golay smoothing written into the model
+  int sg_order = 3;
+  proxemics::ScoreMode score_mode = proxemics::ScoreMode::kArgmax;
+  std::uint64_t seed = 1;
+  bool verbose = false;
+
+  static TrainConfig study();  // SGD, momentum 0.6, lr 0.5e-3, wd 1e-1, SG 61/1, sum reduction
+  std::string describe() const;
+};
+
+// SORD targets, kScoreClasses x N: p_k proportional to exp(-phi(y, k)), each column sums to 1.
+Eigen::MatrixXd sord_labels(const Eigen::VectorXd& y, SordMetric metric, double scale);
+
+struct MlpGradients {
+  std::vector<Eigen::MatrixXd> dw;
+  std::vector<Eigen::VectorXd> db;
+};
+
+class Mlp {
+ public:
+  Mlp() = default;
+  Mlp(int inputs, const std::vector<int>& hidden, int outputs, std::uint64_t seed);  // He init
+
+  Eigen::MatrixXd logits(const Eigen::MatrixXd& x) const;         // x: normalised features
+  Eigen::MatrixXd distributions(const Eigen::MatrixXd& x) const;  // softmax of logits
+  // KL(target || softmax(logits)) reduced over the batch; fills the analytical gradient.
+  double loss_and_gradient(const Eigen::MatrixXd& x, const Eigen::MatrixXd& target,
+                           Reduction reduction, MlpGradients& grad) const;
+  double loss(const Eigen::MatrixXd& x, const Eigen::MatrixXd& target, Reduction reduction) const;
+
+  std::vector<Eigen::MatrixXd> w;  // out x in
+  std::vector<Eigen::VectorXd> b;
+};
+
+struct Standardiser {
+  Eigen::VectorXd mean;
+  Eigen::VectorXd std;
+  static Standardiser fit(const Eigen::MatrixXd& x);  // std floored at 1e-6
+  Eigen::MatrixXd apply(const Eigen::MatrixXd& x) const;
+};
+
+struct TrainResult {
+  proxemics::ModelData model;
+  Mlp network;
+  Standardiser standardiser;
+  int best_epoch = 0;
+  int epochs_run = 0;
+  double dev_mae = 0.0;  // at best_epoch, with the config's smoothing and score mode
+  double seconds = 0.0;  // wall-clock
+};
+
+// dev drives early stopping only; it must never be the test split (see search.hpp).
+TrainResult train_model(const Examples& train, const Examples& dev, const TrainConfig& config);
+
+proxemics::ModelData to_model_data(const Mlp& net, const Standardiser& s, const TrainConfig& config);
+
+// Class distributions of a stored model (float weights, as the engine has them), 101 x N.
+Eigen::MatrixXd model_distributions(const proxemics::ModelData& model, const Eigen::MatrixXd& x_raw);
+// Scores after the model's (or the given) Savitzky-Golay smoothing and score mode.
+Eigen::VectorXd scores_from_distributions(const Eigen::MatrixXd& p, int sg_window, int sg_order,
+                                          proxemics::ScoreMode mode);
+Eigen::VectorXd model_scores(const proxemics::ModelData& model, const Eigen::MatrixXd& x_raw);
+double mean_absolute_error(const Eigen::VectorXd& prediction, const Eigen::VectorXd& truth);
+
+}  // namespace proxbase::learn
