@@ -46,6 +46,7 @@ if(PROXBASE_FUZZ)
   # Only the modules the harnesses link (no tests, benchmarks, DDS or app), and of those only the
   # targets a harness needs: EXCLUDE_FROM_ALL leaves the rest (the daemon, which needs DDS, the
   # trainer) out of `cmake --build build-fuzz`.
+  add_subdirectory(common)
   add_subdirectory(firmware_if EXCLUDE_FROM_ALL)
   add_subdirectory(proxemics_rt EXCLUDE_FROM_ALL)
   add_subdirectory(control EXCLUDE_FROM_ALL)
@@ -53,11 +54,13 @@ if(PROXBASE_FUZZ)
 else()
   # Module order follows the dependency order; the RT targets never link the non-RT ones and
   # the product never links the simulator (checked below).
+  add_subdirectory(common)
   add_subdirectory(firmware_if)
   add_subdirectory(proxemics_rt)
   add_subdirectory(comms)
   add_subdirectory(control)
   add_subdirectory(learning)
+  add_subdirectory(companion)
   add_subdirectory(hil_sim)
   add_subdirectory(app)
   add_subdirectory(tests)

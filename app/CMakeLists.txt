@@ -4,6 +4,7 @@
 #                  (tests/app checks that no simulator, training or preference-store symbol is in it).
 #   proxbase       the tools a robot's operator runs: run (the daemon, as `proxbased`), train,
 #                  eval, model, predict, session, personalize, radius, security.
+#   proxbase-companion  the tablet companion service (companion/): the app, pairing, sessions.
 #   proxbase-sim   the simulator side: demo, drive-demo, rig, study, faults (simulated drives and
 #                  people; never installed on a robot).
 add_executable(proxbased proxbased.cpp daemon_main.cpp)
@@ -23,6 +24,12 @@ target_compile_definitions(proxbase PRIVATE PROXBASE_PROGRAM="proxbase"
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 proxbase_target_warnings(proxbase)
 proxbase_product_target(proxbase)
+
+add_executable(proxbase-companion proxbase_companion.cpp)
+target_link_libraries(proxbase-companion PRIVATE proxbase_companion CLI11::CLI11)
+target_compile_definitions(proxbase-companion PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(proxbase-companion)
+proxbase_product_target(proxbase-companion)
 
 add_executable(proxbase-sim main.cpp cmd_demo.cpp cmd_drive_demo.cpp cmd_faults.cpp cmd_rig.cpp
   cmd_study.cpp)

@@ -18,6 +18,7 @@
 
 #include <proxbase/firmware_if/canopen_master.hpp>
 #include <proxbase/firmware_if/cia402_drive.hpp>
+#include <proxbase/firmware_if/drive_bus.hpp>
 #include <proxbase/firmware_if/socket_can_bus.hpp>
 #include <proxbase/hil_sim/child_process.hpp>
 #include <proxbase/hil_sim/sim_control_client.hpp>
@@ -164,21 +165,13 @@ class Demo {
   }
   void cycle() {
     std::array<fw::CanFrame, 64> buf;
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    const std::int64_t now = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-    for (int n; (n = bus_.receive(buf)) > 0;) {
-      for (int i = 0; i < n; ++i) {
-        left_.handle_frame(buf[static_cast<std::size_t>(i)], now);
-        right_.handle_frame(buf[static_cast<std::size_t>(i)], now);
-      }
-    }
-    fw::CanFrame rpdo;
-    for (auto* d : {&left_, &right_}) {
-      d->make_rpdo(rpdo);
-      bus_.send(rpdo);
-    }
-    master_.cycle(bus_, now);
+    fw::Cia402Drive* const drives[] = {&left_, &right_};
+    const proxbase::TimeNs now = proxbase::monotonic_now();
+    fw::drain_bus(bus_, buf, [&](std::span<const fw::CanFrame> frames, int) {
+      fw::feed_drives(frames, drives, now);
+    });
+    fw::send_rpdos(bus_, drives);
+    fw::send_sync(bus_, &master_, now);
   }
   void print_row(double t, const Setpoint& sp) {
     double x = NAN, y = NAN, yaw = NAN;

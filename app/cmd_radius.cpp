@@ -12,6 +12,7 @@
 #include "command_registry.hpp"
 #include "dds_flags.hpp"
 #include "proxbase/comms/config.hpp"
+#include "proxbase/common/angles.hpp"
 #include "proxbase/comms/endpoint.hpp"
 
 namespace proxbase::app {
@@ -31,7 +32,7 @@ void print_radius(const msg::ComfortRadius& r) {
   const auto profile_at = [&](int deg) { return r.profile[(deg / 10) % msg::kProfileSize]; };
   std::printf("comfort radius %.3f m at bearing %+6.1f deg for person '%s' (model version %u, "
               "flags 0x%04x); profile front %.2f, left %.2f, behind %.2f, right %.2f m\n",
-              r.radius, r.bearing * 180.0 / std::numbers::pi, r.person_id, r.model_version, r.flags,
+              r.radius, proxbase::rad_to_deg(r.bearing), r.person_id, r.model_version, r.flags,
               profile_at(0), profile_at(90), profile_at(180), profile_at(270));
   std::fflush(stdout);
 }

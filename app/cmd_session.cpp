@@ -18,6 +18,7 @@
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
 #include "proxbase/personalize/scenario.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 #include "proxbase/session/session.hpp"
 #include "proxbase/learn/socnav1.hpp"
 
@@ -65,14 +66,12 @@ proxemics::Scene current_scene(const comms::Participant& p) {
     std::fprintf(stderr, "session: no room/person pose on DDS yet; ATL uses the default 7x5 m room\n");
     return pp::rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
   }
-  proxemics::Scene s;
-  s.person = proxemics::scene_point_from_rep103({pose.x, pose.y});
-  s.person_orientation = proxemics::scene_orientation_from_rep103_yaw(pose.yaw);
-  s.room.count = static_cast<int>(std::min<std::uint32_t>(room.vertex_count, msg::kRoomMaxVertices));
-  for (int i = 0; i < s.room.count; ++i) {
-    s.room.vertices[static_cast<std::size_t>(i)] =
-        proxemics::scene_point_from_rep103({room.vertices[i].x, room.vertices[i].y});
-  }
+  const int n = static_cast<int>(std::min<std::uint32_t>(room.vertex_count, msg::kRoomMaxVertices));
+  proxemics::Vec2 world[msg::kRoomMaxVertices];
+  for (int i = 0; i < n; ++i) world[i] = {room.vertices[i].x, room.vertices[i].y};
+  // The robot's pose is not part of an ATL scene: the sampler places it on each candidate ray.
+  proxemics::Scene s = proxemics::scene_from_world({pose.x, pose.y, pose.yaw}, {pose.x, pose.y, pose.yaw},
+                                                   proxemics::scene_room_from_world(world, n));
   return s;
 }
 

@@ -7,7 +7,7 @@ add_library(proxbase_control_rt STATIC
   src/approach_controller.cpp src/odometry.cpp src/perf_counter.cpp src/rt_loop.cpp
   src/stop_latch.cpp src/types.cpp src/watchdogs.cpp)
 target_include_directories(proxbase_control_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_control_rt PUBLIC Threads::Threads)
+target_link_libraries(proxbase_control_rt PUBLIC proxbase_common Threads::Threads)
 target_compile_options(proxbase_control_rt PRIVATE -O2)
 proxbase_target_warnings(proxbase_control_rt)
 proxbase_rt_target(proxbase_control_rt)

@@ -11,5 +11,6 @@ set(firmware_if_sources
 )
 add_library(proxbase_firmware_if STATIC ${firmware_if_sources})
 target_include_directories(proxbase_firmware_if PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(proxbase_firmware_if PUBLIC proxbase_common)
 proxbase_target_warnings(proxbase_firmware_if)
 proxbase_rt_target(proxbase_firmware_if)

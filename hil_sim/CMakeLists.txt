@@ -9,7 +9,7 @@ add_library(proxbase_hil_sim STATIC
   src/sim_bus.cpp
 )
 target_include_directories(proxbase_hil_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(proxbase_hil_sim PUBLIC proxbase_firmware_if proxbase_common PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 proxbase_target_warnings(proxbase_hil_sim)
 proxbase_sim_target(proxbase_hil_sim)
 

@@ -17,10 +17,17 @@ function(proxbase_add_test_binary name)
     PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
 endfunction()
 
-# proxbase_add_unit_test(<name> SOURCES ... LIBS ...): a gtest binary run natively by ctest.
+# proxbase_add_unit_test(<name> [SERIAL] SOURCES ... LIBS ...): a gtest binary run natively by
+# ctest. SERIAL: its cases run alone (the loop's timing tests: another test process on the two
+# cores delays the simulated drives' TPDOs past the feedback watchdog they do not test).
 function(proxbase_add_unit_test name)
-  proxbase_add_test_binary(${name} ${ARGN})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  cmake_parse_arguments(unit "SERIAL" "" "" ${ARGN})
+  proxbase_add_test_binary(${name} ${unit_UNPARSED_ARGUMENTS})
+  if(unit_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
 endfunction()
 
 # proxbase_add_hil_test(<name> SOURCES ... LIBS ... [TIMEOUT s]): a gtest binary that needs real
@@ -40,6 +47,7 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app)
+foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app
+       companion)
   add_subdirectory(${module})
 endforeach()

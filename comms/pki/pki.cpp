@@ -295,6 +295,43 @@ std::string governance_xml(std::uint32_t lo, std::uint32_t hi) {
   return s.str();
 }
 
+void make_tls_certificate(const std::string& cert_path, const std::string& key_path,
+                          const std::vector<std::string>& dns_names,
+                          const std::vector<std::string>& ip_addresses, long days) {
+  if (dns_names.empty()) throw PkiError(cert_path + ": a TLS certificate needs at least one name");
+  ossl::Key key = new_key();
+  ossl::Cert cert(X509_new());
+  X509_set_version(cert.get(), 2);
+  unsigned char serial[16];
+  RAND_bytes(serial, sizeof serial);
+  serial[0] &= 0x7f;
+  BIGNUM* bn = BN_bin2bn(serial, sizeof serial, nullptr);
+  BN_to_ASN1_INTEGER(bn, X509_get_serialNumber(cert.get()));
+  BN_free(bn);
+  X509_NAME* name = X509_get_subject_name(cert.get());
+  X509_NAME_add_entry_by_txt(name, "O", MBSTRING_UTF8,
+                             reinterpret_cast<const unsigned char*>(kOrganisation), -1, -1, 0);
+  X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_UTF8,
+                             reinterpret_cast<const unsigned char*>(dns_names.front().c_str()), -1, -1, 0);
+  X509_set_issuer_name(cert.get(), name);
+  const std::time_t now = std::time(nullptr);
+  ASN1_TIME_set(X509_getm_notBefore(cert.get()), now - 300);  // tolerate a tablet's clock skew
+  ASN1_TIME_set(X509_getm_notAfter(cert.get()), now + days * kDay);
+  X509_set_pubkey(cert.get(), key.get());
+  std::string san;
+  for (const auto& d : dns_names) san += (san.empty() ? "DNS:" : ",DNS:") + d;
+  for (const auto& ip : ip_addresses) san += ",IP:" + ip;
+  add_extension(cert.get(), cert.get(), NID_basic_constraints, "critical,CA:FALSE");
+  add_extension(cert.get(), cert.get(), NID_key_usage, "critical,digitalSignature");
+  add_extension(cert.get(), cert.get(), NID_ext_key_usage, "serverAuth");
+  add_extension(cert.get(), cert.get(), NID_subject_alt_name, san.c_str());
+  if (X509_sign(cert.get(), key.get(), EVP_sha256()) <= 0) {
+    throw PkiError("signing the TLS certificate " + cert_path + ": " + openssl_reason());
+  }
+  write_file(key_path, pem_of(key.get()), 0600);
+  write_file(cert_path, pem_of(cert.get()), 0644);
+}
+
 void init_pki(const std::string& dir_text, const InitOptions& o) {
   const fs::path dir(dir_text);
   if (fs::exists(dir) && !(fs::is_directory(dir) && fs::is_empty(dir))) {

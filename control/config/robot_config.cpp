@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "proxbase/control/config.hpp"
+#include "proxbase/common/angles.hpp"
 
 namespace proxbase::control {
 namespace {
@@ -238,7 +239,7 @@ RobotConfig build(const Values& v) {
   c.quick_stop_decel = num(v, "limits.quick_stop_decel");
   c.max_angular_speed = num(v, "limits.max_angular_speed");
   c.angular_accel = num(v, "limits.angular_accel");
-  constexpr double kDeg = std::numbers::pi / 180.0;
+  constexpr double kDeg = deg_to_rad(1.0);
   auto& k = c.controller;
   k.heading_gain = num(v, "controller.heading_gain");
   k.turn_in_place_enter_rad = num(v, "controller.turn_in_place_enter_deg") * kDeg;

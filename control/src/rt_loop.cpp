@@ -43,12 +43,6 @@ void futex_wait_until(std::atomic<std::uint32_t>& word, std::uint32_t expected,
 
 }  // namespace
 
-TimeNs monotonic_now() noexcept {  // RT
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<TimeNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
-}
-
 RtLoop::RtLoop(RtLoopParams params) : params_(params) {
   if (!(params_.rate_hz >= 1.0 && params_.rate_hz <= 1000.0)) {
     throw std::invalid_argument("RtLoop: rate_hz must be in [1, 1000] Hz");

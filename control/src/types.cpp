@@ -1,15 +1,6 @@
 #include "proxbase/control/types.hpp"
 
-#include <cmath>
-#include <numbers>
-
 namespace proxbase::control {
-
-double wrap_angle(double a) noexcept {  // RT
-  if (!std::isfinite(a)) return 0.0;
-  a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
-  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
-}
 
 const char* to_string(StopReason reason) noexcept {
   switch (reason) {

@@ -23,9 +23,9 @@ bool CanopenMaster::send_sync(CanBus& bus) noexcept {
   return ok;
 }
 
-bool CanopenMaster::send_heartbeat_if_due(CanBus& bus, std::int64_t now_ns) noexcept {
+bool CanopenMaster::send_heartbeat_if_due(CanBus& bus, TimeNs now_ns) noexcept {
   if (silenced_) return true;
-  const std::int64_t period_ns = static_cast<std::int64_t>(config_.heartbeat_period.count()) * 1'000'000;
+  const TimeNs period_ns = static_cast<std::int64_t>(config_.heartbeat_period.count()) * 1'000'000;
   if (heartbeat_sent_ && now_ns - last_heartbeat_ns_ < period_ns) return true;
   const bool ok = bus.send(encode_heartbeat({config_.node_id, NmtState::kOperational}));
   if (!ok) {
@@ -37,7 +37,7 @@ bool CanopenMaster::send_heartbeat_if_due(CanBus& bus, std::int64_t now_ns) noex
   return true;
 }
 
-bool CanopenMaster::cycle(CanBus& bus, std::int64_t now_ns) noexcept {
+bool CanopenMaster::cycle(CanBus& bus, TimeNs now_ns) noexcept {
   const bool sync_ok = send_sync(bus);
   const bool hb_ok = send_heartbeat_if_due(bus, now_ns);
   return sync_ok && hb_ok;

@@ -8,18 +8,13 @@
 #include <limits>
 #include <vector>
 
+#include "proxbase/common/clock.hpp"
+#include "proxbase/firmware_if/drive_bus.hpp"
 #include "proxbase/firmware_if/object_dictionary.hpp"
 
 namespace proxbase::firmware_if {
 namespace {
 
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-std::int64_t to_ns(std::chrono::milliseconds ms) noexcept { return static_cast<std::int64_t>(ms.count()) * 1'000'000; }
 
 std::string hex(std::uint32_t v, int digits) {
   char buf[16];
@@ -77,7 +72,7 @@ std::string Cia402Drive::describe(const char* what) const {
 
 // ---- RT half ------------------------------------------------------------------------------------
 
-bool Cia402Drive::handle_frame(const CanFrame& frame, std::int64_t now_ns) noexcept {
+bool Cia402Drive::handle_frame(const CanFrame& frame, TimeNs now_ns) noexcept {
   if (frame.is_error_frame || frame.is_rtr || frame.is_extended) return false;
   const CobId cob = classify_cob_id(frame.id);
   if (cob.node_id != config_.node_id) return false;
@@ -231,16 +226,16 @@ double Cia402Drive::position_m() const noexcept {
   return static_cast<double>(position_unwrapped_) / counts_per_metre(config_.wheel);
 }
 
-std::int64_t Cia402Drive::heartbeat_age_ns(std::int64_t now_ns) const noexcept {
+std::int64_t Cia402Drive::heartbeat_age_ns(TimeNs now_ns) const noexcept {
   if (heartbeat_rx_ns_ == 0) return std::numeric_limits<std::int64_t>::max();
   return now_ns - heartbeat_rx_ns_;
 }
 
-bool Cia402Drive::heartbeat_lost(std::int64_t now_ns) const noexcept {
+bool Cia402Drive::heartbeat_lost(TimeNs now_ns) const noexcept {
   return heartbeat_age_ns(now_ns) > to_ns(config_.drive_heartbeat_timeout);
 }
 
-std::int64_t Cia402Drive::feedback_age_ns(std::int64_t now_ns) const noexcept {
+std::int64_t Cia402Drive::feedback_age_ns(TimeNs now_ns) const noexcept {
   if (tpdo1_count_ == 0) return std::numeric_limits<std::int64_t>::max();
   return now_ns - tpdo1_rx_ns_;
 }
@@ -251,15 +246,16 @@ namespace {
 
 // Reads everything pending and feeds the drive; returns when `done()` or the deadline passes.
 template <class Done>
-bool pump_until(CanBus& bus, Cia402Drive& drive, std::int64_t deadline_ns, Done done) {
+bool pump_until(CanBus& bus, Cia402Drive& drive, TimeNs deadline_ns, Done done) {
   std::array<CanFrame, 64> buf;
   while (!done()) {
-    const std::int64_t now = monotonic_ns();
+    const TimeNs now = monotonic_now();
     if (now >= deadline_ns) return false;
     bus.wait_readable(std::chrono::nanoseconds(deadline_ns - now));
-    const int n = bus.receive(buf);
-    const std::int64_t t = monotonic_ns();
-    for (int i = 0; i < n; ++i) drive.handle_frame(buf[static_cast<std::size_t>(i)], t);
+    Cia402Drive* const one[] = {&drive};
+    drain_bus(bus, buf, [&](std::span<const CanFrame> frames, int) {
+      feed_drives(frames, one, monotonic_now());
+    });
   }
   return true;
 }
@@ -273,7 +269,7 @@ std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std:
     return describe(("SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
                      std::to_string(bus.status().last_errno) + ")").c_str());
   }
-  const std::int64_t deadline = monotonic_ns() + to_ns(config_.sdo_timeout);
+  const std::int64_t deadline = monotonic_now() + to_ns(config_.sdo_timeout);
   const auto matches = [&] {
     return sdo_response_pending_ && sdo_response_.index == index && sdo_response_.subindex == sub;
   };
@@ -376,7 +372,7 @@ std::string Cia402Drive::configure(CanBus& bus) {
   return {};
 }
 
-std::string Cia402Drive::enable_failure(std::int64_t now, std::int64_t start, std::int64_t state_since) const {
+std::string Cia402Drive::enable_failure(TimeNs now, std::int64_t start, std::int64_t state_since) const {
   if (tpdo1_count_ == 0) {
     return describe(("no TPDO1 (statusword) received in " + std::to_string((now - start) / 1'000'000) +
                      " ms; NMT state " + to_string(nmt_state_) + (heartbeat_seen() ? "" : ", no heartbeat seen") +
@@ -402,7 +398,7 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
     if (d->nmt_state_ != NmtState::kOperational) bus.send(encode_nmt({NmtCommand::kStart, d->config_.node_id}));
     d->request_enable();
   }
-  const std::int64_t start = monotonic_ns();
+  const std::int64_t start = monotonic_now();
   const std::int64_t deadline = start + to_ns(timeout);
   std::vector<std::int64_t> state_since(drives.size(), start);
   std::vector<Cia402State> last_state(drives.size());
@@ -410,7 +406,7 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
   std::int64_t cycle = to_ns(drives.empty() ? std::chrono::milliseconds(10) : drives[0]->config_.startup_cycle);
   std::array<CanFrame, 64> buf;
   while (true) {
-    const std::int64_t now = monotonic_ns();
+    const TimeNs now = monotonic_now();
     bool all_enabled = true;
     for (std::size_t i = 0; i < drives.size(); ++i) {
       Cia402Drive& d = *drives[i];
@@ -437,24 +433,14 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
       }
     }
     if (all_enabled) return {};
-    CanFrame rpdo;
-    for (Cia402Drive* d : drives) {
-      d->make_rpdo(rpdo);
-      bus.send(rpdo);
-    }
-    if (master != nullptr) {
-      master->cycle(bus, now);
-    } else {
-      bus.send(encode_sync());
-    }
-    const std::int64_t cycle_end = monotonic_ns() + cycle;
-    for (std::int64_t t = monotonic_ns(); t < cycle_end; t = monotonic_ns()) {
+    send_rpdos(bus, drives);
+    send_sync(bus, master, now);
+    const TimeNs cycle_end = monotonic_now() + cycle;
+    for (TimeNs t = monotonic_now(); t < cycle_end; t = monotonic_now()) {
       bus.wait_readable(std::chrono::nanoseconds(cycle_end - t));
-      const int n = bus.receive(buf);
-      const std::int64_t rx = monotonic_ns();
-      for (int k = 0; k < n; ++k) {
-        for (Cia402Drive* d : drives) d->handle_frame(buf[static_cast<std::size_t>(k)], rx);
-      }
+      drain_bus(bus, buf, [&](std::span<const CanFrame> frames, int) {
+        feed_drives(frames, drives, monotonic_now());
+      });
     }
   }
 }

@@ -1,16 +1,10 @@
 #include "proxbase/hil_sim/diff_drive_base.hpp"
 
 #include <cmath>
-#include <numbers>
+
+#include "proxbase/common/angles.hpp"
 
 namespace proxbase::hil_sim {
-
-namespace {
-double wrap_angle(double a) {
-  a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
-  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
-}
-}  // namespace
 
 DiffDriveBase::DiffDriveBase(const BaseGeometry& geometry, const BasePose& start)
     : geometry_(geometry), pose_(start) {}

@@ -1,4 +1,5 @@
 #include "proxbase/hil_sim/sim_bus.hpp"
+#include "proxbase/common/clock.hpp"
 
 #include <time.h>
 
@@ -15,11 +16,7 @@ std::int64_t realtime_now_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-double monotonic_now_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+double monotonic_now_s() { return ns_to_s(monotonic_now()); }
 
 SimBus::SimBus(fw::CanBus& bus, const SimConfig& config, std::string interface)
     : bus_(bus), sim_(config), interface_(std::move(interface)), rx_buf_(64) {}

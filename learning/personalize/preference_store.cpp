@@ -16,6 +16,8 @@ namespace {
 // v3: the dialogue answer per trial and an index for per-person trial queries.
 // v4: what the robot's running model predicted along the trial's bearing, and its version (the
 //     StopEvent's): how far off the model in use was from this person's stop.
+// v5: the condition of each trial (the physical base, or the virtual robot on the tablet) and
+//     the System Usability Scale answers with their score.
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {
     R"sql(
 CREATE TABLE persons (
@@ -78,6 +80,18 @@ CREATE INDEX sessions_by_person ON sessions(person_id);
     R"sql(
 ALTER TABLE trials ADD COLUMN predicted_comfort_m REAL;
 ALTER TABLE trials ADD COLUMN model_version INTEGER;
+)sql",
+    R"sql(
+ALTER TABLE trials ADD COLUMN condition TEXT NOT NULL DEFAULT 'physical'
+    CHECK (condition IN ('physical', 'virtual'));
+CREATE TABLE sus_responses (
+  id             INTEGER PRIMARY KEY,
+  person_id      INTEGER NOT NULL REFERENCES persons(id),
+  session_id     INTEGER REFERENCES sessions(id),
+  answers_json   TEXT NOT NULL,
+  score          REAL NOT NULL CHECK (score >= 0 AND score <= 100),
+  recorded_at_ns INTEGER NOT NULL
+);
 )sql",
 };
 
@@ -191,7 +205,8 @@ proxemics::FeatureVector features_from_json(const std::string& text) {
 constexpr const char* kTrialColumns =
     "t.id, t.session_id, t.trial_index, t.bearing_rad, t.start_distance_m, t.speed_mps, "
     "t.stop_distance_m, t.stop_source, t.scenario_json, t.features_json, t.answer, "
-    "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns, t.predicted_comfort_m, t.model_version";
+    "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns, t.predicted_comfort_m, t.model_version, "
+    "t.condition";
 
 TrialRecord read_trial(const Statement& s) {
   TrialRecord t;
@@ -211,6 +226,7 @@ TrialRecord read_trial(const Statement& s) {
   t.recorded_at_ns = s.i64(13);
   if (!s.is_null(14)) t.predicted_comfort_m = s.f64(14);
   if (!s.is_null(15)) t.model_version = static_cast<std::uint32_t>(s.i64(15));
+  t.condition = condition_from_string(s.text(16));
   return t;
 }
 
@@ -325,6 +341,75 @@ std::optional<PersonRecord> PreferenceStore::find_person(const std::string& exte
   return PersonRecord{s.i64(0), s.text(1), s.text(2), s.i64(3)};
 }
 
+std::vector<PersonRecord> PreferenceStore::persons() const {
+  Statement s(db_, "SELECT id, external_id, display_name, created_at_ns FROM persons ORDER BY id");
+  std::vector<PersonRecord> out;
+  while (s.step()) out.push_back(PersonRecord{s.i64(0), s.text(1), s.text(2), s.i64(3)});
+  return out;
+}
+
+std::int64_t PreferenceStore::record_sus(std::int64_t person_id,
+                                         std::optional<std::int64_t> session_id,
+                                         const SusAnswers& answers) {
+  const double score = sus_score(answers);  // throws on an answer outside 1..5
+  std::string json = "[";
+  for (std::size_t i = 0; i < answers.size(); ++i) {
+    json += (i ? "," : "") + std::to_string(answers[i]);
+  }
+  json += "]";
+  Statement s(db_,
+              "INSERT INTO sus_responses (person_id, session_id, answers_json, score, "
+              "recorded_at_ns) VALUES (?, ?, ?, ?, ?)");
+  s.bind(1, person_id).bind(2, session_id).bind(3, json).bind(4, score).bind(5, wall_clock_ns());
+  s.run();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+std::vector<SusRecord> PreferenceStore::sus_for_person(std::int64_t person_id) const {
+  Statement s(db_,
+              "SELECT id, person_id, session_id, answers_json, score, recorded_at_ns "
+              "FROM sus_responses WHERE person_id = ? ORDER BY id");
+  s.bind(1, person_id);
+  std::vector<SusRecord> out;
+  while (s.step()) {
+    SusRecord r;
+    r.id = s.i64(0);
+    r.person_id = s.i64(1);
+    if (!s.is_null(2)) r.session_id = s.i64(2);
+    const auto j = nlohmann::json::parse(s.text(3), nullptr, false);
+    if (!j.is_array() || j.size() != r.answers.size()) throw StoreError("sus_responses row " + std::to_string(r.id) + ": answers_json is not 10 numbers");
+    for (std::size_t i = 0; i < r.answers.size(); ++i) r.answers[i] = j[i].get<int>();
+    r.score = s.f64(4);
+    r.recorded_at_ns = s.i64(5);
+    out.push_back(r);
+  }
+  return out;
+}
+
+double sus_score(const SusAnswers& a) {
+  // Brooke's scoring: odd items (positive statements) count answer - 1, even items
+  // (negative statements) 5 - answer; the sum (0..40) times 2.5 gives 0..100.
+  int sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i] < 1 || a[i] > 5) {
+      throw StoreError("SUS item " + std::to_string(i + 1) + ": answer " + std::to_string(a[i]) +
+                       " is not on the 1..5 scale");
+    }
+    sum += i % 2 == 0 ? a[i] - 1 : 5 - a[i];
+  }
+  return sum * 2.5;
+}
+
+const char* to_string(Condition c) noexcept {
+  return c == Condition::kVirtual ? "virtual" : "physical";
+}
+
+Condition condition_from_string(const std::string& text) {
+  if (text == "physical") return Condition::kPhysical;
+  if (text == "virtual") return Condition::kVirtual;
+  throw StoreError("unknown trial condition '" + text + "' (physical | virtual)");
+}
+
 PersonRecord PreferenceStore::ensure_person(const std::string& external_id,
                                             const std::string& display_name) {
   if (auto found = find_person(external_id)) return *found;
@@ -377,8 +462,8 @@ std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
   Statement s(db_,
               "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, "
               "speed_mps, stop_distance_m, stop_source, scenario_json, features_json, answer, "
-              "started_at_ns, stopped_at_ns, recorded_at_ns, predicted_comfort_m, model_version) "
-              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+              "started_at_ns, stopped_at_ns, recorded_at_ns, predicted_comfort_m, model_version, "
+              "condition) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   s.bind(1, t.session_id).bind(2, t.trial_index).bind(3, t.bearing_rad);
   s.bind(4, t.start_distance_m).bind(5, t.speed_mps).bind(6, t.stop_distance_m);
   s.bind(7, std::string(to_string(t.stop_source))).bind(8, t.scenario_json);
@@ -390,6 +475,7 @@ std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
   } else {
     s.bind_null(15);
   }
+  s.bind(16, std::string(to_string(t.condition)));
   s.run();  // autocommit: durable (synchronous=FULL) once sqlite3_step returns DONE
   return sqlite3_last_insert_rowid(db_);
 }

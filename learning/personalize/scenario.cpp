@@ -7,14 +7,6 @@
 
 namespace proxbase::personalize {
 
-double wrap_angle(double rad) noexcept {
-  double a = std::remainder(rad, 2.0 * std::numbers::pi);
-  if (a <= -std::numbers::pi) a += 2.0 * std::numbers::pi;
-  return a;
-}
-double deg_to_rad(double deg) noexcept { return deg * std::numbers::pi / 180.0; }
-double rad_to_deg(double rad) noexcept { return rad * 180.0 / std::numbers::pi; }
-
 proxemics::Scene scene_on_ray(const proxemics::Scene& base, double bearing_rad,
                               double distance_m) noexcept {
   proxemics::Scene s = base;

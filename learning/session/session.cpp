@@ -10,6 +10,7 @@
 
 #include "proxbase/comms/endpoint.hpp"
 #include "proxbase/personalize/scenario.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 
 namespace proxbase::session {
 
@@ -225,18 +226,12 @@ StopSource stop_source_for_reason(std::uint8_t reason) noexcept {
 }
 
 proxemics::Scene scene_from_stop_event(const msg::StopEvent& e) noexcept {
-  proxemics::Scene s;
-  s.person = proxemics::scene_point_from_rep103({e.person_pose.x, e.person_pose.y});
-  s.person_orientation = proxemics::scene_orientation_from_rep103_yaw(e.person_pose.theta);
-  s.robot = proxemics::scene_point_from_rep103({e.robot_pose.x, e.robot_pose.y});
-  s.robot_orientation = proxemics::scene_orientation_from_rep103_yaw(e.robot_pose.theta);
   const int n = static_cast<int>(std::min<std::uint32_t>(e.room_vertex_count, msg::kRoomMaxVertices));
-  for (int i = 0; i < n; ++i) {
-    const auto& v = e.room[i];
-    s.room.vertices[static_cast<std::size_t>(i)] = proxemics::scene_point_from_rep103({v.x, v.y});
-  }
-  s.room.count = n;
-  return s;
+  proxemics::Vec2 room[msg::kRoomMaxVertices];
+  for (int i = 0; i < n; ++i) room[i] = {e.room[i].x, e.room[i].y};
+  return proxemics::scene_from_world({e.person_pose.x, e.person_pose.y, e.person_pose.theta},
+                                     {e.robot_pose.x, e.robot_pose.y, e.robot_pose.theta},
+                                     proxemics::scene_room_from_world(room, n));
 }
 
 SessionResult run_session(comms::Participant& participant, PreferenceStore& store,
@@ -295,6 +290,11 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       r.source = interrupted ? StopSource::kAborted : StopSource::kTimeout;
     } else {
       r.source = stop_source_for_reason(event->reason);
+      if (r.source == StopSource::kPerson &&
+          comms::get_string(event->stop_source) == o.link_loss_source) {
+        r.source = StopSource::kAborted;  // the fail-safe link halted it, not the person
+        interrupted = true;
+      }
     }
     t.stopped_at_ns = wall_clock_ns();
     t.stop_source = r.source;
@@ -352,6 +352,106 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       result.end_reason = "base_fault";  // a stop a Reset does not release: the base is faulted
       break;
     }
+  }
+  store.end_session(result.session_id, result.end_reason);
+  return result;
+}
+
+SessionResult run_virtual_session(PreferenceStore& store, BearingSampler& sampler,
+                                  const std::vector<DialogueItem>& questions,
+                                  const SessionOptions& o, const proxemics::Scene& room,
+                                  VirtualPerson& person, const SessionProgress& progress) {
+  if (o.trials <= 0) throw std::invalid_argument("session: --trials must be > 0");
+  if (questions.empty()) throw std::invalid_argument("session: empty question set");
+  DialoguePicker picker(questions, o.seed);
+  const auto who = store.ensure_person(o.person);
+  SessionResult result;
+  result.session_id = store.begin_session(who.id, sampler.name() + "-virtual", o.trials,
+                                          scene_to_json(room));
+  result.end_reason = "completed";
+  std::vector<double> bearings;
+  for (int i = 0; i < o.trials && result.end_reason == "completed"; ++i) {
+    if (cancelled(o)) {
+      result.end_reason = "interrupted";
+      break;
+    }
+    if (bearings.empty()) bearings = sampler.next_batch(1);
+    const double bearing = bearings.front();
+    bearings.erase(bearings.begin());
+    const auto trial_begin = Clock::now();
+    if (o.before_approach && !o.before_approach(i, bearing)) {
+      result.end_reason = "interrupted";
+      break;
+    }
+    SessionTrialReport r;
+    r.index = i;
+    r.planned = o.trials;
+    r.bearing_rad = bearing;
+    TrialRecord t;
+    t.session_id = result.session_id;
+    t.trial_index = i;
+    t.bearing_rad = bearing;
+    t.start_distance_m = o.start_distance_m;
+    t.speed_mps = o.speed_mps;
+    t.condition = Condition::kVirtual;
+    t.started_at_ns = wall_clock_ns();
+    person.approach_started(i, bearing, o.start_distance_m);
+    if (o.approach_sent) o.approach_sent(i);
+    // The virtual robot drives at speed_mps; after a press it brakes at virtual_decel_mps2, and
+    // it halts by itself at min_distance_m (the base's floor), as the physical base would.
+    double d = o.start_distance_m;
+    double speed = o.speed_mps;
+    bool pressed = false;
+    const double dt = std::chrono::duration<double>(kVirtualTick).count();
+    while (true) {
+      if (cancelled(o)) {
+        r.source = StopSource::kAborted;
+        result.end_reason = "interrupted";
+        break;
+      }
+      std::this_thread::sleep_for(kVirtualTick);
+      if (!pressed && person.take_stop()) pressed = true;
+      if (pressed) speed = std::max(0.0, speed - o.virtual_decel_mps2 * dt);
+      d = std::max(o.min_distance_m, d - speed * dt);
+      person.robot_at(d);
+      if (pressed && speed <= 0.0) {
+        r.source = StopSource::kPerson;
+        break;
+      }
+      if (d <= o.min_distance_m) {
+        r.source = pressed ? StopSource::kPerson : StopSource::kComfortHalt;
+        break;
+      }
+    }
+    t.stopped_at_ns = wall_clock_ns();
+    t.stop_source = r.source;
+    if (r.source != StopSource::kAborted) r.stop_distance_m = d;
+    t.stop_distance_m = r.stop_distance_m;
+    const proxemics::Scene scene = scene_on_ray(room, bearing, d);
+    t.scenario_json = scene_to_json(scene);
+    (void)proxemics::compute_features(scene, t.features);
+    r.trial_row = store.record_trial(t);
+    if (r.source == StopSource::kPerson) {
+      ++result.person_stops;
+      sampler.observe({LabelledTrial{t.bearing_rad, d, t.features}});
+    }
+    if (r.source == StopSource::kPerson || r.source == StopSource::kComfortHalt) {
+      const auto& item = picker.next();
+      r.object = item.object;
+      const auto answer = person.ask(item, i);
+      if (answer && (*answer == 0 || *answer == 1)) {
+        r.answered = true;
+        r.answer = item.answers[static_cast<std::size_t>(*answer)];
+        store_answer(store, r.trial_row, r.answer);
+      } else if (cancelled(o)) {
+        result.end_reason = "interrupted";
+      }
+    }
+    r.scenario_json = t.scenario_json;
+    r.trial_s = std::chrono::duration<double>(Clock::now() - trial_begin).count();
+    r.travel_s = r.trial_s;
+    result.trials.push_back(r);
+    if (progress) progress(r);
   }
   store.end_session(result.session_id, result.end_reason);
   return result;

@@ -1,6 +1,7 @@
 // `proxbase predict`'s per-line work (predict_line.hpp).
 #pragma GCC diagnostic ignored "-Wpsabi"  // engine.hpp vector helpers
 #include "proxbase/learn/predict_line.hpp"
+#include "proxbase/common/angles.hpp"
 
 #include <cmath>
 #include <exception>
@@ -45,7 +46,7 @@ json predict(const std::string& line, int line_number, const std::string& source
   json features = json::object();
   for (int i = 0; i < proxemics::kFeatureCount; ++i) features[proxemics::kFeatureNames[i]] = f[i];
   out["features"] = features;
-  out["bearing_deg"] = bearing * 180.0 / M_PI;
+  out["bearing_deg"] = rad_to_deg(bearing);
   out["comfort_distance_m"] = c.distance_m;
   out["comfort_flag"] = to_string(c.flag);
   out["comfort_reached_near_limit"] = c.reached_near_limit;

@@ -2,6 +2,7 @@
 // and removed, once, from the multiset of parsed raw lines (key order and number formatting
 // differ between the raw files and the split files, so text comparison would not work).
 #include "proxbase/learn/socnav1.hpp"
+#include "proxbase/common/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -173,7 +174,7 @@ proxemics::Scene to_scene(const SocNavItem& item) {
   proxemics::Scene s;
   const SocNavEntity& h = item.humans.front();
   s.person = {h.x_cm / 100.0, h.y_cm / 100.0};
-  s.person_orientation = h.orientation_deg * M_PI / 180.0;
+  s.person_orientation = deg_to_rad(h.orientation_deg);
   for (const auto& p : item.room_cm) s.room.vertices[s.room.count++] = {p[0] / 100.0, p[1] / 100.0};
   return s;
 }

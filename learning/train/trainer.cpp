@@ -4,6 +4,7 @@
 #include "proxbase/learn/trainer.hpp"
 
 #include <chrono>
+#include <numbers>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -28,7 +29,7 @@ class SplitMix64 {
   double normal() {
     const double u1 = 1.0 - uniform();
     const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
   }
   std::size_t below(std::size_t n) { return static_cast<std::size_t>(next() % n); }
 

@@ -3,6 +3,7 @@
 #include "proxbase/proxemics/features.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <limits>
 
 namespace proxbase::proxemics {
@@ -187,18 +188,6 @@ FeatureStatus compute_features(const Scene& scene, FeatureVector& out) noexcept 
     if (!std::isfinite(v)) return FeatureStatus::kNonFinite;
   }
   return FeatureStatus::kOk;
-}
-
-// REP-103: x forward, y left, yaw CCW from +x. The scene frame has y down on screen, i.e. it is
-// a left-handed view of the floor: map (x, y) -> (x, -y), so a REP-103 CCW yaw becomes a CW
-// angle on screen. REP-103 yaw 0 faces +x, which in the scene convention is orientation +pi/2
-// (u(pi/2) = (1, 0)); a CCW turn (towards +y_rep = -y_scene) lowers the scene orientation.
-// RT
-Vec2 scene_point_from_rep103(Vec2 p) noexcept { return {p.x, -p.y}; }
-
-// RT
-double scene_orientation_from_rep103_yaw(double yaw) noexcept {
-  return std::remainder(M_PI / 2.0 - yaw, 2.0 * M_PI);
 }
 
 }  // namespace proxbase::proxemics

@@ -17,3 +17,9 @@ set_tests_properties(proxbased_refuses_to_start_without_a_pki PROPERTIES
 set_tests_properties(proxbased_links_only_the_product proxbase_tools_link_no_simulator
   proxbased_refuses_to_start_without_a_pki
   PROPERTIES LABELS unit)
+
+# The simulator-side command names stay as aliases of the tools: `proxbase demo` runs the
+# proxbase-sim built beside it with the same arguments.
+add_test(NAME proxbase_demo_is_an_alias_of_proxbase_sim COMMAND $<TARGET_FILE:proxbase> demo --help)
+set_tests_properties(proxbase_demo_is_an_alias_of_proxbase_sim PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "Usage: proxbase-sim demo")

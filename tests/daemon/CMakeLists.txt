@@ -1,7 +1,7 @@
 # Daemon tests: host unit tests (loop body over InProcessBus + in-process simulated drives,
 # config refusals) and HIL tests (proxbase_hil_sim child on vcan0, daemon in-process, real
 # Cyclone DDS). stop_latency_bench is a benchmark (built, never run by ctest).
-proxbase_add_unit_test(daemon_loop_test SOURCES daemon_loop_test.cpp
+proxbase_add_unit_test(daemon_loop_test SERIAL SOURCES daemon_loop_test.cpp
   LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
 
 proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon proxbase_test_pki)

@@ -518,3 +518,45 @@ TEST(DaemonLoop, stop_event_reports_the_speed_the_base_had_when_the_stop_was_tak
   EXPECT_GE(rec.trigger_speed, v_true - 0.01);
   EXPECT_LE(rec.trigger_speed, v_true + 0.05);
 }
+
+// Shutdown is a mode of the loop (step 6b), not a second loop: from full speed the drives ramp to
+// zero with the Halt bit, then are disabled, and the loop says it is done.
+TEST(DaemonLoop, shutdown_mode_halts_the_moving_base_then_disables_both_drives) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.5);
+  ASSERT_EQ(r.body().outputs().mode, Mode::kApproaching);
+  ASSERT_GT(std::abs(r.left().velocity_mps()), 0.1);
+  r.mutable_body().request_shutdown_from_non_rt();
+  r.run_cycles(1);
+  EXPECT_EQ(r.body().outputs().command, control::DriveCommand::kHalt);
+  EXPECT_TRUE(r.left().last_controlword() & fw::controlword::kHalt);
+  int cycles = 0;
+  while (!r.body().shutdown_done_from_non_rt() && cycles < 500) {
+    r.run_cycles(1);
+    ++cycles;
+  }
+  ASSERT_TRUE(r.body().shutdown_done_from_non_rt()) << "not done after " << cycles << " cycles";
+  EXPECT_LT(std::abs(r.left().velocity_mps()), 1e-3);
+  EXPECT_LT(std::abs(r.right().velocity_mps()), 1e-3);
+  EXPECT_NE(r.left().state(), fw::Cia402State::kOperationEnabled);
+  EXPECT_NE(r.right().state(), fw::Cia402State::kOperationEnabled);
+  EXPECT_NE(r.sim_state(1), fw::Cia402State::kOperationEnabled);
+  EXPECT_NE(r.sim_state(2), fw::Cia402State::kOperationEnabled);
+}
+
+// A Stop during shutdown is still a quick stop: the shutdown mode comes after the safety gate.
+TEST(DaemonLoop, a_stop_during_shutdown_stays_a_quick_stop) {
+  LoopRig r;
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.5);
+  r.mutable_body().request_shutdown_from_non_rt();
+  r.run_cycles(2);
+  r.stop();
+  r.run_cycles(1);
+  EXPECT_EQ(r.body().outputs().command, control::DriveCommand::kQuickStop);
+  EXPECT_EQ(r.left().last_controlword(), fw::controlword::kCmdQuickStop);
+  EXPECT_EQ(r.right().last_controlword(), fw::controlword::kCmdQuickStop);
+}

@@ -15,7 +15,7 @@ add_dependencies(fault_campaign_hil_test proxbase proxbase-sim proxbase_hil_sim_
 # The demo's comfort halts under a bounded CPU load on every host core (stress-ng beside the
 # UML guest): never more than 2 cm closer than predicted.
 add_test(NAME loaded_demo_hil_test
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loaded_demo_hil_test.sh $<TARGET_FILE:proxbase>
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/loaded_demo_hil_test.sh $<TARGET_FILE:proxbase-sim>
           ${PROXBASE_WITH_VCAN} 80)
 set_tests_properties(loaded_demo_hil_test PROPERTIES LABELS hil TIMEOUT 900 RUN_SERIAL TRUE)
 

@@ -158,6 +158,7 @@ TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
   EXPECT_DOUBLE_EQ(*trials[0].stop_distance_m, 0.9);
   EXPECT_EQ(trials[0].answer, "");  // column added by migration 3, default applied
   EXPECT_FALSE(trials[0].predicted_comfort_m);  // columns added by migration 4: NULL
+  EXPECT_EQ(trials[0].condition, pp::Condition::kPhysical);  // migration 5: the default
   EXPECT_FALSE(trials[0].model_version);
   EXPECT_FALSE(store.latest_model_version(person->id));  // table added by migration 2
 }
@@ -281,4 +282,50 @@ TEST(PreferenceStore, sqlite3_cli_reads_while_a_session_writes) {
   EXPECT_EQ(reads, 20);
   EXPECT_GT(written.load(), 0);
   EXPECT_EQ(static_cast<int>(store.trials_for_session(session).size()), written.load());
+}
+
+TEST(SusScore, follows_brookes_scoring_from_0_to_100) {
+  EXPECT_DOUBLE_EQ(pp::sus_score({3, 3, 3, 3, 3, 3, 3, 3, 3, 3}), 50.0);
+  EXPECT_DOUBLE_EQ(pp::sus_score({5, 1, 5, 1, 5, 1, 5, 1, 5, 1}), 100.0);
+  EXPECT_DOUBLE_EQ(pp::sus_score({1, 5, 1, 5, 1, 5, 1, 5, 1, 5}), 0.0);
+  EXPECT_DOUBLE_EQ(pp::sus_score({4, 2, 4, 2, 4, 2, 4, 2, 4, 1}), 77.5);
+}
+
+TEST(SusScore, an_answer_off_the_scale_is_refused_naming_the_item) {
+  try {
+    (void)pp::sus_score({3, 3, 3, 3, 3, 3, 0, 3, 3, 3});
+    FAIL() << "accepted an answer of 0";
+  } catch (const pp::StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("SUS item 7"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PreferenceStore, records_the_condition_of_each_trial_and_the_sus_with_its_score) {
+  pp::PreferenceStore store(fresh_db("conditions.db"));
+  const auto ann = store.ensure_person("ann", "Ann");
+  store.ensure_person("bob", "Bob");
+  const auto session = store.begin_session(ann.id, "rs", 2);
+  auto physical = make_trial(session, 0);
+  auto virtual_trial = make_trial(session, 1);
+  virtual_trial.condition = pp::Condition::kVirtual;
+  store.record_trial(physical);
+  store.record_trial(virtual_trial);
+  const auto trials = store.trials_for_session(session);
+  ASSERT_EQ(trials.size(), 2u);
+  EXPECT_EQ(trials[0].condition, pp::Condition::kPhysical);
+  EXPECT_EQ(trials[1].condition, pp::Condition::kVirtual);
+
+  store.record_sus(ann.id, session, {4, 2, 4, 2, 4, 2, 4, 2, 4, 1});
+  const auto sus = store.sus_for_person(ann.id);
+  ASSERT_EQ(sus.size(), 1u);
+  EXPECT_DOUBLE_EQ(sus[0].score, 77.5);
+  EXPECT_EQ(sus[0].session_id, session);
+  EXPECT_EQ(sus[0].answers[9], 1);
+  EXPECT_THROW(store.record_sus(ann.id, session, {6, 2, 4, 2, 4, 2, 4, 2, 4, 1}), pp::StoreError);
+  EXPECT_EQ(store.sus_for_person(ann.id).size(), 1u) << "a refused questionnaire stored nothing";
+
+  const auto people = store.persons();
+  ASSERT_EQ(people.size(), 2u);
+  EXPECT_EQ(people[0].external_id, "ann");
+  EXPECT_EQ(people[1].display_name, "Bob");
 }

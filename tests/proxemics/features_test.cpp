@@ -1,9 +1,11 @@
 // Feature values for hand-computed scenes (conventions in features.hpp).
 #include "proxbase/proxemics/features.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 #include <limits>
 
 namespace pp = proxbase::proxemics;
@@ -182,4 +184,33 @@ TEST(Features, rep103_conversion_maps_forward_and_left) {
   const pp::Vec2 p = pp::scene_point_from_rep103({1.0, 2.0});
   EXPECT_DOUBLE_EQ(p.x, 1.0);
   EXPECT_DOUBLE_EQ(p.y, -2.0);
+}
+
+// world_frame.hpp: the one world <-> scene adapter.
+TEST(WorldFrame, mirrors_the_world_into_the_scene_frame_and_back) {
+  const pp::Scene s = pp::scene_from_world({1.0, 2.0, 0.0}, {3.0, -1.0, M_PI / 2}, {});
+  EXPECT_DOUBLE_EQ(s.person.x, 1.0);
+  EXPECT_DOUBLE_EQ(s.person.y, -2.0);
+  EXPECT_NEAR(s.person_orientation, M_PI / 2, 1e-12);  // world yaw 0 faces +x: scene pi/2
+  EXPECT_DOUBLE_EQ(s.robot.x, 3.0);
+  EXPECT_DOUBLE_EQ(s.robot.y, 1.0);
+  EXPECT_NEAR(s.robot_orientation, 0.0, 1e-12);
+  const pp::Vec2 back = pp::world_point_from_scene(pp::scene_point_from_rep103({0.5, -0.25}));
+  EXPECT_DOUBLE_EQ(back.x, 0.5);
+  EXPECT_DOUBLE_EQ(back.y, -0.25);
+}
+
+TEST(WorldFrame, idl_bearings_and_profile_entries_map_to_the_mirrored_scene_rays) {
+  EXPECT_DOUBLE_EQ(pp::scene_bearing_from_idl(0.3), -0.3);
+  EXPECT_EQ(pp::scene_ray_of_idl_profile_entry(0), 0);
+  EXPECT_EQ(pp::scene_ray_of_idl_profile_entry(9), 27);   // 90 deg CCW is scene -90 deg
+  EXPECT_EQ(pp::scene_ray_of_idl_profile_entry(35), 1);
+}
+
+TEST(WorldFrame, a_room_with_more_vertices_than_the_polygon_holds_is_clipped_not_overrun) {
+  std::vector<pp::Vec2> world(static_cast<std::size_t>(pp::kMaxRoomVertices) + 5, {1.0, 1.0});
+  const pp::RoomPolygon room = pp::scene_room_from_world(world.data(), static_cast<int>(world.size()));
+  EXPECT_EQ(room.count, pp::kMaxRoomVertices);
+  EXPECT_DOUBLE_EQ(room.vertices[0].y, -1.0);
+  EXPECT_EQ(pp::scene_room_from_world(world.data(), -3).count, 0);
 }

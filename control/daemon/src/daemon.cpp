@@ -246,42 +246,19 @@ std::string Daemon::describe() const {
 
 void Daemon::shutdown() {
   if (watcher_) watcher_->stop();
+  if (active_ && loop_ && loop_->running()) {
+    // Shutdown is a mode of the loop (loop_body.hpp, step 6b): it halts, then disables the
+    // drives, still producing SYNC and the master heartbeat so that they do not trip. This
+    // thread only waits for it, then stops the loop.
+    body_->request_shutdown_from_non_rt();
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration<double>(2.0 * DaemonLoop::kShutdownPhaseS + 0.5);
+    while (!body_->shutdown_done_from_non_rt() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(10ms);
+    }
+  }
   if (loop_ && loop_->running()) loop_->stop();
   if (active_) {
-    // The RT thread is gone: this thread now owns the drives. Ramp to zero (Halt, cat 2), then
-    // power off, still producing SYNC and the master heartbeat so the drives do not trip.
-    const auto period = std::chrono::duration<double>(1.0 / config_.loop_rate_hz);
-    std::array<fw::CanFrame, 64> frames{};
-    const auto start = std::chrono::steady_clock::now();
-    for (int phase = 0; phase < 2; ++phase) {
-      for (auto* d : {left_.get(), right_.get()}) {
-        d->set_target_velocity(0.0);
-        if (phase == 0) d->request_halt(true); else d->request_disable();
-      }
-      const auto phase_start = std::chrono::steady_clock::now();
-      while (std::chrono::steady_clock::now() - phase_start < 1s) {
-        const control::TimeNs now = control::monotonic_now();
-        for (int n; (n = bus_->receive(frames)) > 0;) {
-          for (int i = 0; i < n; ++i) {
-            left_->handle_frame(frames[static_cast<std::size_t>(i)], now);
-            right_->handle_frame(frames[static_cast<std::size_t>(i)], now);
-          }
-        }
-        for (auto* d : {left_.get(), right_.get()}) {
-          fw::CanFrame f{};
-          d->make_rpdo(f);
-          bus_->send(f);
-        }
-        master_->cycle(*bus_, now);
-        std::this_thread::sleep_for(period);
-        const bool still = std::abs(left_->velocity_mps()) < 1e-3 &&
-                           std::abs(right_->velocity_mps()) < 1e-3;
-        const bool off = left_->state() != fw::Cia402State::kOperationEnabled &&
-                         right_->state() != fw::Cia402State::kOperationEnabled;
-        if ((phase == 0 && still) || (phase == 1 && off)) break;
-      }
-    }
-    (void)start;
     // Report only what fresh feedback shows (a drive in NMT pre-operational or silent keeps its
     // last TPDO values forever).
     const control::TimeNs now = control::monotonic_now();

@@ -1,5 +1,7 @@
 #include "proxbase/daemon/loop_body.hpp"
 
+#include "proxbase/firmware_if/drive_bus.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -11,7 +13,8 @@ namespace proxbase::daemon {
 using control::TimeNs;
 namespace px = proxemics;
 
-px::RoomPolygon default_room_around(px::Vec2 p, double h) noexcept {  // RT
+px::RoomPolygon default_room_around(const px::WorldPose& person, double h) noexcept {  // RT
+  const px::Vec2 p = px::scene_point_from_rep103({person.x, person.y});
   px::RoomPolygon room{};
   room.vertices[0] = {p.x - h, p.y - h};
   room.vertices[1] = {p.x + h, p.y - h};
@@ -33,12 +36,11 @@ DaemonLoop::DaemonLoop(const LoopParams& params, firmware_if::CanBus& bus,
       bus_(bus),
       drives_{&left, &right},
       link_(left, right, params.supervision),
+      safety_(params.watchdog, params.latch, link_),
       master_(master),
       ports_(ports),
       models_(models),
       odometry_(params.odometry),
-      watchdogs_(params.watchdog),
-      latch_(params.latch),
       controller_(params.controller) {
   std::string error;
   if (!predictor_.configure(comfort, &error)) {
@@ -47,13 +49,9 @@ DaemonLoop::DaemonLoop(const LoopParams& params, firmware_if::CanBus& bus,
 }
 
 void DaemonLoop::read_bus(TimeNs now) noexcept {  // RT
-  // Drain the socket: a full batch means more may be pending.
-  for (int round = 0; round < 16; ++round) {
-    const int n = bus_.receive(frames_);
-    const std::size_t count = n > 0 ? static_cast<std::size_t>(n) : 0;
-    link_.handle_frames(std::span<const firmware_if::CanFrame>(frames_.data(), count), n, now);
-    if (n < static_cast<int>(frames_.size())) break;
-  }
+  firmware_if::drain_bus(bus_, frames_, [&](std::span<const firmware_if::CanFrame> frames, int rc) {
+    link_.handle_frames(frames, rc, now);
+  });
 }
 
 void DaemonLoop::take_person(const PersonSample& sample, TimeNs now) noexcept {  // RT
@@ -106,13 +104,11 @@ void DaemonLoop::predict() noexcept {  // RT
   const auto& base = in_.base_pose;
   const double beta = bearing_from_person(person_.pose, base.x, base.y);
   snap_.bearing = beta;
-  const px::Vec2 p = px::scene_point_from_rep103({person_.pose.x, person_.pose.y});
-  const double o = px::scene_orientation_from_rep103_yaw(person_.pose.yaw);
-  const px::RoomPolygon room =
-      room_.valid ? room_.scene : default_room_around(p, params_.default_room_half_size_m);
+  const px::WorldPose person{person_.pose.x, person_.pose.y, person_.pose.yaw};
+  const px::RoomPolygon room = room_.valid ? room_.scene : default_room_around(person, params_.default_room_half_size_m);
   const auto engine = models_.acquire();  // pinned for this cycle only
   model_version_ = engine->model_version_id();
-  const px::ComfortResult r = predictor_.comfort_distance(*engine, p, o, room, -beta);
+  const px::ComfortResult r = px::comfort_distance_in_world(predictor_, *engine, person, room, beta);
   snap_.comfort_flag = static_cast<std::uint8_t>(r.flag);
   if (r.flag == px::ComfortFlag::kOk) {
     in_.comfort.valid = true;
@@ -120,56 +116,6 @@ void DaemonLoop::predict() noexcept {  // RT
     snap_.comfort_valid = true;
   }
   snap_.comfort_distance = r.distance_m;
-}
-
-void DaemonLoop::handle_reset(TimeNs now) noexcept {  // RT
-  if (stop_.reset_sequence != handled_resets_) {
-    // Operator reset. A faulted drive first gets its fault-reset edge; the watchdogs, the EMCYs
-    // and the stop latch are reset only once no drive reports a fault any more. Resetting them
-    // at once would let the still-present fault re-trip and re-latch in the same cycle, and the
-    // fault-reset edge (sent by the latch's reset step) would never go out.
-    handled_resets_ = stop_.reset_sequence;
-    link_.begin_fault_reset();
-    reset_pending_ = true;
-    reset_deadline_ = now + control::s_to_ns(kFaultResetTimeoutS);
-  }
-  if (!reset_pending_) return;
-  if (!link_.any_fault()) {
-    reset_pending_ = false;
-    watchdogs_.reset();
-    link_.acknowledge_emergencies();
-    // wd_ was filled before the acknowledgement: left stale, it would re-trip this very cycle.
-    wd_.drive_emergency.fill(false);
-    latch_resets_ = handled_resets_;
-  } else if (now > reset_deadline_) {
-    reset_pending_ = false;  // the fault persists: the reset is refused, the stop stays latched
-    reset_refusal_ = control::ResetRefusal::kFaultPersists;
-  }
-}
-
-void DaemonLoop::run_safety(TimeNs now, std::uint32_t overruns) noexcept {  // RT
-  handle_reset(now);
-  wd_.consecutive_overruns = static_cast<int>(overruns);
-  control::WatchdogStatus status = watchdogs_.update(now, wd_);
-  if (status.ok() && params_.watchdog.dead_man && !stop_publisher_seen_) {
-    // Dead-man on, stop source never seen yet: "no data yet" means don't move (a halt, like no
-    // pose yet), but it is not a loss, so nothing latches; a loss after it was seen does.
-    status.reason = control::StopReason::kStopLivelinessLost;
-    status.category = control::StopCategory::kCategory2;
-  }
-  const control::StopSignals signals = stop_signals();
-  const std::uint32_t refused_before = latch_.rejected_resets();
-  const bool resetting = latch_resets_ != latch_seen_resets_;
-  latch_seen_resets_ = latch_resets_;
-  latch_.update(now, signals, link_.zero_target_written());
-  if (latch_.rejected_resets() != refused_before) {
-    reset_refusal_ = latch_.last_refusal();
-  } else if (resetting && latch_.state() != control::StopLatchState::kLatched) {
-    reset_refusal_ = control::ResetRefusal::kNone;
-  }
-  if (!status.ok() && status.category == control::StopCategory::kCategory1) latch_.trigger(now);
-  in_.watchdog = status;
-  in_.latch = latch_.state();
 }
 
 void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
@@ -184,15 +130,15 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
 
   take_inputs(now);
   if (first_cycle_) {
-    handled_resets_ = stop_.reset_sequence;  // resets delivered before start are history
-    latch_resets_ = handled_resets_;
+    safety_.begin(stop_);
     first_cycle_ = false;
   }
   predict();
-  run_safety(now, info.consecutive_overruns);
+  safety_.supervise(now, stop_, stop_publisher_seen_, info.consecutive_overruns, wd_, in_);
   track_lateness(info, now);
   controller_.update(now, info.period_s, in_, out_);
-  gate_outputs();
+  safety_.gate(in_, out_);
+  if (shutdown_requested_.load(std::memory_order_acquire)) shutdown_step(now);
 
   link_.apply(out_);
   link_.write(bus_, now);
@@ -200,24 +146,12 @@ void DaemonLoop::cycle(const control::CycleInfo& info) noexcept {  // RT
   publish(now);
 }
 
-control::StopSignals DaemonLoop::stop_signals() const noexcept {  // RT
-  control::StopSignals signals;
-  signals.stop_sequence = stop_.stop_sequence;
-  signals.reset_sequence = latch_resets_;
-  signals.last_stop_at = stop_.stop_received;
-  return signals;
-}
-
 void DaemonLoop::safety_cycle() noexcept {  // RT
   if (first_cycle_) return;  // the first periodic cycle takes the history of the mailboxes
   if (!ports_.stop.try_get(stop_)) return;
   const TimeNs now = control::monotonic_now();
-  // Resets stay the periodic cycle's: latch_resets_ moves only there (fault reset first).
-  latch_.update(now, stop_signals(), link_.zero_target_written());
-  if (!latch_.latched()) return;
-  control::ControllerOutputs quick = out_;
-  quick.command = control::DriveCommand::kQuickStop;
-  quick.left_velocity = quick.right_velocity = 0.0;
+  control::ControllerOutputs quick;
+  if (!safety_.fast_stop(now, stop_, out_, quick)) return;
   link_.apply(quick);
   link_.write(bus_, now);
   bus_.send(firmware_if::encode_sync());  // the drives act on the RPDO at this SYNC
@@ -234,19 +168,31 @@ void DaemonLoop::track_lateness(const control::CycleInfo& info, TimeNs now) noex
   in_.reaction_lateness_s = std::min(1.0, lateness_hold_s_ + link_.feedback_lateness_s(now));
 }
 
-void DaemonLoop::gate_outputs() noexcept {  // RT
-  // Step 6a. The controller decides the stop's bookkeeping (mode, reason, event); the gate makes
-  // the drive command itself independent of it: a latched stop is a quick stop, this cycle,
-  // whatever state the controller is in.
+void DaemonLoop::shutdown_step(TimeNs now) noexcept {  // RT
+  // After the gate: a quick stop it commanded stays one. Otherwise ramp to zero with the Halt
+  // bit (category 2) until both drives report standstill, then disable; each phase at most
+  // kShutdownPhaseS, and shutdown_done() once both drives left Operation Enabled (or the
+  // second phase ran out).
   using control::DriveCommand;
-  if (control::quick_stop_required(in_)) {
-    if (out_.command != DriveCommand::kQuickStop) ++gated_cycles_;
-    out_.command = DriveCommand::kQuickStop;
-    out_.left_velocity = out_.right_velocity = 0.0;
-  } else if (in_.latch == control::StopLatchState::kResetPending) {
-    if (out_.command == DriveCommand::kEnable) out_.command = DriveCommand::kHold;
-    out_.left_velocity = out_.right_velocity = 0.0;
+  if (shutdown_phase_ == 0) {
+    shutdown_phase_ = 1;
+    shutdown_phase_since_ = now;
   }
+  const bool still = std::abs(drives_[0]->velocity_mps()) < 1e-3 &&
+                     std::abs(drives_[1]->velocity_mps()) < 1e-3;
+  const bool off = drives_[0]->state() != firmware_if::Cia402State::kOperationEnabled &&
+                   drives_[1]->state() != firmware_if::Cia402State::kOperationEnabled;
+  const bool phase_over = now - shutdown_phase_since_ > control::s_to_ns(kShutdownPhaseS);
+  if (shutdown_phase_ == 1 && (still || phase_over)) {
+    shutdown_phase_ = 2;
+    shutdown_phase_since_ = now;
+  } else if (shutdown_phase_ == 2 && (off || phase_over)) {
+    shutdown_done_.store(true, std::memory_order_release);
+  }
+  if (out_.command != DriveCommand::kQuickStop) {
+    out_.command = shutdown_phase_ == 1 ? DriveCommand::kHalt : DriveCommand::kDisable;
+  }
+  out_.left_velocity = out_.right_velocity = 0.0;
 }
 
 double DaemonLoop::speed_at_trigger() const noexcept {  // RT
@@ -313,7 +259,7 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
         d.has_feedback() ? std::min(control::ns_to_s(d.feedback_age_ns(now)), 3600.0) : -1.0;
     snap_.drive_feedback_fresh[i] = link_.feedback_fresh(i);
   }
-  snap_.reset_refusal = reset_refusal_;
+  snap_.reset_refusal = safety_.reset_refusal();
   snap_.dead_man = params_.watchdog.dead_man;
   snap_.min_person_distance = params_.controller.min_person_distance;
 

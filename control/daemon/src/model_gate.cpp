@@ -5,6 +5,7 @@
 #include <memory>
 #include <numbers>
 
+#include "proxbase/common/angles.hpp"
 #include "proxbase/daemon/loop_body.hpp"
 
 namespace proxbase::daemon {
@@ -31,13 +32,11 @@ std::string check_model_plausibility(const px::ModelData& model, const px::Comfo
   if (!engine->load(model, &error)) return "engine refused the model: " + error;
   px::ComfortPredictor predictor;
   if (!predictor.configure(comfort, &error)) return "comfort configuration: " + error;
-  constexpr double kRad = std::numbers::pi / 180.0;
-  const px::Vec2 person = px::scene_point_from_rep103({0.0, 0.0});
-  const double o = px::scene_orientation_from_rep103_yaw(0.0);
+  const px::WorldPose person{};  // at the origin, facing +x
   const px::RoomPolygon room = default_room_around(person, kProbeRoomHalfSizeM);
   for (const double bearing_deg : kProbeBearingsDeg) {
-    // IDL bearing beta is scene bearing -beta (loop_body.hpp).
-    const px::ComfortResult r = predictor.comfort_distance(*engine, person, o, room, -bearing_deg * kRad);
+    const px::ComfortResult r =
+        px::comfort_distance_in_world(predictor, *engine, person, room, deg_to_rad(bearing_deg));
     const std::string name = "probe 'bearing " + text(bearing_deg) + " deg': ";
     if (r.flag != px::ComfortFlag::kOk) return name + "no comfort distance (" + px::to_string(r.flag) + ")";
     if (r.reached_near_limit || r.distance_m < params.min_comfort_m) {

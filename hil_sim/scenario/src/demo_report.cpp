@@ -1,5 +1,7 @@
 #include "proxbase/hil_sim/demo_report.hpp"
 
+#include <proxbase/common/angles.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -7,8 +9,6 @@
 
 namespace proxbase::hil_sim {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::string format(const char* fmt, double a) {
   char buf[64];
@@ -70,7 +70,7 @@ std::string render_svg(const DemoReport& report) {
   }
   svg << "<polygon fill='#cde4ff' fill-opacity='0.5' stroke='#3a7bd5' stroke-width='2' points='";
   for (int k = 0; k < 36; ++k) {
-    const double b = k * 10.0 * kPi / 180.0;
+    const double b = deg_to_rad(k * 10.0);
     const auto [x, y] = px({report.profile_m[k] * std::cos(b), report.profile_m[k] * std::sin(b)});
     svg << x << ',' << y << ' ';
   }

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <thread>
 
+#include <proxbase/common/angles.hpp>
 #include <proxbase/comms/types.hpp>
 
 #include "proxbase/hil_sim/hil_rig.hpp"
@@ -17,9 +18,7 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace msg = comms::msg;
-constexpr double kPi = 3.14159265358979323846;
 
-double rad(double deg) { return deg * kPi / 180.0; }
 
 }  // namespace
 
@@ -63,7 +62,7 @@ int run_demo(const DemoOptions& o, DemoReport& report) {
       if (!link.wait_ready(30s)) {
         std::fprintf(stderr, "demo: base not ready (mode %d, latched %d)\n", link.state().mode, link.state().stop_latched);
       }
-      const double theta = rad(bearing_deg);
+      const double theta = deg_to_rad(bearing_deg);
       if (!rig.place_person_ahead(theta, o.start_distance_m, {}, o.room_half_size_m)) {
         std::fprintf(stderr, "demo: no pose from the simulator\n");
         return 4;

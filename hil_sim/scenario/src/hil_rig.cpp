@@ -10,8 +10,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 
 #include <proxbase/comms/config.hpp>
+#include <proxbase/common/angles.hpp>
 #include <proxbase/pki/pki.hpp>
 
 namespace proxbase::hil_sim {
@@ -19,13 +21,6 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace msg = comms::msg;
-constexpr double kPi = 3.14159265358979323846;
-
-double wrap(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a <= -kPi) a += 2 * kPi;
-  return a;
-}
 
 std::int64_t realtime_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -174,7 +169,7 @@ void PersonNode::place(double x, double y, double yaw, std::vector<WorldPoint> r
   }
   std::lock_guard lock(mutex_);
   person_ = {x, y, yaw};
-  tracked_ = {at.x, at.y, wrap(yaw + tracker.dyaw)};
+  tracked_ = {at.x, at.y, wrap_angle(yaw + tracker.dyaw)};
   placed_ = true;
   room_writer_.write(m);
   trajectory_.clear();
@@ -507,6 +502,26 @@ std::string HilRig::daemon_model_path() const {
   return options_.model_path.empty() ? config_.model_path : options_.model_path;
 }
 
+void HilRig::end_trial(bool stopped_by_person) {
+  person_->disarm();
+  if (!stopped_by_person && person_->stop_written_ns() > 0) {
+    late_stop_deadline_ = std::chrono::steady_clock::now() + kLateStopWait;
+  }
+}
+
+void HilRig::release_late_stop(bool wait) {
+  while (late_stop_deadline_ != std::chrono::steady_clock::time_point{}) {
+    link_->drain();
+    if (link_->state().stop_latched || std::chrono::steady_clock::now() > late_stop_deadline_) {
+      late_stop_deadline_ = {};
+      person_->reset();
+      return;
+    }
+    if (!wait) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 void HilRig::stop() {
   if (!started_) return;
   started_ = false;
@@ -537,7 +552,7 @@ bool HilRig::place_person_ahead(double idl_bearing_rad, double start_distance_m,
   if (!robot) return false;
   const double px = robot->x + start_distance_m * std::cos(robot->yaw);
   const double py = robot->y + start_distance_m * std::sin(robot->yaw);
-  const double yaw = wrap(robot->yaw + kPi - idl_bearing_rad);
+  const double yaw = wrap_angle(robot->yaw + std::numbers::pi - idl_bearing_rad);
   const double c = std::cos(yaw), s = std::sin(yaw);
   std::vector<WorldPoint> room;
   if (room_in_person_frame.empty()) {
@@ -553,7 +568,7 @@ bool HilRig::place_person_ahead(double idl_bearing_rad, double start_distance_m,
   link_->drain();
   if (link_->have_state()) {
     const auto& odom = link_->state().pose;
-    tracker.dyaw = wrap(odom.theta - robot->yaw);
+    tracker.dyaw = wrap_angle(odom.theta - robot->yaw);
     tracker.c = std::cos(tracker.dyaw);
     tracker.s = std::sin(tracker.dyaw);
     tracker.tx = odom.x - (tracker.c * robot->x - tracker.s * robot->y);

@@ -113,15 +113,7 @@ class HilStudySource final : public StudyTrialSource {
     so.before_approach = [&](int i, double bearing) {
       DaemonLink& link = rig_.link();
       link.discard_events();  // run_session has its own StopEvent reader
-      if (late_stop_) {
-        // The person pressed Stop after the base had already halted by itself (at the minimum
-        // distance): the stop latched after the trial; release it as an operator would.
-        late_stop_ = false;
-        const auto deadline = Clock::now() + std::chrono::seconds(2);
-        while (Clock::now() < deadline && !(link.drain(), link.state().stop_latched))
-          std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        rig_.person().reset();
-      }
+      rig_.release_late_stop(true);
       link.drain();
       if (link.state().mode == proxbase_msgs_msg_dds__BaseState_Constants_MODE_FAULT ||
           (link.state().stop_latched &&
@@ -152,9 +144,8 @@ class HilStudySource final : public StudyTrialSource {
     };
     so.approach_sent = [&](int) { rig_.person().arm(&*user_); };
     const auto progress = [&](const proxbase::session::SessionTrialReport& r) {
-      rig_.person().disarm();
+      rig_.end_trial(r.source == pp::StopSource::kPerson);
       const auto [gap, query] = rig_.person().take_max_gaps();
-      late_stop_ = rig_.person().stop_written_ns() > 0 && r.source != pp::StopSource::kPerson;
       if (!h_.progress) return;
       std::printf("  %-12s %2zu/%zu  bearing %+6.1f deg  %-11s", to_string(set),
                   offset_ + static_cast<std::size_t>(r.index) + 1, bearings.size(), pp::rad_to_deg(r.bearing_rad), pp::to_string(r.source));
@@ -317,7 +308,6 @@ class HilStudySource final : public StudyTrialSource {
   std::uint32_t general_version_;
   std::vector<WorldPoint> room_;
   std::optional<VirtualUser> user_;
-  bool late_stop_ = false;  // the last trial's Stop came after the base's own halt
   std::size_t offset_ = 0;  // index in the set of the current session's first trial
   std::string person_;
   std::map<StudySet, std::vector<std::int64_t>> sessions_;

@@ -1,4 +1,5 @@
 #include "proxbase/hil_sim/rig_server.hpp"
+#include "proxbase/common/angles.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -23,7 +24,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kDefaultStartM = 2.0;
 
-double deg(double rad) { return rad * 180.0 / std::numbers::pi; }
+double deg(double rad) { return rad_to_deg(rad); }
 
 // What one client trial looked like from the rig's side.
 struct ServedTrial {
@@ -49,7 +50,7 @@ class RigServer {
     msg::StopEvent e{};
     while (events_.take(e)) on_stop(e);
     rig_.link().discard_events();
-    release_late_stop();
+    rig_.release_late_stop(false);
   }
 
   int approaches() const { return approaches_; }
@@ -94,24 +95,12 @@ class RigServer {
       std::fflush(stdout);
       return;
     }
-    rig_.person().disarm();
     const bool by_person = e.reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop);
     person_stops_ += by_person ? 1 : 0;
     std::printf("rig: base at rest %.3f m from the person (%s)\n", e.stop_distance,
                 stop_reason_text(e.reason));
     std::fflush(stdout);
-    // The person pressed Stop only after the base had halted by itself (at the minimum
-    // distance): that stop latches after the trial. Release it as an operator would.
-    if (!by_person && rig_.person().stop_written_ns() > 0) late_stop_deadline_ = Clock::now() + 2s;
-  }
-
-  void release_late_stop() {
-    if (late_stop_deadline_ == Clock::time_point{}) return;
-    rig_.link().drain();
-    if (rig_.link().state().stop_latched || Clock::now() > late_stop_deadline_) {
-      late_stop_deadline_ = {};
-      rig_.person().reset();
-    }
+    rig_.end_trial(by_person);
   }
 
   HilRig& rig_;
@@ -120,7 +109,6 @@ class RigServer {
   comms::Reader<msg::ApproachCommand> commands_;
   comms::Reader<msg::StopEvent> events_;
   ServedTrial trial_;
-  Clock::time_point late_stop_deadline_{};
   int approaches_ = 0, person_stops_ = 0;
 };
 

@@ -65,50 +65,53 @@ struct SafetyEnvelope {
   double floor() const noexcept { return person_radius + robot_radius + margin; }
 };
 
+// Every value comes from the parameter table (robot_config.cpp: type, default, unit, range, one
+// declaration per key) through parse_robot_config() / load_robot_config(); the members are
+// value-initialised only, so a default stated here can never disagree with the table.
 struct RobotConfig {
   // geometry
-  double wheel_radius = 0.1;   // m
-  double track_width = 0.30;   // m
+  double wheel_radius{};   // m
+  double track_width{};   // m
   // drives
-  WheelDriveConfig left{1, true};
-  WheelDriveConfig right{2, false};
-  double gear_ratio = 1.0;               // motor turns per wheel turn
-  int encoder_counts_per_rev = 4096;     // counts per motor turn (position actual 0x6064)
-  std::string velocity_unit = "counts_per_s";  // unit of 0x60FF/0x606C: counts_per_s | rpm
-  double heartbeat_period_s = 0.05;      // s, drives' producer period (0x1017)
-  double heartbeat_timeout_s = 0.2;      // s, consumer timeout both ways (0x1016)
-  int abort_connection_option = 3;       // 0x6007 (1 fault, 2 disable voltage, 3 quick stop)
+  WheelDriveConfig left{};
+  WheelDriveConfig right{};
+  double gear_ratio{};               // motor turns per wheel turn
+  int encoder_counts_per_rev{};     // counts per motor turn (position actual 0x6064)
+  std::string velocity_unit{};  // unit of 0x60FF/0x606C: counts_per_s | rpm
+  double heartbeat_period_s{};      // s, drives' producer period (0x1017)
+  double heartbeat_timeout_s{};      // s, consumer timeout both ways (0x1016)
+  int abort_connection_option{};       // 0x6007 (1 fault, 2 disable voltage, 3 quick stop)
   // limits
-  double max_speed = 0.33;               // m/s
-  double max_wheel_speed = 0.5;          // m/s
-  double accel = 0.5;                    // m/s^2
-  double decel = 0.5;                    // m/s^2
-  double max_decel = 0.8;                // m/s^2 (0x6084)
-  double quick_stop_decel = 1.5;         // m/s^2 (0x6085)
-  double max_angular_speed = 1.2;        // rad/s
-  double angular_accel = 3.0;            // rad/s^2
+  double max_speed{};               // m/s
+  double max_wheel_speed{};          // m/s
+  double accel{};                    // m/s^2
+  double decel{};                    // m/s^2
+  double max_decel{};                // m/s^2 (0x6084)
+  double quick_stop_decel{};         // m/s^2 (0x6085)
+  double max_angular_speed{};        // rad/s
+  double angular_accel{};            // rad/s^2
   // controller
   ApproachControllerParams controller{};  // the remaining controller fields
   // loop
-  double loop_rate_hz = 200.0;
-  int fifo_priority = 80;
-  bool lock_memory = true;
+  double loop_rate_hz{};
+  int fifo_priority{};
+  bool lock_memory{};
   // can / dds / model
-  std::string can_interface = "vcan0";
-  int dds_domain = 0;
-  // dds.security: on (the table's default) with a PKI folder (relative to the YAML file) and the
-  // identity this process runs as; off only when the file says so (announced).
-  bool dds_security = true;
+  std::string can_interface{};
+  int dds_domain{};
+  // dds.security: on or off, a PKI folder (relative to the YAML file) and the identity this
+  // process runs as; off only when the file says so (announced).
+  bool dds_security{};
   std::string dds_security_pki;
   std::string dds_security_identity;
-  std::string model_path = "../models/default.pxbm";  // relative to the YAML file
-  double comfort_threshold = 50.0;       // tau, score 0..100
-  std::string comfort_search = "coarse_to_fine";  // coarse_to_fine | exhaustive
-  int coarse_stride = 8;                 // candidates (cm) between coarse samples
-  std::string engine_precision = "fp32"; // fp32 | int8
+  std::string model_path{};  // relative to the YAML file
+  double comfort_threshold{};       // tau, score 0..100
+  std::string comfort_search{};  // coarse_to_fine | exhaustive
+  int coarse_stride{};                 // candidates (cm) between coarse samples
+  std::string engine_precision{}; // fp32 | int8
   // watchdogs
   WatchdogParams watchdog{};
-  double stop_release_debounce_s = 0.1;  // s
+  double stop_release_debounce_s{};  // s
   SafetyEnvelope safety{};
 
   // Derived parameter structs for the RT parts.

@@ -58,7 +58,6 @@ class RtLoopBody {
   virtual void safety_cycle() noexcept {}
 };
 
-TimeNs monotonic_now() noexcept;  // CLOCK_MONOTONIC, ns
 
 class RtLoop {
  public:

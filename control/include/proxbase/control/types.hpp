@@ -5,22 +5,24 @@
 
 #include <cstdint>
 
+#include "proxbase/common/angles.hpp"
+#include "proxbase/common/clock.hpp"
+
 namespace proxbase::control {
 
-using TimeNs = std::int64_t;  // CLOCK_MONOTONIC, ns
-
-inline constexpr TimeNs kNsPerSecond = 1'000'000'000;
-inline constexpr double ns_to_s(TimeNs ns) noexcept { return static_cast<double>(ns) * 1e-9; }
-inline constexpr TimeNs s_to_ns(double s) noexcept { return static_cast<TimeNs>(s * 1e9); }
+// The project's clock and angles (common/), under the names the control code uses.
+using proxbase::kNsPerSecond;
+using proxbase::monotonic_now;
+using proxbase::ns_to_s;
+using proxbase::s_to_ns;
+using proxbase::TimeNs;
+using proxbase::wrap_angle;
 
 struct Pose2d {
   double x = 0.0;    // m, REP-103 world frame
   double y = 0.0;    // m
   double yaw = 0.0;  // rad, CCW from +x, wrapped to (-pi, pi]
 };
-
-// Wraps an angle to (-pi, pi].
-double wrap_angle(double a) noexcept;
 
 // IEC 60204-1 stop categories as this base uses them (docs/design.md §4).
 enum class StopCategory : std::uint8_t {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 
+#include "proxbase/common/clock.hpp"
 #include "proxbase/firmware_if/can_bus.hpp"
 #include "proxbase/firmware_if/canopen_codec.hpp"
 
@@ -31,10 +32,10 @@ class CanopenMaster {
   bool send_sync(CanBus& bus) noexcept;
   // The master heartbeat (state operational) if a period has passed since the last one. now_ns:
   // CLOCK_MONOTONIC. // RT
-  bool send_heartbeat_if_due(CanBus& bus, std::int64_t now_ns) noexcept;
+  bool send_heartbeat_if_due(CanBus& bus, TimeNs now_ns) noexcept;
   // Per loop cycle, after the drives' RPDOs are sent: SYNC, then the heartbeat when due.
   // Returns false if a frame could not be queued. // RT
-  bool cycle(CanBus& bus, std::int64_t now_ns) noexcept;
+  bool cycle(CanBus& bus, TimeNs now_ns) noexcept;
 
   // Fault injection / orderly shutdown: while silenced, no heartbeat is sent (the drives'
   // consumers will time out and quick-stop). // RT
@@ -46,7 +47,7 @@ class CanopenMaster {
  private:
   CanopenMasterConfig config_;
   bool silenced_ = false;
-  std::int64_t last_heartbeat_ns_ = 0;
+  TimeNs last_heartbeat_ns_ = 0;
   bool heartbeat_sent_ = false;
   std::uint8_t sync_counter_ = 0;
   std::uint64_t sync_count_ = 0;

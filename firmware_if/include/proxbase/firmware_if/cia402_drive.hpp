@@ -34,6 +34,7 @@
 #include <span>
 #include <string>
 
+#include "proxbase/common/clock.hpp"
 #include "proxbase/firmware_if/can_bus.hpp"
 #include "proxbase/firmware_if/canopen_codec.hpp"
 #include "proxbase/firmware_if/canopen_master.hpp"
@@ -97,7 +98,7 @@ class Cia402Drive {
   // Consumes TPDO1/TPDO2, heartbeat, EMCY and SDO responses of this node; false if the frame is
   // not for this drive (or malformed: counted in malformed_frames()). now_ns: master's
   // CLOCK_MONOTONIC receive time. // RT
-  bool handle_frame(const CanFrame& frame, std::int64_t now_ns) noexcept;
+  bool handle_frame(const CanFrame& frame, TimeNs now_ns) noexcept;
   // Commanded rim velocity, clamped to +-max_velocity_mps (NaN -> 0). // RT
   void set_target_velocity(double v_mps) noexcept;
   // Category-2 stop: Halt bit (ramp on 0x6084, drive stays enabled). // RT
@@ -138,9 +139,9 @@ class Cia402Drive {
   std::uint32_t emcy_count() const noexcept { return emcy_count_; }
   NmtState nmt_state() const noexcept { return nmt_state_; }
   bool heartbeat_seen() const noexcept { return heartbeat_rx_ns_ != 0; }
-  std::int64_t heartbeat_age_ns(std::int64_t now_ns) const noexcept;   // INT64_MAX if never seen
-  bool heartbeat_lost(std::int64_t now_ns) const noexcept;
-  std::int64_t feedback_age_ns(std::int64_t now_ns) const noexcept;    // since last TPDO1
+  TimeNs heartbeat_age_ns(TimeNs now_ns) const noexcept;   // INT64_MAX if never seen
+  bool heartbeat_lost(TimeNs now_ns) const noexcept;
+  TimeNs feedback_age_ns(TimeNs now_ns) const noexcept;    // since last TPDO1
   std::uint32_t boot_up_count() const noexcept { return boot_up_count_; }  // drive (re)booted
   std::uint32_t malformed_frames() const noexcept { return malformed_frames_; }
   std::uint32_t tpdo1_count() const noexcept { return tpdo1_count_; }
@@ -149,7 +150,7 @@ class Cia402Drive {
   void on_statusword(std::uint16_t sw) noexcept;  // RT
   std::uint16_t next_controlword() noexcept;     // RT
   std::string describe(const char* what) const;
-  std::string enable_failure(std::int64_t now, std::int64_t start, std::int64_t state_since) const;
+  std::string enable_failure(TimeNs now, std::int64_t start, std::int64_t state_since) const;
   std::string sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
                            std::uint8_t sub, SdoValue* upload_value, const std::string& what);
 
@@ -173,9 +174,9 @@ class Cia402Drive {
   std::int64_t position_unwrapped_ = 0;  // counts, first TPDO2 value + wrapped deltas
   bool have_position_ = false;
   std::uint32_t tpdo1_count_ = 0;
-  std::int64_t tpdo1_rx_ns_ = 0;
+  TimeNs tpdo1_rx_ns_ = 0;
   NmtState nmt_state_ = NmtState::kBootUp;
-  std::int64_t heartbeat_rx_ns_ = 0;
+  TimeNs heartbeat_rx_ns_ = 0;
   std::uint32_t boot_up_count_ = 0;
   std::uint16_t last_emcy_code_ = 0;
   std::uint8_t last_emcy_register_ = 0;

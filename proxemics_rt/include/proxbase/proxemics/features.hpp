@@ -76,10 +76,7 @@ const char* to_string(FeatureStatus status) noexcept;
 // and callers must use their conservative fallback.
 FeatureStatus compute_features(const Scene& scene, FeatureVector& out) noexcept;
 
-// Converts a REP-103 pose (x forward, y left, yaw CCW from +x, metres/radians) into the scene
-// frame: the single boundary between run-time frames and the training convention.
-Vec2 scene_point_from_rep103(Vec2 p) noexcept;
-double scene_orientation_from_rep103_yaw(double yaw) noexcept;
+// The world (REP-103) <-> scene frame conversion is world_frame.hpp's.
 
 // Geometry helpers (exposed for tests).
 double polygon_area(const RoomPolygon& room) noexcept;  // m^2, >= 0, concave-safe (shoelace)

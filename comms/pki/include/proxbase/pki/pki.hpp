@@ -55,6 +55,13 @@ void add_identity(const std::string& dir, const std::string& name,
 // already running keep their matches until restarted.
 void revoke_identity(const std::string& dir, const std::string& name);
 
+// The companion's HTTPS certificate: a self-signed EC P-256 server certificate (CN = the first
+// name) whose subjectAltName lists every DNS name and IP address given, valid `days`; the key is
+// written mode 0600. Replaces both files atomically. Throws PkiError naming the file.
+void make_tls_certificate(const std::string& cert_path, const std::string& key_path,
+                          const std::vector<std::string>& dns_names,
+                          const std::vector<std::string>& ip_addresses, long days = 825);
+
 struct IdentityInfo {
   std::string name;
   std::vector<std::string> roles;

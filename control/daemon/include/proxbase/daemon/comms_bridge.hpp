@@ -1,4 +1,5 @@
-// CommsBridge: the daemon's comms thread (non-RT). DDS readers -> Ports mailboxes, stamped with
+// CommsBridge: the daemon's comms thread (non-RT), the DDS I/O side of the daemon; what a
+// message means for the loop is message_adapters.hpp's. DDS readers -> Ports mailboxes, stamped with
 // the daemon's own CLOCK_MONOTONIC receive time; Ports -> DDS writers: BaseState (~50 Hz),
 // every StopEvent (with the full scenario and features), ComfortRadius (25 Hz while a person is
 // tracked; the 36-bearing profile computed here with this thread's own ComfortPredictor).
@@ -19,6 +20,7 @@
 #include "proxbase/comms/liveliness_monitor.hpp"
 #include "proxbase/comms/types.hpp"
 #include "proxbase/control/rt_loop.hpp"
+#include "proxbase/daemon/message_adapters.hpp"
 #include "proxbase/daemon/ports.hpp"
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/model_swap.hpp"
@@ -36,11 +38,6 @@ struct CommsParams {
   double default_room_half_size_m = 5.0;
   double max_speed = 0.33;      // m/s, ApproachCommand speed limits are capped to this
 };
-
-// IDL mappings (exposed for tests).
-std::uint8_t to_idl_reason(control::StopReason reason) noexcept;
-std::uint8_t to_idl_drive_state(std::uint8_t cia402_state) noexcept;
-std::uint8_t to_idl_mode(const LoopSnapshot& s) noexcept;
 
 class CommsBridge {
  public:
@@ -94,7 +91,7 @@ class CommsBridge {
   std::uint32_t approach_count_ = 0;
   LoopSnapshot snapshot_{};
   bool have_snapshot_ = false;
-  float profile_[36] = {};
+  float profile_[proxemics::kProfileBearings] = {};
   bool profile_valid_ = false;
   std::chrono::steady_clock::time_point next_profile_{};
 

@@ -87,6 +87,8 @@ class Daemon {
   std::string describe() const;
   // After shutdown(): what fresh drive feedback confirmed ("" if the drives were never active).
   const std::string& shutdown_report() const noexcept { return shutdown_report_; }
+  // The daemon's DDS participant (after configure()), for a test tracker sharing its identity.
+  const comms::Participant& participant() const { return *participant_; }
   const control::RobotConfig& config() const noexcept { return config_; }
   const control::LoopStats* loop_stats() const noexcept;
   const proxemics::ModelSwap<>& models() const noexcept { return models_; }

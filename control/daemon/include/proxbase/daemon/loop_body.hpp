@@ -4,38 +4,40 @@
 //   3. latest person pose (non-finite / jumping poses refused) / room / stop+reset / approach /
 //      liveliness from the comms mailboxes
 //   4. predictor: comfort distance along the CURRENT bearing, every cycle (wait-free ModelSwap)
-//   5. watchdogs (+ stop latch: every category 1 trip latches it; a Reset re-arms both), then
-//      the measured lateness (wake-up, TPDO age) the controller brakes with
+//   5. safety stage, supervision (safety_stage.hpp: Reset, watchdogs, stop latch; every
+//      category 1 trip latches it), then the measured lateness (wake-up, TPDO age) the
+//      controller brakes with
 //   6. approach controller (floor, floor speed cap)
-//   6a. safety gate: whenever the latch is latched (or a category 1 trip is active) the quick
-//       stop goes to both drives this cycle whatever the controller decided; a pending reset
-//       writes zero targets only
+//   6a. safety stage, gate: whenever the latch is latched (or a category 1 trip is active) the
+//       quick stop goes to both drives this cycle whatever the controller decided; a pending
+//       reset writes zero targets only
+//   6b. shutdown mode (once requested): halt, then disable, the gate's quick stop kept
 //   7. RPDOs to the drives (+ SDO / NMT safety frames to drives the RPDO may not reach), then
 //      SYNC + master heartbeat
 //   8. snapshot + stop events to the comms side (mailbox / SPSC queue)
-// Between cycles, safety_cycle() (woken by the stop thread) puts a new Stop on the bus at once.
+// Between cycles, safety_cycle() (woken by the stop thread) puts a new Stop on the bus at once
+// (the safety stage's fast path). The path of a DDS Stop end to end: docs/stop_path.md.
 // cycle() is RT: noexcept, no allocation, no locks, no I/O but the CAN bus and the clock.
 //
 // Frames: the controller works in REP-103 world coordinates (odometry frame; the base starts at
-// the origin facing +x). The predictor's scene frame (features.hpp) is reached ONCE, here, with
-// scene_point_from_rep103 / scene_orientation_from_rep103_yaw. A bearing beta in the IDL
-// convention (CCW from the person's facing) is the predictor bearing -beta in the scene frame
-// (the scene frame is mirrored: y down).
+// the origin facing +x); the predictor is asked through proxemics/world_frame.hpp, the one
+// world <-> scene adapter.
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 #include "proxbase/control/approach_controller.hpp"
 #include "proxbase/control/odometry.hpp"
 #include "proxbase/control/rt_loop.hpp"
-#include "proxbase/control/stop_latch.hpp"
-#include "proxbase/control/watchdogs.hpp"
 #include "proxbase/daemon/drive_link.hpp"
 #include "proxbase/daemon/ports.hpp"
+#include "proxbase/daemon/safety_stage.hpp"
 #include "proxbase/firmware_if/canopen_master.hpp"
 #include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/model_swap.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 
 namespace proxbase::daemon {
 
@@ -49,8 +51,9 @@ struct LoopParams {
   double default_room_half_size_m = 5.0;  // square room around the person until a Room arrives
 };
 
-// Room used before any Room message: a square centred on the person (scene frame). // RT
-proxemics::RoomPolygon default_room_around(proxemics::Vec2 person_scene, double half_size_m) noexcept;
+// Room used before any Room message: a square centred on the person, in the scene frame. // RT
+proxemics::RoomPolygon default_room_around(const proxemics::WorldPose& person,
+                                           double half_size_m) noexcept;
 // Bearing of `robot` as seen from a person at `person` facing `person_yaw` (IDL convention:
 // CCW from the facing, rad in (-pi, pi]). // RT
 double bearing_from_person(const control::Pose2d& person, double robot_x, double robot_y) noexcept;
@@ -71,7 +74,13 @@ class DaemonLoop final : public control::RtLoopBody {
   // For tests: the last computed outputs.
   const control::ControllerOutputs& outputs() const noexcept { return out_; }
   const LoopSnapshot& snapshot() const noexcept { return snap_; }
-  std::uint64_t gated_cycles() const noexcept { return gated_cycles_; }
+  std::uint64_t gated_cycles() const noexcept { return safety_.gated_cycles(); }
+
+  // Shutdown mode. From the next cycle the loop halts the drives (zero target, Halt bit), then
+  // disables them; done once both left Operation Enabled. Called by the daemon's thread. // RT-safe
+  void request_shutdown_from_non_rt() noexcept { shutdown_requested_.store(true, std::memory_order_release); }
+  bool shutdown_done_from_non_rt() const noexcept { return shutdown_done_.load(std::memory_order_acquire); }
+  static constexpr double kShutdownPhaseS = 1.0;  // s, longest halt and longest disable phase
   std::uint64_t safety_cycles() const noexcept { return safety_cycles_; }
 
  private:
@@ -79,14 +88,8 @@ class DaemonLoop final : public control::RtLoopBody {
   void take_inputs(control::TimeNs now) noexcept;                    // RT
   void take_person(const PersonSample& sample, control::TimeNs now) noexcept;  // RT
   void predict() noexcept;                                           // RT
-  void handle_reset(control::TimeNs now) noexcept;                   // RT
-  void run_safety(control::TimeNs now, std::uint32_t overruns) noexcept;  // RT
-  void gate_outputs() noexcept;                                      // RT, step 6a
-  control::StopSignals stop_signals() const noexcept;                // RT, from stop_
   void track_lateness(const control::CycleInfo& info, control::TimeNs now) noexcept;  // RT
-
-  // A Reset waits this long for faulted drives to leave Fault before it is refused.
-  static constexpr double kFaultResetTimeoutS = 1.0;
+  void shutdown_step(control::TimeNs now) noexcept;                  // RT, step 6b
   void publish(control::TimeNs now) noexcept;                        // RT
   double speed_at_trigger() const noexcept;                          // RT, m/s, >= 0
 
@@ -94,13 +97,12 @@ class DaemonLoop final : public control::RtLoopBody {
   firmware_if::CanBus& bus_;
   firmware_if::Cia402Drive* drives_[2];
   DriveLink link_;
+  SafetyStage safety_;
   firmware_if::CanopenMaster& master_;
   Ports& ports_;
   const proxemics::ModelSwap<>& models_;
   proxemics::ComfortPredictor predictor_;
   control::Odometry odometry_;
-  control::Watchdogs watchdogs_;
-  control::StopLatch latch_;
   control::ApproachController controller_;
 
   std::array<firmware_if::CanFrame, 64> frames_{};
@@ -112,14 +114,11 @@ class DaemonLoop final : public control::RtLoopBody {
   control::TimeNs pose_implausible_until_ = 0;  // a non-finite or jumping pose was seen
   control::TimeNs approach_began_ = 0;          // the controller entered turning/approaching
   double lateness_hold_s_ = 0.0;       // s, decaying maximum of the loop's wake-up lateness
-  control::ResetRefusal reset_refusal_ = control::ResetRefusal::kNone;
-  std::uint64_t gated_cycles_ = 0;     // cycles in which the gate overrode the controller
   std::uint64_t safety_cycles_ = 0;    // safety cycles that put a quick stop on the bus
-  std::uint32_t handled_resets_ = 0;  // Reset samples seen
-  std::uint32_t latch_resets_ = 0;    // Reset samples passed on to the latch (fault reset done)
-  std::uint32_t latch_seen_resets_ = 0;  // latch_resets_ as of the previous run_safety
-  bool reset_pending_ = false;
-  control::TimeNs reset_deadline_ = 0;
+  std::atomic<bool> shutdown_requested_{false};
+  std::atomic<bool> shutdown_done_{false};
+  int shutdown_phase_ = 0;            // 0 not begun, 1 halting, 2 disabling
+  control::TimeNs shutdown_phase_since_ = 0;
   bool stop_publisher_seen_ = false;  // dead-man: liveliness reported alive at least once
   bool first_cycle_ = true;
   control::TimeNs last_now_ = 0;

@@ -233,6 +233,16 @@ class HilRig {
   bool warm_up(double start_distance_m, const std::vector<WorldPoint>& room_in_person_frame,
                std::chrono::milliseconds timeout);
 
+  // The late-stop rule (the one implementation, for the study and the rig server): a person who
+  // pressed Stop only after the base had halted by itself (comfort or minimum distance) latched
+  // a stop after their trial ended. end_trial() after each trial's StopEvent (disarms the
+  // person); release_late_stop() lets go of that Stop, as the person would, once the base
+  // reports it latched or kLateStopWait after the trial; wait = true blocks until then, false
+  // only checks. The operator's side (Reset before the next approach) is the session's.
+  static constexpr std::chrono::seconds kLateStopWait{2};
+  void end_trial(bool stopped_by_person);
+  void release_late_stop(bool wait);
+
  private:
   RigOptions options_;
   control::RobotConfig config_;
@@ -243,6 +253,7 @@ class HilRig {
   ChildProcess sim_;
   SimControlClient control_;
   ChildProcess daemon_;
+  std::chrono::steady_clock::time_point late_stop_deadline_{};  // {} = none pending
   std::unique_ptr<PersonNode> person_;
   std::unique_ptr<DaemonLink> link_;
   bool started_ = false;

@@ -14,6 +14,7 @@
 // Not thread-safe: one PreferenceStore per thread (open several on the same file if needed).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -27,7 +28,7 @@ struct sqlite3;
 
 namespace proxbase::personalize {
 
-inline constexpr int kSchemaVersion = 4;
+inline constexpr int kSchemaVersion = 5;
 
 class StoreError : public std::runtime_error {
  public:
@@ -39,6 +40,27 @@ class StoreError : public std::runtime_error {
 enum class StopSource { kPerson, kComfortHalt, kTimeout, kOperator, kAborted };
 const char* to_string(StopSource source) noexcept;
 StopSource stop_source_from_string(const std::string& text);  // throws StoreError
+
+// The study's two conditions: the base really drives (physical), or it stays still and the
+// tablet shows a virtual robot approaching (virtual).
+enum class Condition { kPhysical, kVirtual };
+const char* to_string(Condition condition) noexcept;
+Condition condition_from_string(const std::string& text);  // throws StoreError
+
+// The System Usability Scale: ten statements answered 1 (strongly disagree) .. 5 (strongly
+// agree), in Brooke's order (odd items positive, even items negative).
+using SusAnswers = std::array<int, 10>;
+// 0..100; throws StoreError naming the item when an answer is outside 1..5.
+double sus_score(const SusAnswers& answers);
+
+struct SusRecord {
+  std::int64_t id = 0;
+  std::int64_t person_id = 0;
+  std::optional<std::int64_t> session_id;
+  SusAnswers answers{};
+  double score = 0;
+  std::int64_t recorded_at_ns = 0;
+};
 
 struct PersonRecord {
   std::int64_t id = 0;
@@ -77,6 +99,7 @@ struct TrialRecord {
   // its version; empty when there was no stop event or no prediction.
   std::optional<double> predicted_comfort_m;
   std::optional<std::uint32_t> model_version;
+  Condition condition = Condition::kPhysical;
 };
 
 struct ModelVersionRecord {
@@ -115,6 +138,12 @@ class PreferenceStore {
   // Returns the existing person with that external id, or creates it.
   PersonRecord ensure_person(const std::string& external_id, const std::string& display_name = "");
   std::optional<PersonRecord> find_person(const std::string& external_id) const;
+  std::vector<PersonRecord> persons() const;  // everyone, in the order they were added
+
+  // Commits one SUS questionnaire (score computed by sus_score); returns its id.
+  std::int64_t record_sus(std::int64_t person_id, std::optional<std::int64_t> session_id,
+                          const SusAnswers& answers);
+  std::vector<SusRecord> sus_for_person(std::int64_t person_id) const;
 
   std::int64_t begin_session(std::int64_t person_id, const std::string& sampler,
                              int planned_trials, const std::string& room_json = "{}");

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "proxbase/proxemics/features.hpp"
+#include "proxbase/common/angles.hpp"
 
 namespace proxbase::personalize {
 
@@ -86,7 +87,7 @@ class AtlSampler final : public BearingSampler {
  public:
   struct Options {
     BearingRange range;
-    double group_width_rad = 5.0 * std::numbers::pi / 180.0;
+    double group_width_rad = deg_to_rad(5.0);
     int candidates_per_group = 12;
     double min_distance_m = 0.3;
     double max_distance_m = 2.5;

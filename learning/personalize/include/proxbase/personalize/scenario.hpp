@@ -12,6 +12,7 @@
 
 #include <string>
 
+#include "proxbase/common/angles.hpp"
 #include "proxbase/proxemics/features.hpp"
 
 namespace proxbase::personalize {
@@ -30,8 +31,9 @@ proxemics::Scene rectangular_room_scene(double x0, double y0, double x1, double 
 std::string scene_to_json(const proxemics::Scene& scene);
 proxemics::Scene scene_from_json(const std::string& text);  // throws std::runtime_error
 
-double wrap_angle(double rad) noexcept;  // to (-pi, pi]
-double deg_to_rad(double deg) noexcept;
-double rad_to_deg(double rad) noexcept;
+// The project's angles (common/angles.hpp), used unqualified here.
+using proxbase::deg_to_rad;
+using proxbase::rad_to_deg;
+using proxbase::wrap_angle;
 
 }  // namespace proxbase::personalize

@@ -50,6 +50,12 @@ struct SessionOptions {
   // Optional hooks for a scripted rig (the HIL study): before_approach(index, bearing) runs
   // before each ApproachCommand (place the person, wait for the base; false ends the session
   // "interrupted"); approach_sent(index) right after it is written (arm a virtual user).
+  // A Stop whose source is this is not the person's preference: the companion's fail-safe link
+  // sends it when the tablet goes quiet mid-approach; the trial is recorded as aborted.
+  std::string link_loss_source = "link-lost";
+  // Virtual condition: the robot shown on the tablet halts with this deceleration after the
+  // press, as the base would (limits.decel).
+  double virtual_decel_mps2 = 0.5;
   std::function<bool(int index, double bearing_rad)> before_approach;
   std::function<void(int index)> approach_sent;
 };
@@ -95,6 +101,32 @@ SessionResult run_session(comms::Participant& participant, personalize::Preferen
 
 // StopEvent reason -> what the store records (see the list above).
 personalize::StopSource stop_source_for_reason(std::uint8_t reason) noexcept;
+
+// The person's side of a virtual-condition session (the tablet): the base stays still and the
+// approach is played on the screen. Called from the session's thread.
+class VirtualPerson {
+ public:
+  virtual ~VirtualPerson() = default;
+  // A new approach from start_m at bearing (scene convention, rad).
+  virtual void approach_started(int index, double bearing_rad, double start_m) = 0;
+  // The virtual robot is distance_m from the person (every kVirtualTick).
+  virtual void robot_at(double distance_m) = 0;
+  // True once per press of Stop since the approach started.
+  virtual bool take_stop() = 0;
+  // Asks the object's question; the answer index (0 or 1), or empty when the session is
+  // cancelled meanwhile. No time limit.
+  virtual std::optional<int> ask(const personalize::DialogueItem& item, int index) = 0;
+};
+inline constexpr std::chrono::milliseconds kVirtualTick{50};
+
+// The same protocol as run_session with the virtual robot: sampler, dialogue, the store (every
+// trial with Condition::kVirtual, its scene on the ray at the stop, features), the same trial
+// report. `room` is the scene (person, room) the approaches are played in.
+SessionResult run_virtual_session(personalize::PreferenceStore& store,
+                                  personalize::BearingSampler& sampler,
+                                  const std::vector<personalize::DialogueItem>& questions,
+                                  const SessionOptions& options, const proxemics::Scene& room,
+                                  VirtualPerson& person, const SessionProgress& progress = {});
 
 // The scene of a StopEvent (world/REP-103 -> scene frame), JSON as in scenario.hpp.
 proxemics::Scene scene_from_stop_event(const comms::msg::StopEvent& event) noexcept;

@@ -1,0 +1,588 @@
+#include "proxbase/companion/companion.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <thread>
+
+#include "proxbase/common/angles.hpp"
+#include "proxbase/common/clock.hpp"
+#include "proxbase/companion/pairing.hpp"
+#include "proxbase/comms/config.hpp"
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/comms/stop_publisher.hpp"
+#include "proxbase/comms/types.hpp"
+#include "proxbase/daemon/daemon.hpp"
+#include "proxbase/personalize/personalize.hpp"
+#include "proxbase/personalize/preference_store.hpp"
+#include "proxbase/personalize/questions.hpp"
+#include "proxbase/personalize/samplers.hpp"
+#include "proxbase/personalize/scenario.hpp"
+#include "proxbase/pki/pki.hpp"
+#include "proxbase/proxemics/engine.hpp"
+#include "proxbase/proxemics/model_file.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
+#include "proxbase/session/session.hpp"
+
+namespace proxbase::companion {
+
+namespace msg = comms::msg;
+namespace pp = personalize;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+std::pair<std::string, std::string> ensure_tls_certificate(const std::filesystem::path& state_dir,
+                                                           const std::vector<std::string>& addresses) {
+  const auto dir = state_dir / "tls";
+  const std::string cert = (dir / "cert.pem").string(), key = (dir / "key.pem").string();
+  if (std::filesystem::exists(cert) && std::filesystem::exists(key)) return {cert, key};
+  std::filesystem::create_directories(dir);
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  std::vector<std::string> names = {host[0] ? std::string(host) : std::string("proxbase"), "localhost"};
+  std::vector<std::string> ips = {"127.0.0.1"};
+  for (const auto& a : addresses) {
+    if (a != "0.0.0.0" && a != "127.0.0.1" && !a.empty()) ips.push_back(a);
+  }
+  pki::make_tls_certificate(cert, key, names, ips);
+  std::printf("proxbase-companion: made a TLS certificate for %s (%s); the tablet accepts it once\n",
+              names.front().c_str(), cert.c_str());
+  return {cert, key};
+}
+
+class Companion::Impl : public session::VirtualPerson {
+ public:
+  explicit Impl(CompanionOptions o)
+      : o_(std::move(o)),
+        config_(daemon::load_config(o_.config_path, o_.overrides)),
+        participant_((comms::use_default_config_if_unset(), o_.domain),
+                     daemon::dds_security(config_, o_.identity)),
+        stop_(participant_, {.source = "tablet"}),
+        answers_(participant_),
+        states_(participant_),
+        radius_(participant_),
+        prompts_(participant_),
+        poses_(participant_),
+        rooms_(participant_),
+        pairing_(o_.state_dir / "pairing.json"),
+        questions_(pp::load_question_set(o_.questions_path)) {
+    std::filesystem::create_directories(o_.state_dir);
+    { pp::PreferenceStore check(o_.store_path); }  // creates / migrates, refuses a newer one
+    if (o_.web.tls && (o_.web.cert_file.empty() || o_.web.key_file.empty())) {
+      std::tie(o_.web.cert_file, o_.web.key_file) = ensure_tls_certificate(o_.state_dir, {o_.web.address});
+    }
+    if (!config_.dds_security) {
+      std::fprintf(stderr, "proxbase-companion: WARNING: DDS Security is OFF (dds.security: off)\n");
+    }
+    general_profile_ = general_profile();
+    web_ = std::make_unique<WebServer>(
+        o_.web, WebHandlers{[this](ClientId c) { on_open(c); },
+                            [this](ClientId c, const std::string& t) { on_message(c, t); },
+                            [this](ClientId c) { on_close(c); }});
+  }
+
+  ~Impl() override {
+    cancel_ = true;
+    answer_cv_.notify_all();
+    if (session_thread_.joinable()) session_thread_.join();
+    if (web_) web_->stop();
+  }
+
+  unsigned short port() const noexcept { return web_->port(); }
+
+  int run(const std::atomic<bool>& stop) {
+    std::printf("proxbase-companion: serving %s://%s:%u/ (DDS domain %u as '%s')\n",
+                o_.web.tls ? "https" : "http", o_.web.address.c_str(), port(), o_.domain,
+                o_.identity.c_str());
+    std::fflush(stdout);
+    auto next_state = Clock::now();
+    while (!stop.load()) {
+      std::this_thread::sleep_for(20ms);
+      poll_dds();
+      watch_link();
+      if (Clock::now() >= next_state) {
+        next_state += 100ms;
+        web_->broadcast(state_message().dump());
+      }
+    }
+    return 0;
+  }
+
+  // --- session::VirtualPerson (the session thread) -------------------------------------------
+  void approach_started(int index, double bearing, double start_m) override {
+    std::lock_guard lock(mutex_);
+    virtual_stop_ = false;
+    virtual_distance_ = start_m;
+    virtual_bearing_ = bearing;
+    (void)index;
+  }
+  void robot_at(double d) override {
+    {
+      std::lock_guard lock(mutex_);
+      virtual_distance_ = d;
+    }
+    web_->broadcast(json{{"type", "virtual_robot"}, {"distance_m", d},
+                         {"bearing_deg", rad_to_deg(-virtual_bearing_)}}.dump());
+  }
+  bool take_stop() override { return virtual_stop_.exchange(false); }
+  std::optional<int> ask(const pp::DialogueItem& item, int index) override {
+    std::unique_lock lock(mutex_);
+    const std::uint32_t id = ++virtual_prompt_id_;
+    pending_answer_.reset();
+    web_->broadcast(json{{"type", "prompt"}, {"prompt_id", id}, {"trial_id", index + 1},
+                         {"object", item.object}, {"question", item.question},
+                         {"answers", {item.answers[0], item.answers[1]}}, {"virtual", true}}
+                        .dump());
+    virtual_prompt_open_ = id;
+    answer_cv_.wait(lock, [&] { return pending_answer_.has_value() || cancel_.load(); });
+    virtual_prompt_open_ = 0;
+    if (!pending_answer_) return std::nullopt;
+    return *pending_answer_;
+  }
+
+ private:
+  struct ClientState {
+    bool paired = false;
+    std::string device;
+    Clock::time_point last_seen = Clock::now();
+  };
+
+  // --- web side (the web server's I/O thread) -------------------------------------------------
+  void on_open(ClientId c) {
+    std::lock_guard lock(mutex_);
+    clients_[c] = {};
+  }
+  void on_close(ClientId c) {
+    std::lock_guard lock(mutex_);
+    clients_.erase(c);
+    if (c == controller_ && approach_active_) {
+      link_lost_locked("the tablet's page was closed");
+    }
+  }
+
+  void reply(ClientId c, const json& j) { web_->send(c, j.dump()); }
+
+  void on_message(ClientId c, const std::string& text) {
+    const json m = json::parse(text, nullptr, false);
+    if (!m.is_object() || !m.contains("type") || !m["type"].is_string()) {
+      reply(c, {{"type", "error"}, {"message", "not a message object"}});
+      return;
+    }
+    const std::string type = m["type"];
+    bool paired = false;
+    {
+      std::lock_guard lock(mutex_);
+      auto& st = clients_[c];
+      st.last_seen = Clock::now();
+      paired = st.paired;
+    }
+    // Stop first, from anyone, before anything that could fail.
+    if (type == "stop") {
+      const bool sent = stop_.stop();
+      virtual_stop_ = true;
+      reply(c, {{"type", "stop_ack"}, {"sent", sent}});
+      return;
+    }
+    if (type == "ping") return;
+    if (type == "hello") {
+      const std::string token = m.value("token", "");
+      const bool ok = pairing_.is_paired(token);
+      {
+        std::lock_guard lock(mutex_);
+        clients_[c].paired = ok;
+        // The tablet that ran the session is back: it continues to watch the link.
+        if (ok && session_running_ && token == controller_token_) controller_ = c;
+      }
+      reply(c, welcome(ok));
+      return;
+    }
+    if (type == "pair") {
+      const auto token = pairing_.redeem(m.value("code", ""), m.value("device", "tablet"));
+      if (!token) {
+        reply(c, {{"type", "pair_refused"}, {"message", "That code is not valid. Ask for a new one."}});
+        return;
+      }
+      {
+        std::lock_guard lock(mutex_);
+        clients_[c].paired = true;
+      }
+      reply(c, {{"type", "paired"}, {"token", *token}});
+      reply(c, welcome(true));
+      return;
+    }
+    if (!paired) {
+      reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
+      return;
+    }
+    try {
+      if (type == "reset") {
+        reply(c, {{"type", "reset_ack"}, {"sent", stop_.reset()}});
+      } else if (type == "add_person") {
+        add_person(c, m.value("name", ""));
+      } else if (type == "start_session") {
+        start_session(c, m);
+      } else if (type == "cancel_session") {
+        cancel_ = true;
+        answer_cv_.notify_all();
+      } else if (type == "answer") {
+        answer(m);
+      } else if (type == "sus") {
+        sus(c, m);
+      } else if (type == "comfort") {
+        reply(c, comfort_message());
+      } else if (type == "ack_notice") {
+        std::lock_guard lock(mutex_);
+        link_notice_.clear();
+      } else if (type == "personalize") {
+        start_personalize(c, m.value("person", ""));
+      } else {
+        reply(c, {{"type", "error"}, {"message", "unknown message type '" + type + "'"}});
+      }
+    } catch (const std::exception& e) {
+      reply(c, {{"type", "error"}, {"message", e.what()}});
+    }
+  }
+
+  json people() const {
+    pp::PreferenceStore store(o_.store_path);
+    json list = json::array();
+    for (const auto& p : store.persons()) {
+      list.push_back({{"id", p.external_id},
+                      {"name", p.display_name.empty() ? p.external_id : p.display_name},
+                      {"trials", store.trials_for_person(p.id).size()}});
+    }
+    return list;
+  }
+
+  json welcome(bool paired) {
+    std::lock_guard lock(mutex_);
+    return {{"type", "welcome"},
+            {"paired", paired},
+            {"people", paired ? people() : json::array()},
+            {"session_running", session_running_},
+            {"link_notice", link_notice_},
+            {"link_timeout_s", o_.link_timeout_s}};
+  }
+
+  void add_person(ClientId c, const std::string& name) {
+    if (name.empty() || name.size() > 31) throw std::invalid_argument("a name of 1 to 31 characters, please");
+    std::string id;
+    for (char ch : name) {
+      if (std::isalnum(static_cast<unsigned char>(ch))) id += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    }
+    if (id.empty()) id = "person";
+    pp::PreferenceStore store(o_.store_path);
+    const std::string base = id;
+    for (int k = 2; store.find_person(id); ++k) id = base + std::to_string(k);
+    store.ensure_person(id, name);
+    reply(c, {{"type", "people"}, {"people", people()}, {"added", id}});
+  }
+
+  void start_session(ClientId c, const json& m) {
+    std::lock_guard lock(mutex_);
+    if (session_running_) throw std::runtime_error("a session is already running");
+    if (session_thread_.joinable()) session_thread_.join();
+    const std::string person = m.value("person", "");
+    const std::string condition = m.value("condition", "physical");
+    const std::string sampler = m.value("sampler", "rs");
+    const int trials = m.value("trials", 6);
+    if (person.empty()) throw std::invalid_argument("pick a person first");
+    if (condition != "physical" && condition != "virtual") throw std::invalid_argument("condition: physical or virtual");
+    if (sampler != "rs") throw std::invalid_argument("sampler: the companion runs random sampling (rs)");
+    if (trials < 1 || trials > 60) throw std::invalid_argument("trials: 1 to 60");
+    cancel_ = false;
+    session_running_ = true;
+    controller_ = c;
+    controller_token_ = m.value("token", "");
+    session_thread_ = std::thread([this, person, condition, trials] { run_session(person, condition, trials); });
+  }
+
+  void run_session(const std::string& person, const std::string& condition, int trials) {
+    std::string end = "completed";
+    try {
+      pp::PreferenceStore store(o_.store_path);
+      auto sampler = pp::make_random_sampler({}, static_cast<std::uint64_t>(std::time(nullptr)));
+      session::SessionOptions so;
+      so.person = person;
+      so.trials = trials;
+      so.start_distance_m = o_.start_distance_m;
+      so.speed_mps = o_.speed_mps;
+      so.min_distance_m = o_.min_distance_m;
+      so.answer_timeout = std::chrono::hours(24);  // no time limit on answers
+      so.source = "tablet";
+      so.cancel = &cancel_;
+      so.virtual_decel_mps2 = config_.decel;
+      so.before_approach = [&](int i, double bearing) {
+        web_->broadcast(json{{"type", "trial"}, {"k", i + 1}, {"n", trials}, {"condition", condition},
+                             {"bearing_deg", rad_to_deg(-bearing)}}.dump());
+        return true;
+      };
+      so.approach_sent = [&](int) {
+        std::lock_guard lock(mutex_);
+        approach_active_ = true;
+        if (clients_.count(controller_)) clients_[controller_].last_seen = Clock::now();
+      };
+      const auto progress = [&](const session::SessionTrialReport& r) {
+        {
+          std::lock_guard lock(mutex_);
+          approach_active_ = false;
+        }
+        web_->broadcast(json{{"type", "trial_result"}, {"k", r.index + 1}, {"n", r.planned},
+                             {"source", pp::to_string(r.source)},
+                             {"stop_distance_m", r.stop_distance_m ? json(*r.stop_distance_m) : json(nullptr)},
+                             {"answer", r.answer}}.dump());
+      };
+      session::SessionResult result;
+      if (condition == "virtual") {
+        result = session::run_virtual_session(store, *sampler, questions_, so, room_scene(), *this, progress);
+      } else {
+        result = session::run_session(participant_, store, *sampler, questions_, so, progress);
+      }
+      end = result.end_reason;
+    } catch (const std::exception& e) {
+      end = std::string("error: ") + e.what();
+    }
+    {
+      std::lock_guard lock(mutex_);
+      session_running_ = false;
+      approach_active_ = false;
+    }
+    web_->broadcast(json{{"type", "session_end"}, {"reason", end}}.dump());
+  }
+
+  // The room and person the daemon sees, for the virtual condition's scene.
+  proxemics::Scene room_scene() {
+    std::lock_guard lock(mutex_);
+    proxemics::Vec2 world[msg::kRoomMaxVertices];
+    const int n = static_cast<int>(std::min<std::uint32_t>(room_.vertex_count, msg::kRoomMaxVertices));
+    if (n < 3) return pp::rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+    for (int i = 0; i < n; ++i) world[i] = {room_.vertices[i].x, room_.vertices[i].y};
+    const proxemics::WorldPose p{pose_.x, pose_.y, pose_.yaw};
+    return proxemics::scene_from_world(p, p, proxemics::scene_room_from_world(world, n));
+  }
+
+  void answer(const json& m) {
+    const auto prompt = m.value("prompt_id", 0u);
+    const int choice = m.value("choice", -1);
+    {
+      std::lock_guard lock(mutex_);
+      if (virtual_prompt_open_ != 0 && prompt == virtual_prompt_open_) {
+        pending_answer_ = choice;
+        answer_cv_.notify_all();
+        return;
+      }
+    }
+    msg::SessionAnswer a{};
+    a.stamp = comms::now_stamp();
+    a.trial_id = m.value("trial_id", 0u);
+    a.prompt_id = prompt;
+    a.answer_index = static_cast<std::int8_t>(choice == 0 || choice == 1 ? choice : -1);
+    comms::set_string(a.source, "tablet");
+    answers_.write(a);
+  }
+
+  void sus(ClientId c, const json& m) {
+    const std::string person = m.value("person", "");
+    const auto& a = m.at("answers");
+    if (!a.is_array() || a.size() != 10) throw std::invalid_argument("the SUS has 10 answers");
+    pp::SusAnswers answers{};
+    for (std::size_t i = 0; i < 10; ++i) answers[i] = a[i].get<int>();
+    pp::PreferenceStore store(o_.store_path);
+    const auto who = store.find_person(person);
+    if (!who) throw std::invalid_argument("unknown person '" + person + "'");
+    const auto sessions = store.sessions_for_person(who->id);
+    std::optional<std::int64_t> session;
+    if (!sessions.empty()) session = sessions.back().id;
+    store.record_sus(who->id, session, answers);
+    reply(c, {{"type", "sus_recorded"}, {"score", pp::sus_score(answers)}});
+  }
+
+  void start_personalize(ClientId c, const std::string& person) {
+    if (o_.model_out.empty()) throw std::runtime_error("personalising is not set up on this robot (--model-out)");
+    std::lock_guard lock(mutex_);
+    if (session_running_) throw std::runtime_error("a session is running");
+    if (session_thread_.joinable()) session_thread_.join();
+    session_running_ = true;
+    session_thread_ = std::thread([this, c, person] {
+      json out;
+      try {
+        pp::PreferenceStore store(o_.store_path);
+        const auto base = proxemics::load_model_file(o_.general_model);
+        const auto r = pp::personalize_person(store, person, base, std::nullopt, o_.model_out);
+        out = {{"type", "personalized"}, {"model_version", r.model.model_version_id}};
+      } catch (const std::exception& e) {
+        out = {{"type", "error"}, {"message", std::string("personalise: ") + e.what()}};
+      }
+      {
+        std::lock_guard l(mutex_);
+        session_running_ = false;
+      }
+      web_->send(c, out.dump());
+    });
+  }
+
+  // The general model's profile for a person at the origin of the default room: the baseline of
+  // the comfort picture.
+  std::vector<double> general_profile() {
+    std::vector<double> out;
+    try {
+      const auto model = proxemics::load_model_file(o_.general_model);
+      auto engine = std::make_unique<proxemics::DefaultEngine>();
+      std::string error;
+      if (!engine->load(model, &error)) throw std::runtime_error(error);
+      proxemics::ComfortPredictor predictor;
+      if (!predictor.configure(daemon::comfort_config(config_), &error)) throw std::runtime_error(error);
+      const auto room = pp::rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+      proxemics::ComfortProfile scratch;
+      float radius[proxemics::kProfileBearings];
+      proxemics::comfort_profile_in_world(predictor, *engine, {0.0, 0.0, 0.0}, room.room, scratch, radius);
+      for (float r : radius) out.push_back(r);
+      general_version_ = model.model_version_id;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "proxbase-companion: no general profile (%s): %s\n",
+                   o_.general_model.c_str(), e.what());
+    }
+    return out;
+  }
+
+  json comfort_message() {
+    std::lock_guard lock(mutex_);
+    json person = json::array();
+    if (have_radius_ && (radius_msg_.flags & proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_PROFILE_VALID)) {
+      for (float r : radius_msg_.profile) person.push_back(r);
+    }
+    return {{"type", "comfort"},
+            {"general", general_profile_},
+            {"general_version", general_version_},
+            {"person", person},
+            {"person_version", have_radius_ ? radius_msg_.model_version : 0u}};
+  }
+
+  // --- DDS side (the run() thread) -------------------------------------------------------------
+  void poll_dds() {
+    msg::BaseState b{};
+    msg::ComfortRadius r{};
+    msg::SessionPrompt p{};
+    msg::PersonPose pose{};
+    msg::Room room{};
+    std::vector<json> prompts;
+    {
+      std::lock_guard lock(mutex_);
+      while (states_.take(b)) base_ = b, have_base_ = true;
+      while (radius_.take(r)) radius_msg_ = r, have_radius_ = true;
+      while (poses_.take(pose)) pose_ = pose;
+      while (rooms_.take(room)) room_ = room;
+    }
+    while (prompts_.take(p)) {
+      if (p.prompt_id == 0) continue;
+      prompts.push_back({{"type", "prompt"}, {"prompt_id", p.prompt_id}, {"trial_id", p.trial_id},
+                         {"object", comms::get_string(p.object)}, {"question", comms::get_string(p.question)},
+                         {"answers", {comms::get_string(p.answers[0]), comms::get_string(p.answers[1])}}});
+    }
+    for (const auto& j : prompts) web_->broadcast(j.dump());
+  }
+
+  json state_message() {
+    std::lock_guard lock(mutex_);
+    json room = json::array();
+    for (std::uint32_t i = 0; i < std::min<std::uint32_t>(room_.vertex_count, msg::kRoomMaxVertices); ++i) {
+      room.push_back({room_.vertices[i].x, room_.vertices[i].y});
+    }
+    json j = {{"type", "state"},
+              {"base_seen", have_base_},
+              {"person", {{"x", pose_.x}, {"y", pose_.y}, {"yaw", pose_.yaw}}},
+              {"room", room},
+              {"session_running", session_running_},
+              {"link_notice", link_notice_}};
+    if (have_base_) {
+      j["base"] = {{"x", base_.pose.x}, {"y", base_.pose.y}, {"yaw", base_.pose.theta},
+                   {"mode", base_.mode}, {"latched", base_.stop_latched},
+                   {"stop_reason", base_.stop_reason}, {"person_distance", base_.person_distance}};
+    }
+    return j;
+  }
+
+  // The fail-safe link: mid-approach, the session's tablet must keep talking.
+  void watch_link() {
+    std::lock_guard lock(mutex_);
+    if (!approach_active_) return;
+    const auto it = clients_.find(controller_);
+    if (it == clients_.end()) {
+      link_lost_locked("the tablet's connection closed");
+      return;
+    }
+    const double quiet = std::chrono::duration<double>(Clock::now() - it->second.last_seen).count();
+    if (quiet > o_.link_timeout_s) {
+      char why[128];
+      std::snprintf(why, sizeof why, "no word from the tablet for %.1f s (Wi-Fi or a closed lid?)", quiet);
+      link_lost_locked(why);
+    }
+  }
+
+  void link_lost_locked(const std::string& why) {
+    msg::Stop s{};
+    s.stamp = comms::now_stamp();
+    comms::set_string(s.source, "link-lost");
+    const bool sent = stop_.stop_writer().write(s);
+    virtual_stop_ = true;
+    cancel_ = true;
+    approach_active_ = false;
+    answer_cv_.notify_all();
+    link_notice_ = "The robot stopped because the tablet lost its connection during the approach: " + why + ".";
+    std::fprintf(stderr, "proxbase-companion: fail-safe link: %s: Stop %s\n", why.c_str(),
+                 sent ? "sent" : "NOT sent");
+  }
+
+  CompanionOptions o_;
+  control::RobotConfig config_;
+  comms::Participant participant_;
+  comms::StopPublisher stop_;
+  comms::Writer<msg::SessionAnswer> answers_;
+  comms::Reader<msg::BaseState> states_;
+  comms::Reader<msg::ComfortRadius> radius_;
+  comms::Reader<msg::SessionPrompt> prompts_;
+  comms::Reader<msg::PersonPose> poses_;
+  comms::Reader<msg::Room> rooms_;
+  PairingStore pairing_;
+  std::vector<pp::DialogueItem> questions_;
+  std::vector<double> general_profile_;
+  std::uint32_t general_version_ = 0;
+
+  mutable std::mutex mutex_;
+  std::map<ClientId, ClientState> clients_;
+  ClientId controller_ = 0;
+  std::string controller_token_;
+  bool session_running_ = false;
+  bool approach_active_ = false;
+  std::string link_notice_;
+  std::atomic<bool> cancel_{false};
+  std::atomic<bool> virtual_stop_{false};
+  double virtual_distance_ = 0, virtual_bearing_ = 0;
+  std::uint32_t virtual_prompt_id_ = 1u << 30;  // apart from the daemon-side prompt ids
+  std::uint32_t virtual_prompt_open_ = 0;
+  std::optional<int> pending_answer_;
+  std::condition_variable answer_cv_;
+  msg::BaseState base_{};
+  bool have_base_ = false;
+  msg::ComfortRadius radius_msg_{};
+  bool have_radius_ = false;
+  msg::PersonPose pose_{};
+  msg::Room room_{};
+  std::thread session_thread_;
+  std::unique_ptr<WebServer> web_;
+};
+
+Companion::Companion(CompanionOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Companion::~Companion() = default;
+unsigned short Companion::port() const noexcept { return impl_->port(); }
+int Companion::run(const std::atomic<bool>& stop) { return impl_->run(stop); }
+
+}  // namespace proxbase::companion

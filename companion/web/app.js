@@ -1,0 +1,313 @@
+// The companion app: plain JavaScript, no framework, every file served by the robot.
+// One WebSocket to the companion (JSON messages, companion/README.md). A Stop is sent from any
+// browser, paired or not; everything else needs this tablet to be paired.
+'use strict';
+
+const SUS_ITEMS = [
+  'I think that I would like to use this robot frequently.',
+  'I found the robot unnecessarily complex.',
+  'I thought the robot was easy to use.',
+  'I think that I would need the support of a technical person to be able to use this robot.',
+  'I found the various functions in this robot were well integrated.',
+  'I thought there was too much inconsistency in this robot.',
+  'I would imagine that most people would learn to use this robot very quickly.',
+  'I found the robot very cumbersome to use.',
+  'I felt very confident using the robot.',
+  'I needed to learn a lot of things before I could get going with this robot.',
+];
+const TAP_DEBOUNCE_MS = 700;  // a shaky or double touch counts once
+const PING_MS = 250;          // the fail-safe link: the companion expects to hear from us
+
+const $ = (id) => document.getElementById(id);
+const state = {
+  ws: null, token: localStorage.getItem('proxbase.token') || '', paired: false,
+  people: [], person: null, screen: null, prompt: null, sessionRunning: false,
+  lastTap: new Map(), condition: 'physical', lastState: null,
+};
+
+function show(name) {
+  for (const s of document.querySelectorAll('.screen')) s.hidden = s.id !== 'screen-' + name;
+  state.screen = name;
+}
+
+function send(message) {
+  if (state.ws && state.ws.readyState === WebSocket.OPEN) {
+    state.ws.send(JSON.stringify(message));
+    return true;
+  }
+  return false;
+}
+
+// One tap per element per debounce window, on pointerdown (the fastest event a touch gives).
+function onTap(element, action) {
+  const fire = (event) => {
+    event.preventDefault();
+    const now = performance.now();
+    if (now - (state.lastTap.get(element) || -1e9) < TAP_DEBOUNCE_MS) return;
+    state.lastTap.set(element, now);
+    action();
+  };
+  element.addEventListener('pointerdown', fire);
+  element.addEventListener('keydown', (e) => { if (e.key === 'Enter' || e.key === ' ') fire(e); });
+  element.addEventListener('click', (e) => e.preventDefault());
+}
+
+function setLink(text, cls) {
+  const el = $('link');
+  el.textContent = text;
+  el.className = 'link ' + (cls || '');
+}
+
+function connect() {
+  const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
+  const ws = new WebSocket(url);
+  state.ws = ws;
+  ws.onopen = () => {
+    setLink('Connected to the robot', 'ok');
+    send({ type: 'hello', token: state.token });
+  };
+  ws.onclose = () => {
+    setLink('Not connected to the robot — trying again…', 'bad');
+    setTimeout(connect, 1000);
+  };
+  ws.onmessage = (event) => handle(JSON.parse(event.data));
+}
+
+function handle(m) {
+  switch (m.type) {
+    case 'welcome':
+      state.paired = m.paired;
+      state.people = m.people || [];
+      showNotice(m.link_notice);
+      if (!m.paired) {
+        show('pair');
+        const code = new URLSearchParams(location.hash.slice(1)).get('pair');
+        if (code) $('pair-code').value = code;
+      } else if (!m.session_running || !['activity', 'question'].includes(state.screen)) {
+        renderPeople();
+        show(state.person ? 'setup' : 'people');
+      }
+      break;
+    case 'paired':
+      state.token = m.token;
+      localStorage.setItem('proxbase.token', m.token);
+      history.replaceState(null, '', location.pathname);
+      break;
+    case 'pair_refused':
+      $('pair-message').textContent = m.message;
+      break;
+    case 'people':
+      state.people = m.people;
+      renderPeople();
+      break;
+    case 'state':
+      state.lastState = m;
+      if (m.link_notice) showNotice(m.link_notice);
+      if (state.condition === 'physical') drawMap(m);
+      break;
+    case 'trial':
+      state.condition = m.condition;
+      $('activity-progress').textContent = `Trial ${m.k} of ${m.n}`;
+      $('activity-text').textContent = m.condition === 'virtual'
+        ? 'Watch the robot on the screen. Press STOP when it is as close as you like.'
+        : 'The robot is coming. Press STOP when it is as close as you like.';
+      show('activity');
+      break;
+    case 'virtual_robot':
+      drawVirtual(m.distance_m, m.bearing_deg);
+      break;
+    case 'prompt':
+      state.prompt = m;
+      $('question-text').textContent = `The robot brings you the ${m.object}. ${m.question}`;
+      $('answer-0').textContent = m.answers[0];
+      $('answer-1').textContent = m.answers[1];
+      show('question');
+      break;
+    case 'trial_result':
+      $('activity-text').textContent = m.stop_distance_m != null
+        ? `The robot stopped ${(m.stop_distance_m * 100).toFixed(0)} cm from you.`
+        : 'The robot stopped.';
+      if (state.screen === 'question' && !state.prompt) show('activity');
+      break;
+    case 'session_end':
+      state.sessionRunning = false;
+      state.prompt = null;
+      $('activity-text').textContent = m.reason === 'completed'
+        ? 'All done — thank you!' : `The session ended (${m.reason}).`;
+      setTimeout(() => { if (state.screen === 'activity') show('setup'); }, 1500);
+      break;
+    case 'comfort':
+      drawComfort(m);
+      break;
+    case 'sus_recorded':
+      $('sus-result').textContent = `Thank you. Your score: ${m.score.toFixed(1)} of 100.`;
+      break;
+    case 'personalized':
+      $('comfort-text').textContent = `The robot learned from your stops (model ${m.model_version}).`;
+      setTimeout(() => send({ type: 'comfort' }), 1500);
+      break;
+    case 'stop_ack':
+      setLink(m.sent ? 'Stop sent to the robot' : 'Stop could NOT be sent!', m.sent ? 'ok' : 'bad');
+      break;
+    case 'error':
+      $('activity-text').textContent = m.message;
+      $('pair-message').textContent = m.message;
+      break;
+  }
+}
+
+function showNotice(text) {
+  $('notice').hidden = !text;
+  $('notice-text').textContent = text || '';
+}
+
+function renderPeople() {
+  const list = $('people-list');
+  list.replaceChildren();
+  for (const p of state.people) {
+    const li = document.createElement('li');
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.className = 'primary';
+    b.textContent = p.name;
+    b.dataset.person = p.id;
+    onTap(b, () => { state.person = p; $('setup-name').textContent = p.name; show('setup'); });
+    li.append(b);
+    list.append(li);
+  }
+}
+
+function svg(tag, attrs) {
+  const el = document.createElementNS('http://www.w3.org/2000/svg', tag);
+  for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, v);
+  return el;
+}
+
+// World (x forward, y left) to the map: person in the middle, y up on screen.
+function drawMap(m) {
+  if (!m.base_seen || !m.base) return;
+  const px = m.person.x, py = m.person.y;
+  const to = (x, y) => [x - px, -(y - py)];
+  const room = $('map-room');
+  room.replaceChildren();
+  if (m.room.length >= 3) {
+    room.append(svg('polygon', { class: 'room', points: m.room.map(([x, y]) => to(x, y).join(',')).join(' ') }));
+  }
+  const [rx, ry] = to(m.base.x, m.base.y);
+  $('map-person').setAttribute('cx', 0);
+  $('map-person').setAttribute('cy', 0);
+  $('map-robot').setAttribute('cx', rx.toFixed(3));
+  $('map-robot').setAttribute('cy', ry.toFixed(3));
+}
+
+// The virtual robot: at distance d on the bearing (CCW from the person's facing, facing up).
+function drawVirtual(d, bearingDeg) {
+  const b = bearingDeg * Math.PI / 180;
+  $('map-room').replaceChildren();
+  $('map-person').setAttribute('cx', 0);
+  $('map-person').setAttribute('cy', 0);
+  $('map-robot').setAttribute('cx', (-d * Math.sin(b)).toFixed(3));
+  $('map-robot').setAttribute('cy', (-d * Math.cos(b)).toFixed(3));
+}
+
+function polar(profile) {
+  return profile.map((r, k) => {
+    const t = k * 10 * Math.PI / 180;
+    return `${(-r * Math.sin(t)).toFixed(3)},${(-r * Math.cos(t)).toFixed(3)}`;
+  }).join(' ');
+}
+
+function drawComfort(m) {
+  $('comfort-general').setAttribute('points', m.general.length ? polar(m.general) : '');
+  $('comfort-person').setAttribute('points', m.person.length ? polar(m.person) : '');
+  const front = m.person.length ? m.person[0] : null;
+  $('comfort-text').textContent = front != null
+    ? `In front of you the robot stops at ${(front * 100).toFixed(0)} cm` +
+      (m.general.length ? ` (everyone: ${(m.general[0] * 100).toFixed(0)} cm).` : '.')
+    : 'The robot has not seen you yet; the dashed line is the general model.';
+  show('comfort');
+}
+
+function buildSus() {
+  const form = $('sus-form');
+  SUS_ITEMS.forEach((text, i) => {
+    const fs = document.createElement('fieldset');
+    fs.className = 'sus-item';
+    const legend = document.createElement('legend');
+    legend.textContent = `${i + 1}. ${text}`;
+    const scale = document.createElement('div');
+    scale.className = 'scale';
+    for (let v = 1; v <= 5; ++v) {
+      const label = document.createElement('label');
+      const input = document.createElement('input');
+      input.type = 'radio';
+      input.name = `sus${i}`;
+      input.value = v;
+      input.required = true;
+      label.append(input, ` ${v}`);
+      scale.append(label);
+    }
+    fs.append(legend, scale);
+    form.append(fs);
+  });
+  const submit = document.createElement('button');
+  submit.type = 'submit';
+  submit.className = 'primary';
+  submit.textContent = 'Send';
+  form.append(submit);
+  form.addEventListener('submit', (e) => {
+    e.preventDefault();
+    const answers = SUS_ITEMS.map((_, i) => Number(new FormData(form).get(`sus${i}`)));
+    if (answers.some((a) => !(a >= 1 && a <= 5))) {
+      $('sus-result').textContent = 'Please choose a number for every sentence.';
+      return;
+    }
+    send({ type: 'sus', person: state.person.id, answers });
+  });
+}
+
+function init() {
+  onTap($('stop'), () => {
+    // Never refused: sent whatever screen, paired or not.
+    if (!send({ type: 'stop' })) setLink('Not connected — the robot did NOT get the Stop!', 'bad');
+  });
+  $('pair-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    send({ type: 'pair', code: $('pair-code').value.trim(), device: navigator.userAgent.slice(0, 60) });
+  });
+  $('person-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    send({ type: 'add_person', name: $('person-name').value.trim() });
+    $('person-name').value = '';
+  });
+  onTap($('setup-start'), () => {
+    state.condition = document.querySelector('input[name=condition]:checked').value;
+    state.sessionRunning = true;
+    $('activity-progress').textContent = 'Getting ready';
+    $('activity-text').textContent = 'The robot is getting ready.';
+    show('activity');
+    send({ type: 'start_session', person: state.person.id, condition: state.condition,
+           trials: Number($('setup-trials').value), sampler: 'rs', token: state.token });
+  });
+  onTap($('setup-back'), () => { state.person = null; show('people'); });
+  onTap($('setup-comfort'), () => send({ type: 'comfort' }));
+  onTap($('setup-sus'), () => { $('sus-result').textContent = ''; show('sus'); });
+  onTap($('activity-cancel'), () => send({ type: 'cancel_session' }));
+  for (const i of [0, 1]) {
+    onTap($(`answer-${i}`), () => {
+      if (!state.prompt) return;
+      send({ type: 'answer', prompt_id: state.prompt.prompt_id, trial_id: state.prompt.trial_id, choice: i });
+      state.prompt = null;
+      show('activity');
+    });
+  }
+  onTap($('comfort-personalize'), () => send({ type: 'personalize', person: state.person.id }));
+  onTap($('comfort-back'), () => show('setup'));
+  onTap($('sus-back'), () => show('setup'));
+  onTap($('notice-ok'), () => { send({ type: 'ack_notice' }); showNotice(''); });
+  buildSus();
+  setInterval(() => send({ type: 'ping' }), PING_MS);
+  connect();
+}
+
+document.addEventListener('DOMContentLoaded', init);

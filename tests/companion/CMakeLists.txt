@@ -1,0 +1,17 @@
+# The companion: unit tests of its parts (pairing, TLS certificate, the web server with a real
+# WebSocket client), and the browser test (Debian's chromium driven by playwright-core, run by
+# node's test runner) against the real daemon over the in-process CAN bus (inproc_daemon), the
+# companion and the app — label `browser`, part of the README's test command.
+proxbase_add_unit_test(companion_test SOURCES companion_test.cpp
+  LIBS proxbase_companion proxbase_test_pki)
+
+add_executable(inproc_daemon inproc_daemon.cpp)
+target_include_directories(inproc_daemon PRIVATE ${CMAKE_SOURCE_DIR}/tests/daemon)
+target_link_libraries(inproc_daemon PRIVATE proxbase_daemon proxbase_hil_sim)
+target_compile_definitions(inproc_daemon PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(inproc_daemon)
+
+add_test(NAME companion_browser_test
+  COMMAND node --test ${CMAKE_SOURCE_DIR}/companion/web_test/e2e.test.mjs)
+set_tests_properties(companion_browser_test PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "PROXBASE_BUILD_DIR=${CMAKE_BINARY_DIR};PROXBASE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")

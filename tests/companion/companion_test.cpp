@@ -1,0 +1,167 @@
+// The companion's parts: pairing (one-time codes, tokens, restarts, a corrupt file), the TLS
+// certificate, and the web server: static files with their headers over HTTP, a path outside the
+// web root refused, WebSocket messages both ways, plain HTTP refused off loopback.
+#include <sys/stat.h>
+
+#include <gtest/gtest.h>
+
+#include <utility>
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <openssl/pem.h>
+#include <openssl/x509v3.h>
+#include <thread>
+
+#include "proxbase/companion/companion.hpp"
+#include "proxbase/companion/pairing.hpp"
+#include "proxbase/companion/web_server.hpp"
+
+namespace fs = std::filesystem;
+namespace pc = proxbase::companion;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace asio = boost::asio;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("proxbase_companion_" + std::to_string(getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(Pairing, a_code_pairs_one_tablet_once_and_the_pairing_survives_a_restart) {
+  const fs::path file = fresh_dir("pair") / "pairing.json";
+  std::string token;
+  {
+    pc::PairingStore store(file);
+    const std::string code = store.new_code();
+    ASSERT_EQ(code.size(), 6u);
+    const auto t = store.redeem(code, "kitchen tablet");
+    ASSERT_TRUE(t);
+    token = *t;
+    EXPECT_FALSE(store.redeem(code, "another")) << "a code is good for one tablet only";
+    EXPECT_FALSE(store.redeem("000000" == code ? "111111" : "000000", "guess"));
+  }
+  pc::PairingStore again(file);
+  EXPECT_TRUE(again.is_paired(token));
+  EXPECT_FALSE(again.is_paired(token + "0"));
+  EXPECT_FALSE(again.is_paired(""));
+  EXPECT_EQ(again.paired_devices(), std::vector<std::string>{"kitchen tablet"});
+  struct stat st {};
+  ASSERT_EQ(::stat(file.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u) << "the pairing file is the service's alone";
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(text.find(token), std::string::npos) << "tokens are stored only as hashes";
+  again.unpair_all();
+  EXPECT_FALSE(pc::PairingStore(file).is_paired(token));
+}
+
+TEST(Pairing, a_corrupt_pairing_file_is_refused_naming_it_not_replaced) {
+  const fs::path file = fresh_dir("corrupt") / "pairing.json";
+  std::ofstream(file) << "{ not json";
+  try {
+    pc::PairingStore store(file);
+    FAIL() << "accepted a corrupt file";
+  } catch (const pc::PairingError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+  std::ifstream in(file);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), {}), "{ not json");
+}
+
+TEST(TlsCertificate, is_made_once_with_the_hosts_names_and_a_private_key) {
+  const fs::path dir = fresh_dir("tls");
+  const auto [cert, key] = pc::ensure_tls_certificate(dir, {"192.168.1.20"});
+  struct stat st {};
+  ASSERT_EQ(::stat(key.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  FILE* f = std::fopen(cert.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  X509* x = PEM_read_X509(f, nullptr, nullptr, nullptr);
+  std::fclose(f);
+  ASSERT_NE(x, nullptr);
+  EXPECT_EQ(X509_check_host(x, "localhost", 0, 0, nullptr), 1);
+  EXPECT_EQ(X509_check_ip_asc(x, "192.168.1.20", 0), 1);
+  EXPECT_EQ(X509_check_ip_asc(x, "127.0.0.1", 0), 1);
+  X509_free(x);
+  const auto again = pc::ensure_tls_certificate(dir, {});
+  EXPECT_EQ(fs::last_write_time(again.first), fs::last_write_time(cert)) << "kept, not remade";
+}
+
+TEST(QrCode, draws_an_svg) {
+  const std::string svg = pc::qr_svg("https://robot.local:8443/#pair=123456");
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("<path"), std::string::npos);
+}
+
+TEST(WebServer, plain_http_is_refused_off_loopback) {
+  pc::WebServerOptions o;
+  o.address = "0.0.0.0";
+  o.tls = false;
+  o.port = 0;
+  o.web_root = PROXBASE_COMPANION_WEB_ROOT;
+  EXPECT_THROW(pc::WebServer(o, {}), pc::WebServerError);
+}
+
+TEST(WebServer, serves_the_app_and_carries_websocket_messages_both_ways) {
+  pc::WebServerOptions o;
+  o.address = "127.0.0.1";
+  o.tls = false;
+  o.port = 0;
+  o.web_root = PROXBASE_COMPANION_WEB_ROOT;
+  std::promise<std::string> got;
+  pc::WebServer* server_ptr = nullptr;
+  pc::WebServer server(o, {[](pc::ClientId) {},
+                           [&](pc::ClientId c, const std::string& t) {
+                             got.set_value(t);
+                             server_ptr->send(c, "{\"type\":\"echo\"}");
+                           },
+                           [](pc::ClientId) {}});
+  server_ptr = &server;
+  asio::io_context io;
+  asio::ip::tcp::resolver resolver(io);
+  const auto endpoints = resolver.resolve("127.0.0.1", std::to_string(server.port()));
+  {
+    beast::tcp_stream stream(io);
+    stream.connect(endpoints);
+    http::request<http::empty_body> req{http::verb::get, "/", 11};
+    req.set(http::field::host, "127.0.0.1");
+    http::write(stream, req);
+    beast::flat_buffer buffer;
+    http::response<http::string_body> res;
+    http::read(stream, buffer, res);
+    EXPECT_EQ(res.result(), http::status::ok);
+    EXPECT_NE(res.body().find("STOP"), std::string::npos);
+    EXPECT_NE(std::string(res["Content-Security-Policy"]).find("default-src 'self'"), std::string::npos);
+    http::request<http::empty_body> bad{http::verb::get, "/../../etc/passwd", 11};
+    bad.set(http::field::host, "127.0.0.1");
+    http::write(stream, bad);
+    http::response<http::string_body> res2;
+    http::read(stream, buffer, res2);
+    EXPECT_EQ(res2.result(), http::status::not_found);
+  }
+  beast::websocket::stream<beast::tcp_stream> ws(io);
+  beast::get_lowest_layer(ws).connect(endpoints);
+  ws.handshake("127.0.0.1", "/ws");
+  ws.write(asio::buffer(std::string("{\"type\":\"ping\"}")));
+  auto fut = got.get_future();
+  ASSERT_EQ(fut.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  EXPECT_EQ(fut.get(), "{\"type\":\"ping\"}");
+  beast::flat_buffer in;
+  ws.read(in);
+  EXPECT_EQ(beast::buffers_to_string(in.data()), "{\"type\":\"echo\"}");
+  ws.close(beast::websocket::close_code::normal);
+}
