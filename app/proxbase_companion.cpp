@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
   serve->add_option("--config", o.config_path, "robot configuration (dds.*)")->capture_default_str();
   serve->add_option("--set", o.overrides, "configuration override, key=value");
   serve->add_option("--identity", o.identity, "participant of the robot's PKI")->capture_default_str();
-  serve->add_option("--domain", o.domain, "DDS domain")->capture_default_str();
+  std::uint32_t domain = 0;
+  auto* domain_option = serve->add_option("--domain", domain, "DDS domain (default: the configuration's dds.domain)");
   serve->add_option("--listen", o.web.address, "address to serve on")->capture_default_str();
   serve->add_option("--port", o.web.port, "port (0 = any free one)")->capture_default_str();
   serve->add_flag("--plain-http", plain, "no TLS (loopback addresses only: tests)");
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     o.web.tls = !plain;
+    if (domain_option->count() > 0) o.domain = domain;
     pc::Companion companion(o);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

@@ -11,7 +11,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev
   libsqlite3-dev sqlite3
-  libboost-math-dev
+  libboost-math-dev libboost-dev libqrencode-dev
+  chromium nodejs
   stress-ng python3
   clang libclang-rt-14-dev
   can-utils iproute2 kmod
@@ -25,12 +26,19 @@ done
 
 if ((${#missing[@]} == 0)); then
   echo "install_deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install_deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  SUDO=""
+  [[ $(id -u) -eq 0 ]] || SUDO=sudo
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install_deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-SUDO=""
-[[ $(id -u) -eq 0 ]] || SUDO=sudo
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The companion's browser test: playwright-core and axe-core from npm, pinned by the lock file
+# (no browser download: the test drives Debian's /usr/bin/chromium).
+web_test="$(cd "$(dirname "$0")/.." && pwd)/companion/web_test"
+if [[ ! -d $web_test/node_modules/playwright-core || ! -d $web_test/node_modules/axe-core ]]; then
+  echo "install_deps: npm ci in companion/web_test"
+  (cd "$web_test" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
+fi

@@ -50,9 +50,8 @@ void add_extension(X509* cert, X509* issuer, int nid, const char* value) {
   X509_EXTENSION_free(ext);
 }
 
-// A v3 certificate for `key` named CN=common_name,O=proxbase, signed by issuer (self when null).
-ossl::Cert make_certificate(EVP_PKEY* key, const std::string& common_name, X509* issuer,
-                            EVP_PKEY* issuer_key, std::time_t not_before, long days, bool ca) {
+// An empty v3 certificate with a random positive 128-bit serial, named CN=common_name,O=proxbase.
+ossl::Cert new_certificate(const std::string& common_name) {
   ossl::Cert cert(X509_new());
   X509_set_version(cert.get(), 2);
   unsigned char serial[16];
@@ -66,6 +65,14 @@ ossl::Cert make_certificate(EVP_PKEY* key, const std::string& common_name, X509*
                              reinterpret_cast<const unsigned char*>(kOrganisation), -1, -1, 0);
   X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_UTF8,
                              reinterpret_cast<const unsigned char*>(common_name.c_str()), -1, -1, 0);
+  return cert;
+}
+
+// A v3 certificate for `key` named CN=common_name,O=proxbase, signed by issuer (self when null).
+ossl::Cert make_certificate(EVP_PKEY* key, const std::string& common_name, X509* issuer,
+                            EVP_PKEY* issuer_key, std::time_t not_before, long days, bool ca) {
+  ossl::Cert cert = new_certificate(common_name);
+  X509_NAME* name = X509_get_subject_name(cert.get());
   X509_set_issuer_name(cert.get(), issuer != nullptr ? X509_get_subject_name(issuer) : name);
   ASN1_TIME_set(X509_getm_notBefore(cert.get()), not_before);
   ASN1_TIME_set(X509_getm_notAfter(cert.get()), not_before + days * kDay);
@@ -300,19 +307,8 @@ void make_tls_certificate(const std::string& cert_path, const std::string& key_p
                           const std::vector<std::string>& ip_addresses, long days) {
   if (dns_names.empty()) throw PkiError(cert_path + ": a TLS certificate needs at least one name");
   ossl::Key key = new_key();
-  ossl::Cert cert(X509_new());
-  X509_set_version(cert.get(), 2);
-  unsigned char serial[16];
-  RAND_bytes(serial, sizeof serial);
-  serial[0] &= 0x7f;
-  BIGNUM* bn = BN_bin2bn(serial, sizeof serial, nullptr);
-  BN_to_ASN1_INTEGER(bn, X509_get_serialNumber(cert.get()));
-  BN_free(bn);
+  ossl::Cert cert = new_certificate(dns_names.front());
   X509_NAME* name = X509_get_subject_name(cert.get());
-  X509_NAME_add_entry_by_txt(name, "O", MBSTRING_UTF8,
-                             reinterpret_cast<const unsigned char*>(kOrganisation), -1, -1, 0);
-  X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_UTF8,
-                             reinterpret_cast<const unsigned char*>(dns_names.front().c_str()), -1, -1, 0);
   X509_set_issuer_name(cert.get(), name);
   const std::time_t now = std::time(nullptr);
   ASN1_TIME_set(X509_getm_notBefore(cert.get()), now - 300);  // tolerate a tablet's clock skew

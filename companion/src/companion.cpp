@@ -63,7 +63,8 @@ class Companion::Impl : public session::VirtualPerson {
   explicit Impl(CompanionOptions o)
       : o_(std::move(o)),
         config_(daemon::load_config(o_.config_path, o_.overrides)),
-        participant_((comms::use_default_config_if_unset(), o_.domain),
+        domain_(o_.domain.value_or(static_cast<std::uint32_t>(config_.dds_domain))),
+        participant_((comms::use_default_config_if_unset(), domain_),
                      daemon::dds_security(config_, o_.identity)),
         stop_(participant_, {.source = "tablet"}),
         answers_(participant_),
@@ -100,7 +101,7 @@ class Companion::Impl : public session::VirtualPerson {
 
   int run(const std::atomic<bool>& stop) {
     std::printf("proxbase-companion: serving %s://%s:%u/ (DDS domain %u as '%s')\n",
-                o_.web.tls ? "https" : "http", o_.web.address.c_str(), port(), o_.domain,
+                o_.web.tls ? "https" : "http", o_.web.address.c_str(), port(), domain_,
                 o_.identity.c_str());
     std::fflush(stdout);
     auto next_state = Clock::now();
@@ -543,6 +544,7 @@ class Companion::Impl : public session::VirtualPerson {
 
   CompanionOptions o_;
   control::RobotConfig config_;
+  std::uint32_t domain_;
   comms::Participant participant_;
   comms::StopPublisher stop_;
   comms::Writer<msg::SessionAnswer> answers_;

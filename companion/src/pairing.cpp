@@ -35,9 +35,16 @@ std::string random_hex(std::size_t bytes) {
 
 }  // namespace
 
-PairingStore::PairingStore(std::filesystem::path file) : file_(std::move(file)) { load(); }
+PairingStore::PairingStore(std::filesystem::path file) : file_(std::move(file)) {
+  std::lock_guard lock(mutex_);
+  load();
+}
 
-void PairingStore::load() {
+void PairingStore::load() const {
+  // The file is the state shared with `proxbase-companion pair` / `unpair` (other processes):
+  // read afresh by every operation.
+  codes_.clear();
+  devices_.clear();
   std::error_code ec;
   if (!std::filesystem::exists(file_, ec)) return;
   std::ifstream in(file_);
@@ -80,6 +87,7 @@ std::string PairingStore::new_code() {
   char code[8];
   std::snprintf(code, sizeof code, "%06u", r % 1'000'000u);
   std::lock_guard lock(mutex_);
+  load();
   const std::int64_t now = now_ns();
   std::erase_if(codes_, [now](const Code& c) { return c.expires_ns < now; });
   codes_.push_back({hash_of(code), now + std::chrono::duration_cast<std::chrono::nanoseconds>(kCodeLifetime).count()});
@@ -89,6 +97,7 @@ std::string PairingStore::new_code() {
 
 std::optional<std::string> PairingStore::redeem(const std::string& code, const std::string& device) {
   std::lock_guard lock(mutex_);
+  load();
   const std::int64_t now = now_ns();
   const std::string h = hash_of(code);
   const auto it = std::find_if(codes_.begin(), codes_.end(),
@@ -105,17 +114,20 @@ bool PairingStore::is_paired(const std::string& token) const {
   if (token.empty()) return false;
   const std::string h = hash_of(token);
   std::lock_guard lock(mutex_);
+  load();
   return std::any_of(devices_.begin(), devices_.end(), [&](const Device& d) { return d.token_hash == h; });
 }
 
 void PairingStore::unpair_all() {
   std::lock_guard lock(mutex_);
+  load();
   devices_.clear();
   save();
 }
 
 std::vector<std::string> PairingStore::paired_devices() const {
   std::lock_guard lock(mutex_);
+  load();
   std::vector<std::string> out;
   for (const auto& d : devices_) out.push_back(d.name);
   return out;

@@ -208,6 +208,34 @@ class SessionLink {
   std::uint32_t command_sequence_ = 0, prompt_sequence_ = 0, reset_sequence_ = 0;
 };
 
+// The start of trial i, the same in both conditions: the next bearing, the caller's hook, the
+// report and the store row to fill. Empty when the session is cancelled or the hook declines.
+struct TrialStart {
+  double bearing = 0;
+  Clock::time_point begin;
+  SessionTrialReport report;
+  TrialRecord record;
+};
+std::optional<TrialStart> begin_trial(int i, BearingSampler& sampler, std::vector<double>& bearings,
+                                      const SessionOptions& o, std::int64_t session_id) {
+  if (cancelled(o)) return std::nullopt;
+  if (bearings.empty()) bearings = sampler.next_batch(1);
+  TrialStart s;
+  s.bearing = bearings.front();
+  bearings.erase(bearings.begin());
+  s.begin = Clock::now();
+  if (o.before_approach && !o.before_approach(i, s.bearing)) return std::nullopt;
+  s.report.index = i;
+  s.report.planned = o.trials;
+  s.report.bearing_rad = s.bearing;
+  s.record.session_id = session_id;
+  s.record.trial_index = i;
+  s.record.bearing_rad = s.bearing;
+  s.record.start_distance_m = o.start_distance_m;
+  s.record.speed_mps = o.speed_mps;
+  return s;
+}
+
 bool is_base_fault(std::uint8_t reason) {
   const auto s = stop_source_for_reason(reason);
   return s == StopSource::kAborted;
@@ -249,30 +277,16 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
   result.end_reason = "completed";
   std::vector<double> bearings;
   for (int i = 0; i < o.trials; ++i) {
-    if (cancelled(o)) {
+    auto start = begin_trial(i, sampler, bearings, o, result.session_id);
+    if (!start) {
       result.end_reason = "interrupted";
       break;
     }
-    if (bearings.empty()) bearings = sampler.next_batch(1);
-    const double bearing = bearings.front();
-    bearings.erase(bearings.begin());
-
-    const auto trial_begin = Clock::now();
-    if (o.before_approach && !o.before_approach(i, bearing)) {
-      result.end_reason = "interrupted";
-      break;
-    }
-    SessionTrialReport r;
-    r.index = i;
-    r.planned = o.trials;
-    r.bearing_rad = bearing;
+    const double bearing = start->bearing;
+    const auto trial_begin = start->begin;
+    SessionTrialReport& r = start->report;
+    TrialRecord& t = start->record;
     const auto trial_id = static_cast<std::uint32_t>(i + 1);
-    TrialRecord t;
-    t.session_id = result.session_id;
-    t.trial_index = i;
-    t.bearing_rad = bearing;
-    t.start_distance_m = o.start_distance_m;
-    t.speed_mps = o.speed_mps;
     t.started_at_ns = wall_clock_ns();
     if (!link.release_stale_stop(o.release_timeout)) {
       result.end_reason = "base_fault";  // latched and a Reset does not release it
@@ -371,28 +385,15 @@ SessionResult run_virtual_session(PreferenceStore& store, BearingSampler& sample
   result.end_reason = "completed";
   std::vector<double> bearings;
   for (int i = 0; i < o.trials && result.end_reason == "completed"; ++i) {
-    if (cancelled(o)) {
+    auto start = begin_trial(i, sampler, bearings, o, result.session_id);
+    if (!start) {
       result.end_reason = "interrupted";
       break;
     }
-    if (bearings.empty()) bearings = sampler.next_batch(1);
-    const double bearing = bearings.front();
-    bearings.erase(bearings.begin());
-    const auto trial_begin = Clock::now();
-    if (o.before_approach && !o.before_approach(i, bearing)) {
-      result.end_reason = "interrupted";
-      break;
-    }
-    SessionTrialReport r;
-    r.index = i;
-    r.planned = o.trials;
-    r.bearing_rad = bearing;
-    TrialRecord t;
-    t.session_id = result.session_id;
-    t.trial_index = i;
-    t.bearing_rad = bearing;
-    t.start_distance_m = o.start_distance_m;
-    t.speed_mps = o.speed_mps;
+    const double bearing = start->bearing;
+    const auto trial_begin = start->begin;
+    SessionTrialReport& r = start->report;
+    TrialRecord& t = start->record;
     t.condition = Condition::kVirtual;
     t.started_at_ns = wall_clock_ns();
     person.approach_started(i, bearing, o.start_distance_m);

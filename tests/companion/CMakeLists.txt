@@ -15,3 +15,11 @@ add_test(NAME companion_browser_test
   COMMAND node --test ${CMAKE_SOURCE_DIR}/companion/web_test/e2e.test.mjs)
 set_tests_properties(companion_browser_test PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "PROXBASE_BUILD_DIR=${CMAKE_BINARY_DIR};PROXBASE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+
+# Benchmark (not a test): a tap on Stop -> the quick-stop RPDO; built, never run by ctest.
+add_executable(stop_tap_bench stop_tap_bench.cpp)
+target_include_directories(stop_tap_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/daemon)
+target_link_libraries(stop_tap_bench PRIVATE proxbase_companion proxbase_hil_sim proxbase_test_pki
+  CLI11::CLI11)
+target_compile_definitions(stop_tap_bench PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+proxbase_target_warnings(stop_tap_bench)

@@ -3,11 +3,16 @@
 // does on vcan. Geometry comes from the robot config, so sim and daemon agree.
 #pragma once
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "proxbase/comms/endpoint.hpp"
+#include "proxbase/comms/types.hpp"
 #include "proxbase/control/config.hpp"
 #include "proxbase/daemon/daemon.hpp"
 #include "proxbase/firmware_if/in_process_bus.hpp"
@@ -22,6 +27,49 @@ inline hil_sim::SimConfig sim_config_for(const control::RobotConfig& c) {
   s.base.right_wheel = {c.gear_ratio, double(c.encoder_counts_per_rev), c.wheel_radius, c.right.inverted};
   s.base.track_width_m = c.track_width;
   return s;
+}
+
+// Forwards to a real transport; stamps the first quick-stop RPDO after arm().
+class TapBus final : public firmware_if::CanBus {
+ public:
+  explicit TapBus(firmware_if::CanBus& inner) : inner_(inner) {}
+  bool send(const firmware_if::CanFrame& f) noexcept override {  // RT
+    if (armed_.load(std::memory_order_relaxed) && f.id >= 0x201 && f.id <= 0x27F && f.dlc >= 2) {
+      const std::uint16_t cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      if ((cw & 0x0006) == 0x0002) {  // enable voltage, quick stop bit clear
+        hit_ns_.store(monotonic_now(), std::memory_order_release);
+        armed_.store(false, std::memory_order_relaxed);
+      }
+    }
+    return inner_.send(f);
+  }
+  int receive(std::span<firmware_if::CanFrame> out) noexcept override { return inner_.receive(out); }
+  bool wait_readable(std::chrono::nanoseconds t) noexcept override { return inner_.wait_readable(t); }
+  firmware_if::BusStatus status() const noexcept override { return inner_.status(); }
+  void arm() { hit_ns_ = 0; armed_ = true; }
+  std::int64_t hit() const { return hit_ns_.load(std::memory_order_acquire); }
+
+ private:
+  firmware_if::CanBus& inner_;
+  std::atomic<bool> armed_{false};
+  std::atomic<std::int64_t> hit_ns_{0};
+};
+
+// Benchmarks' helpers: the q-quantile of v (0 when empty), and "the base reported both drives
+// enabled and no latched stop" from the newest BaseState.
+inline std::int64_t pct(std::vector<std::int64_t> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+inline bool drives_ready(comms::Reader<comms::msg::BaseState>& states) {
+  comms::msg::BaseState b{}, last{};
+  bool any = false;
+  while (states.take(b)) { last = b; any = true; }
+  return any && !last.stop_latched &&
+         last.drive_state[0] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED &&
+         last.drive_state[1] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED;
 }
 
 struct InProcessRig {

@@ -39,32 +39,10 @@ using namespace proxbase;
 using namespace std::chrono_literals;
 namespace fw = firmware_if;
 namespace msg = comms::msg;
+using daemon::testing::drives_ready;
+using daemon::testing::pct;
 
-// Forwards to a real transport; stamps the first quick-stop RPDO after arm().
-class TapBus final : public fw::CanBus {
- public:
-  explicit TapBus(fw::CanBus& inner) : inner_(inner) {}
-  bool send(const fw::CanFrame& f) noexcept override {  // RT
-    if (armed_.load(std::memory_order_relaxed) && f.id >= 0x201 && f.id <= 0x27F && f.dlc >= 2) {
-      const std::uint16_t cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
-      if ((cw & 0x0006) == 0x0002) {  // enable voltage, quick stop bit clear
-        hit_ns_.store(control::monotonic_now(), std::memory_order_release);
-        armed_.store(false, std::memory_order_relaxed);
-      }
-    }
-    return inner_.send(f);
-  }
-  int receive(std::span<fw::CanFrame> out) noexcept override { return inner_.receive(out); }
-  bool wait_readable(std::chrono::nanoseconds t) noexcept override { return inner_.wait_readable(t); }
-  fw::BusStatus status() const noexcept override { return inner_.status(); }
-  void arm() { hit_ns_ = 0; armed_ = true; }
-  std::int64_t hit() const { return hit_ns_.load(std::memory_order_acquire); }
-
- private:
-  fw::CanBus& inner_;
-  std::atomic<bool> armed_{false};
-  std::atomic<std::int64_t> hit_ns_{0};
-};
+using daemon::testing::TapBus;
 
 struct Transport {
   std::unique_ptr<fw::InProcessHub> hub;
@@ -152,21 +130,6 @@ class PersonFeed {
   std::atomic<bool> run_{true};
   std::thread thread_;
 };
-
-bool drives_ready(comms::Reader<msg::BaseState>& states) {
-  msg::BaseState b{}, last{};
-  bool any = false;
-  while (states.take(b)) { last = b; any = true; }
-  return any && !last.stop_latched &&
-         last.drive_state[0] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED &&
-         last.drive_state[1] == proxbase_msgs_msg_dds__BaseState_Constants_DRIVE_OPERATION_ENABLED;
-}
-
-std::int64_t pct(std::vector<std::int64_t> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
 
 }  // namespace
 

@@ -14,7 +14,12 @@ stress-ng --cpu "$cores" --cpu-load "$load" --timeout 900s --quiet &
 stress=$!
 trap 'kill $stress 2>/dev/null || true; wait $stress 2>/dev/null || true' EXIT
 status=0
-"$with_vcan" --timeout 780 -- "$exe" demo --no-user-stops --out "$out" --json "$out/demo.json" || status=$?
+# The load starves the single-CPU guest: the simulated drives' TPDOs can be 100 ms late while
+# the daemon enables them, which the feedback watchdog (10 periods at 100 Hz) rightly takes for
+# a fault. This test is about where the halts end under load, so the freshness bound is 300 ms
+# here (still inside the 1 s heartbeat timeout the rig uses); supervision has its own HIL tests.
+"$with_vcan" --timeout 780 -- "$exe" demo --no-user-stops --out "$out" --json "$out/demo.json" \
+  --set watchdog.feedback_max_age_periods=30 || status=$?
 py=0
 python3 - "$out/demo.json" <<'PY' || py=$?
 import json, sys

@@ -53,6 +53,7 @@ int run_demo(const DemoOptions& o, DemoReport& report) {
 
   std::uint32_t trial = 0;
   int failures = 0;
+  bool daemon_told = false;
   for (const bool user_stop : {false, true}) {
     if (user_stop && !o.user_stops) break;
     for (const double bearing_deg : o.bearings_deg) {
@@ -60,7 +61,13 @@ int run_demo(const DemoOptions& o, DemoReport& report) {
       r.kind = user_stop ? "user_stop" : "comfort_halt";
       r.bearing_deg = bearing_deg;
       if (!link.wait_ready(30s)) {
-        std::fprintf(stderr, "demo: base not ready (mode %d, latched %d)\n", link.state().mode, link.state().stop_latched);
+        std::fprintf(stderr, "demo: base not ready (mode %d, latched %d, stop reason %s)\n",
+                     link.state().mode, link.state().stop_latched,
+                     stop_reason_text(link.state().stop_reason));
+        if (!daemon_told) {  // the daemon says why, once
+          daemon_told = true;
+          for (const auto& line : rig.daemon_lines()) std::fprintf(stderr, "  daemon: %s\n", line.c_str());
+        }
       }
       const double theta = deg_to_rad(bearing_deg);
       if (!rig.place_person_ahead(theta, o.start_distance_m, {}, o.room_half_size_m)) {

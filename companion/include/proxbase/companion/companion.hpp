@@ -15,6 +15,7 @@
 #include <atomic>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,7 +27,7 @@ struct CompanionOptions {
   std::string config_path;               // robot.yaml: dds.*, model search settings
   std::vector<std::string> overrides;    // key=value, as the daemon's --set
   std::string identity = "companion";    // participant of the robot's PKI
-  std::uint32_t domain = 0;
+  std::optional<std::uint32_t> domain;   // default: the configuration's dds.domain
   WebServerOptions web;                  // cert/key default to <state_dir>/tls/
   std::filesystem::path state_dir;       // pairing.json, tls/
   std::filesystem::path store_path;      // the preference store (SQLite)

@@ -52,13 +52,13 @@ class PairingStore {
     std::string name;
     std::int64_t paired_at_ns = 0;
   };
-  void load();
+  void load() const;  // (re)reads the file: the caller holds mutex_
   void save() const;
 
   std::filesystem::path file_;
   mutable std::mutex mutex_;
-  std::vector<Code> codes_;
-  std::vector<Device> devices_;
+  mutable std::vector<Code> codes_;      // as last read from file_
+  mutable std::vector<Device> devices_;
 };
 
 }  // namespace proxbase::companion

@@ -1,0 +1,229 @@
+// The companion end to end, in a real browser (Debian's chromium, headless, driven by
+// playwright-core; nothing is downloaded). Real parts: the daemon (proxbase_daemon over the
+// in-process CAN bus with the simulated drives: tests/companion/inproc_daemon), Cyclone DDS
+// with DDS Security (a throw-away PKI made by `proxbase security`), proxbase-companion, the app,
+// SQLite. The browser runs on the host (in the UML guest one page load takes minutes).
+//
+//   1. pairing: an unpaired browser sees the read-only view with Stop; the one-time code pairs it;
+//   2. a 3-trial session in each condition: Stop tapped mid-approach, every question answered;
+//   3. the SUS filled and scored; the comfort picture;
+//   4. the store holds the trials (conditions, person stops, distances, answers) and the SUS
+//      score; the daemon's log holds a stop event for each physical tap;
+//   5. the page closed mid-approach: the base halts (fail-safe link) and the app says why when
+//      it comes back;
+//   6. axe-core: no violation on any screen. Screenshots go to docs/companion/.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn, execFileSync } from 'node:child_process';
+import { mkdtempSync, mkdirSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { createRequire } from 'node:module';
+import { chromium } from 'playwright-core';
+
+const require = createRequire(import.meta.url);
+const here = dirname(fileURLToPath(import.meta.url));
+const source = process.env.PROXBASE_SOURCE_DIR || join(here, '..', '..');
+const build = process.env.PROXBASE_BUILD_DIR || join(source, 'build');
+const shots = join(source, 'docs', 'companion');
+const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
+const axeSource = readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8');
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+function start(name, exe, args, log) {
+  const child = spawn(exe, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  child.output = '';
+  for (const s of [child.stdout, child.stderr]) {
+    s.on('data', (d) => { child.output += d.toString(); if (log) process.stderr.write(`[${name}] ${d}`); });
+  }
+  return child;
+}
+
+async function waitFor(predicate, timeoutMs, what) {
+  const end = Date.now() + timeoutMs;
+  while (Date.now() < end) {
+    const v = predicate();
+    if (v) return v;
+    await sleep(50);
+  }
+  throw new Error(`timed out waiting for ${what}`);
+}
+
+function sql(db, query) {
+  return execFileSync('sqlite3', ['-json', db, query], { encoding: 'utf8' }).trim() || '[]';
+}
+
+async function tap(page, selector) {
+  // A finger on the screen: pointerdown, which is what the app acts on.
+  await page.locator(selector).dispatchEvent('pointerdown', { pointerType: 'touch', isPrimary: true });
+}
+
+async function axe(page, screen, violations) {
+  await page.evaluate(axeSource);
+  const result = await page.evaluate(async () => {
+    // eslint-disable-next-line no-undef
+    const r = await axe.run(document, { runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa', 'wcag22aa'] } });
+    return r.violations.map((v) => `${v.id}: ${v.help} (${v.nodes.map((n) => n.target.join(' ')).join(', ')})`);
+  });
+  if (result.length) violations.push(`${screen}: ${result.join('; ')}`);
+}
+
+async function shot(page, name) {
+  mkdirSync(shots, { recursive: true });
+  await page.screenshot({ path: join(shots, `${name}.png`), fullPage: false });
+}
+
+async function runTrials(page, count, condition) {
+  for (let k = 1; k <= count; ++k) {
+    await page.locator('#activity-progress', { hasText: `Trial ${k} of ${count}` }).waitFor({ timeout: 60000 });
+    // Let the robot come closer, then press Stop.
+    await sleep(condition === 'virtual' ? 1500 : 2500);
+    if (k === 1) await shot(page, `activity_${condition}`);
+    await tap(page, '#stop');
+    await page.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
+    if (k === 1) await shot(page, 'question');
+    await tap(page, '#answer-0');
+  }
+  await page.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
+}
+
+test('the companion app pairs, runs both conditions, records everything and halts when the tablet goes away', { timeout: 540000 }, async () => {
+  const work = mkdtempSync(join(tmpdir(), 'proxbase_companion_e2e_'));
+  const pki = join(work, 'pki');
+  const proxbase = join(build, 'app', 'proxbase');
+  execFileSync(proxbase, ['security', 'init', pki], { stdio: 'ignore' });
+  execFileSync(proxbase, ['security', 'add', 'robot', '--pki', pki, '--role', 'daemon,tracker'], { stdio: 'ignore' });
+  const domain = String(150 + (process.pid % 60));
+  const common = ['--set', `dds.security.pki=${pki}`, '--set', `dds.domain=${domain}`];
+  const daemon = start('daemon', join(build, 'tests', 'companion', 'inproc_daemon'),
+    [...common, '--set', 'dds.security.identity=robot', '--set', 'loop.fifo_priority=0',
+     '--set', 'loop.lock_memory=false'], false);
+  const store = join(work, 'store.db');
+  const state = join(work, 'state');
+  let companion;
+  let browser;
+  const violations = [];
+  try {
+    await waitFor(() => daemon.output.includes('inproc_daemon: active') || daemon.exitCode !== null, 60000, 'the daemon');
+    assert.match(daemon.output, /inproc_daemon: active/, daemon.output);
+    companion = start('companion', join(build, 'app', 'proxbase-companion'),
+      ['serve', ...common, '--plain-http', '--listen', '127.0.0.1', '--port', '0', '--state', state,
+       '--store', store, '--link-timeout', '1.0'], false);
+    const serving = await waitFor(() => /serving http:\/\/127\.0\.0\.1:(\d+)\//.exec(companion.output) || (companion.exitCode !== null && 'dead'), 30000, 'the companion');
+    assert.notEqual(serving, 'dead', companion.output);
+    const url = `http://127.0.0.1:${serving[1]}/`;
+    const code = /pairing code: (\d{6})/.exec(execFileSync(join(build, 'app', 'proxbase-companion'), ['pair', '--state', state], { encoding: 'utf8' }))[1];
+
+    browser = await chromium.launch({ executablePath: chromiumPath, args: ['--no-sandbox'] });
+    const context = await browser.newContext({ viewport: { width: 1024, height: 1366 }, hasTouch: true, bypassCSP: true });
+    let page = await context.newPage();
+    const loadStart = Date.now();
+    await page.goto(url);
+    await page.locator('#screen-pair').waitFor({ state: 'visible' });
+    const interactiveMs = Date.now() - loadStart;
+    await page.locator('#link', { hasText: 'Connected' }).waitFor();
+    await shot(page, 'pair');
+    await axe(page, 'pair', violations);
+    // Stop works before pairing.
+    await tap(page, '#stop');
+    await page.locator('#link', { hasText: 'Stop sent to the robot' }).waitFor({ timeout: 10000 });
+    // A wrong code is refused, the right one pairs.
+    await page.fill('#pair-code', code === '000000' ? '111111' : '000000');
+    await page.click('#pair-form button[type=submit]');
+    await page.locator('#pair-message', { hasText: 'not valid' }).waitFor();
+    await page.fill('#pair-code', code);
+    await page.click('#pair-form button[type=submit]');
+    await page.locator('#screen-people').waitFor({ state: 'visible' });
+    await page.fill('#person-name', 'Ann');
+    await page.click('#person-form button[type=submit]');
+    await page.locator('#people-list button', { hasText: 'Ann' }).waitFor();
+    await shot(page, 'people');
+    await axe(page, 'people', violations);
+    // The Stop button is the largest thing on the screen and every target is at least 2 cm.
+    const sizes = await page.evaluate(() => {
+      const area = (el) => { const r = el.getBoundingClientRect(); return r.width * r.height; };
+      const stop = area(document.getElementById('stop'));
+      const others = [...document.querySelectorAll('button, input, label.option')].filter((e) => e.id !== 'stop' && e.offsetParent !== null);
+      return { stop, maxOther: Math.max(...others.map(area)), minSide: Math.min(...others.map((e) => Math.min(e.getBoundingClientRect().width, e.getBoundingClientRect().height))) };
+    });
+    assert.ok(sizes.stop > sizes.maxOther, `Stop ${sizes.stop} px² is not the largest (${sizes.maxOther})`);
+    assert.ok(sizes.minSide >= 75, `a touch target is ${sizes.minSide} px (< 2 cm)`);
+    await tap(page, '#people-list button');
+    await page.locator('#screen-setup').waitFor({ state: 'visible' });
+    await shot(page, 'setup');
+    await axe(page, 'setup', violations);
+    // The stop taken before pairing is still latched: reset it as an operator would.
+    await page.evaluate(() => { /* no UI reset: the session's own Reset releases it */ });
+
+    for (const condition of ['physical', 'virtual']) {
+      await page.check(`input[name=condition][value=${condition}]`);
+      await page.fill('#setup-trials', '3');
+      await tap(page, '#setup-start');
+      await runTrials(page, 3, condition);
+      await page.locator('#screen-setup').waitFor({ state: 'visible', timeout: 15000 });
+    }
+    await tap(page, '#setup-sus');
+    await page.locator('#screen-sus').waitFor({ state: 'visible' });
+    const answers = [4, 2, 4, 2, 4, 2, 4, 2, 4, 1];
+    for (let i = 0; i < 10; ++i) await page.check(`input[name=sus${i}][value="${answers[i]}"]`);
+    await shot(page, 'sus');
+    await axe(page, 'sus', violations);
+    await page.click('#sus-form button[type=submit]');
+    await page.locator('#sus-result', { hasText: '77.5' }).waitFor();
+    await tap(page, '#sus-back');
+    await tap(page, '#setup-comfort');
+    await page.locator('#screen-comfort').waitFor({ state: 'visible' });
+    await page.locator('#comfort-text', { hasText: 'cm' }).waitFor({ timeout: 15000 });
+    await shot(page, 'comfort');
+    await axe(page, 'comfort', violations);
+    await tap(page, '#comfort-back');
+    await page.locator('#screen-setup').waitFor({ state: 'visible' });
+
+    // The store: 6 trials, 3 per condition, each a person stop with a distance and an answer.
+    const trials = JSON.parse(sql(store, "SELECT t.condition, t.stop_source, t.stop_distance_m, t.answer FROM trials t JOIN sessions s ON s.id = t.session_id JOIN persons p ON p.id = s.person_id WHERE p.external_id = 'ann' ORDER BY t.id"));
+    assert.equal(trials.length, 6, JSON.stringify(trials));
+    assert.deepEqual(trials.map((t) => t.condition), ['physical', 'physical', 'physical', 'virtual', 'virtual', 'virtual']);
+    for (const t of trials) {
+      assert.equal(t.stop_source, 'person', JSON.stringify(t));
+      assert.ok(t.stop_distance_m > 0.3 && t.stop_distance_m < 2.0, JSON.stringify(t));
+      assert.ok(t.answer.length > 0, JSON.stringify(t));
+    }
+    const sus = JSON.parse(sql(store, 'SELECT score FROM sus_responses'));
+    assert.deepEqual(sus.map((r) => r.score), [77.5]);
+    // The daemon: a stop event for each physical tap, the stop signal its reason.
+    const stops = daemon.output.match(/stop event #\d+: stop signal/g) || [];
+    assert.ok(stops.length >= 3, `daemon stop events: ${stops.length}\n${daemon.output.slice(-3000)}`);
+
+    // Fail-safe link: the page goes away mid-approach; the base halts, and the app says why.
+    await page.check('input[name=condition][value=physical]');
+    await page.fill('#setup-trials', '2');
+    await tap(page, '#setup-start');
+    await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
+    await sleep(1200);
+    const before = (daemon.output.match(/stop event #\d+/g) || []).length;
+    await page.close();
+    await waitFor(() => /fail-safe link: .*Stop sent/.test(companion.output), 10000, 'the companion to stop the base');
+    await waitFor(() => (daemon.output.match(/stop event #\d+/g) || []).length > before, 20000, 'the base to halt');
+    page = await context.newPage();
+    await page.goto(url);
+    await page.locator('#notice-text', { hasText: 'lost its connection' }).waitFor({ timeout: 15000 });
+    await shot(page, 'link_lost');
+    await axe(page, 'link_lost', violations);
+    const aborted = JSON.parse(sql(store, "SELECT stop_source FROM trials ORDER BY id DESC LIMIT 1"));
+    assert.equal(aborted[0].stop_source, 'aborted', 'the link-loss stop is not a preference');
+
+    assert.deepEqual(violations, [], violations.join('\n'));
+    console.log(`page load to interactive: ${interactiveMs} ms`);
+  } catch (e) {
+    console.error(`--- companion output:\n${companion ? companion.output.slice(-4000) : '(not started)'}`);
+    console.error(`--- daemon output:\n${daemon.output.slice(-4000)}`);
+    throw e;
+  } finally {
+    if (browser) await browser.close();
+    for (const c of [companion, daemon]) if (c && c.exitCode === null) c.kill('SIGTERM');
+    await sleep(500);
+    if (daemon.exitCode === null) await waitFor(() => daemon.exitCode !== null, 10000, 'the daemon to stop').catch(() => daemon.kill('SIGKILL'));
+  }
+});
