@@ -10,6 +10,7 @@
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
 
 #include <chrono>
@@ -164,4 +165,33 @@ TEST(WebServer, serves_the_app_and_carries_websocket_messages_both_ways) {
   ws.read(in);
   EXPECT_EQ(beast::buffers_to_string(in.data()), "{\"type\":\"echo\"}");
   ws.close(beast::websocket::close_code::normal);
+}
+
+TEST(WebServer, serves_https_with_the_certificate_made_at_first_start) {
+  const fs::path dir = fresh_dir("https");
+  const auto [cert, key] = pc::ensure_tls_certificate(dir, {});
+  pc::WebServerOptions o;
+  o.address = "127.0.0.1";
+  o.port = 0;
+  o.cert_file = cert;
+  o.key_file = key;
+  o.web_root = PROXBASE_COMPANION_WEB_ROOT;
+  pc::WebServer server(o, {});
+  asio::io_context io;
+  asio::ssl::context ctx(asio::ssl::context::tls_client);
+  ctx.load_verify_file(cert);  // the tablet, once it has accepted the robot's certificate
+  ctx.set_verify_mode(asio::ssl::verify_peer);
+  beast::ssl_stream<beast::tcp_stream> stream(io, ctx);
+  asio::ip::tcp::resolver resolver(io);
+  beast::get_lowest_layer(stream).connect(resolver.resolve("127.0.0.1", std::to_string(server.port())));
+  stream.handshake(asio::ssl::stream_base::client);
+  http::request<http::empty_body> req{http::verb::get, "/app.css", 11};
+  req.set(http::field::host, "localhost");
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  EXPECT_EQ(res.result(), http::status::ok);
+  EXPECT_EQ(std::string(res[http::field::content_type]), "text/css; charset=utf-8");
+  EXPECT_FALSE(std::string(res["Strict-Transport-Security"]).empty());
 }
