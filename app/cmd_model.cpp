@@ -1,5 +1,5 @@
 // proxbase train | search | eval | model export | model inspect: the offline model side.
-// Only argument wiring here; the logic lives in proxemics_rt/learn.
+// Only argument wiring here; the logic lives in learning/train.
 #include <chrono>
 #include <cstdio>
 #include <fstream>

@@ -2,7 +2,7 @@
 // HIL rig (hil_sim/scenario/hil_study.hpp): the drive simulator on vcan, the daemon, preference
 // sessions over DDS, the SQLite store, personalize and the daemon's hot swap. --in-process: the
 // fast mode (hil_sim's simulated approach). Both share the protocol, labels, fine-tuning,
-// evaluation and report (proxemics_rt/personalize/study.hpp).
+// evaluation and report (hil_sim/study/study.hpp).
 #include <net/if.h>
 
 #include <chrono>

@@ -9,8 +9,8 @@
 //   3. the SUS filled and scored; the comfort picture;
 //   4. the store holds the trials (conditions, person stops, distances, answers) and the SUS
 //      score; the daemon's log holds a stop event for each physical tap;
-//   5. the page closed mid-approach: the base halts (fail-safe link) and the app says why when
-//      it comes back;
+//   5. the page closed mid-approach, and a page that stays open but goes quiet: the base halts
+//      (fail-safe link) and the app says why;
 //   6. axe-core: no violation on any screen. Screenshots go to docs/companion/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -213,6 +213,23 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await axe(page, 'link_lost', violations);
     const aborted = JSON.parse(sql(store, "SELECT stop_source FROM trials ORDER BY id DESC LIMIT 1"));
     assert.equal(aborted[0].stop_source, 'aborted', 'the link-loss stop is not a preference');
+
+    // The tablet goes quiet with its page still open (a hung app, Wi-Fi that drops packets but
+    // not the connection): no message for the link timeout halts the base too.
+    await tap(page, '#notice-ok');
+    await page.locator('#people-list button', { hasText: 'Ann' }).waitFor();
+    await tap(page, '#people-list button');
+    await page.locator('#screen-setup').waitFor({ state: 'visible' });
+    await page.check('input[name=condition][value=physical]');
+    await page.fill('#setup-trials', '2');
+    await tap(page, '#setup-start');
+    await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
+    await sleep(800);
+    const beforeQuiet = (daemon.output.match(/stop event #\d+/g) || []).length;
+    await page.evaluate(() => { for (let id = 1; id < 10000; ++id) clearInterval(id); });  // no more pings
+    await waitFor(() => /fail-safe link: no word from the tablet .*Stop sent/.test(companion.output), 10000, 'the companion to notice the silence');
+    await waitFor(() => (daemon.output.match(/stop event #\d+/g) || []).length > beforeQuiet, 20000, 'the base to halt after the silence');
+    await page.locator('#notice-text', { hasText: 'no word from the tablet' }).waitFor({ timeout: 15000 });
 
     assert.deepEqual(violations, [], violations.join('\n'));
     console.log(`page load to interactive: ${interactiveMs} ms`);
