@@ -118,18 +118,12 @@ class Companion::Impl : public session::VirtualPerson {
   }
 
   // --- session::VirtualPerson (the session thread) -------------------------------------------
-  void approach_started(int index, double bearing, double start_m) override {
-    std::lock_guard lock(mutex_);
+  // approach_started and robot_at both run on the session thread: virtual_bearing_ is its own.
+  void approach_started(int /*index*/, double bearing, double /*start_m*/) override {
     virtual_stop_ = false;
-    virtual_distance_ = start_m;
     virtual_bearing_ = bearing;
-    (void)index;
   }
   void robot_at(double d) override {
-    {
-      std::lock_guard lock(mutex_);
-      virtual_distance_ = d;
-    }
     web_->broadcast(json{{"type", "virtual_robot"}, {"distance_m", d},
                          {"bearing_deg", rad_to_deg(-virtual_bearing_)}}.dump());
   }
@@ -567,7 +561,7 @@ class Companion::Impl : public session::VirtualPerson {
   std::string link_notice_;
   std::atomic<bool> cancel_{false};
   std::atomic<bool> virtual_stop_{false};
-  double virtual_distance_ = 0, virtual_bearing_ = 0;
+  double virtual_bearing_ = 0;  // the session thread's current virtual approach
   std::uint32_t virtual_prompt_id_ = 1u << 30;  // apart from the daemon-side prompt ids
   std::uint32_t virtual_prompt_open_ = 0;
   std::optional<int> pending_answer_;
