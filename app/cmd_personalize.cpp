@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "command_registry.hpp"
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/personalize/personalize.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
@@ -22,9 +23,9 @@ namespace pp = personalize;
 
 struct PersonalizeFlags {
   std::string person;
-  std::string db = "proxbase_preferences.db";
-  std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
-  std::string out;  // default: models/<person>.pxbm
+  std::string db = install::paths().store().string();
+  std::string model = install::paths().general_model().string();
+  std::string out;  // default: <state>/people/<person>/model.pxbm, what the daemon loads for them
   bool from_latest = false;
   std::vector<std::int64_t> train_sessions;       // empty = every session not held out
   std::vector<std::int64_t> validation_sessions;  // empty = the last RS trials
@@ -53,8 +54,16 @@ int run_personalize_command(const PersonalizeFlags& f) {
     }
   }
   const auto base = proxemics::load_model_file(base_path);
-  const std::filesystem::path out =
-      f.out.empty() ? std::filesystem::path("models") / (f.person + ".pxbm") : std::filesystem::path(f.out);
+  std::filesystem::path out = f.out;
+  if (out.empty()) {
+    const auto own = install::person_model(install::paths().people_dir(), f.person);
+    if (!own) {
+      std::fprintf(stderr, "personalize: person id '%s' cannot name a model folder (%s); pass --out\n",
+                   f.person.c_str(), install::kPersonIdRule);
+      return 2;
+    }
+    out = *own;
+  }
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   pp::PersonalizeOptions options;
   options.training_sessions = f.train_sessions;

@@ -15,8 +15,10 @@
 
 #include "command_registry.hpp"
 #include "dds_flags.hpp"
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
+#include "proxbase/personalize/samplers.hpp"
 #include "proxbase/personalize/scenario.hpp"
 #include "proxbase/proxemics/world_frame.hpp"
 #include "proxbase/session/session.hpp"
@@ -37,15 +39,16 @@ struct SessionFlags {
   std::string person;
   std::string sampler = "rs";
   int trials = 10;
-  std::string db = "proxbase_preferences.db";
+  std::string db = install::paths().store().string();
   DdsFlags dds;
   double answer_timeout_s = 20;
   double stop_timeout_s = 60;
   double start_distance_m = 2.0;
   double speed_mps = 0.33;
   std::uint64_t seed = 1;
-  std::string questions = PROXBASE_SOURCE_DIR "/data/questions.json";
-  std::string socnav1;
+  std::string questions = install::paths().questions().string();
+  std::string socnav1;  // empty: the installed ATL training domain (no data set on a robot)
+  std::string training_domain = install::paths().atl_training_domain().string();
 };
 
 // The room and person the daemon currently sees (latched Room, latest PersonPose), in the scene
@@ -77,10 +80,13 @@ proxemics::Scene current_scene(const comms::Participant& p) {
 
 std::unique_ptr<pp::BearingSampler> make_sampler(const SessionFlags& f, const comms::Participant& p) {
   if (f.sampler == "rs") return pp::make_random_sampler({}, f.seed);
-  namespace pl = learn;
-  const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
   std::vector<proxemics::FeatureVector> dev;
-  for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
+  if (f.socnav1.empty()) {
+    dev = pp::load_training_domain(f.training_domain);
+  } else {
+    const auto dataset = learn::load_socnav1(learn::resolve_socnav1_dir(f.socnav1));
+    dev = learn::atl_training_domain(dataset);
+  }
   pp::AtlSampler::Options o;
   o.seed = f.seed;
   return std::make_unique<pp::AtlSampler>(current_scene(p), std::move(dev), o);
@@ -180,7 +186,10 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--speed", f->speed_mps, "m/s, approach speed")->capture_default_str();
   cmd->add_option("--seed", f->seed, "sampler / dialogue seed")->capture_default_str();
   cmd->add_option("--questions", f->questions, "question set (JSON)")->capture_default_str();
-  cmd->add_option("--socnav1", f->socnav1, "SocNav1 directory (ATL's training domain)");
+  cmd->add_option("--socnav1", f->socnav1,
+                  "SocNav1 directory: ATL's training domain from the data set instead of the file");
+  cmd->add_option("--training-domain", f->training_domain,
+                  "ATL's training domain (features of SocNav1's dev scenarios, CSV)")->capture_default_str();
   cmd->callback([f] { exit_code() = run_session_command(*f); });
 });
 

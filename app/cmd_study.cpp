@@ -62,8 +62,7 @@ int run_study_command(const StudyFlags& f) {
                               pl::TrainConfig{})
                   .model;
   }
-  std::vector<proxemics::FeatureVector> dev;
-  for (const auto& item : dataset.dev) dev.push_back(pl::item_features(item));
+  const std::vector<proxemics::FeatureVector> dev = pl::atl_training_domain(dataset);
   const auto started = std::chrono::steady_clock::now();
   proxbase::hil_sim::StudyResult result;
   if (f.in_process) {

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/daemon/daemon.hpp"
 
 namespace proxbase::app {
@@ -18,7 +19,7 @@ void add_dds_flags(CLI::App* cmd, DdsFlags& f, const std::string& identity) {
 }
 
 comms::SecuritySettings tool_security(const DdsFlags& f, const char* tool) {
-  const std::string path = f.config.empty() ? std::string(PROXBASE_DEFAULT_ROBOT_CONFIG) : f.config;
+  const std::string path = f.config.empty() ? install::paths().robot_config().string() : f.config;
   const control::RobotConfig config = daemon::load_config(path, f.overrides);
   const comms::SecuritySettings s = daemon::dds_security(config, f.identity);
   if (!s.enabled) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/companion/companion.hpp"
 #include "proxbase/companion/pairing.hpp"
 #include "proxbase/control/config.hpp"
@@ -25,12 +26,14 @@ int main(int argc, char** argv) {
   CLI::App app{"proxbase-companion: the person's tablet app, served by the robot"};
   app.require_subcommand(1);
   pc::CompanionOptions o;
-  o.config_path = PROXBASE_DEFAULT_ROBOT_CONFIG;
-  o.state_dir = "companion_state";
-  o.store_path = "preferences.db";
-  o.questions_path = PROXBASE_SOURCE_DIR "/data/questions.json";
-  o.general_model = PROXBASE_SOURCE_DIR "/models/default.pxbm";
-  o.web.web_root = PROXBASE_COMPANION_WEB_ROOT;
+  const auto& where = proxbase::install::paths();
+  o.config_path = where.robot_config().string();
+  o.state_dir = where.state_dir / "companion";
+  o.store_path = where.store();
+  o.questions_path = where.questions();
+  o.general_model = where.general_model();
+  o.training_domain = where.atl_training_domain();
+  o.web.web_root = where.web_root();
   bool plain = false;
   auto* serve = app.add_subcommand("serve", "run the companion: DDS on one side, the app on the other");
   serve->add_option("--config", o.config_path, "robot configuration (dds.*)")->capture_default_str();
@@ -47,11 +50,12 @@ int main(int argc, char** argv) {
   serve->add_option("--general-model", o.general_model, "general model (comfort picture, personalising)")->capture_default_str();
   serve->add_option("--model-out", o.model_out, "model file the daemon watches (personalising writes it)");
   serve->add_option("--web-root", o.web.web_root, "the app's files")->capture_default_str();
+  serve->add_option("--training-domain", o.training_domain, "ATL's training domain (CSV)")->capture_default_str();
   serve->add_option("--link-timeout", o.link_timeout_s, "s of tablet silence mid-approach that stop the base")
       ->capture_default_str();
   std::string url;
   std::string qr_file;
-  std::string state_for_pair = "companion_state";
+  std::string state_for_pair = o.state_dir.string();
   auto* pair = app.add_subcommand("pair", "print a one-time pairing code (and write its QR code)");
   pair->add_option("--state", state_for_pair, "the companion's state folder")->capture_default_str();
   pair->add_option("--url", url, "the app's address, put into the QR code with the code");

@@ -32,7 +32,7 @@ add_library(proxbase_comms STATIC
   src/participant.cpp src/security.cpp src/stop_publisher.cpp)
 target_include_directories(proxbase_comms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_comms PUBLIC proxbase_comms_idl proxbase_comms_mailbox
-  CycloneDDS::ddsc Threads::Threads OpenSSL::Crypto)
+  CycloneDDS::ddsc Threads::Threads OpenSSL::Crypto PRIVATE proxbase_install_paths)
 # Cyclone's DDS Security plugins (authentication, access control, crypto), loaded at run time by
 # path from each secured participant's QoS. Debian ships them in libddsc0debian/.
 find_library(PROXBASE_DDS_SECURITY_AUTH_LIB dds_security_auth
@@ -44,7 +44,6 @@ if(NOT PROXBASE_DDS_SECURITY_AUTH_LIB)
 endif()
 get_filename_component(PROXBASE_DDS_SECURITY_LIB_DIR ${PROXBASE_DDS_SECURITY_AUTH_LIB} DIRECTORY)
 target_compile_definitions(proxbase_comms PRIVATE
-  PROXBASE_DDS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config/dds"
   PROXBASE_DDS_SECURITY_LIB_DIR="${PROXBASE_DDS_SECURITY_LIB_DIR}")
 proxbase_target_warnings(proxbase_comms)
 proxbase_product_target(proxbase_comms)

@@ -48,7 +48,9 @@ loop:
   lock_memory: true
 
 can:
-  interface: vcan0
+  interface: vcan0          # the HIL rig's bus; the robot package's config names can0
+  bitrate: 500000           # bit/s, set by the bring-up (proxbase-can-setup), not by the daemon
+  restart_ms: 100           # ms, controller restart after bus-off (the daemon latches a stop anyway)
 
 dds:
   domain: 0
@@ -57,7 +59,8 @@ dds:
     identity: daemon        # the robot daemon's participant in that PKI
 
 model:
-  path: ../models/default.pxbm   # relative to this file
+  path: ../models/default.pxbm   # the general model; relative to this file
+  people_dir: ""            # per-person models <dir>/<person_id>/model.pxbm; "" = general model for all
   comfort_threshold: 50     # tau, score 0..100
   search: coarse_to_fine    # coarse_to_fine | exhaustive
   coarse_stride: 8          # candidates (cm) between coarse samples

@@ -14,10 +14,9 @@ proxbase_rt_target(proxbase_control_rt)
 
 add_library(proxbase_control_config STATIC config/robot_config.cpp)
 target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt PRIVATE yaml-cpp)
+target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt proxbase_install_paths
+  PRIVATE yaml-cpp)
 proxbase_target_warnings(proxbase_control_config)
-target_compile_definitions(proxbase_control_config PUBLIC
-  PROXBASE_DEFAULT_ROBOT_CONFIG="${CMAKE_SOURCE_DIR}/config/robot.yaml")
 proxbase_product_target(proxbase_control_config)
 
 add_subdirectory(daemon)

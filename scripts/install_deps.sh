@@ -12,6 +12,8 @@ packages=(
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev
   libsqlite3-dev sqlite3
   libboost-math-dev libboost-dev libqrencode-dev
+  libsystemd-dev libpagmo-dev
+  dpkg-dev file lintian systemd
   chromium nodejs
   stress-ng python3
   clang libclang-rt-14-dev

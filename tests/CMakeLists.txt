@@ -47,7 +47,7 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app
-       companion)
+foreach(module common firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app
+       companion package)
   add_subdirectory(${module})
 endforeach()

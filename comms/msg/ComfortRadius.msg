@@ -13,4 +13,5 @@ float32 radius                 # m, predicted comfort distance along the current
 float32[36] profile            # m, comfort distance at bearing k*10 deg (k = 0..35, CCW from facing)
 float32 threshold              # score (0..100) tau
 uint32 model_version
+string<=32 model_owner         # whose model answered: "general", or the person_id of their own
 uint16 flags                   # FLAG_*

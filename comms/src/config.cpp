@@ -2,12 +2,14 @@
 
 #include <cstdlib>
 
+#include "proxbase/common/install_paths.hpp"
+
 namespace proxbase::comms {
 
 std::string default_config_path() {
   const char* dir = std::getenv("PROXBASE_DDS_CONFIG_DIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : PROXBASE_DDS_CONFIG_DIR) +
-         "/cyclonedds_loopback.xml";
+  if (dir != nullptr && *dir != '\0') return std::string(dir) + "/cyclonedds_loopback.xml";
+  return install::paths().dds_config().string();
 }
 
 bool use_default_config_if_unset() {

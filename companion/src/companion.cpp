@@ -14,6 +14,7 @@
 
 #include "proxbase/common/angles.hpp"
 #include "proxbase/common/clock.hpp"
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/companion/pairing.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
@@ -291,20 +292,34 @@ class Companion::Impl : public session::VirtualPerson {
     const int trials = m.value("trials", 6);
     if (person.empty()) throw std::invalid_argument("pick a person first");
     if (condition != "physical" && condition != "virtual") throw std::invalid_argument("condition: physical or virtual");
-    if (sampler != "rs") throw std::invalid_argument("sampler: the companion runs random sampling (rs)");
+    if (sampler != "rs" && sampler != "atl") throw std::invalid_argument("sampler: rs or atl");
     if (trials < 1 || trials > 60) throw std::invalid_argument("trials: 1 to 60");
     cancel_ = false;
     session_running_ = true;
     controller_ = c;
     controller_token_ = m.value("token", "");
-    session_thread_ = std::thread([this, person, condition, trials] { run_session(person, condition, trials); });
+    session_thread_ = std::thread(
+        [this, person, condition, sampler, trials] { run_session(person, condition, sampler, trials); });
   }
 
-  void run_session(const std::string& person, const std::string& condition, int trials) {
+  // The study's two ways of choosing bearings: random sampling, or active transfer learning
+  // (the bearings least like SocNav1's dev scenes in this room, from the installed training
+  // domain file: no data set on a robot).
+  std::unique_ptr<pp::BearingSampler> make_sampler(const std::string& name) {
+    const auto seed = static_cast<std::uint64_t>(std::time(nullptr));
+    if (name == "rs") return pp::make_random_sampler({}, seed);
+    pp::AtlSampler::Options options;
+    options.seed = seed;
+    return std::make_unique<pp::AtlSampler>(room_scene(), pp::load_training_domain(o_.training_domain),
+                                            options);
+  }
+
+  void run_session(const std::string& person, const std::string& condition,
+                   const std::string& sampler_name, int trials) {
     std::string end = "completed";
     try {
       pp::PreferenceStore store(o_.store_path);
-      auto sampler = pp::make_random_sampler({}, static_cast<std::uint64_t>(std::time(nullptr)));
+      auto sampler = make_sampler(sampler_name);
       session::SessionOptions so;
       so.person = person;
       so.trials = trials;
@@ -400,18 +415,36 @@ class Companion::Impl : public session::VirtualPerson {
     reply(c, {{"type", "sus_recorded"}, {"score", pp::sus_score(answers)}});
   }
 
+  // Where this person's fine-tuned model goes: their own file among the per-person models the
+  // daemon loads for them (model.people_dir), else --model-out (one model for the home).
+  std::filesystem::path personal_model_path(const std::string& person) const {
+    if (!config_.model_people_dir.empty()) {
+      const auto own = install::person_model(config_.model_people_dir, person);
+      if (!own) {
+        throw std::invalid_argument("person id '" + person + "' cannot name a model folder (" +
+                                    install::kPersonIdRule + ")");
+      }
+      return *own;
+    }
+    if (o_.model_out.empty()) {
+      throw std::runtime_error("personalising is not set up on this robot (model.people_dir or --model-out)");
+    }
+    return o_.model_out;
+  }
+
   void start_personalize(ClientId c, const std::string& person) {
-    if (o_.model_out.empty()) throw std::runtime_error("personalising is not set up on this robot (--model-out)");
+    const std::filesystem::path target = personal_model_path(person);
     std::lock_guard lock(mutex_);
     if (session_running_) throw std::runtime_error("a session is running");
     if (session_thread_.joinable()) session_thread_.join();
     session_running_ = true;
-    session_thread_ = std::thread([this, c, person] {
+    session_thread_ = std::thread([this, c, person, target] {
       json out;
       try {
         pp::PreferenceStore store(o_.store_path);
         const auto base = proxemics::load_model_file(o_.general_model);
-        const auto r = pp::personalize_person(store, person, base, std::nullopt, o_.model_out);
+        std::filesystem::create_directories(target.parent_path());
+        const auto r = pp::personalize_person(store, person, base, std::nullopt, target);
         out = {{"type", "personalized"}, {"model_version", r.model.model_version_id}};
       } catch (const std::exception& e) {
         out = {{"type", "error"}, {"message", std::string("personalise: ") + e.what()}};

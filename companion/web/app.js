@@ -102,6 +102,7 @@ function handle(m) {
       break;
     case 'state':
       state.lastState = m;
+      $('robot-status').textContent = describeRobot(m);
       if (m.link_notice) showNotice(m.link_notice);
       if (state.condition === 'physical') drawMap(m);
       break;
@@ -175,6 +176,18 @@ function renderPeople() {
     li.append(b);
     list.append(li);
   }
+}
+
+// What every browser on the page may see, paired or not: the robot's state as the daemon last
+// reported it (never a state the companion has not seen).
+const MODES = ['is switched off', 'is starting its motors', 'is waiting', 'is coming',
+  'is slowing down', 'has stopped', 'was stopped and waits to be released', 'has a fault and waits for help'];
+function describeRobot(m) {
+  if (!m.base_seen || !m.base) return "The robot's state is not known yet.";
+  const what = MODES[m.base.mode] || 'is in an unknown state';
+  const d = Number(m.base.person_distance);
+  const where = Number.isFinite(d) && d > 0 ? `, ${d.toFixed(1)} m from you` : '';
+  return `The robot ${what}${where}.`;
 }
 
 function svg(tag, attrs) {
@@ -287,7 +300,7 @@ function init() {
     $('activity-text').textContent = 'The robot is getting ready.';
     show('activity');
     send({ type: 'start_session', person: state.person.id, condition: state.condition,
-           trials: Number($('setup-trials').value), sampler: 'rs', token: state.token });
+           trials: Number($('setup-trials').value), sampler: document.querySelector('input[name="sampler"]:checked').value, token: state.token });
   });
   onTap($('setup-back'), () => { state.person = null; show('people'); });
   onTap($('setup-comfort'), () => send({ type: 'comfort' }));

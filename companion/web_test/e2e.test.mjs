@@ -157,8 +157,11 @@ test('the companion app pairs, runs both conditions, records everything and halt
     // The stop taken before pairing is still latched: reset it as an operator would.
     await page.evaluate(() => { /* no UI reset: the session's own Reset releases it */ });
 
-    for (const condition of ['physical', 'virtual']) {
+    // The physical session samples bearings at random (RS), the virtual one by active transfer
+    // learning (ATL, from the installed training-domain file): the study's two phases.
+    for (const [condition, sampler] of [['physical', 'rs'], ['virtual', 'atl']]) {
       await page.check(`input[name=condition][value=${condition}]`);
+      await page.check(`input[name=sampler][value=${sampler}]`);
       await page.fill('#setup-trials', '3');
       await tap(page, '#setup-start');
       await runTrials(page, 3, condition);
@@ -190,6 +193,10 @@ test('the companion app pairs, runs both conditions, records everything and halt
       assert.ok(t.stop_distance_m > 0.3 && t.stop_distance_m < 2.0, JSON.stringify(t));
       assert.ok(t.answer.length > 0, JSON.stringify(t));
     }
+    const samplers = JSON.parse(sql(store, "SELECT s.sampler, s.end_reason FROM sessions s JOIN persons p ON p.id = s.person_id WHERE p.external_id = 'ann' ORDER BY s.id"));
+    // A virtual session's sampler is stored with its condition (learning/session).
+    assert.deepEqual(samplers.map((s) => s.sampler), ['rs', 'atl-virtual'], JSON.stringify(samplers));
+    assert.deepEqual(samplers.map((s) => s.end_reason), ['completed', 'completed'], JSON.stringify(samplers));
     const sus = JSON.parse(sql(store, 'SELECT score FROM sus_responses'));
     assert.deepEqual(sus.map((r) => r.score), [77.5]);
     // The daemon: a stop event for each physical tap, the stop signal its reason.

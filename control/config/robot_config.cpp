@@ -48,12 +48,15 @@ constexpr ParamSpec kTable[] = {
   {"loop.rate_hz", ParamType::kDouble, "200", "Hz", 1.0, 1000.0, "", "control loop and SYNC rate"},
   {"loop.fifo_priority", ParamType::kInt, "80", "", 0, 99, "", "SCHED_FIFO priority of the RT thread (when permitted); 0 = no SCHED_FIFO (default scheduler: single-CPU guests such as the UML HIL harness, where an RT thread would starve the simulator and DDS)"},
   {"loop.lock_memory", ParamType::kBool, "true", "", 0, 0, "", "mlockall(MCL_CURRENT|MCL_FUTURE) before the loop"},
-  {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus"},
+  {"can.interface", ParamType::kString, "vcan0", "", 0, 0, "", "SocketCAN interface of the drive bus; missing, down or bus-off refuses start (at run time: a latched stop naming it)"},
+  {"can.bitrate", ParamType::kInt, "500000", "bit/s", 10000, 1000000, "", "bit rate the robot package's bring-up (proxbase-can-setup) sets on can.interface; the drives must use the same"},
+  {"can.restart_ms", ParamType::kInt, "100", "ms", 0, 60000, "", "controller restart after bus-off set by the bring-up (0 = stays bus-off until restarted by hand); the daemon latches a stop on bus-off either way"},
   {"dds.domain", ParamType::kInt, "0", "", 0, 230, "", "DDS domain id (Cyclone DDS: 0..230)"},
   {"dds.security", ParamType::kString, "on", "", 0, 0, "on|off", "DDS Security (authentication, access control, encryption of a person's data); off lets any participant on the network command the base and is announced at start and in BaseState.dds_security. A mapping with the two keys below means on"},
   {"dds.security.pki", ParamType::kString, "/etc/proxbase/pki", "", 0, 0, "", "PKI folder made by `proxbase security init`; relative paths are relative to this YAML file's folder"},
   {"dds.security.identity", ParamType::kString, "daemon", "", 0, 0, "", "participant of that PKI this process authenticates as (`proxbase security add`); tools default to their own role"},
-  {"model.path", ParamType::kString, "../models/default.pxbm", "", 0, 0, "", "proxemics model file; relative paths are relative to this YAML file's folder"},
+  {"model.path", ParamType::kString, "../models/default.pxbm", "", 0, 0, "", "the general proxemics model file (everyone without a model of their own); relative paths are relative to this YAML file's folder"},
+  {"model.people_dir", ParamType::kString, "\"\"", "", 0, 0, "", "folder of the per-person models, <dir>/<person_id>/model.pxbm, loaded for the person PersonPose names (hot-swapped; ComfortRadius.model_owner says whose answered); empty = the general model for everyone; relative to this YAML file's folder"},
   {"model.comfort_threshold", ParamType::kDouble, "50", "score 0..100", 0.0, 100.0, "", "tau: comfort distance = nearest distance whose score is still >= tau"},
   {"model.search", ParamType::kString, "coarse_to_fine", "", 0, 0, "coarse_to_fine|exhaustive", "comfort-distance search along a ray: every model.coarse_stride-th candidate, then the crossing refined (the exhaustive answer on 99.96 % of SocNav1 scenes, ~1/5 of the evaluations), or every 1 cm candidate"},
   {"model.coarse_stride", ParamType::kInt, "8", "candidates (cm)", 1, 64, "", "spacing of the coarse samples of model.search = coarse_to_fine"},
@@ -141,7 +144,8 @@ std::string convert(const ParamSpec& spec, const YAML::Node& node, Value& out) {
           return key_error(spec.key, "'" + text + "' is not one of " + std::string(spec.choices));
         }
       }
-      if (text.empty()) return key_error(spec.key, "must not be empty");
+      // An empty string is a typo everywhere but where "" is the documented "off".
+      if (text.empty() && spec.key != "model.people_dir") return key_error(spec.key, "must not be empty");
       out.text = text;
       return "";
     }
@@ -254,11 +258,14 @@ RobotConfig build(const Values& v) {
   c.fifo_priority = integer(v, "loop.fifo_priority");
   c.lock_memory = flag(v, "loop.lock_memory");
   c.can_interface = text(v, "can.interface");
+  c.can_bitrate = integer(v, "can.bitrate");
+  c.can_restart_ms = integer(v, "can.restart_ms");
   c.dds_domain = integer(v, "dds.domain");
   c.dds_security = text(v, "dds.security") == "on";
   c.dds_security_pki = text(v, "dds.security.pki");
   c.dds_security_identity = text(v, "dds.security.identity");
   c.model_path = text(v, "model.path");
+  c.model_people_dir = text(v, "model.people_dir");
   c.comfort_threshold = num(v, "model.comfort_threshold");
   c.comfort_search = text(v, "model.search");
   c.coarse_stride = integer(v, "model.coarse_stride");
@@ -483,9 +490,10 @@ void resolve_relative_paths(RobotConfig& config, const std::string& config_path,
   const auto resolve = [&](std::string_view key, std::string& value) {
     if (std::find(keep.begin(), keep.end(), key) != keep.end()) return;
     const std::filesystem::path p(value);
-    if (p.is_relative()) value = (base / p).lexically_normal().string();
+    if (!value.empty() && p.is_relative()) value = (base / p).lexically_normal().string();
   };
   resolve("model.path", config.model_path);
+  resolve("model.people_dir", config.model_people_dir);
   resolve("dds.security.pki", config.dds_security_pki);
 }
 
@@ -507,7 +515,7 @@ RobotConfig load_robot_config(const std::string& path, const std::vector<std::st
   std::vector<std::string_view> keep;
   for (const auto& o : overrides) {
     apply_override(root, o);
-    for (std::string_view key : {"model.path", "dds.security.pki"}) {
+    for (std::string_view key : {"model.path", "model.people_dir", "dds.security.pki"}) {
       if (o.rfind(std::string(key) + "=", 0) == 0) keep.push_back(key);
     }
   }
@@ -516,6 +524,24 @@ RobotConfig load_robot_config(const std::string& path, const std::vector<std::st
   RobotConfig config = parse_robot_config(out.c_str());
   resolve_relative_paths(config, path, keep);
   return config;
+}
+
+std::string config_value_text(const std::string& path, std::string_view key) {
+  (void)load_robot_config(path);  // the whole file valid first: a helper never acts on a bad one
+  const auto spec = std::find_if(std::begin(kTable), std::end(kTable),
+                                 [&](const ParamSpec& s) { return s.key == key; });
+  if (spec == std::end(kTable)) throw ConfigError({key_error(key, "unknown key")});
+  YAML::Node node = YAML::LoadFile(path);
+  for (const auto& part : split_key(std::string(key))) {
+    if (!node || !node.IsMap()) {
+      node = YAML::Node();
+      break;
+    }
+    node = node[part];
+  }
+  // "dds.security: on" is a scalar where dds.security.pki would be a child: fall back alike.
+  if (node && node.IsScalar()) return node.Scalar();
+  return std::string(spec->default_value);
 }
 
 }  // namespace proxbase::control

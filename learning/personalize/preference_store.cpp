@@ -279,12 +279,22 @@ void migrate_to(sqlite3* db, int target_version) {
 }  // namespace schema
 
 PreferenceStore::PreferenceStore(const std::filesystem::path& path) {
+  std::error_code exists_ec;
+  const bool created = !std::filesystem::exists(path, exists_ec);
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
                       nullptr) != SQLITE_OK) {
     std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
     throw StoreError("cannot open preference store " + path.string() + ": " + message);
+  }
+  if (created) {
+    // open_v2 made the file with the umask's mode; narrow it before WAL mode makes the -wal and
+    // -shm files, which SQLite creates with the database file's mode.
+    std::error_code ec;
+    std::filesystem::permissions(
+        path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+        std::filesystem::perm_options::replace, ec);
   }
   try {
     // A concurrent reader or a second writer holds locks briefly; wait instead of failing.
@@ -558,6 +568,59 @@ std::optional<ModelVersionRecord> PreferenceStore::latest_model_version(
   s.bind(1, person_id);
   if (!s.step() || s.is_null(0)) return std::nullopt;
   return model_version(s.i64(0));
+}
+
+std::vector<ModelVersionRecord> PreferenceStore::model_versions_for_person(
+    std::int64_t person_id) const {
+  std::vector<std::int64_t> ids;
+  {
+    Statement s(db_, "SELECT id FROM model_versions WHERE person_id = ? ORDER BY id");
+    s.bind(1, person_id);
+    while (s.step()) ids.push_back(s.i64(0));
+  }
+  std::vector<ModelVersionRecord> out;
+  for (const auto id : ids) {
+    if (auto m = model_version(id)) out.push_back(std::move(*m));
+  }
+  return out;
+}
+
+PreferenceStore::ForgetReport PreferenceStore::forget_person(std::int64_t person_id) {
+  ForgetReport r;
+  for (const auto& m : model_versions_for_person(person_id)) r.model_files.push_back(m.file_path);
+  exec("PRAGMA secure_delete = ON");
+  {
+    Transaction tx(db_);
+    const auto run = [this, person_id](const char* sql) {
+      Statement s(db_, sql);
+      s.bind(1, person_id);
+      s.step();
+      return static_cast<std::int64_t>(sqlite3_changes(db_));
+    };
+    run("DELETE FROM model_training_trials WHERE model_id IN "
+        "(SELECT id FROM model_versions WHERE person_id = ?1)");
+    run("DELETE FROM model_training_trials WHERE trial_id IN (SELECT t.id FROM trials t JOIN "
+        "sessions s ON t.session_id = s.id WHERE s.person_id = ?1)");
+    run("UPDATE model_versions SET parent_id = NULL WHERE parent_id IN "
+        "(SELECT id FROM model_versions WHERE person_id = ?1) AND "
+        "(person_id IS NULL OR person_id <> ?1)");
+    // Their own versions may derive from each other: unlink before deleting.
+    run("UPDATE model_versions SET parent_id = NULL WHERE person_id = ?1");
+    r.model_versions = run("DELETE FROM model_versions WHERE person_id = ?1");
+    r.sus_responses = run("DELETE FROM sus_responses WHERE person_id = ?1");
+    r.trials = run("DELETE FROM trials WHERE session_id IN "
+                   "(SELECT id FROM sessions WHERE person_id = ?1)");
+    r.sessions = run("DELETE FROM sessions WHERE person_id = ?1");
+    if (run("DELETE FROM persons WHERE id = ?1") != 1) {
+      throw StoreError("forget: no person with row id " + std::to_string(person_id));
+    }
+    tx.commit();
+  }
+  // The deleted rows' pages are zeroed (secure_delete); the WAL still holds their old images
+  // until it is checkpointed into the file and truncated.
+  exec("PRAGMA wal_checkpoint(TRUNCATE)");
+  exec("PRAGMA secure_delete = OFF");
+  return r;
 }
 
 }  // namespace proxbase::personalize

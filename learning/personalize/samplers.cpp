@@ -1,8 +1,12 @@
 #include "proxbase/personalize/samplers.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <numeric>
 #include <stdexcept>
 
@@ -133,6 +137,88 @@ void AtlSampler::observe(const std::vector<LabelledTrial>& trials) {
   if (trials.empty()) return;
   for (const auto& t : trials) training_domain_.push_back(t.features);
   retrain();
+}
+
+// ---- ATL training domain file -----------------------------------------------------------------
+
+namespace {
+
+std::string training_domain_header() {
+  std::string h;
+  for (int i = 0; i < pr::kFeatureCount; ++i) {
+    if (i > 0) h += ',';
+    h += pr::kFeatureNames[static_cast<std::size_t>(i)];
+  }
+  return h;
+}
+
+}  // namespace
+
+std::vector<pr::FeatureVector> load_training_domain(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("ATL training domain " + path.string() + ": cannot open");
+  const auto fail = [&](int line, const std::string& why) {
+    return std::runtime_error("ATL training domain " + path.string() + ":" +
+                              std::to_string(line) + ": " + why);
+  };
+  std::vector<pr::FeatureVector> rows;
+  bool header_seen = false;
+  int line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!header_seen) {
+      if (line != training_domain_header()) {
+        throw fail(line_number, "header is not the 14 feature names in the model's order");
+      }
+      header_seen = true;
+      continue;
+    }
+    pr::FeatureVector row{};
+    std::stringstream ss(line);
+    int column = 0;
+    for (std::string cell; std::getline(ss, cell, ',');) {
+      if (column >= pr::kFeatureCount) throw fail(line_number, "more than 14 columns");
+      errno = 0;
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end != cell.c_str() + cell.size() || errno != 0 || !std::isfinite(v)) {
+        throw fail(line_number, "column " + std::to_string(column + 1) + " ('" + cell +
+                                    "') is not a finite number");
+      }
+      row[static_cast<std::size_t>(column++)] = static_cast<float>(v);
+    }
+    if (column != pr::kFeatureCount) {
+      throw fail(line_number, std::to_string(column) + " columns, expected 14");
+    }
+    rows.push_back(row);
+  }
+  if (!header_seen || rows.empty()) throw fail(line_number, "no rows");
+  return rows;
+}
+
+void save_training_domain(const std::vector<pr::FeatureVector>& rows,
+                          const std::filesystem::path& path, const std::string& comment) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    std::stringstream c(comment);
+    for (std::string line; std::getline(c, line);) out << "# " << line << "\n";
+    out << training_domain_header() << "\n";
+    char buf[32];
+    for (const auto& row : rows) {
+      for (int i = 0; i < pr::kFeatureCount; ++i) {
+        // %.9g: a float survives the round trip exactly.
+        std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(row[static_cast<std::size_t>(i)]));
+        out << (i > 0 ? "," : "") << buf;
+      }
+      out << "\n";
+    }
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
 }
 
 }  // namespace proxbase::personalize

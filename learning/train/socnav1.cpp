@@ -257,6 +257,13 @@ SocNavDataset load_socnav1(const std::filesystem::path& root) {
   return ds;
 }
 
+std::vector<proxemics::FeatureVector> atl_training_domain(const SocNavDataset& ds) {
+  std::vector<proxemics::FeatureVector> out;
+  out.reserve(ds.dev.size());
+  for (const auto& item : ds.dev) out.push_back(item_features(item));
+  return out;
+}
+
 std::string describe(const SocNavCounts& c) {
   std::ostringstream o;
   o << "SocNav1: " << c.raw_lines << " raw lines, dev " << c.dev_lines << ", test " << c.test_lines

@@ -8,7 +8,9 @@ add_test(NAME proxbased_links_only_the_product
           "the simulator, training, personalisation or the preference store")
 add_test(NAME proxbase_tools_link_no_simulator
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/links_only_the_product.sh $<TARGET_FILE:proxbase>
-          "proxbase::session::run_session" "proxbase::hil_sim" "the simulator")
+          "proxbase::session::run_session"
+          "proxbase::hil_sim|proxbase::learn::random_search|proxbase::learn::cross_validate|proxbase::learn::train_model"
+          "the simulator or the training tools")
 add_test(NAME proxbased_refuses_to_start_without_a_pki
   COMMAND $<TARGET_FILE:proxbased> --config ${CMAKE_SOURCE_DIR}/config/robot.yaml
           --set dds.security.pki=/nonexistent/pki)
@@ -23,3 +25,30 @@ set_tests_properties(proxbased_links_only_the_product proxbase_tools_link_no_sim
 add_test(NAME proxbase_demo_is_an_alias_of_proxbase_sim COMMAND $<TARGET_FILE:proxbase> demo --help)
 set_tests_properties(proxbase_demo_is_an_alias_of_proxbase_sim PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "Usage: proxbase-sim demo")
+add_test(NAME proxbase_train_is_an_alias_of_proxbase_lab COMMAND $<TARGET_FILE:proxbase> train --help)
+set_tests_properties(proxbase_train_is_an_alias_of_proxbase_lab PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "Usage: proxbase-lab train")
+
+# `proxbase config check`: every error with its key, exit 2; a valid file exits 0.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/broken_robot.yaml
+  "limits:\n  max_sped: 0.3\n  max_speed: 5\nwatchdog:\n  dead_man: maybe\n")
+add_test(NAME proxbase_config_check_names_every_bad_key
+  COMMAND $<TARGET_FILE:proxbase> config check ${CMAKE_CURRENT_BINARY_DIR}/broken_robot.yaml)
+set_tests_properties(proxbase_config_check_names_every_bad_key PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "key 'limits.max_sped': unknown key.*key 'limits.max_speed': 5 is out of range.*key 'watchdog.dead_man'.*3 error")
+add_test(NAME proxbase_config_check_exits_2_on_a_bad_file
+  COMMAND $<TARGET_FILE:proxbase> config check ${CMAKE_CURRENT_BINARY_DIR}/broken_robot.yaml)
+set_tests_properties(proxbase_config_check_exits_2_on_a_bad_file PROPERTIES LABELS unit WILL_FAIL TRUE)
+add_test(NAME proxbase_config_check_refuses_a_missing_pki_naming_the_key
+  COMMAND $<TARGET_FILE:proxbase> config check ${CMAKE_SOURCE_DIR}/config/robot.yaml
+          --set dds.security.pki=/nonexistent/pki)
+set_tests_properties(proxbase_config_check_refuses_a_missing_pki_naming_the_key PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "key 'dds.security.pki': .*/nonexistent/pki")
+add_test(NAME proxbase_config_check_accepts_the_committed_config
+  COMMAND $<TARGET_FILE:proxbase> config check ${CMAKE_SOURCE_DIR}/config/robot.yaml --set dds.security=off)
+set_tests_properties(proxbase_config_check_accepts_the_committed_config PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "config check: .*: ok \\(CAN vcan0")
+add_test(NAME proxbase_config_get_reads_a_key_or_its_default
+  COMMAND $<TARGET_FILE:proxbase> config get ${CMAKE_SOURCE_DIR}/config/robot.yaml can.bitrate)
+set_tests_properties(proxbase_config_get_reads_a_key_or_its_default PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "^500000")

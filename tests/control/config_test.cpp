@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <set>
 #include <string>
@@ -167,6 +171,28 @@ TEST(RobotConfig, unit_conversions) {
       "geometry:\n  wheel_radius: 0.1\ndrives:\n  gear_ratio: 2\n  encoder_counts_per_rev: 1000\n");
   EXPECT_NEAR(c.metres_per_count(), 2 * std::numbers::pi * 0.1 / 2 / 1000, 1e-15);
   EXPECT_NEAR(c.metres_per_second_per_velocity_unit(), c.metres_per_count(), 1e-15);
+}
+
+TEST(RobotConfig, config_value_text_reads_the_file_then_the_table_default) {
+  const auto dir = std::filesystem::temp_directory_path() / ("proxbase_cfg_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = (dir / "robot.yaml").string();
+  std::ofstream(file) << "can:\n  interface: can0\n  bitrate: 250000\nmodel:\n  people_dir: people\n";
+  EXPECT_EQ(config_value_text(file, "can.interface"), "can0");
+  EXPECT_EQ(config_value_text(file, "can.bitrate"), "250000");
+  EXPECT_EQ(config_value_text(file, "can.restart_ms"), "100") << "absent: the table's default";
+  EXPECT_EQ(config_value_text(file, "dds.security.identity"), "daemon");
+  try {
+    config_value_text(file, "can.speed");
+    ADD_FAILURE() << "an unknown key was answered";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'can.speed': unknown key"), std::string::npos) << e.what();
+  }
+  // A relative people_dir is relative to the file, like model.path.
+  EXPECT_EQ(load_robot_config(file).model_people_dir, (dir / "people").lexically_normal().string());
+  // A helper never reads a key of an invalid file.
+  std::ofstream(file) << "can:\n  interface: can0\n  bitrate: 5\n";
+  EXPECT_THROW(config_value_text(file, "can.interface"), ConfigError);
 }
 
 }  // namespace

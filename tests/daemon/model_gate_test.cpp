@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <thread>
+#include <unistd.h>
 
 #include "proxbase/daemon/daemon.hpp"
 #include "proxbase/daemon/model_gate.hpp"
@@ -54,7 +56,7 @@ TEST(ModelWatcher, a_harmful_hot_swap_is_refused_and_the_running_model_kept) {
   const auto path = dir / "model.pxbm";
   daemon::testing::write_test_model(path, 7);
   proxemics::ModelSwap<> models;
-  daemon::ModelWatcher watcher(path, models, {}, kGate);
+  daemon::ModelWatcher watcher(path, "", models, {}, kGate);
   ASSERT_EQ(watcher.reload(), "");
   EXPECT_EQ(models.version(), 7u);
   daemon::testing::write_test_model(path, 8, TestModelShape{0.0, 0.0, 0.0, 12});
@@ -62,6 +64,87 @@ TEST(ModelWatcher, a_harmful_hot_swap_is_refused_and_the_running_model_kept) {
   EXPECT_NE(err.find("refused as implausible"), std::string::npos) << err;
   EXPECT_EQ(models.version(), 7u) << "the old model keeps running";
   std::filesystem::remove_all(dir);
+}
+
+// ---- per-person models ---------------------------------------------------------------------
+
+struct PeopleModels : ::testing::Test {
+  void SetUp() override {
+    dir = std::filesystem::temp_directory_path() /
+          ("proxbase_people_" + std::to_string(::getpid()) + "_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir / "people" / "alice");
+    proxemics::save_model_file(comfort_test_model(1), dir / "general.pxbm");
+    proxemics::save_model_file(comfort_test_model(2, TestModelShape{1.0, 0.4, 0.15, 12}),
+                               dir / "people" / "alice" / "model.pxbm");
+  }
+  void TearDown() override { std::filesystem::remove_all(dir); }
+  // Waits until the live engine is `version` labelled `label`.
+  bool wait_for(std::uint32_t version, const std::string& label) {
+    for (int i = 0; i < 200; ++i) {
+      {
+        const auto h = swap.acquire();
+        if (h->model_version_id() == version && label == h.label()) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    const auto h = swap.acquire();
+    ADD_FAILURE() << "live model v" << h->model_version_id() << " '" << h.label() << "', wanted v"
+                  << version << " '" << label << "'";
+    return false;
+  }
+  std::filesystem::path dir;
+  proxemics::ModelSwap<> swap;
+};
+
+TEST_F(PeopleModels, the_person_the_tracker_names_gets_their_own_model_and_strangers_the_general_one) {
+  daemon::ModelWatcher w(dir / "general.pxbm", dir / "people", swap, {}, kGate);
+  ASSERT_EQ(w.reload(), "");
+  EXPECT_TRUE(wait_for(1, "general"));
+  w.start(0.01);
+  w.select_person_from_non_rt("alice");
+  EXPECT_TRUE(wait_for(2, "alice"));
+  w.select_person_from_non_rt("bob");  // no model of their own
+  EXPECT_TRUE(wait_for(1, "general"));
+  w.select_person_from_non_rt("alice");
+  EXPECT_TRUE(wait_for(2, "alice"));
+  // Forgotten (`proxbase person forget alice`): the general model answers for her again.
+  std::filesystem::remove_all(dir / "people" / "alice");
+  EXPECT_TRUE(wait_for(1, "general"));
+  w.stop();
+}
+
+TEST_F(PeopleModels, a_harmful_or_broken_own_model_is_refused_and_the_general_one_answers) {
+  std::filesystem::create_directories(dir / "people" / "carol");
+  // Comfortable at every distance: passes the file checks, fails the plausibility gate.
+  proxemics::save_model_file(comfort_test_model(3, TestModelShape{0.0, 0.0, 0.0, 12}),
+                             dir / "people" / "carol" / "model.pxbm");
+  std::filesystem::create_directories(dir / "people" / "dave");
+  std::ofstream(dir / "people" / "dave" / "model.pxbm") << "not a model";
+  daemon::ModelWatcher w(dir / "general.pxbm", dir / "people", swap, {}, kGate);
+  ASSERT_EQ(w.reload(), "");
+  w.start(0.01);
+  for (const char* who : {"carol", "dave", "../people/alice", "alice/../alice"}) {
+    w.select_person_from_non_rt(who);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_TRUE(wait_for(1, "general")) << who;
+  }
+  // A re-personalised, plausible file replaces the refused one.
+  proxemics::save_model_file(comfort_test_model(4), dir / "people" / "carol" / "model.pxbm");
+  w.select_person_from_non_rt("carol");
+  EXPECT_TRUE(wait_for(4, "carol"));
+  w.stop();
+}
+
+TEST_F(PeopleModels, without_a_people_dir_everyone_has_the_general_model) {
+  daemon::ModelWatcher w(dir / "general.pxbm", "", swap, {}, kGate);
+  ASSERT_EQ(w.reload(), "");
+  w.start(0.01);
+  w.select_person_from_non_rt("alice");
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(wait_for(1, "general"));
+  w.stop();
 }
 
 }  // namespace

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <string>
 #include <thread>
@@ -328,4 +331,86 @@ TEST(PreferenceStore, records_the_condition_of_each_trial_and_the_sus_with_its_s
   ASSERT_EQ(people.size(), 2u);
   EXPECT_EQ(people[0].external_id, "ann");
   EXPECT_EQ(people[1].display_name, "Bob");
+}
+
+TEST(PreferenceStore, a_new_store_and_its_wal_are_readable_by_their_owner_only) {
+  const auto path = fresh_db("private.sqlite");
+  const mode_t old_umask = ::umask(0022);  // a permissive umask: the store must not rely on it
+  {
+    pp::PreferenceStore store(path);
+    store.ensure_person("alice");
+    for (const char* suffix : {"", "-wal"}) {
+      const auto perms = fs::status(path.string() + suffix).permissions();
+      EXPECT_EQ(perms & (fs::perms::group_all | fs::perms::others_all), fs::perms::none)
+          << path << suffix << " is open to other users";
+    }
+  }
+  ::umask(old_umask);
+}
+
+TEST(PreferenceStore, forget_person_removes_everything_about_them_and_nothing_else) {
+  const auto path = fresh_db("forget.sqlite");
+  pp::PreferenceStore store(path);
+  std::int64_t kept_trial = 0;
+  for (const char* who : {"alice", "bob"}) {
+    const auto p = store.ensure_person(who);
+    const auto s = store.begin_session(p.id, "rs", 2);
+    const auto t0 = store.record_trial(make_trial(s, 0));
+    const auto t1 = store.record_trial(make_trial(s, 1));
+    if (std::string(who) == "bob") kept_trial = t0;
+    store.record_sus(p.id, s, {5, 1, 5, 1, 5, 1, 5, 1, 5, 1});
+    pp::ModelVersionRecord m;
+    m.person_id = p.id;
+    m.model_version_id = 7;
+    m.file_path = std::string("/people/") + who + "/model.pxbm";
+    m.file_sha256 = "00";
+    m.training_trial_ids = {t0};
+    m.validation_trial_ids = {t1};
+    const auto first = store.add_model_version(m);
+    m.parent_id = first;  // a second version derived from the first
+    store.add_model_version(m);
+  }
+  const auto alice = *store.find_person("alice");
+  const auto r = store.forget_person(alice.id);
+  EXPECT_EQ(r.sessions, 1);
+  EXPECT_EQ(r.trials, 2);
+  EXPECT_EQ(r.sus_responses, 1);
+  EXPECT_EQ(r.model_versions, 2);
+  ASSERT_EQ(r.model_files.size(), 2u);
+  EXPECT_EQ(r.model_files[0], "/people/alice/model.pxbm");
+
+  EXPECT_FALSE(store.find_person("alice"));
+  const auto count = [&](const char* sql) {
+    sqlite3_stmt* stmt = nullptr;
+    sqlite3_prepare_v2(store.handle(), sql, -1, &stmt, nullptr);
+    sqlite3_step(stmt);
+    const auto n = sqlite3_column_int64(stmt, 0);
+    sqlite3_finalize(stmt);
+    return n;
+  };
+  // Only bob's rows are left in every table.
+  EXPECT_EQ(count("SELECT count(*) FROM persons"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 2);
+  EXPECT_EQ(count("SELECT count(*) FROM sus_responses"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM model_versions"), 2);
+  EXPECT_EQ(count("SELECT count(*) FROM model_training_trials"), 4);
+  const auto bob = *store.find_person("bob");
+  EXPECT_EQ(store.trials_for_person(bob.id).front().id, kept_trial);
+  EXPECT_EQ(store.model_versions_for_person(bob.id).size(), 2u);
+  EXPECT_TRUE(store.integrity_problems().empty());
+  // Nothing of alice's is left in the file's bytes either (secure_delete, WAL truncated).
+  store.ensure_person("carol");  // any later write
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes.find("/people/alice/"), std::string::npos);
+  EXPECT_EQ(fs::file_size(path.string() + "-wal") < 64 * 1024, true);
+}
+
+TEST(PreferenceStore, forgetting_an_unknown_row_changes_nothing) {
+  const auto path = fresh_db("forget_unknown.sqlite");
+  pp::PreferenceStore store(path);
+  store.ensure_person("bob");
+  EXPECT_THROW(store.forget_person(9999), pp::StoreError);
+  EXPECT_TRUE(store.find_person("bob"));
 }

@@ -4,7 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <unistd.h>
+
+#include "proxbase/learn/socnav1.hpp"
 
 #include "proxbase/personalize/scenario.hpp"
 #include "proxbase/personalize/stats.hpp"
@@ -117,4 +122,78 @@ TEST(Stats, paired_t_test_and_spearman_match_known_values) {
   EXPECT_NEAR(s.r, 0.8207826816681233, 1e-9);  // scipy.stats.spearmanr
   EXPECT_DOUBLE_EQ(pp::ks_statistic_two_sample({1, 2, 3}, {1, 2, 3}), 0.0);
   EXPECT_DOUBLE_EQ(pp::ks_statistic_two_sample({0, 1}, {2, 3}), 1.0);
+}
+
+namespace {
+
+std::filesystem::path domain_file(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::temp_directory_path() / ("proxbase_domain_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = dir / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string header() {
+  std::string h;
+  for (int i = 0; i < proxbase::proxemics::kFeatureCount; ++i) {
+    h += (i > 0 ? "," : "") + std::string(proxbase::proxemics::kFeatureNames[static_cast<std::size_t>(i)]);
+  }
+  return h;
+}
+
+}  // namespace
+
+TEST(AtlTrainingDomainFile, round_trips_every_float_exactly_with_its_attribution) {
+  std::vector<proxbase::proxemics::FeatureVector> rows(3);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    for (std::size_t k = 0; k < rows[r].size(); ++k) rows[r][k] = 0.1f * static_cast<float>(k) - 1.0f / (3.0f + static_cast<float>(r));
+  }
+  const auto path = domain_file("round_trip.csv", "");
+  proxbase::personalize::save_training_domain(rows, path, "Derived from SocNav1 (CC BY 4.0)\nsecond line");
+  const auto back = proxbase::personalize::load_training_domain(path);
+  ASSERT_EQ(back.size(), rows.size());
+  for (std::size_t r = 0; r < rows.size(); ++r) EXPECT_EQ(back[r], rows[r]);
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "# Derived from SocNav1 (CC BY 4.0)");
+}
+
+TEST(AtlTrainingDomainFile, a_bad_file_is_refused_naming_the_line) {
+  namespace pp = proxbase::personalize;
+  const std::string row13 = "1,2,3,4,5,6,7,8,9,10,11,12,13";
+  const struct {
+    const char* name;
+    std::string text;
+    std::string expected;
+  } cases[] = {
+      {"no_header.csv", row13 + ",14\n", ":1: header is not the 14 feature names"},
+      {"short_row.csv", header() + "\n" + row13 + "\n", ":2: 13 columns, expected 14"},
+      {"nan.csv", header() + "\n" + row13 + ",nan\n", ":2: column 14 ('nan') is not a finite number"},
+      {"text.csv", "# c\n" + header() + "\n" + row13 + ",x\n", ":3: column 14 ('x')"},
+      {"empty.csv", "# only a comment\n", "no rows"},
+  };
+  for (const auto& c : cases) {
+    const auto path = domain_file(c.name, c.text);
+    try {
+      pp::load_training_domain(path);
+      ADD_FAILURE() << c.name << " was accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << c.name << ": " << e.what();
+    }
+  }
+  EXPECT_THROW(pp::load_training_domain("/nonexistent/atl.csv"), std::runtime_error);
+}
+
+TEST(AtlTrainingDomainFile, the_installed_file_is_the_dev_split_of_socnav1) {
+  const auto rows = proxbase::personalize::load_training_domain(PROXBASE_SOURCE_DIR "/data/atl_training_domain.csv");
+  EXPECT_EQ(rows.size(), 44u);  // the single-person dev scenarios, as the sampler reads them
+  const auto root = proxbase::learn::resolve_socnav1_dir("");
+  if (!std::filesystem::exists(root / "splits")) {
+    GTEST_SKIP() << "SocNav1 not found at " << root << " (set SOCNAV1_DIR): only the file's shape was checked";
+  }
+  const auto fresh = proxbase::learn::atl_training_domain(proxbase::learn::load_socnav1(root));
+  ASSERT_EQ(fresh.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(fresh[i], rows[i]) << "row " << i;
 }

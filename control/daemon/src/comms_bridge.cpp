@@ -111,6 +111,11 @@ void CommsBridge::drain_inputs() {
     // Own clock, never the sender's stamp.
     person_ = person_sample(pose, control::monotonic_now(), person_.count + 1);
     ports_.person.try_set(person_);
+    const std::string_view id = comms::get_string(person_.person_id);
+    if (person_listener_ && id != last_person_id_) {
+      last_person_id_.assign(id);
+      person_listener_(id);
+    }
   }
 
   msg::Room room{};
@@ -174,6 +179,7 @@ void CommsBridge::publish_comfort(const LoopSnapshot& s) {
   {
     const auto engine = models_.acquire();
     c.model_version = engine->model_version_id();
+    comms::set_string(c.model_owner, engine.label());
     const px::ComfortResult r = px::comfort_distance_in_world(predictor_, *engine, person, room, beta);
     c.radius = static_cast<float>(r.distance_m);
     if (r.flag == px::ComfortFlag::kOk) flags |= proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_RADIUS_VALID;

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "proxbase/common/install_paths.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/daemon/comms_bridge.hpp"
 #include "proxbase/firmware_if/socket_can_bus.hpp"
@@ -72,30 +73,91 @@ px::ComfortConfig comfort_config(const control::RobotConfig& c) {
 
 // ---- ModelWatcher ---------------------------------------------------------------------------
 
-ModelWatcher::ModelWatcher(std::filesystem::path path, px::ModelSwap<>& models,
-                           const px::ComfortConfig& comfort, const ModelGateParams& gate)
-    : path_(std::move(path)), models_(models), comfort_(comfort), gate_(gate) {}
+ModelWatcher::ModelWatcher(std::filesystem::path general, std::filesystem::path people_dir,
+                           px::ModelSwap<>& models, const px::ComfortConfig& comfort,
+                           const ModelGateParams& gate)
+    : general_(std::move(general)), people_dir_(std::move(people_dir)), models_(models),
+      comfort_(comfort), gate_(gate) {}
 
 ModelWatcher::~ModelWatcher() { stop(); }
 
-std::string ModelWatcher::reload() {
+void ModelWatcher::select_person_from_non_rt(std::string_view person_id) {
+  std::lock_guard<std::mutex> lock(person_mutex_);
+  person_.assign(person_id);
+}
+
+ModelWatcher::Stamp ModelWatcher::stamp_of(const std::filesystem::path& path, std::error_code& ec) {
+  Stamp s;
+  s.mtime = std::filesystem::last_write_time(path, ec);
+  if (!ec) s.size = std::filesystem::file_size(path, ec);
+  return s;
+}
+
+ModelWatcher::Choice ModelWatcher::choose() const {
+  std::string person;
+  {
+    std::lock_guard<std::mutex> lock(person_mutex_);
+    person = person_;
+  }
+  if (const auto own = install::person_model(people_dir_, person)) {
+    std::error_code ec;
+    const Stamp s = stamp_of(*own, ec);
+    const auto refused = refused_.find(*own);
+    if (!ec && std::filesystem::is_regular_file(*own, ec) &&
+        (refused == refused_.end() || !(refused->second == s))) {
+      return {*own, person};
+    }
+  }
+  return {general_, "general"};
+}
+
+std::string ModelWatcher::load(const Choice& choice) {
   std::error_code ec;
-  const auto mtime = std::filesystem::last_write_time(path_, ec);
-  const auto size = std::filesystem::file_size(path_, ec);
+  const Stamp stamp = stamp_of(choice.path, ec);
   try {
-    const px::ModelData model = px::load_model_file(path_);
+    const px::ModelData model = px::load_model_file(choice.path);
     if (std::string why = check_model_plausibility(model, comfort_, gate_); !why.empty()) {
-      return "model " + path_.string() + " refused as implausible: " + why;
+      return "model " + choice.path.string() + " refused as implausible: " + why;
     }
     std::string error;
-    if (!models_.publish(model, &error)) return "model " + path_.string() + ": " + error;
+    if (!models_.publish(model, &error, choice.label)) {
+      return "model " + choice.path.string() + ": " + error;
+    }
   } catch (const std::exception& e) {
-    return "model " + path_.string() + ": " + e.what();
+    return "model " + choice.path.string() + ": " + e.what();
   }
-  mtime_ = mtime;
-  size_ = size;
+  current_ = choice;
+  current_stamp_ = stamp;
   ++swaps_;
   return "";
+}
+
+std::string ModelWatcher::reload() { return load(choose()); }
+
+void ModelWatcher::poll_once() {
+  const Choice want = choose();
+  std::error_code ec;
+  const Stamp stamp = stamp_of(want.path, ec);
+  if (ec) return;  // the file is being replaced: look again at the next poll
+  if (want.path == current_.path && stamp == current_stamp_) return;
+  const std::string err = load(want);
+  if (err.empty()) {
+    std::fprintf(stderr, "proxbase run: model of %s hot-swapped: %s (version %u)\n",
+                 want.label == "general" ? "everyone without their own (general)"
+                                         : ("person '" + want.label + "'").c_str(),
+                 want.path.c_str(), models_.version());
+    return;
+  }
+  if (want.label != "general") {
+    refused_[want.path] = stamp;  // not retried until the file changes
+    std::fprintf(stderr, "proxbase run: model of person '%s' refused, the general model answers "
+                 "for them: %s\n", want.label.c_str(), err.c_str());
+    return;  // the next poll chooses the general model
+  }
+  current_stamp_ = stamp;  // do not retry a bad general file until it changes again
+  current_.path = want.path;
+  std::fprintf(stderr, "proxbase run: model reload refused, keeping version %u: %s\n",
+               models_.version(), err.c_str());
 }
 
 void ModelWatcher::start(double poll_period_s) {
@@ -104,21 +166,7 @@ void ModelWatcher::start(double poll_period_s) {
     const auto period = std::chrono::duration<double>(poll_period_s);
     while (running_.load()) {
       std::this_thread::sleep_for(period);
-      std::error_code ec;
-      const auto mtime = std::filesystem::last_write_time(path_, ec);
-      if (ec) continue;
-      const auto size = std::filesystem::file_size(path_, ec);
-      if (ec || (mtime == mtime_ && size == size_)) continue;
-      const std::string err = reload();
-      if (err.empty()) {
-        std::fprintf(stderr, "proxbase run: model hot-swapped: %s (version %u)\n",
-                     path_.c_str(), models_.version());
-      } else {
-        mtime_ = mtime;  // do not retry a bad file until it changes again
-        size_ = size;
-        std::fprintf(stderr, "proxbase run: model reload refused, keeping version %u: %s\n",
-                     models_.version(), err.c_str());
-      }
+      poll_once();
     }
   });
 }
@@ -146,7 +194,7 @@ std::string Daemon::configure() {
   }
   // Model first: without one the base must not approach anybody.
   watcher_ = std::make_unique<ModelWatcher>(
-      config_.model_path, models_, comfort_config(config_),
+      config_.model_path, config_.model_people_dir, models_, comfort_config(config_),
       ModelGateParams{config_.safety.model_min_comfort_m, config_.safety.model_max_comfort_m});
   if (std::string err = watcher_->reload(); !err.empty()) return err;
   // DDS (and its credentials, checked as the participant is made) before hardware: a daemon that
@@ -211,6 +259,8 @@ std::string Daemon::configure() {
     comms_ = std::make_unique<CommsBridge>(*participant_, *ports_, models_, comfort_config(config_),
                                            cp, &loop_->stats());
     comms_->set_rt_waker(loop_.get(), std::max(0, config_.fifo_priority - 1));
+    comms_->set_person_listener(
+        [w = watcher_.get()](std::string_view id) { w->select_person_from_non_rt(id); });
   } catch (const std::exception& e) {
     return std::string("configure: ") + e.what();
   }

@@ -68,8 +68,9 @@ std::vector<std::string> rig_sets(const RigOptions& o, std::uint32_t domain) {
 std::vector<std::string> daemon_argv(const RigOptions& o, std::uint32_t domain,
                                      const comms::SecuritySettings& security) {
   // The robot's own executable, as deployed (proxbase run is the same daemon).
-  std::vector<std::string> argv = {sibling_executable("app", "proxbased"), "--config",
-                                   o.config_path};
+  std::vector<std::string> argv = {
+      o.daemon_exe.empty() ? sibling_executable("app", "proxbased") : o.daemon_exe, "--config",
+      o.config_path};
   std::vector<std::string> sets = rig_sets(o, domain);
   if (security.enabled) {
     sets.push_back("dds.security.pki=" + security.pki_dir);
@@ -235,6 +236,11 @@ std::pair<double, double> PersonNode::take_max_gaps() {
   return out;
 }
 
+void PersonNode::set_person_id(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  person_id_ = id;
+}
+
 // Two threads: the tracker publishes the person's pose at 50 Hz whatever the simulator does (a
 // pose query can take 0.5 s under UML; the daemon's pose watchdog must not see that); the
 // watcher polls the simulator's TRUE base pose and plays the virtual user.
@@ -255,7 +261,7 @@ void PersonNode::publish_loop() {
         last_write = now;
         msg::PersonPose p{};
         p.stamp = comms::now_stamp();
-        comms::set_string(p.person_id, "sim_person");
+        comms::set_string(p.person_id, person_id_);
         p.x = tracked_.x;
         p.y = tracked_.y;
         p.yaw = tracked_.yaw;

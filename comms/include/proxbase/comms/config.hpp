@@ -5,9 +5,11 @@
 
 namespace proxbase::comms {
 
-// Absolute path of config/dds/cyclonedds_loopback.xml (loopback-only unicast, 1 s participant
-// lease; works on the host and inside User-Mode Linux). PROXBASE_DDS_CONFIG_DIR overrides the
-// folder at run time.
+// The DDS configuration a process joins with unless CYCLONEDDS_URI says otherwise:
+//   installed (the Debian package): /etc/proxbase/cyclonedds.xml, the robot's network interface;
+//   build tree: config/dds/cyclonedds_loopback.xml (loopback-only unicast, 1 s participant
+//   lease; works on the host and inside User-Mode Linux).
+// PROXBASE_DDS_CONFIG_DIR=<dir> picks <dir>/cyclonedds_loopback.xml at run time (tests).
 std::string default_config_path();
 
 // Sets CYCLONEDDS_URI to file://default_config_path() unless it is already set (an operator's

@@ -33,6 +33,7 @@ struct CompanionOptions {
   std::filesystem::path store_path;      // the preference store (SQLite)
   std::filesystem::path questions_path;  // data/questions.json
   std::filesystem::path general_model;   // the general model, for the comfort picture
+  std::filesystem::path training_domain; // ATL's training domain (data/atl_training_domain.csv)
   std::filesystem::path model_out;       // where "personalise" writes (the daemon's model.path); empty = off
   double link_timeout_s = 1.0;           // s of silence from the session's tablet mid-approach
   double start_distance_m = 2.0;         // m

@@ -98,6 +98,8 @@ struct RobotConfig {
   bool lock_memory{};
   // can / dds / model
   std::string can_interface{};
+  int can_bitrate{};     // bit/s, set by the bring-up helper (not the daemon)
+  int can_restart_ms{};  // ms, bus-off restart set by the bring-up helper
   int dds_domain{};
   // dds.security: on or off, a PKI folder (relative to the YAML file) and the identity this
   // process runs as; off only when the file says so (announced).
@@ -105,6 +107,7 @@ struct RobotConfig {
   std::string dds_security_pki;
   std::string dds_security_identity;
   std::string model_path{};  // relative to the YAML file
+  std::string model_people_dir{};  // "" = off; <dir>/<person_id>/model.pxbm
   double comfort_threshold{};       // tau, score 0..100
   std::string comfort_search{};  // coarse_to_fine | exhaustive
   int coarse_stride{};                 // candidates (cm) between coarse samples
@@ -138,5 +141,10 @@ RobotConfig load_robot_config(const std::string& path, const std::vector<std::st
 // in `keep` (e.g. a path given on the command line, already relative to the working directory).
 void resolve_relative_paths(RobotConfig& config, const std::string& config_path,
                             std::span<const std::string_view> keep = {});
+
+// The text of one key of a valid file (what the file says, else the table's default), for shell
+// helpers such as the CAN bring-up. Throws ConfigError: the file is invalid (every problem), or
+// the key is unknown.
+std::string config_value_text(const std::string& path, std::string_view key);
 
 }  // namespace proxbase::control

@@ -10,14 +10,20 @@
 //   may a later publish overwrite it. Publishers are serialised by a mutex (non-RT side only).
 // A reader that never releases blocks the next publish (not the RT side): hold a Handle for
 // one cycle at most.
+// Each buffer carries its owner's label beside the engine ("general", or the person whose own
+// model it is), written with the engine while the buffer is idle, so a Handle's owner() is
+// always the label of the engine it pins (ComfortRadius.model_owner says whose model answered).
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include "proxbase/proxemics/engine.hpp"
@@ -41,6 +47,8 @@ class ModelSwap {
     }
     const EngineT& operator*() const noexcept { return *owner_->engines_[index_]; }
     const EngineT* operator->() const noexcept { return owner_->engines_[index_].get(); }
+    // NUL-terminated label of the pinned engine's model ("" before the first publish).
+    const char* label() const noexcept { return owner_->labels_[index_].data(); }
 
    private:
     friend class ModelSwap;
@@ -57,10 +65,16 @@ class ModelSwap {
 
   // Non-RT, thread-safe. Loads `model` into the idle engine and makes it current; false (and
   // nothing changes for readers) when the engine refuses the model.
-  bool publish(const ModelData& model, std::string* error = nullptr) {
+  // `label` (truncated to kLabelSize - 1 bytes) names whose model it is.
+  static constexpr std::size_t kLabelSize = 32;
+  bool publish(const ModelData& model, std::string* error = nullptr,
+               std::string_view label = "general") {
     std::lock_guard<std::mutex> lock(publish_mutex_);
     const unsigned idle = 1u - static_cast<unsigned>(state_.load(std::memory_order_acquire) & 1u);
     if (!engines_[idle]->load(model, error)) return false;
+    auto& l = labels_[idle];
+    l.fill('\0');
+    label.copy(l.data(), std::min(label.size(), kLabelSize - 1));
     const std::uint64_t old = state_.exchange(idle, std::memory_order_acq_rel);
     const unsigned old_index = static_cast<unsigned>(old & 1u);
     const std::uint64_t readers = old >> 1;
@@ -87,6 +101,7 @@ class ModelSwap {
 
  private:
   std::unique_ptr<EngineT> engines_[2];
+  std::array<std::array<char, kLabelSize>, 2> labels_{};
   mutable std::atomic<std::uint64_t> state_{0};
   mutable std::atomic<std::uint64_t> egress_[2] = {0, 0};
   std::atomic<std::uint32_t> version_{0};

@@ -11,6 +11,9 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
+#include <string>
+#include <string_view>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -51,6 +54,11 @@ class CommsBridge {
   void set_rt_waker(control::RtLoop* loop, int stop_thread_priority = 0) noexcept {
     rt_waker_ = loop;
     stop_thread_priority_ = stop_thread_priority;
+  }
+  // Called on this bridge's thread whenever PersonPose names a different person than before
+  // (the per-person model choice, ModelWatcher::select_person_from_non_rt); set before start().
+  void set_person_listener(std::function<void(std::string_view person_id)> listener) {
+    person_listener_ = std::move(listener);
   }
   void start();
   void stop();
@@ -99,6 +107,8 @@ class CommsBridge {
   std::atomic<std::uint64_t> events_published_{0};
   std::thread thread_;
   control::RtLoop* rt_waker_ = nullptr;
+  std::function<void(std::string_view)> person_listener_;
+  std::string last_person_id_;
   int stop_thread_priority_ = 0;
   comms::WaitSet stop_waitset_;
   std::thread stop_thread_;

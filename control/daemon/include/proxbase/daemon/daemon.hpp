@@ -12,8 +12,11 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -45,27 +48,54 @@ comms::SecuritySettings dds_security(const control::RobotConfig& config,
 
 class CommsBridge;
 
-// Polls the model file's mtime/size and hot-swaps a changed model into `models`. Non-RT thread.
+// Chooses the model for the person the tracker names and hot-swaps it into `models`; polls the
+// chosen file's mtime/size so a re-personalised model replaces the running one. Non-RT thread.
+//   The choice: <people_dir>/<person_id>/model.pxbm when people_dir is set, the id is a valid
+//   person id and the file exists and was not refused; otherwise the general model (`general`:
+//   model.path). A person's model that fails to load or the plausibility gate is refused (not
+//   retried until the file changes) and the general model answers for them instead.
 class ModelWatcher {
  public:
   // Every model (the first and each hot swap) passes check_model_plausibility() with `comfort`
   // and `gate` before it is published; a refused one leaves the running model in place.
-  ModelWatcher(std::filesystem::path path, proxemics::ModelSwap<>& models,
-               const proxemics::ComfortConfig& comfort, const ModelGateParams& gate);
+  ModelWatcher(std::filesystem::path general, std::filesystem::path people_dir,
+               proxemics::ModelSwap<>& models, const proxemics::ComfortConfig& comfort,
+               const ModelGateParams& gate);
   ~ModelWatcher();
   void start(double poll_period_s = 0.25);
   void stop();
-  // Loads and publishes now; "" or the error (the running model stays on error).
+  // Loads and publishes the current choice now; "" or the error (the running model stays).
   std::string reload();
+  // The person PersonPose names now ("" = nobody known); any non-RT thread. Takes effect at the
+  // watcher's next poll.
+  void select_person_from_non_rt(std::string_view person_id);
   std::uint64_t swaps() const noexcept { return swaps_.load(); }
 
  private:
-  std::filesystem::path path_;
+  struct Choice {
+    std::filesystem::path path;
+    std::string label;  // "general" or the person id
+  };
+  struct Stamp {
+    std::filesystem::file_time_type mtime{};
+    std::uintmax_t size = 0;
+    bool operator==(const Stamp&) const = default;
+  };
+  Choice choose() const;
+  static Stamp stamp_of(const std::filesystem::path& path, std::error_code& ec);
+  std::string load(const Choice& choice);
+  void poll_once();
+
+  std::filesystem::path general_;
+  std::filesystem::path people_dir_;
   proxemics::ModelSwap<>& models_;
   proxemics::ComfortConfig comfort_;
   ModelGateParams gate_;
-  std::filesystem::file_time_type mtime_{};
-  std::uintmax_t size_ = 0;
+  mutable std::mutex person_mutex_;
+  std::string person_;                  // guarded by person_mutex_
+  Choice current_;                      // watcher thread (and configure) only
+  Stamp current_stamp_{};
+  std::map<std::filesystem::path, Stamp> refused_;  // a person's refused file, until it changes
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> swaps_{0};
   std::thread thread_;

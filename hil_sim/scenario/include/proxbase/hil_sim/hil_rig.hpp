@@ -84,6 +84,9 @@ class PersonNode {
   // The person's stop source goes away (its lease expires: the dead-man's case).
   void drop_stop_source();
   void set_tracker_fault(TrackerFault fault);
+  // The id the tracker gives the person in PersonPose (default "sim_person"); a different id is
+  // a different person to the daemon (their own model, when they have one).
+  void set_person_id(const std::string& id);
   std::optional<TruePose> robot();
   std::vector<PersonFramePoint> trajectory();
   std::int64_t stop_written_ns();
@@ -114,6 +117,7 @@ class PersonNode {
   TruePose person_{};   // true (simulator frame): what the virtual user measures against
   TruePose tracked_{};  // as published (the daemon's odometry frame)
   bool placed_ = false;
+  std::string person_id_ = "sim_person";
   std::optional<TruePose> robot_;
   std::vector<PersonFramePoint> trajectory_;
   VirtualUser* user_ = nullptr;
@@ -179,6 +183,7 @@ struct RigOptions {
   std::uint32_t domain = 0;                   // DDS domain (0 = pick one from the pid)
   std::string out_dir = "demo_out";           // bus.log
   std::string model_path;                     // the daemon's model.path ("" = the config's)
+  std::string daemon_exe;                     // "" = the proxbased built beside the rig
   bool answer_prompts = false;                // the person answers SessionPrompts
   bool verbose = false;                       // echo the children's output
   std::string log_prefix = "demo";            // progress lines start with "<prefix>: "

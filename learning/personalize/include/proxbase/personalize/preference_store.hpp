@@ -118,7 +118,9 @@ struct ModelVersionRecord {
 
 class PreferenceStore {
  public:
-  // Opens (creating if needed) and migrates to kSchemaVersion. Throws StoreError.
+  // Opens (creating if needed) and migrates to kSchemaVersion. Throws StoreError. A store this
+  // call creates is readable and writable by its owner only (0600; SQLite gives its -wal and
+  // -shm files the same mode): it holds a person's data.
   explicit PreferenceStore(const std::filesystem::path& path);
   ~PreferenceStore();
   PreferenceStore(const PreferenceStore&) = delete;
@@ -158,6 +160,18 @@ class PreferenceStore {
   std::int64_t add_model_version(const ModelVersionRecord& model);
   std::optional<ModelVersionRecord> latest_model_version(std::int64_t person_id) const;
   std::optional<ModelVersionRecord> model_version(std::int64_t id) const;
+  std::vector<ModelVersionRecord> model_versions_for_person(std::int64_t person_id) const;
+
+  // Removes the person and everything recorded about them (sessions, trials with their answers,
+  // SUS responses, model versions and their trial links) in one transaction, with SQLite's
+  // secure_delete on and the WAL checkpointed and truncated afterwards, so no page of the file
+  // keeps their rows. Model versions of others derived from theirs lose only the parent link.
+  // The model files named by the removed versions are the caller's to delete (file_paths).
+  struct ForgetReport {
+    std::int64_t sessions = 0, trials = 0, sus_responses = 0, model_versions = 0;
+    std::vector<std::string> model_files;
+  };
+  ForgetReport forget_person(std::int64_t person_id);
 
   // Escape hatch for tools and tests.
   sqlite3* handle() noexcept { return db_; }

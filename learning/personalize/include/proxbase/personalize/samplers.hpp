@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -121,5 +122,14 @@ class AtlSampler final : public BearingSampler {
 };
 
 std::unique_ptr<BearingSampler> make_random_sampler(BearingRange range, std::uint64_t seed);
+
+// ATL's training domain as a compact file (a robot has no SocNav1): UTF-8 text, '#' lines are
+// comments (the licence attribution), one header line naming the 14 features in the model's
+// order, then one line of 14 comma-separated numbers per SocNav1 dev scenario. Loading throws
+// std::runtime_error naming the file and line (wrong header, wrong column count, a value that is
+// not a finite number, no rows); saving is atomic (temporary file + rename).
+std::vector<proxemics::FeatureVector> load_training_domain(const std::filesystem::path& path);
+void save_training_domain(const std::vector<proxemics::FeatureVector>& rows,
+                          const std::filesystem::path& path, const std::string& comment);
 
 }  // namespace proxbase::personalize

@@ -85,4 +85,9 @@ proxemics::FeatureVector item_features(const SocNavItem& item);
 
 std::string describe(const SocNavCounts& counts);
 
+// The ATL sampler's training domain (learning/personalize/samplers.hpp): the features of every
+// single-person SocNav1 dev scenario (ds.dev; "validation data used in the training", the
+// study's §II-C), in file order. What `proxbase-lab atl-domain` writes to data/atl_training_domain.csv for the robot.
+std::vector<proxemics::FeatureVector> atl_training_domain(const SocNavDataset& ds);
+
 }  // namespace proxbase::learn

@@ -1,0 +1,1 @@
+proxbase_add_unit_test(install_paths_test SOURCES install_paths_test.cpp LIBS proxbase_install_paths)

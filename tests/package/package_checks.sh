@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# package_checks.sh PACKAGE_DIR: the robot package's files, control data, lintian's verdict
+# (no errors) and systemd-analyze verify on its units, extracted into a temporary root.
+set -euo pipefail
+dir=$1
+deb=$(ls "$dir"/proxbase_*.deb | head -n1)
+[[ -f $deb ]] || { echo "no proxbase_*.deb in $dir"; exit 1; }
+echo "package: $deb ($(stat -c %s "$deb") bytes)"
+fail=0
+contents=$(dpkg-deb -c "$deb")
+for f in ./usr/bin/proxbased ./usr/bin/proxbase ./usr/bin/proxbase-companion \
+         ./usr/libexec/proxbase/proxbase-can-setup \
+         ./usr/share/proxbase/models/default.pxbm ./usr/share/proxbase/data/questions.json \
+         ./usr/share/proxbase/data/atl_training_domain.csv ./usr/share/proxbase/web/index.html \
+         ./etc/proxbase/robot.yaml ./etc/proxbase/cyclonedds.xml ./etc/default/proxbase \
+         ./lib/systemd/system/proxbased.service ./lib/systemd/system/proxbase-companion.service \
+         ./usr/share/doc/proxbase/copyright ./usr/share/doc/proxbase/changelog.gz; do
+  grep -q " $f\$" <<<"$contents" || { echo "FAIL: $f is not in the package"; fail=1; }
+done
+# Not on a robot: the simulator, the training tools, tests, benchmarks.
+if grep -E 'proxbase-sim|proxbase-lab|proxbase_hil_sim|_test$|_bench$|socnav' <<<"$contents"; then
+  echo "FAIL: the package carries the simulator, the training tools or tests"; fail=1
+fi
+control=$(dpkg-deb -f "$deb")
+echo "$control" | sed 's/^/  /'
+for dep in libddsc0debian adduser iproute2 libsqlite3 libyaml-cpp libsystemd0; do
+  grep -q "^Depends:.*$dep" <<<"$control" || { echo "FAIL: Depends lacks $dep"; fail=1; }
+done
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+dpkg-deb -e "$deb" "$tmp/DEBIAN"
+for c in /etc/proxbase/robot.yaml /etc/proxbase/cyclonedds.xml /etc/default/proxbase; do
+  grep -qx "$c" "$tmp/DEBIAN/conffiles" || { echo "FAIL: $c is not a conffile"; fail=1; }
+done
+dpkg-deb -x "$deb" "$tmp/root"
+grep -q '^  interface: can0' "$tmp/root/etc/proxbase/robot.yaml" || { echo "FAIL: the robot's config does not name can0"; fail=1; }
+grep -q 'people_dir: /var/lib/proxbase/people' "$tmp/root/etc/proxbase/robot.yaml" || { echo "FAIL: no per-person models"; fail=1; }
+if grep -q '<NetworkInterface name="lo"' "$tmp/root/etc/proxbase/cyclonedds.xml"; then
+  echo "FAIL: the robot's DDS configuration binds loopback"; fail=1
+fi
+# The installed configuration is valid as shipped (apart from its PKI, made by postinst).
+"$tmp/root/usr/bin/proxbase" config check "$tmp/root/etc/proxbase/robot.yaml" \
+  --set dds.security=off --set "model.path=$tmp/root/usr/share/proxbase/models/default.pxbm" \
+  --set "model.people_dir=$tmp/root/etc" || { echo "FAIL: the shipped robot.yaml does not pass config check"; fail=1; }
+
+if command -v lintian >/dev/null; then
+  # Errors fail; warnings and informational tags are printed for the record.
+  lintian_out=$(lintian --tag-display-limit 0 "$deb" 2>&1 || true)
+  echo "lintian:"; echo "${lintian_out:-  (no tags)}" | sed 's/^/  /'
+  if grep -q '^E: ' <<<"$lintian_out"; then echo "FAIL: lintian reports errors"; fail=1; fi
+else
+  echo "lintian not installed: skipped (scripts/install_deps.sh installs it)"
+fi
+if command -v systemd-analyze >/dev/null; then
+  # Verified against the extracted root, with this machine's own systemd units (targets, slices)
+  # beside the package's so the dependencies resolve; the package's ExecStart= binaries are the
+  # extracted ones.
+  for f in /lib/systemd/system/*.target /lib/systemd/system/*.slice /lib/systemd/system/*.socket \
+           /lib/systemd/system/*.service; do
+    [[ -e $tmp/root/lib/systemd/system/$(basename "$f") ]] || cp -P "$f" "$tmp/root/lib/systemd/system/" 2>/dev/null || true
+  done
+  for unit in proxbased.service proxbase-companion.service; do
+    if ! out=$(systemd-analyze verify --man=no --root="$tmp/root" "/lib/systemd/system/$unit" 2>&1); then
+      echo "FAIL: systemd-analyze verify $unit:"; echo "$out" | sed 's/^/  /'; fail=1
+    else
+      echo "systemd-analyze verify $unit: ok${out:+ ($out)}"
+    fi
+  done
+else
+  echo "systemd-analyze not installed: skipped"
+fi
+exit $fail
