@@ -198,6 +198,7 @@ const CommandRegistrar registrar([](CLI::App& root) {
   auto f = std::make_shared<PersonFlags>();
   auto* cmd = root.add_subcommand("person", "a person's data: list, export, forget (and the store's check)");
   cmd->require_subcommand(1);
+  cmd->fallthrough();  // `person forget ID --store DB` as well as `person --store DB forget ID`
   cmd->add_option("--store", f->store, "preference store (SQLite)")->capture_default_str();
   cmd->add_option("--people-dir", f->people, "per-person models (model.people_dir)")->capture_default_str();
   auto* list = cmd->add_subcommand("list", "everyone in the store");

@@ -43,6 +43,22 @@ fi
   --set dds.security=off --set "model.path=$tmp/root/usr/share/proxbase/models/default.pxbm" \
   --set "model.people_dir=$tmp/root/etc" || { echo "FAIL: the shipped robot.yaml does not pass config check"; fail=1; }
 
+# The robot's DDS configuration binds the interface /etc/default/proxbase names: Cyclone itself
+# (ddsperf, 1 s) on this machine's first non-loopback interface that is up, if it has one.
+iface=$(ip -br link 2>/dev/null | awk '$1 != "lo" && $2 == "UP" {sub(/@.*/, "", $1); print $1; exit}')
+if [[ -n $iface ]] && command -v ddsperf >/dev/null; then
+  trace=$tmp/dds_trace.log
+  CYCLONEDDS_URI="file://$tmp/root/etc/proxbase/cyclonedds.xml,<Tracing><Verbosity>config</Verbosity><OutputFile>$trace</OutputFile></Tracing>" \
+    PROXBASE_DDS_INTERFACE=$iface timeout 10 ddsperf -D 1 ping >/dev/null 2>&1 || true
+  if grep -q "selected interfaces: $iface " "$trace"; then
+    echo "DDS: the robot's configuration selected $iface ($(grep -o 'ownip: .*' "$trace" | head -n1))"
+  else
+    echo "FAIL: the robot's DDS configuration did not select $iface:"; grep -i 'interface' "$trace" | head -5; fail=1
+  fi
+else
+  echo "DDS interface check skipped: no non-loopback interface up (or no ddsperf)"
+fi
+
 if command -v lintian >/dev/null; then
   # Errors fail; warnings and informational tags are printed for the record.
   lintian_out=$(lintian --tag-display-limit 0 "$deb" 2>&1 || true)
