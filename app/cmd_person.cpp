@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -83,13 +84,18 @@ int run_list(const PersonFlags& f) {
   return 0;
 }
 
+// The person the command names, or nothing after saying so.
+std::optional<pp::PersonRecord> named_person(const pp::PreferenceStore& store, const PersonFlags& f,
+                                             const char* verb) {
+  auto person = store.find_person(f.id);
+  if (!person) std::fprintf(stderr, "person %s: no person '%s' in %s\n", verb, f.id.c_str(), f.store.c_str());
+  return person;
+}
+
 int run_export(const PersonFlags& f) {
   pp::PreferenceStore store(f.store);
-  const auto person = store.find_person(f.id);
-  if (!person) {
-    std::fprintf(stderr, "person export: no person '%s' in %s\n", f.id.c_str(), f.store.c_str());
-    return 2;
-  }
+  const auto person = named_person(store, f, "export");
+  if (!person) return 2;
   nlohmann::json j;
   j["person"] = {{"id", person->external_id},
                  {"name", person->display_name},
@@ -153,11 +159,8 @@ int run_export(const PersonFlags& f) {
 
 int run_forget(const PersonFlags& f) {
   pp::PreferenceStore store(f.store);
-  const auto person = store.find_person(f.id);
-  if (!person) {
-    std::fprintf(stderr, "person forget: no person '%s' in %s\n", f.id.c_str(), f.store.c_str());
-    return 2;
-  }
+  const auto person = named_person(store, f, "forget");
+  if (!person) return 2;
   const auto r = store.forget_person(person->id);
   std::printf("person forget %s: removed from %s: %lld sessions, %lld trials (with their answers), "
               "%lld SUS responses, %lld model versions\n",

@@ -335,6 +335,9 @@ class Companion::Impl : public session::VirtualPerson {
                              {"bearing_deg", rad_to_deg(-bearing)}}.dump());
         return true;
       };
+      so.object_fetched = [&](int i, const pp::DialogueItem& item) {
+        web_->broadcast(json{{"type", "object"}, {"k", i + 1}, {"object", item.object}}.dump());
+      };
       so.approach_sent = [&](int) {
         std::lock_guard lock(mutex_);
         approach_active_ = true;

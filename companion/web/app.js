@@ -114,6 +114,13 @@ function handle(m) {
         : 'The robot is coming. Press STOP when it is as close as you like.';
       show('activity');
       break;
+    case 'object':
+      // The study's activity: the robot fetches this object, brings it from the sampled side,
+      // and asks about it after the stop.
+      $('activity-object-name').textContent = m.object;
+      $('activity-object').hidden = false;
+      $('map-parcel').setAttribute('display', 'inline');
+      break;
     case 'virtual_robot':
       drawVirtual(m.distance_m, m.bearing_deg);
       break;
@@ -211,6 +218,13 @@ function drawMap(m) {
   $('map-person').setAttribute('cy', 0);
   $('map-robot').setAttribute('cx', rx.toFixed(3));
   $('map-robot').setAttribute('cy', ry.toFixed(3));
+  placeParcel(rx, ry);
+}
+
+// The household object rides on the robot (drawn on its back, toward the viewer).
+function placeParcel(rx, ry) {
+  $('map-parcel').setAttribute('x', (rx - 0.09).toFixed(3));
+  $('map-parcel').setAttribute('y', (ry - 0.09).toFixed(3));
 }
 
 // The virtual robot: at distance d on the bearing (CCW from the person's facing, facing up).
@@ -221,6 +235,7 @@ function drawVirtual(d, bearingDeg) {
   $('map-person').setAttribute('cy', 0);
   $('map-robot').setAttribute('cx', (-d * Math.sin(b)).toFixed(3));
   $('map-robot').setAttribute('cy', (-d * Math.cos(b)).toFixed(3));
+  placeParcel(-d * Math.sin(b), -d * Math.cos(b));
 }
 
 function polar(profile) {
@@ -306,6 +321,13 @@ function init() {
   onTap($('setup-comfort'), () => send({ type: 'comfort' }));
   onTap($('setup-sus'), () => { $('sus-result').textContent = ''; show('sus'); });
   onTap($('activity-cancel'), () => send({ type: 'cancel_session' }));
+  // The view of the approach: from above, or in perspective from the person's chair.
+  onTap($('activity-view'), () => {
+    const chair = $('map').classList.toggle('chair');
+    $('activity-view').setAttribute('aria-pressed', String(chair));
+    $('activity-view').textContent = chair ? 'See it from above' : 'See it from my chair';
+    $('map-title').textContent = chair ? 'Where the robot is, seen from your chair' : 'Where the robot is, seen from above';
+  });
   for (const i of [0, 1]) {
     onTap($(`answer-${i}`), () => {
       if (!state.prompt) return;

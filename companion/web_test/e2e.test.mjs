@@ -80,7 +80,15 @@ async function runTrials(page, count, condition) {
     await page.locator('#activity-progress', { hasText: `Trial ${k} of ${count}` }).waitFor({ timeout: 60000 });
     // Let the robot come closer, then press Stop.
     await sleep(condition === 'virtual' ? 1500 : 2500);
+    // The household object the robot is bringing (the one it asks about after the stop).
+    const object = (await page.locator('#activity-object-name').textContent()).trim();
+    assert.ok(object.length > 0 && await page.locator('#activity-object').isVisible(), `trial ${k}: no object shown`);
     if (k === 1) await shot(page, `activity_${condition}`);
+    if (k === 1 && condition === 'virtual') {
+      await tap(page, '#activity-view');
+      assert.equal(await page.getAttribute('#activity-view', 'aria-pressed'), 'true');
+      await shot(page, 'activity_virtual_chair');
+    }
     await tap(page, '#stop');
     await page.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
     if (k === 1) await shot(page, 'question');

@@ -42,7 +42,7 @@ DialoguePicker::DialoguePicker(std::vector<DialogueItem> items, std::uint64_t se
   if (items_.empty()) throw std::invalid_argument("DialoguePicker: no items");
 }
 
-const DialogueItem& DialoguePicker::next() {
+const DialogueItem& DialoguePicker::peek() {
   if (cursor_ == order_.size()) {
     order_.resize(items_.size());
     std::iota(order_.begin(), order_.end(), std::size_t{0});
@@ -50,7 +50,13 @@ const DialogueItem& DialoguePicker::next() {
     std::shuffle(order_.begin(), order_.end(), rng);
     cursor_ = 0;
   }
-  return items_[order_[cursor_++]];
+  return items_[order_[cursor_]];
+}
+
+const DialogueItem& DialoguePicker::next() {
+  const DialogueItem& item = peek();
+  ++cursor_;
+  return item;
 }
 
 }  // namespace proxbase::personalize

@@ -217,7 +217,8 @@ struct TrialStart {
   TrialRecord record;
 };
 std::optional<TrialStart> begin_trial(int i, BearingSampler& sampler, std::vector<double>& bearings,
-                                      const SessionOptions& o, std::int64_t session_id) {
+                                      DialoguePicker& picker, const SessionOptions& o,
+                                      std::int64_t session_id) {
   if (cancelled(o)) return std::nullopt;
   if (bearings.empty()) bearings = sampler.next_batch(1);
   TrialStart s;
@@ -225,6 +226,7 @@ std::optional<TrialStart> begin_trial(int i, BearingSampler& sampler, std::vecto
   bearings.erase(bearings.begin());
   s.begin = Clock::now();
   if (o.before_approach && !o.before_approach(i, s.bearing)) return std::nullopt;
+  if (o.object_fetched) o.object_fetched(i, picker.peek());
   s.report.index = i;
   s.report.planned = o.trials;
   s.report.bearing_rad = s.bearing;
@@ -277,7 +279,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
   result.end_reason = "completed";
   std::vector<double> bearings;
   for (int i = 0; i < o.trials; ++i) {
-    auto start = begin_trial(i, sampler, bearings, o, result.session_id);
+    auto start = begin_trial(i, sampler, bearings, picker, o, result.session_id);
     if (!start) {
       result.end_reason = "interrupted";
       break;
@@ -385,7 +387,7 @@ SessionResult run_virtual_session(PreferenceStore& store, BearingSampler& sample
   result.end_reason = "completed";
   std::vector<double> bearings;
   for (int i = 0; i < o.trials && result.end_reason == "completed"; ++i) {
-    auto start = begin_trial(i, sampler, bearings, o, result.session_id);
+    auto start = begin_trial(i, sampler, bearings, picker, o, result.session_id);
     if (!start) {
       result.end_reason = "interrupted";
       break;

@@ -25,6 +25,9 @@ class DialoguePicker {
  public:
   DialoguePicker(std::vector<DialogueItem> items, std::uint64_t seed);
   const DialogueItem& next();
+  // The item next() will return, without taking it (the object the robot fetches before the
+  // approach it asks about afterwards); the sequence next() gives is the same either way.
+  const DialogueItem& peek();
 
  private:
   std::vector<DialogueItem> items_;

@@ -58,6 +58,9 @@ struct SessionOptions {
   double virtual_decel_mps2 = 0.5;
   std::function<bool(int index, double bearing_rad)> before_approach;
   std::function<void(int index)> approach_sent;
+  // The household object the robot fetches for trial `index` (the study's activity), told
+  // before the approach: the object whose question follows the stop (the dialogue's next item).
+  std::function<void(int index, const personalize::DialogueItem& object)> object_fetched;
 };
 
 // One finished trial, as reported to the progress callback.
