@@ -3,6 +3,7 @@
 #   proxbase_learn        (train/)        SocNav1 loader, trainer, random search, evaluation.
 #   proxbase_personalize  (personalize/)  preference store (SQLite), labels from stops, bearing
 #                                         samplers, Isolation Forest, output-layer fine-tuning.
+#   proxbase_mapping      (mapping/)      virtual -> physical stop mapping: KDE modes, a GP.
 #   proxbase_session      (session/)      the preference-session client: runs trials against the
 #                                         daemon over DDS and records them in the store.
 add_library(proxbase_learn STATIC
@@ -33,3 +34,13 @@ target_include_directories(proxbase_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/s
 target_link_libraries(proxbase_session PUBLIC proxbase_personalize proxbase_comms)
 proxbase_target_warnings(proxbase_session)
 proxbase_product_target(proxbase_session)
+
+# proxbase_mapping (mapping/): virtual -> physical stop-distance mapping, a Gaussian KDE mode per
+# person, bearing bin and condition and a rational-quadratic GP across people, on Eigen (no
+# Debian package has a C++ KDE or GP worth depending on). Runs on a person's real store.
+add_library(proxbase_mapping STATIC mapping/gp.cpp mapping/kde.cpp mapping/vp_mapping.cpp)
+target_include_directories(proxbase_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mapping/include)
+target_link_libraries(proxbase_mapping PUBLIC proxbase_personalize Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json)
+proxbase_target_warnings(proxbase_mapping)
+proxbase_product_target(proxbase_mapping)
