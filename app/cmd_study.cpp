@@ -30,6 +30,7 @@ struct StudyFlags {
   std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
   std::string socnav1;
   std::string out = "study_report";
+  std::string store;  // in-process: write every stop (both conditions) to this new store
   proxbase::hil_sim::StudyOptions options;
   // HIL mode
   std::string iface = "vcan0";
@@ -49,6 +50,11 @@ int run_study_command(const StudyFlags& f) {
                  "study ...` (native vcan or User-Mode Linux), or pass --in-process for the fast "
                  "simulation without daemon, DDS or vcan\n",
                  f.iface.c_str());
+    return 2;
+  }
+  if (!f.store.empty() && (!f.in_process || std::filesystem::exists(f.store))) {
+    std::fprintf(stderr, "proxbase study: --store writes a new store of an --in-process study (%s)\n",
+                 f.in_process ? "the file exists" : "the HIL study records into --db");
     return 2;
   }
   const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
@@ -83,6 +89,12 @@ int run_study_command(const StudyFlags& f) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   proxbase::hil_sim::write_study_report(result, f.out);
+  if (!f.store.empty()) {
+    pp::PreferenceStore store(f.store);
+    const int n = proxbase::hil_sim::record_study_trials(result, store);
+    std::fprintf(stderr, "study: %d stops (physical and virtual) recorded in %s\n", n,
+                 f.store.c_str());
+  }
   if (f.json) {
     std::cout << proxbase::hil_sim::summary_json(result) << '\n';
   } else {
@@ -120,6 +132,11 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--model", flags->model, "general model file")->capture_default_str();
   cmd->add_option("--socnav1", flags->socnav1, "SocNav1 directory (dev scenarios for ATL)");
   cmd->add_option("--out", flags->out, "report directory")->capture_default_str();
+  cmd->add_option("--store", flags->store,
+                  "in-process: also record every stop, physical and virtual condition, in this new "
+                  "preference store (for `proxbase mapping`)");
+  cmd->add_flag("--no-virtual", [flags](std::int64_t) { flags->options.virtual_condition = false; },
+                "skip the virtual-robot condition");
   cmd->add_option("--validation-trials", flags->options.validation_trials,
                   "RS validation trials per person")->capture_default_str();
   cmd->add_option("--test-trials", flags->options.test_trials, "RS test trials per person")

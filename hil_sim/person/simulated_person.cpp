@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace proxbase::hil_sim {
@@ -11,6 +12,11 @@ double PersonProfile::preferred_distance_m(double bearing_rad) const noexcept {
   const double c = std::abs(b) <= std::numbers::pi / 2 ? std::pow(std::abs(std::cos(b)), shape) : 0.0;
   const double d = side_m + (front_m - side_m) * c + asymmetry_m * std::sin(b);
   return std::clamp(d, min_m, max_m);
+}
+
+double PersonProfile::virtual_preferred_distance_m(double bearing_rad) const noexcept {
+  return std::max(kMinVirtualPreferenceM,
+                  virtual_scale * preferred_distance_m(bearing_rad) + virtual_offset_m);
 }
 
 std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
@@ -32,20 +38,33 @@ std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
     p.outlier_probability = uniform(0.0, o.outlier_probability_max);
     out.push_back(p);
   }
+  std::mt19937_64 virtual_rng(seed ^ 0x5652'5649'5254'5541ULL);
+  auto clipped_normal = [&](double mean, double sd, double lo, double hi) {
+    return std::clamp(std::normal_distribution<double>(mean, sd)(virtual_rng), lo, hi);
+  };
+  for (auto& p : out) {
+    p.virtual_scale = clipped_normal(o.virtual_scale_mean, o.virtual_scale_sd,
+                                     o.virtual_scale_min, o.virtual_scale_max);
+    p.virtual_offset_m = clipped_normal(o.virtual_offset_mean_m, o.virtual_offset_sd_m,
+                                        o.virtual_offset_min_m, o.virtual_offset_max_m);
+  }
   return out;
 }
 
 VirtualUser::VirtualUser(PersonProfile profile, std::uint64_t seed)
     : profile_(profile), rng_(seed) {}
 
-void VirtualUser::begin_trial(double bearing_rad) {
+void VirtualUser::begin_trial(double bearing_rad, RobotCondition condition) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   outlier_ = unit(rng_) < profile_.outlier_probability;
   if (outlier_) {
     intended_m_ = 0.3 + 1.7 * unit(rng_);  // anywhere 0.3..2.0 m
   } else {
     std::normal_distribution<double> noise(0.0, profile_.stop_noise_sd_m);
-    intended_m_ = profile_.preferred_distance_m(bearing_rad) + noise(rng_);
+    const double preferred = condition == RobotCondition::kVirtual
+                                 ? profile_.virtual_preferred_distance_m(bearing_rad)
+                                 : profile_.preferred_distance_m(bearing_rad);
+    intended_m_ = preferred + noise(rng_);
   }
   std::normal_distribution<double> delay(profile_.reaction_delay_mean_s,
                                          profile_.reaction_delay_sd_s);
@@ -64,9 +83,9 @@ bool VirtualUser::update(double t_s, double distance_m) {
   return false;
 }
 
-ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
-                                  const ApproachOptions& o) {
-  user.begin_trial(bearing_rad);
+namespace {
+
+ApproachOutcome approach(VirtualUser& user, const ApproachOptions& o) {
   ApproachOutcome out;
   double d = o.start_m, v = o.speed_mps, t = 0;
   bool braking = false;
@@ -88,6 +107,22 @@ ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
   out.stop_distance_m = d;
   out.duration_s = t;
   return out;
+}
+
+}  // namespace
+
+ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
+                                  const ApproachOptions& o) {
+  user.begin_trial(bearing_rad);
+  return approach(user, o);
+}
+
+ApproachOutcome simulate_virtual_approach(VirtualUser& user, double bearing_rad,
+                                          const ApproachOptions& options) {
+  user.begin_trial(bearing_rad, RobotCondition::kVirtual);
+  ApproachOptions o = options;
+  o.decel_mps2 = std::numeric_limits<double>::infinity();  // v - inf * dt clamps to 0 at once
+  return approach(user, o);
 }
 
 }  // namespace proxbase::hil_sim

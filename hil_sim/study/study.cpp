@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -157,6 +159,35 @@ std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, 
   return ft;
 }
 
+// The person's virtual-robot trials at the bearings of their physical stops, with a user of
+// its own seed so that no physical draw changes.
+void run_virtual_condition(PersonResult& r, std::uint64_t seed, const StudyOptions& o) {
+  hs::VirtualUser user(r.profile, seed + 5);
+  for (const auto* set : {&r.validation, &r.test, &r.rs_train, &r.atl_train})
+    for (const auto& physical : *set) {
+      const auto outcome = hs::simulate_virtual_approach(user, physical.bearing_rad, o.approach);
+      if (!outcome.stopped_by_person) continue;
+      SimTrial t;
+      t.bearing_rad = physical.bearing_rad;
+      t.stop_distance_m = outcome.stop_distance_m;
+      t.planted_outlier = user.outlier_trial();
+      r.virtual_trials.push_back(t);
+    }
+  if (!o.remove_outliers) return;
+  std::vector<double> b, d;
+  for (const auto& t : r.virtual_trials) {
+    b.push_back(t.bearing_rad);
+    d.push_back(t.stop_distance_m);
+  }
+  auto opts = person_outlier_options(o, r.profile.id);
+  opts.forest.seed ^= 0x7669727475616cULL;  // a forest of its own for this condition
+  const auto flags = flag_outlier_stops(b, d, opts);
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    r.virtual_trials[i].outlier = flags[i];
+    r.virtual_outliers_removed += flags[i] ? 1 : 0;
+  }
+}
+
 PersonResult run_person(const pr::ModelData& general,
                         const std::vector<pr::FeatureVector>& training_domain,
                         const hs::PersonProfile& profile, const StudyOptions& o,
@@ -194,6 +225,7 @@ PersonResult run_person(const pr::ModelData& general,
   for (const auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
     for (const auto& t : *set) r.planted_outliers += t.planted_outlier ? 1 : 0;
   if (o.remove_outliers) source.flag_outliers(r);
+  if (o.virtual_condition) run_virtual_condition(r, s, o);
   r.general = evaluate(general, r.test, r.profile, o);
   const auto atl_ft = fine_tune_condition(general, StudySet::kAtlTraining, r, o, source);
   const auto rs_ft = fine_tune_condition(general, StudySet::kRsTraining, r, o, source);
@@ -262,11 +294,96 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     s.p90_trial_overhead_s = overhead[static_cast<std::size_t>(0.9 * static_cast<double>(overhead.size() - 1))];
   }
   if (!travel.empty()) s.median_travel_s = median(travel);
+  std::vector<double> diff_before, diff_after;
+  for (const auto& p : people) {
+    const auto c = compare_conditions(p);
+    if (!std::isfinite(c.abs_mean_diff_before_m) || !std::isfinite(c.abs_mean_diff_after_m)) continue;
+    diff_before.push_back(c.abs_mean_diff_before_m);
+    diff_after.push_back(c.abs_mean_diff_after_m);
+  }
+  s.people_with_both_conditions = static_cast<int>(diff_before.size());
+  if (!diff_before.empty()) {
+    s.mean_abs_diff_before_m = mean(diff_before);
+    s.mean_abs_diff_after_m = mean(diff_after);
+  }
   if (!person_s.empty()) s.median_person_seconds = median(person_s);
   return s;
 }
 
 }  // namespace
+
+ConditionComparison compare_conditions(const PersonResult& p) {
+  std::vector<double> phys_all, phys_kept, virt_all, virt_kept;
+  ConditionComparison c;
+  for (const auto* set : {&p.validation, &p.test, &p.rs_train, &p.atl_train})
+    for (const auto& t : *set) {
+      phys_all.push_back(t.stop_distance_m);
+      if (!t.outlier) phys_kept.push_back(t.stop_distance_m);
+      c.physical_outliers += t.outlier ? 1 : 0;
+    }
+  for (const auto& t : p.virtual_trials) {
+    virt_all.push_back(t.stop_distance_m);
+    if (!t.outlier) virt_kept.push_back(t.stop_distance_m);
+    c.virtual_outliers += t.outlier ? 1 : 0;
+  }
+  c.physical_stops = static_cast<int>(phys_all.size());
+  c.virtual_stops = static_cast<int>(virt_all.size());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto sd = [&](const std::vector<double>& v) { return v.size() >= 2 ? sample_sd(v) : nan; };
+  const auto diff = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    return a.empty() || b.empty() ? nan : std::abs(mean(a) - mean(b));
+  };
+  c.physical_sd_before_m = sd(phys_all);
+  c.physical_sd_after_m = sd(phys_kept);
+  c.virtual_sd_before_m = sd(virt_all);
+  c.virtual_sd_after_m = sd(virt_kept);
+  c.abs_mean_diff_before_m = diff(virt_all, phys_all);
+  c.abs_mean_diff_after_m = diff(virt_kept, phys_kept);
+  return c;
+}
+
+int record_study_trials(const StudyResult& r, PreferenceStore& store) {
+  if (r.mode != "in-process")
+    throw std::invalid_argument("record_study_trials: the " + r.mode +
+                                " study recorded its trials in its own store");
+  const auto& o = r.options;
+  int recorded = 0;
+  const auto record_set = [&](std::int64_t person, const std::vector<SimTrial>& trials,
+                              const char* sampler, Condition condition) {
+    if (trials.empty()) return;
+    const auto session =
+        store.begin_session(person, sampler, static_cast<int>(trials.size()), scene_to_json(o.room));
+    for (std::size_t i = 0; i < trials.size(); ++i) {
+      const auto& t = trials[i];
+      TrialRecord rec;
+      rec.session_id = session;
+      rec.trial_index = static_cast<int>(i);
+      rec.bearing_rad = t.bearing_rad;
+      rec.start_distance_m = o.approach.start_m;
+      rec.speed_mps = o.approach.speed_mps;
+      rec.stop_distance_m = t.stop_distance_m;
+      rec.stop_source = StopSource::kPerson;
+      const auto scene = scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, t.stop_distance_m);
+      rec.scenario_json = scene_to_json(scene);
+      // A stop outside the room has no features; the trial is still the person's stop.
+      if (pr::compute_features(scene, rec.features) != pr::FeatureStatus::kOk) rec.features = {};
+      rec.condition = condition;
+      store.record_trial(rec);
+      ++recorded;
+    }
+    store.end_session(session, "completed");
+  };
+  for (const auto& p : r.people) {
+    const auto person = store.ensure_person("sim-" + std::to_string(p.profile.id),
+                                            "simulated person " + std::to_string(p.profile.id));
+    record_set(person.id, p.validation, "rs", Condition::kPhysical);
+    record_set(person.id, p.test, "rs", Condition::kPhysical);
+    record_set(person.id, p.rs_train, "rs", Condition::kPhysical);
+    record_set(person.id, p.atl_train, "atl", Condition::kPhysical);
+    record_set(person.id, p.virtual_trials, "rs", Condition::kVirtual);
+  }
+  return recorded;
+}
 
 StudyResult run_study(const pr::ModelData& general,
                       const std::vector<pr::FeatureVector>& training_domain,
@@ -331,6 +448,10 @@ std::string summary_json(const StudyResult& r) {
   j["spearman_ks_vs_atl_mae"] = {{"r", s.ks_vs_atl_mae.r}, {"p", s.ks_vs_atl_mae.p_two_sided},
                                  {"df", s.ks_vs_atl_mae.df}};
   j["max_fine_tune_seconds"] = s.max_fine_tune_seconds;
+  if (s.people_with_both_conditions > 0)
+    j["virtual_vs_physical"] = {{"people", s.people_with_both_conditions},
+                                {"mean_abs_mean_diff_before_m", s.mean_abs_diff_before_m},
+                                {"mean_abs_mean_diff_after_m", s.mean_abs_diff_after_m}};
   j["mode"] = r.mode;
   if (r.mode == "hil") {
     nlohmann::json people = nlohmann::json::array();
@@ -415,6 +536,61 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
   }
   md << "\nPer person: people.csv; chart: " << kStudyChartFile << ".\n";
   write_study_chart(r, dir);
+  write_bearing_spread_chart(r, dir);
+  md << "\n## Bearing spread and fine-tuned error (RS vs ATL)\n\n"
+     << "Per person and condition, the sd of the training bearings against the FT model's test "
+        "MAE: " << kBearingSpreadChartFile << " (Spearman over both conditions r(" << s.spread_vs_mae.df
+     << ") = " << fmt(s.spread_vs_mae.r) << ", p = " << fmt(s.spread_vs_mae.p_two_sided, 4)
+     << ").\n\n| | training-bearing sd, mean (deg) | FT test MAE, mean |\n| --- | --- | --- |\n";
+  {
+    std::vector<double> atl_sd, rs_sd;
+    for (const auto& p : r.people) {
+      atl_sd.push_back(p.atl.bearing_sd_deg);
+      rs_sd.push_back(p.rs.bearing_sd_deg);
+    }
+    md << "| ATL | " << fmt(r.people.empty() ? 0.0 : mean(atl_sd), 1) << " | " << fmt(s.mean_mae_atl)
+       << " |\n| RS | " << fmt(r.people.empty() ? 0.0 : mean(rs_sd), 1) << " | " << fmt(s.mean_mae_rs)
+       << " |\n";
+  }
+  if (s.people_with_both_conditions == 0) return;
+  std::ofstream csv(dir / "conditions.csv");
+  csv << "person,virtual_scale,virtual_offset_m,physical_stops,virtual_stops,physical_outliers,"
+         "virtual_outliers,physical_sd_before_m,physical_sd_after_m,virtual_sd_before_m,"
+         "virtual_sd_after_m,abs_mean_diff_before_m,abs_mean_diff_after_m\n";
+  md << "\n## Virtual vs physical condition\n\n"
+     << "Each person also stopped a virtual robot once at the bearing of each of their physical "
+        "stops (virtual preference = scale x physical + offset, drawn per person). Outliers: the "
+        "Isolation Forest per person and condition. Per person: conditions.csv.\n\n"
+     << "Stop-distance variation (sd, cm) before and after outlier removal (the study's appendix "
+        "table; its figures are the virtual condition's):\n\n"
+     << "| person | virtual before | virtual after | physical before | physical after | "
+        "outliers virtual / physical |\n| --- | --- | --- | --- | --- | --- |\n";
+  std::ostringstream diff;
+  diff << "\n|mean virtual stop - mean physical stop| per person (cm), before and after outlier "
+          "removal:\n\n| person | scale | offset (cm) | before | after | change |\n"
+          "| --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& p : r.people) {
+    const auto c = compare_conditions(p);
+    csv << p.profile.id << ',' << p.profile.virtual_scale << ',' << p.profile.virtual_offset_m
+        << ',' << c.physical_stops << ',' << c.virtual_stops << ',' << c.physical_outliers << ','
+        << c.virtual_outliers << ',' << c.physical_sd_before_m << ',' << c.physical_sd_after_m
+        << ',' << c.virtual_sd_before_m << ',' << c.virtual_sd_after_m << ','
+        << c.abs_mean_diff_before_m << ',' << c.abs_mean_diff_after_m << '\n';
+    md << "| " << p.profile.id << " | " << fmt(100 * c.virtual_sd_before_m, 1) << " | "
+       << fmt(100 * c.virtual_sd_after_m, 1) << " | " << fmt(100 * c.physical_sd_before_m, 1)
+       << " | " << fmt(100 * c.physical_sd_after_m, 1) << " | " << c.virtual_outliers << " / "
+       << c.physical_outliers << " |\n";
+    const double change = c.abs_mean_diff_before_m > 0
+                              ? 100 * (c.abs_mean_diff_after_m / c.abs_mean_diff_before_m - 1)
+                              : 0.0;
+    diff << "| " << p.profile.id << " | " << fmt(p.profile.virtual_scale) << " | "
+         << fmt(100 * p.profile.virtual_offset_m, 1) << " | "
+         << fmt(100 * c.abs_mean_diff_before_m, 1) << " | " << fmt(100 * c.abs_mean_diff_after_m, 1)
+         << " | " << fmt(change, 0) << " % |\n";
+  }
+  md << diff.str() << "\nMean over " << s.people_with_both_conditions << " people: "
+     << fmt(100 * s.mean_abs_diff_before_m, 1) << " cm before, " << fmt(100 * s.mean_abs_diff_after_m, 1)
+     << " cm after outlier removal (the study: 23 % lower after).\n";
 }
 
 }  // namespace proxbase::hil_sim

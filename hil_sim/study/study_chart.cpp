@@ -164,6 +164,110 @@ std::string study_chart_svg(const StudyResult& r) {
   return os.str();
 }
 
+namespace {
+
+// Scatter layout, px.
+constexpr double kScatterLeft = 70, kScatterTop = 60, kScatterWidth = 480, kScatterHeight = 320,
+                 kScatterRight = 150, kScatterBottom = 60, kDot = 4;
+
+void write_file(const std::filesystem::path& path, const std::string& text, const char* who) {
+  std::ofstream out(path);
+  out << text;
+  out.close();
+  if (!out) throw std::runtime_error(std::string(who) + ": cannot write " + path.string());
+}
+
+}  // namespace
+
+std::string bearing_spread_chart_svg(const StudyResult& r) {
+  struct Series {
+    const char* key;
+    const char* label;
+    const char* colour;
+    const ConditionResult& (*of)(const PersonResult&);
+  };
+  const std::array<Series, 2> series{
+      {{"ft_atl", "FT-ATL", kConditions[1].colour, [](const PersonResult& p) -> const ConditionResult& { return p.atl; }},
+       {"ft_rs", "FT-RS", kConditions[2].colour, [](const PersonResult& p) -> const ConditionResult& { return p.rs; }}}};
+  double max_x = 0, max_y = 0;
+  for (const auto& p : r.people)
+    for (const auto& s : series) {
+      const auto& c = s.of(p);
+      if (std::isfinite(c.bearing_sd_deg)) max_x = std::max(max_x, c.bearing_sd_deg);
+      if (std::isfinite(c.mae)) max_y = std::max(max_y, c.mae);
+    }
+  const double axis_x = nice_ceiling(max_x), axis_y = nice_ceiling(max_y);
+  const double x0 = kScatterLeft, y0 = kScatterTop + kScatterHeight;  // the origin
+  const double width = kScatterLeft + kScatterWidth + kScatterRight;
+  const double height = kScatterTop + kScatterHeight + kScatterBottom;
+  std::ostringstream os;
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+     << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << num(width)
+     << "\" height=\"" << num(height) << "\" viewBox=\"0 0 " << num(width) << ' ' << num(height)
+     << "\" font-family=\"sans-serif\">\n"
+     << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
+     << "\" fill=\"#fff\"/>\n"
+     << "<text class=\"title\" x=\"" << num(kScatterLeft) << "\" y=\"22\" font-size=\"15\">"
+     << escape("Training-bearing spread vs fine-tuned test MAE (" + std::to_string(r.people.size()) +
+               " people; Spearman r = " + num(r.summary.spread_vs_mae.r) + ", p = " +
+               num(r.summary.spread_vs_mae.p_two_sided, 3) + ")")
+     << "</text>\n<g class=\"plot\" data-axis-max-x=\"" << axis_x << "\" data-axis-max-y=\""
+     << axis_y << "\" data-origin-x=\"" << num(x0) << "\" data-origin-y=\"" << num(y0)
+     << "\" data-width=\"" << num(kScatterWidth) << "\" data-height=\"" << num(kScatterHeight)
+     << "\">\n";
+  for (int t = 0; t <= kTicks; ++t) {
+    const double vx = axis_x * t / kTicks, vy = axis_y * t / kTicks;
+    const double px = x0 + kScatterWidth * t / kTicks, py = y0 - kScatterHeight * t / kTicks;
+    os << "<line class=\"grid\" x1=\"" << num(x0) << "\" y1=\"" << num(py) << "\" x2=\""
+       << num(x0 + kScatterWidth) << "\" y2=\"" << num(py) << "\" stroke=\"#e0e0e0\"/>\n"
+       << "<text class=\"tick\" x=\"" << num(x0 - 6) << "\" y=\"" << num(py + 4)
+       << "\" font-size=\"11\" text-anchor=\"end\">" << num(vy, axis_y < 5 ? 1 : 0) << "</text>\n"
+       << "<line class=\"grid\" x1=\"" << num(px) << "\" y1=\"" << num(kScatterTop) << "\" x2=\""
+       << num(px) << "\" y2=\"" << num(y0) << "\" stroke=\"#e0e0e0\"/>\n"
+       << "<text class=\"tick\" x=\"" << num(px) << "\" y=\"" << num(y0 + 16)
+       << "\" font-size=\"11\" text-anchor=\"middle\">" << num(vx, axis_x < 5 ? 1 : 0) << "</text>\n";
+  }
+  os << "<line class=\"axis\" x1=\"" << num(x0) << "\" y1=\"" << num(kScatterTop) << "\" x2=\""
+     << num(x0) << "\" y2=\"" << num(y0) << "\" stroke=\"#000\"/>\n"
+     << "<line class=\"axis\" x1=\"" << num(x0) << "\" y1=\"" << num(y0) << "\" x2=\""
+     << num(x0 + kScatterWidth) << "\" y2=\"" << num(y0) << "\" stroke=\"#000\"/>\n"
+     << "<text class=\"axis-label\" x=\"" << num(x0 + kScatterWidth / 2) << "\" y=\""
+     << num(y0 + 40) << "\" font-size=\"12\" text-anchor=\"middle\">sd of the training bearings "
+        "(deg)</text>\n"
+     << "<text class=\"axis-label\" x=\"18\" y=\"" << num(kScatterTop + kScatterHeight / 2)
+     << "\" font-size=\"12\" text-anchor=\"middle\" transform=\"rotate(-90 18 "
+     << num(kScatterTop + kScatterHeight / 2) << ")\">FT test MAE (score points)</text>\n";
+  for (const auto& s : series)
+    for (const auto& p : r.people) {
+      const auto& c = s.of(p);
+      if (!std::isfinite(c.bearing_sd_deg) || !std::isfinite(c.mae)) continue;
+      const double cx = x0 + std::clamp(c.bearing_sd_deg, 0.0, axis_x) / axis_x * kScatterWidth;
+      const double cy = y0 - std::clamp(c.mae, 0.0, axis_y) / axis_y * kScatterHeight;
+      os << "<circle class=\"point\" data-condition=\"" << s.key << "\" data-person=\""
+         << p.profile.id << "\" data-x=\"" << num(c.bearing_sd_deg, 4) << "\" data-y=\""
+         << num(c.mae, 4) << "\" cx=\"" << num(cx, 4) << "\" cy=\"" << num(cy, 4) << "\" r=\""
+         << num(kDot) << "\" fill=\"" << s.colour << "\" fill-opacity=\"0.8\"><title>person "
+         << p.profile.id << ", " << s.label << ": bearing sd " << num(c.bearing_sd_deg, 1)
+         << " deg, MAE " << num(c.mae) << "</title></circle>\n";
+    }
+  os << "</g>\n<g class=\"legend\">\n";
+  double ly = kScatterTop + 10;
+  for (const auto& s : series) {
+    os << "<circle cx=\"" << num(x0 + kScatterWidth + 24) << "\" cy=\"" << num(ly) << "\" r=\""
+       << num(kDot + 1) << "\" fill=\"" << s.colour << "\"/>\n<text x=\""
+       << num(x0 + kScatterWidth + 34) << "\" y=\"" << num(ly + 4) << "\" font-size=\"12\">"
+       << s.label << "</text>\n";
+    ly += 20;
+  }
+  os << "</g>\n</svg>\n";
+  return os.str();
+}
+
+void write_bearing_spread_chart(const StudyResult& r, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  write_file(dir / kBearingSpreadChartFile, bearing_spread_chart_svg(r), "write_bearing_spread_chart");
+}
+
 void write_study_chart(const StudyResult& r, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   const auto path = dir / kStudyChartFile;

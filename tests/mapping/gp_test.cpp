@@ -87,7 +87,7 @@ TEST(GpMarginalLikelihood, recovers_a_smooth_function_and_its_noise_level) {
     y.push_back(f(x.back()) + noise(rng));
   }
   const auto fit = pm::fit_gp_marginal_likelihood(x, y);
-  EXPECT_EQ(fit.candidates, 7 * 5 * 7);
+  EXPECT_EQ(fit.candidates, 8 * 6 * 7);
   const pm::GaussianProcess gp(x, y, fit.hyper);
   // The chosen hyper-parameters are the grid's best: a neighbour is not better.
   EXPECT_NEAR(gp.log_marginal_likelihood(), fit.log_marginal_likelihood, 1e-6);

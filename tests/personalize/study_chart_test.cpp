@@ -189,3 +189,51 @@ TEST(StudyChart, a_missing_comfort_distance_draws_an_empty_bar_not_a_broken_docu
     }
   EXPECT_EQ(empty, 1);
 }
+
+TEST(BearingSpreadChart, one_point_per_person_and_condition_placed_linearly_from_the_origin) {
+  auto result = made_up_result(4);
+  for (int i = 0; i < 4; ++i) {
+    result.people[static_cast<std::size_t>(i)].atl.bearing_sd_deg = 10 + i;   // ATL: narrow
+    result.people[static_cast<std::size_t>(i)].rs.bearing_sd_deg = 40 + 5 * i;  // RS: wide
+  }
+  std::string error;
+  const auto elements =
+      parse_elements(proxbase::hil_sim::bearing_spread_chart_svg(result), error);
+  ASSERT_TRUE(error.empty()) << error;
+  std::map<std::string, std::string> plot;
+  std::map<std::string, int> per_condition;
+  std::vector<Element> points;
+  for (const auto& e : elements) {
+    if (e.name == "g" && e.attributes.count("class") && e.attributes.at("class") == "plot")
+      plot = e.attributes;
+    if (e.name == "circle" && e.attributes.count("class") && e.attributes.at("class") == "point") {
+      ++per_condition[e.attributes.at("data-condition")];
+      points.push_back(e);
+    }
+  }
+  EXPECT_EQ(per_condition["ft_atl"], 4);
+  EXPECT_EQ(per_condition["ft_rs"], 4);
+  ASSERT_FALSE(plot.empty());
+  const double ax = std::stod(plot.at("data-axis-max-x")), ay = std::stod(plot.at("data-axis-max-y"));
+  const double ox = std::stod(plot.at("data-origin-x")), oy = std::stod(plot.at("data-origin-y"));
+  const double w = std::stod(plot.at("data-width")), h = std::stod(plot.at("data-height"));
+  EXPECT_GE(ax, 55.0);  // the widest RS spread fits
+  EXPECT_GE(ay, 12.0);  // the largest FT MAE (RS, 6 + 2 * 3) fits
+  for (const auto& p : points) {
+    const double x = std::stod(p.attributes.at("data-x")), y = std::stod(p.attributes.at("data-y"));
+    EXPECT_NEAR(std::stod(p.attributes.at("cx")), ox + x / ax * w, 1e-3);
+    EXPECT_NEAR(std::stod(p.attributes.at("cy")), oy - y / ay * h, 1e-3);
+  }
+}
+
+TEST(BearingSpreadChart, is_written_beside_the_study_chart) {
+  const auto dir = std::filesystem::temp_directory_path() / "proxbase_spread_chart_test";
+  std::filesystem::remove_all(dir);
+  proxbase::hil_sim::write_bearing_spread_chart(made_up_result(2), dir);
+  std::ifstream in(dir / proxbase::hil_sim::kBearingSpreadChartFile);
+  ASSERT_TRUE(in.good());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), proxbase::hil_sim::bearing_spread_chart_svg(made_up_result(2)));
+  std::filesystem::remove_all(dir);
+}

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <unistd.h>
 
 #include "test_models.hpp"
 
@@ -69,4 +70,82 @@ TEST(Study, same_seed_same_report) {
   proxbase::hil_sim::write_study_report(a, dir);
   for (const char* f : {"report.md", "people.csv", "summary.json"})
     EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
+}
+
+TEST(Study, virtual_condition_adds_its_trials_and_changes_no_physical_figure) {
+  const auto general = pt::default_shape_model(6);
+  auto o = small_study();
+  o.people = 3;
+  const auto with = proxbase::hil_sim::run_study(general, front_training_domain(), o);
+  o.virtual_condition = false;
+  const auto without = proxbase::hil_sim::run_study(general, front_training_domain(), o);
+  const auto& a = with.summary;
+  const auto& b = without.summary;
+  EXPECT_EQ(a.mean_mae_general, b.mean_mae_general);
+  EXPECT_EQ(a.mean_mae_atl, b.mean_mae_atl);
+  EXPECT_EQ(a.mean_mae_rs, b.mean_mae_rs);
+  EXPECT_EQ(a.median_cm_rs, b.median_cm_rs);
+  EXPECT_EQ(a.spread_vs_mae.r, b.spread_vs_mae.r);
+  EXPECT_EQ(b.people_with_both_conditions, 0);
+  EXPECT_EQ(a.people_with_both_conditions, 3);
+  for (std::size_t i = 0; i < with.people.size(); ++i) {
+    const auto& p = with.people[i];
+    EXPECT_TRUE(without.people[i].virtual_trials.empty());
+    const std::size_t physical =
+        p.validation.size() + p.test.size() + p.rs_train.size() + p.atl_train.size();
+    EXPECT_GE(p.virtual_trials.size(), physical - 3);  // a few may halt at the floor instead
+    EXPECT_LE(p.virtual_trials.size(), physical);
+    const auto c = proxbase::hil_sim::compare_conditions(p);
+    std::printf("[figures] person %d: scale %.2f offset %+.3f m; |mean virtual - mean physical| "
+                "%.1f -> %.1f cm; virtual sd %.1f -> %.1f cm\n",
+                p.profile.id, p.profile.virtual_scale, p.profile.virtual_offset_m,
+                100 * c.abs_mean_diff_before_m, 100 * c.abs_mean_diff_after_m,
+                100 * c.virtual_sd_before_m, 100 * c.virtual_sd_after_m);
+    // Virtual preference = scale * d + offset with scale <= 1 and offset <= 5 cm: closer.
+    EXPECT_GT(c.abs_mean_diff_before_m, 0.03);
+    EXPECT_EQ(c.virtual_outliers, p.virtual_outliers_removed);
+    EXPECT_LE(c.virtual_sd_after_m, c.virtual_sd_before_m + 0.02);
+  }
+  const auto dir = std::filesystem::temp_directory_path() / "proxbase_study_virtual_test";
+  std::filesystem::remove_all(dir);
+  proxbase::hil_sim::write_study_report(with, dir);
+  for (const char* f : {"conditions.csv", "bearing_spread_chart.svg"})
+    EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
+  std::ifstream md(dir / "report.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("## Virtual vs physical condition"), std::string::npos);
+  EXPECT_NE(report.find("## Bearing spread and fine-tuned error"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Study, records_both_conditions_in_a_preference_store) {
+  const auto general = pt::default_shape_model(6);
+  auto o = small_study();
+  o.people = 2;
+  const auto result = proxbase::hil_sim::run_study(general, front_training_domain(), o);
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("proxbase_study_store_test_" + std::to_string(::getpid()) + ".db");
+  for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + s);
+  int recorded = 0;
+  {
+    pp::PreferenceStore store(path);
+    recorded = proxbase::hil_sim::record_study_trials(result, store);
+  }
+  const pp::PreferenceStore store(path);
+  int total = 0;
+  for (const auto& p : result.people) {
+    const auto person = store.find_person("sim-" + std::to_string(p.profile.id));
+    ASSERT_TRUE(person);
+    std::size_t virt = 0, phys = 0;
+    for (const auto& t : store.trials_for_person(person->id)) {
+      (t.condition == pp::Condition::kVirtual ? virt : phys) += 1;
+      EXPECT_EQ(t.stop_source, pp::StopSource::kPerson);
+      ASSERT_TRUE(t.stop_distance_m);
+      ++total;
+    }
+    EXPECT_EQ(virt, p.virtual_trials.size());
+    EXPECT_EQ(phys, p.validation.size() + p.test.size() + p.rs_train.size() + p.atl_train.size());
+  }
+  EXPECT_EQ(total, recorded);
+  for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + s);
 }

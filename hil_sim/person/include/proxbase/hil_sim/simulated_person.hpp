@@ -11,6 +11,14 @@
 // outlier_probability, at a uniform random distance: a distracted or accidental press), and the
 // Stop reaches the robot reaction_delay later (per-trial delay ~ N(mean, sd), >= 0.05 s).
 // Everything is seeded: the same seed draws the same population and the same trials.
+//
+// The study's two conditions: with the physical base, or with a virtual robot on the tablet.
+// People do not stop the two alike (the study: 0 to almost 100 cm apart in the mean). Each
+// person's virtual-condition preference is virtual_scale * d(theta) + virtual_offset, drawn per
+// person (scale ~ N(0.85, 0.04) clipped to [0.7, 1.0], offset ~ N(-0.10, 0.03) m clipped to
+// [-0.25, 0.05] m: most people let the virtual robot closer, by 15-40 cm at these distances,
+// with a spread of about 5 cm between people). The noise, reaction delay and outlier rate are the
+// same in both conditions; the virtual robot halts at the touch (no braking distance).
 #pragma once
 
 #include <cstdint>
@@ -31,9 +39,17 @@ struct PersonProfile {
   double outlier_probability = 0.05;
   double min_m = 0.45;           // clamp of the preferred distance
   double max_m = 1.5;
+  double virtual_scale = 1.0;     // virtual-condition preference = scale * d(theta) + offset
+  double virtual_offset_m = 0.0;
 
   double preferred_distance_m(double bearing_rad) const noexcept;
+  // In the virtual condition; at least kMinVirtualPreferenceM.
+  double virtual_preferred_distance_m(double bearing_rad) const noexcept;
 };
+
+inline constexpr double kMinVirtualPreferenceM = 0.3;
+
+enum class RobotCondition { kPhysical, kVirtual };
 
 struct PopulationOptions {
   double front_min_m = 0.6, front_max_m = 1.5;
@@ -44,6 +60,12 @@ struct PopulationOptions {
   double delay_mean_min_s = 0.15, delay_mean_max_s = 0.45;
   double delay_sd_min_s = 0.03, delay_sd_max_s = 0.10;
   double outlier_probability_max = 0.10;  // per person ~ U(0, max)
+  // Virtual-condition distortion, per person ~ N(mean, sd) clipped. Drawn from a stream of its
+  // own (seeded from the population seed), so adding it left every other draw as it was.
+  double virtual_scale_mean = 0.85, virtual_scale_sd = 0.04;
+  double virtual_scale_min = 0.7, virtual_scale_max = 1.0;
+  double virtual_offset_mean_m = -0.10, virtual_offset_sd_m = 0.03;
+  double virtual_offset_min_m = -0.25, virtual_offset_max_m = 0.05;
 };
 
 std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
@@ -55,8 +77,9 @@ class VirtualUser {
  public:
   VirtualUser(PersonProfile profile, std::uint64_t seed);
 
-  // Starts a trial at this bearing: draws the intended stop distance and the reaction delay.
-  void begin_trial(double bearing_rad);
+  // Starts a trial at this bearing: draws the intended stop distance and the reaction delay
+  // (the same draws in both conditions; only the preference they are drawn around differs).
+  void begin_trial(double bearing_rad, RobotCondition condition = RobotCondition::kPhysical);
   // t_s: monotonic time; distance_m: current person-robot distance. True exactly once per trial,
   // at the first update at or after (time the robot crossed the intended distance + delay).
   bool update(double t_s, double distance_m);
@@ -96,5 +119,9 @@ struct ApproachOutcome {
 };
 ApproachOutcome simulate_approach(VirtualUser& user, double bearing_rad,
                                   const ApproachOptions& options = {});
+// The virtual condition: the same approach on the tablet, in the person's virtual preference;
+// the virtual robot halts where it is when the touch arrives (options.decel_mps2 is not used).
+ApproachOutcome simulate_virtual_approach(VirtualUser& user, double bearing_rad,
+                                          const ApproachOptions& options = {});
 
 }  // namespace proxbase::hil_sim

@@ -19,6 +19,7 @@
 #include "proxbase/personalize/isolation_forest.hpp"
 #include "proxbase/personalize/labels.hpp"
 #include "proxbase/personalize/offline_model.hpp"
+#include "proxbase/personalize/preference_store.hpp"
 #include "proxbase/personalize/samplers.hpp"
 #include "proxbase/personalize/stats.hpp"
 
@@ -36,6 +37,11 @@ struct StudyOptions {
   int test_trials = 9;         // RS
   bool remove_outliers = true;
   personalize::StopOutlierOptions outliers;
+  // The study's other condition: the person also stops a virtual robot on the tablet, once at
+  // each bearing of their physical stops (all four sets). Simulated in-process in every mode
+  // (the virtual robot never moves the base), with a VirtualUser of its own, so the physical
+  // trials, the fine-tuning and every existing figure are the same with or without it.
+  bool virtual_condition = true;
   // Learning rates tried on the validation trials (the best one per person is kept). The
   // study's single setting is {5e-5}; see docs/personalization.md for the measurement.
   std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
@@ -90,8 +96,25 @@ struct PersonResult {
   int outliers_removed = 0;
   int planted_outliers = 0;
   std::vector<SimTrial> atl_train, rs_train, validation, test;
+  // The virtual condition (StudyOptions::virtual_condition); outlier flags from a forest over
+  // these stops alone (the shift between conditions is not an outlier).
+  std::vector<SimTrial> virtual_trials;
+  int virtual_outliers_removed = 0;
   std::optional<HilPersonStats> hil;
 };
+
+// The study appendix's per-person comparisons of the two conditions, before and after outlier
+// removal: the spread (sample sd) of the stop distances in each condition, and
+// |mean virtual stop - mean physical stop|. Physical = all four sets. NaN where a condition has
+// too few stops (sd: fewer than 2; mean: none).
+struct ConditionComparison {
+  double physical_sd_before_m = 0, physical_sd_after_m = 0;
+  double virtual_sd_before_m = 0, virtual_sd_after_m = 0;
+  double abs_mean_diff_before_m = 0, abs_mean_diff_after_m = 0;
+  int physical_stops = 0, virtual_stops = 0;
+  int physical_outliers = 0, virtual_outliers = 0;
+};
+ConditionComparison compare_conditions(const PersonResult& person);
 
 struct StudySummary {
   double mean_mae_general = 0, sd_mae_general = 0;
@@ -108,6 +131,9 @@ struct StudySummary {
   double median_trial_overhead_s = 0, p90_trial_overhead_s = 0, median_travel_s = 0;
   double median_person_seconds = 0;
   int model_swaps_confirmed = 0;      // people whose FT model the daemon reported
+  // Virtual condition (0 without it): mean over people of |mean virtual - mean physical|.
+  double mean_abs_diff_before_m = 0, mean_abs_diff_after_m = 0;
+  int people_with_both_conditions = 0;
 };
 
 struct StudyResult {
@@ -162,7 +188,14 @@ std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept;
 double expected_stop_distance_m(const PersonProfile& person, double bearing_rad,
                                 const ApproachOptions& approach);
 
-// Writes report.md, people.csv and summary.json into dir (created if needed).
+// Records every person's stops (the four physical sets and the virtual trials, each a session
+// with its Condition; person "sim-<id>") in a preference store, in-process results only (a HIL
+// study's physical trials are in its own store already). The scenario is the study room with
+// the robot at the stop. Returns the number of trials recorded.
+int record_study_trials(const StudyResult& result, personalize::PreferenceStore& store);
+
+// Writes report.md, people.csv and summary.json into dir (created if needed); with the virtual
+// condition also conditions.csv and the two-condition sections of report.md.
 void write_study_report(const StudyResult& result, const std::filesystem::path& dir);
 std::string summary_json(const StudyResult& result);
 

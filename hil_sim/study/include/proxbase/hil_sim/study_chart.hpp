@@ -14,6 +14,10 @@
 namespace proxbase::hil_sim {
 
 inline constexpr const char* kStudyChartFile = "study_chart.svg";
+// The study's post-hoc chart: why RS did as well as ATL. One point per person and condition:
+// x = sd of that condition's training bearings (deg), y = the fine-tuned model's test MAE;
+// ATL and RS in two colours, linear axes from 0 to a "nice" maximum.
+inline constexpr const char* kBearingSpreadChartFile = "bearing_spread_chart.svg";
 
 // The SVG document (for tests and for embedding).
 std::string study_chart_svg(const StudyResult& result);
@@ -21,5 +25,8 @@ std::string study_chart_svg(const StudyResult& result);
 // Writes dir / kStudyChartFile (dir created if needed). Throws std::runtime_error when the file
 // cannot be written.
 void write_study_chart(const StudyResult& result, const std::filesystem::path& dir);
+
+std::string bearing_spread_chart_svg(const StudyResult& result);
+void write_bearing_spread_chart(const StudyResult& result, const std::filesystem::path& dir);
 
 }  // namespace proxbase::hil_sim

@@ -59,8 +59,8 @@ class GaussianProcess {
 };
 
 struct GpGrid {
-  std::vector<double> length_scales = {0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0};
-  std::vector<double> alphas = {0.1, 0.3, 1.0, 3.0, 10.0};
+  std::vector<double> length_scales = {0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 5.0};
+  std::vector<double> alphas = {0.1, 0.3, 1.0, 3.0, 10.0, 30.0};
   // noise variance as a fraction of the signal variance (see fit_gp_marginal_likelihood)
   std::vector<double> noise_ratios = {1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0};
 };
