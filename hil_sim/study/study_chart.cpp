@@ -208,9 +208,11 @@ std::string bearing_spread_chart_svg(const StudyResult& r) {
      << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
      << "\" fill=\"#fff\"/>\n"
      << "<text class=\"title\" x=\"" << num(kScatterLeft) << "\" y=\"22\" font-size=\"15\">"
-     << escape("Training-bearing spread vs fine-tuned test MAE (" + std::to_string(r.people.size()) +
-               " people; Spearman r = " + num(r.summary.spread_vs_mae.r) + ", p = " +
-               num(r.summary.spread_vs_mae.p_two_sided, 3) + ")")
+     << "Training-bearing spread vs fine-tuned test MAE</text>\n"
+     << "<text class=\"subtitle\" x=\"" << num(kScatterLeft) << "\" y=\"40\" font-size=\"12\">"
+     << escape(std::to_string(r.people.size()) + " people, one point per person and condition; "
+               "Spearman r = " + num(r.summary.spread_vs_mae.r) + ", p = " +
+               num(r.summary.spread_vs_mae.p_two_sided, 3))
      << "</text>\n<g class=\"plot\" data-axis-max-x=\"" << axis_x << "\" data-axis-max-y=\""
      << axis_y << "\" data-origin-x=\"" << num(x0) << "\" data-origin-y=\"" << num(y0)
      << "\" data-width=\"" << num(kScatterWidth) << "\" data-height=\"" << num(kScatterHeight)
