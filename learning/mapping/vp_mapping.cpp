@@ -243,10 +243,11 @@ MappingEvaluation evaluate_leave_one_person_out(const std::vector<PersonStops>& 
     }
     if (ok) testable.push_back(i);
   }
-  if (testable.size() < 2)
+  // Each fold fits on the others, and a mapping across people needs two of them.
+  if (testable.size() < 3)
     throw MappingError("evaluate_leave_one_person_out: " + std::to_string(testable.size()) +
                        " people with stops in both conditions; leave-one-person-out needs at "
-                       "least 2");
+                       "least 3 (2 to fit on, 1 to test)");
   MappingEvaluation ev;
   ev.people_skipped = static_cast<int>(people.size() - testable.size());
   std::vector<double> reductions, without, with;

@@ -226,6 +226,13 @@ TEST(VpMapping, degenerate_inputs_are_refused_with_a_reason) {
   // One person only.
   EXPECT_THROW(pm::evaluate_leave_one_person_out({people[0]}), pm::MappingError);
   EXPECT_THROW(pm::fit_mapping({people[0]}), pm::MappingError);
+  // Two people: a fold would fit on one.
+  EXPECT_THROW(pm::evaluate_leave_one_person_out({people[0], people[1]}), pm::MappingError);
+  EXPECT_NO_THROW(pm::evaluate_leave_one_person_out(people));
+  // A person without virtual stops is skipped, not an error, when three others can be tested.
+  auto with_physical_only = synthetic_population(4, 8);
+  with_physical_only[3].virtual_ = {};
+  EXPECT_EQ(pm::evaluate_leave_one_person_out(with_physical_only).people_skipped, 1);
   // No virtual stops anywhere.
   auto no_virtual = people;
   for (auto& p : no_virtual) p.virtual_ = {};

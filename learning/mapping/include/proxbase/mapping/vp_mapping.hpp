@@ -128,7 +128,8 @@ struct MappingEvaluation {
   int people_skipped = 0;  // without estimates in both conditions: nothing to test on
 };
 
-// Throws MappingError when fewer than 2 people have estimates in both conditions.
+// Throws MappingError when fewer than 3 people have estimates in both conditions (each fold
+// fits on at least 2).
 MappingEvaluation evaluate_leave_one_person_out(const std::vector<PersonStops>& people,
                                                 const MappingOptions& options = {});
 
