@@ -4,7 +4,7 @@
 #   proxbased      the robot daemon alone: the RT core, DDS and the configuration, nothing else
 #                  (tests/app checks that no simulator, training or preference-store symbol is in it).
 #   proxbase       the tools a robot's operator runs: run (the daemon, as `proxbased`), config,
-#                  person, predict, session, personalize, radius, security.
+#                  person, predict, session, personalize, mapping, radius, security.
 #   proxbase-companion  the tablet companion service (companion/): the app, pairing, sessions.
 #   Not on a robot (the build tree; `proxbase <command>` reaches them by alias, sibling_alias.cpp):
 #   proxbase-lab   model making on SocNav1: train, search, eval, model, atl-domain.
@@ -21,10 +21,10 @@ proxbase_target_warnings(proxbased)
 proxbase_product_target(proxbased)
 
 add_executable(proxbase main.cpp dds_flags.cpp daemon_main.cpp sibling_alias.cpp
-  cmd_config.cpp cmd_person.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp
+  cmd_config.cpp cmd_mapping.cpp cmd_person.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp
   cmd_security.cpp cmd_session.cpp)
 target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_personalize
+target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_mapping proxbase_personalize
   proxbase_session proxbase_pki CLI11::CLI11 nlohmann_json::nlohmann_json
   PkgConfig::PROXBASE_SYSTEMD)
 target_compile_definitions(proxbase PRIVATE PROXBASE_PROGRAM="proxbase"

@@ -37,8 +37,12 @@ std::set<std::int64_t> validation_ids(const PreferenceStore& store, std::int64_t
 
 std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row) {
   std::vector<TrialRecord> usable;
+  // Physical stops only: a stop in front of the tablet's virtual robot is a different
+  // measurement (people stop it nearer, docs/personalization.md) and would teach the base a
+  // distance it should not keep; the virtual->physical mapping (learning/mapping) is what uses them.
   for (auto& t : store.trials_for_person(person_row))
-    if (t.stop_source == StopSource::kPerson && t.stop_distance_m) usable.push_back(std::move(t));
+    if (t.stop_source == StopSource::kPerson && t.stop_distance_m && t.condition == Condition::kPhysical)
+      usable.push_back(std::move(t));
   return usable;
 }
 

@@ -110,3 +110,32 @@ TEST(Personalize, refuses_a_store_that_fails_its_integrity_check) {
   }
   EXPECT_FALSE(fs::exists(dir / "i.pxbm"));
 }
+
+TEST(Personalize, learns_from_physical_stops_only_never_from_the_tablets_virtual_robot) {
+  const fs::path db = fs::temp_directory_path() / ("proxbase_conditions_" + std::to_string(::getpid()) + ".db");
+  fs::remove(db);
+  pp::PreferenceStore store(db);
+  const auto person = store.ensure_person("vera").id;
+  std::vector<std::int64_t> physical_ids;
+  for (const auto condition : {pp::Condition::kPhysical, pp::Condition::kVirtual}) {
+    const auto session = store.begin_session(person, "rs", 3);
+    for (int i = 0; i < 3; ++i) {
+      pp::TrialRecord t;
+      t.session_id = session;
+      t.trial_index = i;
+      t.start_distance_m = 2.0;
+      t.stop_distance_m = condition == pp::Condition::kVirtual ? 0.5 : 0.9;
+      t.scenario_json = "{}";
+      t.condition = condition;
+      const auto id = store.record_trial(t);
+      if (condition == pp::Condition::kPhysical) physical_ids.push_back(id);
+    }
+  }
+  const auto stops = pp::person_stops(store, person);
+  ASSERT_EQ(stops.size(), 3u);
+  for (std::size_t i = 0; i < stops.size(); ++i) {
+    EXPECT_EQ(stops[i].id, physical_ids[i]);
+    EXPECT_EQ(stops[i].condition, pp::Condition::kPhysical);
+  }
+  fs::remove(db);
+}

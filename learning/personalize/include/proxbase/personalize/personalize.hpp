@@ -42,7 +42,8 @@ struct PersonalizeResult {
   std::vector<std::int64_t> training_trial_ids, validation_trial_ids, outlier_trial_ids;
 };
 
-// The person's stops (stop source "person", with a distance) in store order, and the ids of
+// The person's stops (stop source "person", with a distance, the physical condition: what the
+// base itself should keep) in store order, and the ids of
 // those the Isolation Forest flags as outliers (empty when options.remove_outliers is false).
 // personalize_person() removes exactly these.
 std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row);
