@@ -30,6 +30,7 @@ find_package(SQLite3 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(OpenSSL 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Pagmo 2.18 REQUIRED)  # the social-force baseline's genetic algorithm (learning/baseline/)
 
 enable_testing()
 

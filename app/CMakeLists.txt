@@ -3,7 +3,7 @@
 #   proxbased      the robot daemon alone: the RT core, DDS and the configuration, nothing else
 #                  (tests/app checks that no simulator, training or preference-store symbol is in it).
 #   proxbase       the tools a robot's operator runs: run (the daemon, as `proxbased`), train,
-#                  eval, model, predict, session, personalize, radius, security.
+#                  eval, baseline, model, predict, session, personalize, radius, security.
 #   proxbase-companion  the tablet companion service (companion/): the app, pairing, sessions.
 #   proxbase-sim   the simulator side: demo, drive-demo, rig, study, faults (simulated drives and
 #                  people; never installed on a robot).
@@ -14,10 +14,10 @@ proxbase_target_warnings(proxbased)
 proxbase_product_target(proxbased)
 
 add_executable(proxbase main.cpp dds_flags.cpp daemon_main.cpp sim_alias.cpp
-  cmd_model.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp cmd_security.cpp
-  cmd_session.cpp)
+  cmd_baseline.cpp cmd_model.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp
+  cmd_security.cpp cmd_session.cpp)
 target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_personalize
+target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_baseline proxbase_personalize
   proxbase_session proxbase_pki CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(proxbase PRIVATE PROXBASE_PROGRAM="proxbase"
   PROXBASE_PROGRAM_ABOUT="proxbase: the tools of a person-aware approach controller for a CiA 402 differential-drive base"

@@ -5,6 +5,8 @@
 #                                         samplers, Isolation Forest, output-layer fine-tuning.
 #   proxbase_session      (session/)      the preference-session client: runs trials against the
 #                                         daemon over DDS and records them in the store.
+#   proxbase_baseline     (baseline/)     the social-force baseline the network is compared with,
+#                                         fitted by a genetic algorithm (pagmo2).
 add_library(proxbase_learn STATIC
   train/evaluate.cpp train/predict_line.cpp train/socnav1.cpp train/trainer.cpp)
 target_include_directories(proxbase_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
@@ -33,3 +35,6 @@ target_include_directories(proxbase_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/s
 target_link_libraries(proxbase_session PUBLIC proxbase_personalize proxbase_comms)
 proxbase_target_warnings(proxbase_session)
 proxbase_product_target(proxbase_session)
+
+# The social-force baseline (pagmo2's GA); a subfolder because it is the only user of pagmo.
+add_subdirectory(baseline)

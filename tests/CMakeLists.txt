@@ -47,7 +47,7 @@ function(proxbase_add_hil_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(module firmware_if hil_sim proxemics comms control daemon hil personalize bench study_hil app
-       companion)
+foreach(module firmware_if hil_sim proxemics baseline comms control daemon hil personalize bench
+       study_hil app companion)
   add_subdirectory(${module})
 endforeach()
