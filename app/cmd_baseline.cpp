@@ -49,7 +49,7 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
     std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed network
     pb::GaConfig ga;
     int cv_folds = 10;
-    bool network_cv = false;
+    bool network_cv = true;  // about 1.5 min of the default run's ~1.6
   };
   auto o = std::make_shared<Opts>();
   sfm->add_option("--data", o->data, "SocNav1 directory (default: $SOCNAV1_DIR, then the build default)");
@@ -63,8 +63,10 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
   sfm->add_option("--cv-folds", o->cv_folds, "grouped CV folds for the baseline (0 = no CV)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   sfm->add_option("--model", o->model, "the network to compare with")->capture_default_str();
-  sfm->add_flag("--network-cv", o->network_cv,
-                "also cross-validate the network (retrains it per fold, about 3 min; as proxbase eval --split cv10)");
+  sfm->add_flag("--network-cv,!--no-network-cv", o->network_cv,
+                "cross-validate the network too (retrains the default recipe per fold, 1.5-3 min; "
+                "as proxbase eval --split cv10, on the same folds)")
+      ->capture_default_str();
   sfm->callback([o] {
     if (o->cv_folds == 1) throw CLI::ValidationError("--cv-folds", "must be 0 or at least 2");
     const auto t0 = std::chrono::steady_clock::now();
@@ -145,7 +147,7 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
     std::printf("| social force model (pagmo::sga) | %.2f | %.2f | %s |\n", rec.train_mae, rec.test_mae,
                 cell(sfm_cv, "not run").c_str());
     std::printf("| network (%s) | %.2f | %.2f | %s |\n", o->model.c_str(), net.train_mae, net.test_mae,
-                cell(net.cv_mae, "--network-cv").c_str());
+                cell(net.cv_mae, "not run").c_str());
     std::printf("study: social force model %.2f, network %.2f, network + smoothing %.2f\n", kStudySfmMae,
                 kStudyNetworkMae, kStudyNetworkSmoothedMae);
     std::printf("%.1f s\n", elapsed());

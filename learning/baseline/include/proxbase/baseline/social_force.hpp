@@ -27,7 +27,7 @@
 //
 // | # | name               | symbol | unit         | GA bounds   | start |
 // |---|--------------------|--------|--------------|-------------|-------|
-// | 0 | comfort_far        | c_0    | score points | [0, 100]    | 100   |
+// | 0 | comfort_far        | c_0    | score points | [0, 150]    | 100   |
 // | 1 | person_amplitude   | A_p    | score points | [0, 500]    | 100   |
 // | 2 | person_range       | B_p    | m            | [0.05, 5]   | 0.8   |
 // | 3 | anisotropy         | λ      | 1            | [0, 1]      | 0.6   |
@@ -78,7 +78,7 @@ struct SfmParamSpec {
 
 // The table above, in index order (the GA's decision vector has this order).
 inline constexpr std::array<SfmParamSpec, kSfmParamCount> kSfmParams = {{
-    {"comfort_far", "score points", 0.0, 100.0, 100.0},
+    {"comfort_far", "score points", 0.0, 150.0, 100.0},
     {"person_amplitude", "score points", 0.0, 500.0, 100.0},
     {"person_range", "m", 0.05, 5.0, 0.8},
     {"anisotropy", "1", 0.0, 1.0, 0.6},
