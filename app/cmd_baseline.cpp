@@ -63,10 +63,11 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
   sfm->add_option("--cv-folds", o->cv_folds, "grouped CV folds for the baseline (0 = no CV)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   sfm->add_option("--model", o->model, "the network to compare with")->capture_default_str();
+  // On by default so the default run's table is complete; CLI11 would show a negatable flag's
+  // default as {false}, so the help text says it.
   sfm->add_flag("--network-cv,!--no-network-cv", o->network_cv,
-                "cross-validate the network too (retrains the default recipe per fold, 1.5-3 min; "
-                "as proxbase eval --split cv10, on the same folds)")
-      ->capture_default_str();
+                "cross-validate the network too (on by default; retrains the default recipe per fold, "
+                "1.5-3 min, as proxbase eval --split cv10, on the same folds)");
   sfm->callback([o] {
     if (o->cv_folds == 1) throw CLI::ValidationError("--cv-folds", "must be 0 or at least 2");
     const auto t0 = std::chrono::steady_clock::now();
