@@ -441,7 +441,7 @@ TEST(SocialForceBaseline, FitLowersTheErrorOfTheStartingParameters) {
   EXPECT_LT(test_mae, 50.0);
 }
 
-TEST(SocialForceBaseline, CrossValidationScoresEverySinglePersonItemOnceInScenarioFolds) {
+TEST(SocialForceBaseline, CrossValidationScoresEverySinglePersonItemWithinZeroTo100) {
   REQUIRE_SOCNAV1();
   pb::GaConfig c;
   c.generations = 5;
