@@ -7,7 +7,7 @@
 #                  person, predict, session, personalize, mapping, radius, security.
 #   proxbase-companion  the tablet companion service (companion/): the app, pairing, sessions.
 #   Not on a robot (the build tree; `proxbase <command>` reaches them by alias, sibling_alias.cpp):
-#   proxbase-lab   model making on SocNav1: train, search, eval, model, atl-domain.
+#   proxbase-lab   model making on SocNav1: train, search, eval, model, atl-domain, baseline.
 #   proxbase-sim   the simulator side: demo, drive-demo, rig, study, faults (simulated drives and
 #                  people).
 # sd_notify (Type=notify readiness, the service watchdog) for the daemon's systemd unit.
@@ -33,12 +33,12 @@ target_compile_definitions(proxbase PRIVATE PROXBASE_PROGRAM="proxbase"
 proxbase_target_warnings(proxbase)
 proxbase_product_target(proxbase)
 
-add_executable(proxbase-lab main.cpp cmd_model.cpp cmd_atl_domain.cpp)
+add_executable(proxbase-lab main.cpp cmd_model.cpp cmd_atl_domain.cpp cmd_baseline.cpp)
 target_include_directories(proxbase-lab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(proxbase-lab PRIVATE proxbase_learn proxbase_personalize CLI11::CLI11
+target_link_libraries(proxbase-lab PRIVATE proxbase_learn proxbase_personalize proxbase_baseline CLI11::CLI11
   nlohmann_json::nlohmann_json)
 target_compile_definitions(proxbase-lab PRIVATE PROXBASE_PROGRAM="proxbase-lab"
-  PROXBASE_PROGRAM_ABOUT="proxbase-lab: making proxemics models on SocNav1: train, search, eval, model files, the ATL training domain"
+  PROXBASE_PROGRAM_ABOUT="proxbase-lab: making proxemics models on SocNav1: train, search, eval, model files, the ATL training domain, the social-force baseline"
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 proxbase_target_warnings(proxbase-lab)
 proxbase_product_target(proxbase-lab)

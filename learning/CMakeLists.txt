@@ -6,6 +6,8 @@
 #   proxbase_mapping      (mapping/)      virtual -> physical stop mapping: KDE modes, a GP.
 #   proxbase_session      (session/)      the preference-session client: runs trials against the
 #                                         daemon over DDS and records them in the store.
+#   proxbase_baseline     (baseline/)     the social-force baseline the network is compared with,
+#                                         fitted by a genetic algorithm (pagmo2).
 add_library(proxbase_learn STATIC
   train/evaluate.cpp train/predict_line.cpp train/socnav1.cpp train/trainer.cpp)
 target_include_directories(proxbase_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
@@ -44,3 +46,5 @@ target_link_libraries(proxbase_mapping PUBLIC proxbase_personalize Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json)
 proxbase_target_warnings(proxbase_mapping)
 proxbase_product_target(proxbase_mapping)
+# The social-force baseline (pagmo2's GA); a subfolder because it is the only user of pagmo.
+add_subdirectory(baseline)
