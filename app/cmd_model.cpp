@@ -6,6 +6,7 @@
 #include <iostream>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -231,6 +232,23 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
                                   pl::make_examples(ds.train).y.mean()).abs().mean();
     out["n"] = ex.size();
     out["mae"] = mae;
+    // The items whose scene no training item shares (dev/test; cv10 folds are grouped by scene).
+    std::optional<double> unseen_mae;
+    std::size_t unseen_n = 0;
+    if (o->split != "cv10") {
+      const auto unseen = pl::unseen_scene_columns(ex, ds);
+      unseen_n = unseen.size();
+      if (!unseen.empty()) {
+        Eigen::VectorXd p(static_cast<Eigen::Index>(unseen.size())), y(static_cast<Eigen::Index>(unseen.size()));
+        for (std::size_t k = 0; k < unseen.size(); ++k) {
+          p(static_cast<Eigen::Index>(k)) = pred(unseen[k]);
+          y(static_cast<Eigen::Index>(k)) = ex.y(unseen[k]);
+        }
+        unseen_mae = pl::mean_absolute_error(p, y);
+      }
+      out["unseen_scene_n"] = unseen_n;
+      out["unseen_scene_mae"] = unseen_mae ? nlohmann::json(*unseen_mae) : nlohmann::json();
+    }
     out["mae_predicting_training_mean"] = mean_baseline;
     if (!o->predictions.empty()) write_predictions(o->predictions, ex, pred);
     if (o->json) {
@@ -238,6 +256,10 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
     } else {
       std::printf("%s: n = %d, MAE = %.3f (predicting the training mean: %.3f)\n", o->split.c_str(),
                   ex.size(), mae, mean_baseline);
+      if (unseen_mae) {
+        std::printf("%s: %zu items whose scene no training item shares: MAE = %.3f\n",
+                    o->split.c_str(), unseen_n, *unseen_mae);
+      }
     }
   });
 });

@@ -196,4 +196,14 @@ std::string to_command_line(const TrainConfig& c) {
   return o.str();
 }
 
+std::vector<int> unseen_scene_columns(const Examples& examples, const SocNavDataset& ds) {
+  std::set<std::string> seen;
+  for (const auto& item : ds.train) seen.insert(item.identifier);
+  std::vector<int> out;
+  for (int i = 0; i < examples.size(); ++i) {
+    if (!seen.contains(examples.identifiers[static_cast<std::size_t>(i)])) out.push_back(i);
+  }
+  return out;
+}
+
 }  // namespace proxbase::learn

@@ -59,3 +59,17 @@ TEST(GroupFolds, does_not_depend_on_the_order_of_the_items) {
 }
 
 }  // namespace
+
+TEST(Evaluate, unseen_scene_columns_are_the_items_whose_scene_no_training_item_shares) {
+  proxbase::learn::SocNavDataset ds;
+  for (const char* id : {"00001 A", "00002 A", "00002 A"}) {  // a scene and its mirror share an id
+    proxbase::learn::SocNavItem item;
+    item.identifier = id;
+    ds.train.push_back(item);
+  }
+  proxbase::learn::Examples ex;
+  ex.identifiers = {"00001 A", "00003 B", "00002 A", "00004 A"};
+  ex.y = Eigen::VectorXd::Zero(4);
+  ex.x = Eigen::MatrixXd::Zero(proxbase::proxemics::kFeatureCount, 4);
+  EXPECT_EQ(proxbase::learn::unseen_scene_columns(ex, ds), (std::vector<int>{1, 3}));
+}

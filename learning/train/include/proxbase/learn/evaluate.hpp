@@ -77,4 +77,9 @@ std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::
 
 std::string to_command_line(const TrainConfig& config);  // flags for `proxbase train`
 
+// The columns of `examples` whose scene (identifier) occurs in no training item: most dev and
+// test items share a scene, rated by another annotator, with a training item, so their MAE
+// partly rewards remembering scenes; these are the items a model has never seen.
+std::vector<int> unseen_scene_columns(const Examples& examples, const SocNavDataset& ds);
+
 }  // namespace proxbase::learn
