@@ -59,6 +59,16 @@ std::string num(double v, int digits = 2) {
   return os.str();
 }
 
+// The SVG element and its white background: the start of every chart of the report.
+void svg_open(std::ostringstream& os, double width, double height) {
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+     << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << num(width)
+     << "\" height=\"" << num(height) << "\" viewBox=\"0 0 " << num(width) << ' ' << num(height)
+     << "\" font-family=\"sans-serif\">\n"
+     << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
+     << "\" fill=\"#fff\"/>\n";
+}
+
 std::string escape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -136,13 +146,8 @@ std::string study_chart_svg(const StudyResult& r) {
   const double height =
       kTop + kPanels.size() * kPanelHeight + (kPanels.size() - 1) * kPanelGap + kBottom;
   std::ostringstream os;
-  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-     << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << num(width)
-     << "\" height=\"" << num(height) << "\" viewBox=\"0 0 " << num(width) << ' ' << num(height)
-     << "\" font-family=\"sans-serif\">\n"
-     << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
-     << "\" fill=\"#fff\"/>\n"
-     << "<text class=\"title\" x=\"" << num(kLeft) << "\" y=\"22\" font-size=\"16\">"
+  svg_open(os, width, height);
+  os << "<text class=\"title\" x=\"" << num(kLeft) << "\" y=\"22\" font-size=\"16\">"
      << escape("Personalisation study: " + std::to_string(r.people.size()) + " people, seed " +
                std::to_string(r.options.seed) + ", " + std::to_string(r.options.training_trials) +
                " training trials per condition")
@@ -201,13 +206,8 @@ std::string bearing_spread_chart_svg(const StudyResult& r) {
   const double width = kScatterLeft + kScatterWidth + kScatterRight;
   const double height = kScatterTop + kScatterHeight + kScatterBottom;
   std::ostringstream os;
-  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-     << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << num(width)
-     << "\" height=\"" << num(height) << "\" viewBox=\"0 0 " << num(width) << ' ' << num(height)
-     << "\" font-family=\"sans-serif\">\n"
-     << "<rect x=\"0\" y=\"0\" width=\"" << num(width) << "\" height=\"" << num(height)
-     << "\" fill=\"#fff\"/>\n"
-     << "<text class=\"title\" x=\"" << num(kScatterLeft) << "\" y=\"22\" font-size=\"15\">"
+  svg_open(os, width, height);
+  os << "<text class=\"title\" x=\"" << num(kScatterLeft) << "\" y=\"22\" font-size=\"15\">"
      << "Training-bearing spread vs fine-tuned test MAE</text>\n"
      << "<text class=\"subtitle\" x=\"" << num(kScatterLeft) << "\" y=\"40\" font-size=\"12\">"
      << escape(std::to_string(r.people.size()) + " people, one point per person and condition; "

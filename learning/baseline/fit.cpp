@@ -22,17 +22,6 @@ SocialForceParams params_of(const std::vector<double>& x) {
 
 std::vector<double> vector_of(const SocialForceParams& p) { return {p.values.begin(), p.values.end()}; }
 
-learn::Examples concat(const learn::Examples& a, const learn::Examples& b) {
-  learn::Examples c;
-  c.x.resize(proxemics::kFeatureCount, a.x.cols() + b.x.cols());
-  c.x << a.x, b.x;
-  c.y.resize(a.y.size() + b.y.size());
-  c.y << a.y, b.y;
-  c.identifiers = a.identifiers;
-  c.identifiers.insert(c.identifiers.end(), b.identifiers.begin(), b.identifiers.end());
-  return c;
-}
-
 }  // namespace
 
 SfmMaeProblem::SfmMaeProblem(const learn::Examples& items) {
@@ -131,7 +120,7 @@ SfmCvResult cross_validate_social_force(const learn::SocNavDataset& ds, const Ga
     for (int i = 0; i < r.examples.size(); ++i) {
       (fold_of.at(r.examples.identifiers[static_cast<std::size_t>(i)]) == f ? test_idx : train_idx).push_back(i);
     }
-    const learn::Examples train = concat(learn::select(r.examples, train_idx), learn::select(mirrored, train_idx));
+    const learn::Examples train = learn::concat(learn::select(r.examples, train_idx), learn::select(mirrored, train_idx));
     const learn::Examples test = learn::select(r.examples, test_idx);
     GaConfig c = config;
     c.seed = config.seed + static_cast<std::uint32_t>(f) + 1u;

@@ -29,17 +29,6 @@ class Rng {
   std::uint64_t s_;
 };
 
-Examples concat(const Examples& a, const Examples& b) {
-  Examples c;
-  c.x.resize(proxemics::kFeatureCount, a.x.cols() + b.x.cols());
-  c.x << a.x, b.x;
-  c.y.resize(a.y.size() + b.y.size());
-  c.y << a.y, b.y;
-  c.identifiers = a.identifiers;
-  c.identifiers.insert(c.identifiers.end(), b.identifiers.begin(), b.identifiers.end());
-  return c;
-}
-
 }  // namespace
 
 std::map<std::string, int> group_folds(const std::vector<std::string>& ids, int folds, std::uint64_t seed) {

@@ -62,6 +62,17 @@ Examples make_examples(const std::vector<SocNavItem>& items) {
   return e;
 }
 
+Examples concat(const Examples& a, const Examples& b) {
+  Examples c;
+  c.x.resize(proxemics::kFeatureCount, a.x.cols() + b.x.cols());
+  c.x << a.x, b.x;
+  c.y.resize(a.y.size() + b.y.size());
+  c.y << a.y, b.y;
+  c.identifiers = a.identifiers;
+  c.identifiers.insert(c.identifiers.end(), b.identifiers.begin(), b.identifiers.end());
+  return c;
+}
+
 Examples select(const Examples& e, const std::vector<int>& columns) {
   Examples s;
   s.x.resize(e.x.rows(), static_cast<Eigen::Index>(columns.size()));

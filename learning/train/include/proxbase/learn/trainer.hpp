@@ -22,6 +22,7 @@ struct Examples {
 };
 Examples make_examples(const std::vector<SocNavItem>& items);
 Examples select(const Examples& e, const std::vector<int>& columns);
+Examples concat(const Examples& a, const Examples& b);  // a's columns, then b's
 
 enum class OptimizerKind { kSgd, kAdamW };
 enum class Reduction { kMean, kSum };    // of the per-sample KL over a batch
