@@ -162,6 +162,13 @@ void CommsBridge::publish_stop_event(const StopRecord& r) {
                "%.3f m, bearing %.1f deg\n",
                e.sequence, control::to_string(e.reason), static_cast<int>(e.category),
                e.stop_distance, e.comfort_distance, rad_to_deg(beta));
+  if (e.reason == control::StopReason::kCanError && !params_.can_interface.empty()) {
+    // Error frames, bus-off or the interface gone down: say which bus, as at start-up.
+    std::fprintf(stderr, "proxbase run: stop event #%u: the drive bus, CAN interface '%s' (key "
+                 "'can.interface'), reported errors, bus-off or went down; check the wiring, the "
+                 "termination and the adapter, then Reset\n",
+                 e.sequence, params_.can_interface.c_str());
+  }
 }
 
 void CommsBridge::publish_comfort(const LoopSnapshot& s) {

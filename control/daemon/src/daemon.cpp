@@ -256,6 +256,7 @@ std::string Daemon::configure() {
     cp.pose_max_age_s = config_.watchdog.pose_max_age_s;
     cp.loop_period_s = 1.0 / config_.loop_rate_hz;
     cp.max_speed = config_.max_speed;
+    cp.can_interface = config_.can_interface;
     comms_ = std::make_unique<CommsBridge>(*participant_, *ports_, models_, comfort_config(config_),
                                            cp, &loop_->stats());
     comms_->set_rt_waker(loop_.get(), std::max(0, config_.fifo_priority - 1));

@@ -40,6 +40,7 @@ struct CommsParams {
   double loop_period_s = 0.005;
   double default_room_half_size_m = 5.0;
   double max_speed = 0.33;      // m/s, ApproachCommand speed limits are capped to this
+  std::string can_interface;    // can.interface, named when the drive bus stops the base
 };
 
 class CommsBridge {
