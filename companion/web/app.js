@@ -22,7 +22,7 @@ const $ = (id) => document.getElementById(id);
 const state = {
   ws: null, token: localStorage.getItem('proxbase.token') || '', paired: false,
   people: [], person: null, screen: null, prompt: null, sessionRunning: false,
-  lastTap: new Map(), condition: 'physical', lastState: null,
+  lastTap: new Map(), condition: 'physical', lastState: null, arSupported: false,
 };
 
 function show(name) {
@@ -112,6 +112,7 @@ function handle(m) {
       $('activity-text').textContent = m.condition === 'virtual'
         ? 'Watch the robot on the screen. Press STOP when it is as close as you like.'
         : 'The robot is coming. Press STOP when it is as close as you like.';
+      updateAr();
       show('activity');
       break;
     case 'object':
@@ -123,6 +124,7 @@ function handle(m) {
       break;
     case 'virtual_robot':
       drawVirtual(m.distance_m, m.bearing_deg);
+      ProxbaseAr.place(m.distance_m, m.bearing_deg);
       break;
     case 'prompt':
       state.prompt = m;
@@ -139,6 +141,7 @@ function handle(m) {
       break;
     case 'session_end':
       state.sessionRunning = false;
+      ProxbaseAr.end();
       state.prompt = null;
       $('activity-text').textContent = m.reason === 'completed'
         ? 'All done — thank you!' : `The session ended (${m.reason}).`;
@@ -256,6 +259,42 @@ function drawComfort(m) {
   show('comfort');
 }
 
+// Camera AR (ar.js) for the virtual condition, where the browser offers it with the page kept
+// over the camera; elsewhere the button stays hidden and the 2D/3D views are the view.
+function updateAr() {
+  const running = ProxbaseAr.running();
+  const virtualChosen = document.querySelector('input[name=condition]:checked').value === 'virtual';
+  $('activity-ar').hidden = !(state.arSupported && (state.condition === 'virtual' || running));
+  $('setup-ar').hidden = !(state.arSupported && (virtualChosen || running));
+  for (const b of [$('activity-ar'), $('setup-ar')]) {
+    b.textContent = running ? 'Leave the camera view' : 'See it in my room (camera)';
+  }
+  const status = ProxbaseAr.describe();
+  $('ar-status').hidden = !status;
+  $('ar-status').textContent = status || '';
+  $('app').classList.toggle('ar', running);
+}
+
+async function toggleAr() {
+  if (ProxbaseAr.running()) {
+    ProxbaseAr.end();
+    return;
+  }
+  try {
+    await ProxbaseAr.start($('app'), { onStop: sendStop, onEnd: updateAr, onChange: updateAr });
+  } catch (e) {
+    $('ar-status').hidden = false;
+    $('ar-status').textContent = `The camera view could not start (${e.message}). The map shows the robot.`;
+    return;
+  }
+  updateAr();
+}
+
+function sendStop() {
+  // Never refused: sent whatever screen, paired or not.
+  if (!send({ type: 'stop' })) setLink('Not connected — the robot did NOT get the Stop!', 'bad');
+}
+
 function buildSus() {
   const form = $('sus-form');
   SUS_ITEMS.forEach((text, i) => {
@@ -295,10 +334,7 @@ function buildSus() {
 }
 
 function init() {
-  onTap($('stop'), () => {
-    // Never refused: sent whatever screen, paired or not.
-    if (!send({ type: 'stop' })) setLink('Not connected — the robot did NOT get the Stop!', 'bad');
-  });
+  onTap($('stop'), sendStop);
   $('pair-form').addEventListener('submit', (e) => {
     e.preventDefault();
     send({ type: 'pair', code: $('pair-code').value.trim(), device: navigator.userAgent.slice(0, 60) });
@@ -328,6 +364,20 @@ function init() {
     $('activity-view').textContent = chair ? 'See it from above' : 'See it from my chair';
     $('map-title').textContent = chair ? 'Where the robot is, seen from your chair' : 'Where the robot is, seen from above';
   });
+  // A click, not onTap's pointerdown: a browser starts an XR session only in answer to a user
+  // activation, which a touch gives on its release. Not time-critical, unlike Stop. Best started
+  // on the setup screen: starting the camera can hold the page for a moment, and during an
+  // approach a page silent for the link timeout halts the robot (safe, but a lost trial).
+  let lastArClick = -1e9;
+  for (const b of [$('activity-ar'), $('setup-ar')]) {
+    b.addEventListener('click', () => {
+      if (performance.now() - lastArClick < TAP_DEBOUNCE_MS) return;
+      lastArClick = performance.now();
+      toggleAr();
+    });
+  }
+  for (const r of document.querySelectorAll('input[name=condition]')) r.addEventListener('change', updateAr);
+  ProxbaseAr.supported().then((ok) => { state.arSupported = ok; updateAr(); });
   for (const i of [0, 1]) {
     onTap($(`answer-${i}`), () => {
       if (!state.prompt) return;

@@ -11,7 +11,11 @@
 //      score; the daemon's log holds a stop event for each physical tap;
 //   5. the page closed mid-approach, and a page that stays open but goes quiet: the base halts
 //      (fail-safe link) and the app says why;
-//   6. axe-core: no violation on any screen. Screenshots go to docs/companion/.
+//   6. camera AR (WebXR immersive-ar) in the virtual condition: Debian's chromium has no AR
+//      device, so the app must not offer it there; a second tablet runs the session under IWER
+//      (Meta's WebXR emulation runtime, from npm) with chromium's real WebGL, and the robot
+//      must be drawn where the approach puts it;
+//   7. axe-core: no violation on any screen. Screenshots go to docs/companion/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn, execFileSync } from 'node:child_process';
@@ -29,6 +33,35 @@ const build = process.env.PROXBASE_BUILD_DIR || join(source, 'build');
 const shots = join(source, 'docs', 'companion');
 const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const axeSource = readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8');
+const iwerSource = readFileSync(require.resolve('iwer/build/iwer.min.js'), 'utf8');
+
+// An AR tablet for IWER: one camera view (no stereo), screen-space taps, held at a seated
+// person's eye height. Its camera looks along -z at the start; `turnTablet(yaw, pitch)` turns it
+// by yaw degrees to the left and pitch degrees up, as a person turns it to look at the robot.
+const TABLET_EYE_M = 1.1;
+const TABLET_FOVY = Math.PI / 2;  // IWER's default vertical field of view
+const arTablet = `${iwerSource}
+  window.arTablet = new IWER.XRDevice({ name: 'AR tablet', controllerConfig: undefined,
+    supportedSessionModes: ['inline', 'immersive-ar'], supportedFeatures: ['viewer', 'local', 'local-floor', 'dom-overlay'],
+    supportedFrameRates: [60], isSystemKeyboardSupported: false, internalNominalFrameRate: 60,
+    environmentBlendModes: { 'immersive-ar': 'alpha-blend' }, interactionMode: 'screen-space',
+    userAgent: navigator.userAgent }, { stereoEnabled: false, fovy: ${TABLET_FOVY} });
+  window.arTablet.position.y = ${TABLET_EYE_M};
+  window.arTablet.installRuntime({ forceInstall: true });
+  // The time between the page's messages (pings every 250 ms), to explain a fail-safe stop.
+  window.sendGaps = [];
+  { let last = 0; const send = WebSocket.prototype.send;
+    WebSocket.prototype.send = function (d) {
+      const n = performance.now();
+      if (last) window.sendGaps.push([Math.round(n - last), String(d).slice(0, 30)]);
+      last = n;
+      return send.call(this, d);
+    }; }
+  window.turnTablet = (yaw, pitch) => {
+    const y = yaw * Math.PI / 360, p = pitch * Math.PI / 360;  // half angles
+    const ay = Math.sin(y), aw = Math.cos(y), bx = Math.sin(p), bw = Math.cos(p);
+    window.arTablet.quaternion.set(aw * bx, bw * ay, -ay * bx, aw * bw);  // yaw, then pitch
+  };`;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -85,6 +118,8 @@ async function runTrials(page, count, condition) {
     assert.ok(object.length > 0 && await page.locator('#activity-object').isVisible(), `trial ${k}: no object shown`);
     if (k === 1) await shot(page, `activity_${condition}`);
     if (k === 1 && condition === 'virtual') {
+      // This browser has no AR device: no camera view is offered, the map is the view.
+      assert.equal(await page.locator('#activity-ar').isVisible(), false, 'AR offered without an AR device');
       await tap(page, '#activity-view');
       assert.equal(await page.getAttribute('#activity-view', 'aria-pressed'), 'true');
       await shot(page, 'activity_virtual_chair');
@@ -245,6 +280,95 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await waitFor(() => /fail-safe link: no word from the tablet .*Stop sent/.test(companion.output), 10000, 'the companion to notice the silence');
     await waitFor(() => (daemon.output.match(/stop event #\d+/g) || []).length > beforeQuiet, 20000, 'the base to halt after the silence');
     await page.locator('#notice-text', { hasText: 'no word from the tablet' }).waitFor({ timeout: 15000 });
+
+    // Camera AR on a second tablet (IWER's emulated AR device, chromium's own WebGL).
+    const arCode = /pairing code: (\d{6})/.exec(execFileSync(join(build, 'app', 'proxbase-companion'), ['pair', '--state', state], { encoding: 'utf8' }))[1];
+    const arContext = await browser.newContext({ viewport: { width: 360, height: 640 }, hasTouch: true, bypassCSP: true });
+    await arContext.addInitScript({ content: arTablet });
+    const arPage = await arContext.newPage();
+    let lastRobot = null;
+    arPage.on('websocket', (ws) => ws.on('framereceived', (f) => {
+      const m = JSON.parse(f.payload);
+      if (m.type === 'virtual_robot') lastRobot = m;
+    }));
+    await arPage.goto(url);
+    await arPage.fill('#pair-code', arCode);
+    await arPage.click('#pair-form button[type=submit]');
+    await arPage.locator('#people-list button', { hasText: 'Ann' }).waitFor();
+    await tap(arPage, '#people-list button');
+    await arPage.locator('#screen-setup').waitFor({ state: 'visible' });
+    await arPage.check('input[name=condition][value=virtual]');
+    await arPage.check('input[name=sampler][value=rs]');
+    await arPage.fill('#setup-trials', '2');
+    // The camera view is started on the setup screen, before any approach (starting it can hold
+    // the page longer than the link timeout).
+    await arPage.locator('#setup-ar').waitFor({ state: 'visible', timeout: 5000 });
+    await shot(arPage, 'setup_ar');
+    await arPage.click('#setup-ar');
+    await arPage.waitForFunction(() => ProxbaseAr.running() && ProxbaseAr.framesRendered() > 0, null, { timeout: 15000 }).catch(async (e) => {
+      throw new Error(`${e.message}: ${await arPage.evaluate(() => JSON.stringify([ProxbaseAr.running(), ProxbaseAr.framesRendered(), document.getElementById('ar-status').textContent]))}`);
+    });
+    await tap(arPage, '#setup-start');
+    await arPage.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
+    // (If the session was cut short here, the page went silent: the long gaps say when.)
+    assert.equal(await arPage.textContent('#activity-ar'), 'Leave the camera view',
+      `the camera view ended; gaps > 400 ms between the page's messages: ${await arPage.evaluate(() => JSON.stringify(window.sendGaps.filter((g) => g[0] > 400)))}`);
+    const arSizes = await arPage.evaluate(() => {
+      const area = (el) => { const r = el.getBoundingClientRect(); return r.width * r.height; };
+      const others = [...document.querySelectorAll('button')].filter((e) => e.id !== 'stop' && e.offsetParent !== null);
+      return { stop: area(document.getElementById('stop')), maxOther: Math.max(...others.map(area)) };
+    });
+    assert.ok(arSizes.stop > arSizes.maxOther, `in the camera view Stop is not the largest: ${JSON.stringify(arSizes)}`);
+    await shot(arPage, 'activity_virtual_ar');
+    for (let k = 1; k <= 2; ++k) {
+      await arPage.locator('#activity-progress', { hasText: `Trial ${k} of 2` }).waitFor({ timeout: 60000 });
+      await arPage.locator('#ar-status', { hasText: 'm from you' }).waitFor({ timeout: 15000 });
+      if (k > 1) await sleep(1000);
+      await tap(arPage, '#stop');
+      await arPage.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
+      // The robot has stopped where the last virtual_robot message put it. Turned toward that
+      // bearing and tilted down to the floor at that distance, the tablet must show the robot in
+      // the middle of its view: the camera image's own pixels (the page hidden while taken).
+      await sleep(300);
+      const { distance_m: d, bearing_deg: b } = lastRobot;
+      const pitch = -Math.atan2(TABLET_EYE_M, d) * 180 / Math.PI;
+      await arPage.evaluate(([yaw, p]) => window.turnTablet(yaw, p), [b, pitch]);
+      await sleep(300);
+      await arPage.evaluate(() => { document.getElementById('app').style.visibility = 'hidden'; });
+      const png = (await arPage.screenshot()).toString('base64');
+      await arPage.evaluate(() => { document.getElementById('app').style.visibility = ''; });
+      const blob = await arPage.evaluate(async (data) => {
+        const image = await createImageBitmap(await (await fetch(`data:image/png;base64,${data}`)).blob());
+        const c = new OffscreenCanvas(image.width, image.height).getContext('2d');
+        c.drawImage(image, 0, 0);
+        const px = c.getImageData(0, 0, image.width, image.height).data;
+        const robot = (x, y) => {
+          const i = 4 * (y * image.width + x);
+          return px[i] > 60 && px[i] > 3 * px[i + 1] && px[i] > 2 * px[i + 2];
+        };
+        let n = 0, sx = 0, sy = 0;
+        for (let y = 0; y < image.height; ++y) {
+          for (let x = 0; x < image.width; ++x) if (robot(x, y)) { ++n; sx += x; sy += y; }
+        }
+        return { n, cx: n ? sx / n : NaN, cy: n ? sy / n : NaN, centre: robot(image.width >> 1, image.height >> 1),
+                 width: image.width, height: image.height };
+      }, png);
+      const where = `trial ${k}: robot at ${d.toFixed(2)} m, ${b.toFixed(0)} deg: ${JSON.stringify(blob)}`;
+      assert.ok(blob.n > 500, `the robot is not drawn; ${where}`);
+      assert.ok(blob.centre, `the middle of the view is not the robot; ${where}`);
+      assert.ok(Math.abs(blob.cx - blob.width / 2) < 0.05 * blob.width, `the robot is not ahead of the turned tablet; ${where}`);
+      await arPage.evaluate(() => window.turnTablet(0, 0));
+      if (k === 1) {
+        await shot(arPage, 'question_ar');
+        await axe(arPage, 'question_ar', violations);
+      }
+      await tap(arPage, '#answer-0');
+    }
+    await arPage.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
+    await arPage.waitForFunction(() => !ProxbaseAr.running(), null, { timeout: 10000 });
+    const arTrials = JSON.parse(sql(store, "SELECT t.condition, t.stop_source FROM trials t JOIN sessions s ON s.id = t.session_id WHERE s.id = (SELECT MAX(id) FROM sessions)"));
+    assert.deepEqual(arTrials, [{ condition: 'virtual', stop_source: 'person' }, { condition: 'virtual', stop_source: 'person' }]);
+    await arContext.close();
 
     assert.deepEqual(violations, [], violations.join('\n'));
     console.log(`page load to interactive: ${interactiveMs} ms`);

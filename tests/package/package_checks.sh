@@ -11,7 +11,7 @@ contents=$(dpkg-deb -c "$deb")
 for f in ./usr/bin/proxbased ./usr/bin/proxbase ./usr/bin/proxbase-companion \
          ./usr/libexec/proxbase/proxbase-can-setup \
          ./usr/share/proxbase/models/default.pxbm ./usr/share/proxbase/data/questions.json \
-         ./usr/share/proxbase/data/atl_training_domain.csv ./usr/share/proxbase/web/index.html \
+         ./usr/share/proxbase/data/atl_training_domain.csv ./usr/share/proxbase/web/index.html ./usr/share/proxbase/web/ar.js \
          ./etc/proxbase/robot.yaml ./etc/proxbase/cyclonedds.xml ./etc/default/proxbase \
          ./lib/systemd/system/proxbased.service ./lib/systemd/system/proxbase-companion.service \
          ./usr/share/doc/proxbase/copyright ./usr/share/doc/proxbase/changelog.gz; do
