@@ -57,6 +57,9 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--population-seed", o->population_seed, "population draw (as study --seed)")->capture_default_str();
   cmd->add_option("--ready-file", o->ready_file, "written with the DDS domain once serving");
   cmd->add_option("--seconds", o->serve_seconds, "serve this long, s (0 = until Ctrl-C)")->capture_default_str();
+  cmd->add_flag("--person-on-tablet", o->person_on_tablet,
+                "the simulated person only stands and is tracked; a real person presses Stop and "
+                "answers on the companion (scripts/companion_demo.sh --rig)");
   cmd->add_flag("-v,--verbose", o->rig.verbose, "echo the simulator's and daemon's output");
   cmd->callback([o] { exit_code() = run_rig_command(*o); });
 });

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# with_vcan.sh [--timeout SECONDS] [--] COMMAND [ARGS...]
+# with_vcan.sh [--timeout SECONDS] [--net] [--] COMMAND [ARGS...]
 #
 # Runs COMMAND with real SocketCAN interfaces vcan0 and vcan1 up, and passes its output and exit
 # code through. Two ways, chosen automatically and always announced on stderr:
@@ -10,12 +10,18 @@
 # which the guest is killed and the exit code is 124. In UML the command's output is streamed as
 # it runs.
 # PROXBASE_VCAN_MODE=native|uml forces a way (uml is useful to test the harness itself).
+# --net (UML only; needs root for the tap): the guest also gets an Ethernet link to the host,
+# guest 10.203.0.2, host 10.203.0.1 (a tap, removed at the end), so that a browser on the host
+# can reach a server in the guest (the companion on the rig). The command sees
+# PROXBASE_GUEST_ADDR=10.203.0.2 (native: 127.0.0.1).
 set -uo pipefail
 
 timeout_s=900
+net=0
 while (($#)); do
   case "$1" in
     --timeout) timeout_s="$2"; shift 2 ;;
+    --net) net=1; shift ;;
     --) shift; break ;;
     *) break ;;
   esac
@@ -37,6 +43,7 @@ native_possible() {
 
 if native_possible; then
   echo "with_vcan: mode=native (host kernel has vcan: ${interfaces[*]})" >&2
+  export PROXBASE_GUEST_ADDR=127.0.0.1
   exec "$@"
 fi
 if [[ "${PROXBASE_VCAN_MODE:-}" == native ]]; then
@@ -54,6 +61,23 @@ mods=/usr/lib/uml/modules/$kver/kernel
 work=$(mktemp -d "${TMPDIR:-/tmp}/with_vcan.XXXXXX")
 chmod 755 "$work"
 trap 'rm -rf "$work"' EXIT
+
+uml_net=()
+guest_net=""
+if ((net)); then
+  tap=pxbtap$$
+  tap=${tap:0:15}
+  if ! { ip tuntap add dev "$tap" mode tap && ip addr add 10.203.0.1/30 dev "$tap" && ip link set "$tap" up; } 2>"$work/tap.err"; then
+    echo "with_vcan: --net: could not make the tap $tap ($(cat "$work/tap.err")); run as root" >&2
+    ip link del "$tap" 2>/dev/null
+    exit 3
+  fi
+  trap 'ip link del "$tap" 2>/dev/null; rm -rf "$work"' EXIT
+  uml_net=("eth0=tuntap,$tap")
+  guest_net="ip addr add 10.203.0.2/30 dev eth0 && ip link set eth0 up || echo 'with_vcan(uml): no eth0' >&2
+export PROXBASE_GUEST_ADDR=10.203.0.2"
+  echo "with_vcan: --net: the guest is 10.203.0.2, this host 10.203.0.1 (tap $tap)" >&2
+fi
 
 # The guest starts with an empty environment: carry the caller's over (it is the same root fs).
 export -p | grep -v -E '^declare -x (BASHOPTS|BASH_VERSINFO|EUID|PPID|SHELLOPTS|UID|TERM|OLDPWD)=' >"$work/env"
@@ -74,6 +98,7 @@ done
 ip link set lo up
 for i in ${interfaces[*]}; do ip link add dev \$i type vcan && ip link set up \$i; done
 source $work/env
+$guest_net
 export TMPDIR=$work/tmp
 mkdir -p \$TMPDIR
 cd "$PWD"
@@ -93,7 +118,7 @@ start=$SECONDS
 tail -n +1 -f --pid=$$ "$work/out" &  # --pid: never outlives this script, even when killed
 tail_pid=$!
 TMPDIR="$work/umltmp" timeout -k 5 "$timeout_s" "$uml" mem=1G rootfstype=hostfs rootflags=/ rw \
-  init="$work/init" con=null con0=null,fd:1 quiet </dev/null >"$work/console" 2>&1
+  init="$work/init" "${uml_net[@]}" con=null con0=null,fd:1 quiet </dev/null >"$work/console" 2>&1
 uml_rc=$?
 sleep 1.2  # tail polls once a second at most: let it print the last lines
 kill "$tail_pid" 2>/dev/null

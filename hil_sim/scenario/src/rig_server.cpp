@@ -35,8 +35,9 @@ struct ServedTrial {
 
 class RigServer {
  public:
-  RigServer(HilRig& rig, const PersonProfile& profile, std::uint64_t seed)
+  RigServer(HilRig& rig, const PersonProfile& profile, std::uint64_t seed, bool acts)
       : rig_(rig),
+        acts_(acts),
         user_(profile, seed),
         room_(room_in_person_frame(default_study_room())),
         commands_(rig.dds()),
@@ -75,11 +76,13 @@ class RigServer {
     ++approaches_;
     trial_ = {};
     trial_.sequence = c.sequence_number;
-    trial_.armed = c.halt_policy == static_cast<std::uint8_t>(msg::HaltPolicy::kHaltOnUserStop);
+    const bool user_stop = c.halt_policy == static_cast<std::uint8_t>(msg::HaltPolicy::kHaltOnUserStop);
+    trial_.armed = acts_ && user_stop;
     trial_.intended_m = user_.intended_stop_m();
     if (trial_.armed) rig_.person().arm(&user_);
     std::printf("rig: approach #%u (trial %u) at bearing %+6.1f deg from %.2f m%s", c.sequence_number,
-                c.trial_id, deg(c.bearing), start, trial_.armed ? "" : ", halt at comfort distance\n");
+                c.trial_id, deg(c.bearing), start,
+                trial_.armed ? "" : user_stop ? ", waiting for the tablet's Stop\n" : ", halt at comfort distance\n");
     if (trial_.armed) {
       std::printf(": the person means to stop at %.3f m%s\n", trial_.intended_m,
                   user_.outlier_trial() ? " (a distracted press)" : "");
@@ -104,6 +107,7 @@ class RigServer {
   }
 
   HilRig& rig_;
+  bool acts_;  // the simulated person presses Stop (else a person on the tablet does)
   VirtualUser user_;
   std::vector<WorldPoint> room_;
   comms::Reader<msg::ApproachCommand> commands_;
@@ -128,7 +132,7 @@ void write_ready_file(const std::string& path, std::uint32_t domain, const std::
 
 int serve_rig(const RigServeOptions& o) {
   RigOptions ro = o.rig;
-  ro.answer_prompts = true;
+  ro.answer_prompts = !o.person_on_tablet;
   ro.log_prefix = "rig";
   fs::create_directories(ro.out_dir);
   if (ro.model_path.empty()) ro.model_path = (fs::absolute(ro.out_dir) / "daemon_model.pxbm").string();
@@ -142,7 +146,7 @@ int serve_rig(const RigServeOptions& o) {
   const PersonProfile& profile = population.back();
   HilRig rig(ro);
   if (const int rc = rig.start(); rc != 0) return rc;
-  RigServer server(rig, profile, person_seed(o.population_seed, profile.id));
+  RigServer server(rig, profile, person_seed(o.population_seed, profile.id), !o.person_on_tablet);
   if (!server.prepare()) {
     std::fprintf(stderr, "rig: the daemon reports no comfort radius for the placed person\n");
     return 5;

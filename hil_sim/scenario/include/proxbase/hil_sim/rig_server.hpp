@@ -12,6 +12,8 @@
 //     that bearing plus their reaction delay (VirtualUser), unless the command asks the base to
 //     halt at the comfort distance, which it then does by itself;
 //   - answers every SessionPrompt on the tablet topic (answer 0).
+// With `person_on_tablet` the simulated person only stands where they are placed and is tracked
+// (PersonPose, Room): a real person presses Stop and answers on the companion's tablet.
 // The daemon watches its model file (model_path): `proxbase personalize --out <that file>`
 // hot-swaps the personal model into the running loop.
 #pragma once
@@ -31,6 +33,7 @@ struct RigServeOptions {
   std::uint64_t population_seed = 1;   // the population draw (as `proxbase-sim study --seed`)
   std::string ready_file;              // written ("domain <D>\nmodel <path>\n") once serving
   double serve_seconds = 0;            // 0 = until *cancel
+  bool person_on_tablet = false;       // no simulated Stop or answers: a person on the companion
   const std::atomic<bool>* cancel = nullptr;
 };
 
