@@ -1,4 +1,5 @@
-// MLP trainer: SORD targets, KL loss, SGD+momentum or AdamW, early stopping on dev MAE.
+// MLP trainer: SORD targets, KL loss, SGD+momentum or AdamW, a fixed epoch count or early
+// stopping on a hold-out MAE.
 // Determinism: one explicit PRNG (SplitMix64) for initialisation and shuffling, single thread,
 // no library RNG distributions (their output differs between standard libraries).
 #include "proxbase/learn/trainer.hpp"
@@ -96,6 +97,9 @@ TrainConfig TrainConfig::study() {
   c.reduction = Reduction::kSum;
   c.sg_window = 61;
   c.sg_order = 1;
+  // The study stopped early on a hold-out; here a group-disjoint part of the training items.
+  c.max_epochs = 300;
+  c.patience = 60;
   return c;
 }
 
@@ -106,7 +110,8 @@ std::string TrainConfig::describe() const {
   o << " opt=" << (optimizer == OptimizerKind::kSgd ? "sgd" : "adamw") << " lr=" << learning_rate;
   if (optimizer == OptimizerKind::kSgd) o << " momentum=" << momentum;
   o << " wd=" << weight_decay << " reduction=" << (reduction == Reduction::kMean ? "mean" : "sum")
-    << " batch=" << batch_size << " epochs<=" << max_epochs << " patience=" << patience
+    << " batch=" << batch_size << (patience > 0 ? " epochs<=" : " epochs=") << max_epochs
+    << " patience=" << patience << " noise=" << input_noise
     << " sord=" << (sord_metric == SordMetric::kSquared ? "squared" : "absolute") << ":" << sord_scale
     << " sg=" << sg_window << "/" << sg_order
     << " score=" << (score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax")
@@ -277,7 +282,8 @@ double mean_absolute_error(const Eigen::VectorXd& prediction, const Eigen::Vecto
   return (prediction - truth).cwiseAbs().mean();
 }
 
-TrainResult train_model(const Examples& train, const Examples& dev, const TrainConfig& c) {
+TrainResult train_model(const Examples& train, const Examples& dev, const TrainConfig& c,
+                        const EpochHook& on_epoch) {
   if (train.size() == 0) throw std::invalid_argument("train_model: empty training set");
   if (c.batch_size <= 0 || c.max_epochs <= 0) throw std::invalid_argument("train_model: bad batch/epochs");
   const auto t0 = std::chrono::steady_clock::now();
@@ -289,6 +295,9 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
 
   Mlp net(proxemics::kFeatureCount, c.hidden, proxemics::kScoreClasses, c.seed);
   SplitMix64 rng(c.seed ^ 0xA5A5A5A5DEADBEEFull);
+  // A stream of its own, so that input_noise = 0 leaves the shuffles (and the models of the
+  // earlier recipes) bit-identical.
+  SplitMix64 noise_rng(c.seed ^ 0x5EEDF00DCAFEBABEull);
   const std::size_t layers = net.w.size();
   std::vector<Eigen::MatrixXd> mw(layers), vw(layers);
   std::vector<Eigen::VectorXd> mb(layers), vb(layers);
@@ -304,6 +313,7 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
     return mean_absolute_error(
         scores_from_distributions(m.distributions(xd), c.sg_window, c.sg_order, c.score_mode), dev.y);
   };
+  const bool early_stopping = c.patience > 0 && dev.size() > 0;
   Mlp best = net;
   double best_mae = std::numeric_limits<double>::infinity();
   long step = 0;
@@ -316,6 +326,9 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       for (std::size_t i = 0; i < n; ++i) {
         xb.col(static_cast<Eigen::Index>(i)) = x.col(order[start + i]);
         tb.col(static_cast<Eigen::Index>(i)) = t.col(order[start + i]);
+      }
+      if (c.input_noise > 0.0) {
+        for (Eigen::Index i = 0; i < xb.size(); ++i) xb.data()[i] += c.input_noise * noise_rng.normal();
       }
       net.loss_and_gradient(xb, tb, c.reduction, g);
       ++step;
@@ -344,17 +357,23 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       }
     }
     r.epochs_run = epoch;
+    if (on_epoch) on_epoch(epoch, net, r.standardiser);
+    if (!early_stopping) continue;
     const double m = dev_mae(net);
-    if (c.verbose) std::fprintf(stderr, "epoch %d dev MAE %.3f\n", epoch, m);
+    if (c.verbose) std::fprintf(stderr, "epoch %d hold-out MAE %.3f\n", epoch, m);
     if (m < best_mae) {
       best_mae = m;
       best = net;
       r.best_epoch = epoch;
-    } else if (dev.size() > 0 && epoch - r.best_epoch >= c.patience) {
+    } else if (epoch - r.best_epoch >= c.patience) {
       break;
     }
   }
-  if (dev.size() == 0) best = net;  // no early stopping without dev: last epoch
+  if (!early_stopping) {  // the fixed-count recipe: the last epoch
+    best = net;
+    r.best_epoch = r.epochs_run;
+    best_mae = dev_mae(net);
+  }
   r.network = best;
   r.dev_mae = dev.size() > 0 ? best_mae : 0.0;
   r.model = to_model_data(best, r.standardiser, c);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,12 +41,16 @@ struct TrainConfig {
   double weight_decay = 0.00391814;         // SGD: L2 in the gradient; AdamW: decoupled
   Reduction reduction = Reduction::kMean;
   int batch_size = 32;
-  // Early stopping on dev MAE. The argmax dev MAE can sit on the predict-the-mode plateau for
-  // more than 60 epochs before it starts to fall (a cv10 fold stopped at epoch 61 with a model
-  // no better than the training mean), and 300 epochs cut the default run at its best epoch:
-  // 1200 / 200 was never worse on dev for seeds 1-5 (docs/proxemics.md).
+  // With patience 0 (the default recipe) there is no early stopping: the network trains exactly
+  // max_epochs epochs and keeps the last, a count chosen by grouped cross-validation over the
+  // training items (select_on_out_of_fold), so no hold-out set picks the stopping point and the
+  // final model sees every training scene. With patience > 0 the held-out set given to
+  // train_model stops it (best epoch kept): the older recipes, and cross_validate's inner hold-out.
   int max_epochs = 1200;
-  int patience = 200;                   // epochs without a dev improvement
+  int patience = 0;                     // epochs without a hold-out improvement; 0 = none
+  // Gaussian noise (standard deviation, in standardised feature units) added to each batch's
+  // inputs: an augmentation against memorising the few hundred training scenes.
+  double input_noise = 0.0;
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
   int sg_window = 5;                    // Savitzky-Golay smoothing written into the model
@@ -95,12 +100,17 @@ struct TrainResult {
   Standardiser standardiser;
   int best_epoch = 0;
   int epochs_run = 0;
-  double dev_mae = 0.0;  // at best_epoch, with the config's smoothing and score mode
+  double dev_mae = 0.0;  // on the hold-out at best_epoch, with the config's smoothing and score mode
   double seconds = 0.0;  // wall-clock
 };
 
-// dev drives early stopping only; it must never be the test split (see search.hpp).
-TrainResult train_model(const Examples& train, const Examples& dev, const TrainConfig& config);
+// Called after every epoch with the current network (out-of-fold checkpoints for selection).
+using EpochHook = std::function<void(int epoch, const Mlp& net, const Standardiser& standardiser)>;
+
+// `holdout` drives early stopping only (patience > 0) and is otherwise only scored; it is a
+// group-disjoint part of the training items, never dev or test (see evaluate.hpp).
+TrainResult train_model(const Examples& train, const Examples& holdout, const TrainConfig& config,
+                        const EpochHook& on_epoch = {});
 
 proxemics::ModelData to_model_data(const Mlp& net, const Standardiser& s, const TrainConfig& config);
 
