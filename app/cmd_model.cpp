@@ -41,8 +41,11 @@ void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
   cmd->add_option("--weight-decay", c.weight_decay, "weight decay")->capture_default_str();
   cmd->add_option("--reduction", h.reduction, "KL over a batch: mean | sum")->capture_default_str();
   cmd->add_option("--batch", c.batch_size, "batch size")->capture_default_str();
-  cmd->add_option("--epochs", c.max_epochs, "maximum epochs")->capture_default_str();
-  cmd->add_option("--patience", c.patience, "early-stopping patience on dev, epochs")->capture_default_str();
+  cmd->add_option("--epochs", c.max_epochs, "epochs (patience 0), else the most epochs")->capture_default_str();
+  cmd->add_option("--patience", c.patience,
+                  "0: train exactly --epochs; > 0: stop early on a group-disjoint tenth of the training scenes")
+      ->capture_default_str();
+  cmd->add_option("--input-noise", c.input_noise, "Gaussian input noise, standardised units")->capture_default_str();
   cmd->add_option("--sord", h.sord, "SORD distance: squared | absolute")->capture_default_str();
   cmd->add_option("--sord-scale", c.sord_scale, "SORD scale")->capture_default_str();
   cmd->add_option("--sg-window", c.sg_window, "Savitzky-Golay window (odd, 1 = none)")->capture_default_str();
@@ -112,7 +115,7 @@ void write_predictions(const std::string& path, const pl::Examples& e, const Eig
 }
 
 const CommandRegistrar train_cmd([](CLI::App& root) {
-  auto* cmd = root.add_subcommand("train", "train the proxemics network on SocNav1 (early stopping on dev)");
+  auto* cmd = root.add_subcommand("train", "train the proxemics network on SocNav1's training items (dev and test unused)");
   struct Opts {
     std::string data, out = "models/default.pxbm", json;
     bool study = false;
@@ -129,46 +132,57 @@ const CommandRegistrar train_cmd([](CLI::App& root) {
   cmd->callback([o] {
     const pl::TrainConfig c = resolve(o->h, o->study);
     const pl::SocNavDataset ds = load(o->data);
-    const pl::TuningData data = pl::tuning_data(ds);  // train + dev only
+    const pl::TuningData data = pl::tuning_data(ds);  // training items only
     std::fprintf(stderr, "training: %s\n", c.describe().c_str());
-    pl::TrainResult r = pl::train_model(data.train, data.dev, c);
+    pl::TrainResult r = pl::train_on_training_items(data, c);
     r.model.model_version_id = o->version_id;
     pp::save_model_file(r.model, o->out);
     if (!o->json.empty()) std::ofstream(o->json) << model_json(r.model).dump(1) << '\n';
-    std::printf("wrote %s: best epoch %d of %d, dev MAE %.3f, %.1f s\n", o->out.c_str(), r.best_epoch,
-                r.epochs_run, r.dev_mae, r.seconds);
+    std::printf("wrote %s: kept epoch %d of %d, %.1f s\n", o->out.c_str(), r.best_epoch, r.epochs_run, r.seconds);
   });
 });
 
 const CommandRegistrar search_cmd([](CLI::App& root) {
-  auto* cmd = root.add_subcommand("search", "random hyper-parameter search, scored on dev only");
+  auto* cmd = root.add_subcommand(
+      "search", "random hyper-parameter search, each trial scored by grouped k-fold CV over the training items");
   struct Opts {
     std::string data;
     int trials = 20;
     std::uint64_t seed = 1;
     std::string hidden;
-    int seeds = 1;
+    pl::SearchSpace space;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("--data", o->data, "SocNav1 directory");
-  cmd->add_option("--trials", o->trials, "number of trials")->capture_default_str();
+  cmd->add_option("--trials", o->trials, "number of trials (trial 0: the default's hyper-parameters)")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "search seed")->capture_default_str();
   cmd->add_option("--hidden", o->hidden, "fix the hidden widths (e.g. 64,64,64 for the RT engine)");
-  cmd->add_option("--seeds", o->seeds, "seeds per trial; dev MAE is their mean")->capture_default_str();
+  cmd->add_option("--folds", o->space.folds, "grouped CV folds over the training scenes per trial")
+      ->capture_default_str();
+  cmd->add_option("--epochs", o->space.max_epochs, "epochs per fold; the stopping epoch is chosen below it")
+      ->capture_default_str();
+  cmd->add_option("--checkpoint", o->space.checkpoint_every, "stopping-epoch candidates every N epochs")
+      ->capture_default_str();
   cmd->callback([o] {
-    pl::SearchSpace space;
-    space.seeds_per_trial = o->seeds;
     std::stringstream ss(o->hidden);
-    for (std::string tok; std::getline(ss, tok, ',');) space.fixed_hidden.push_back(std::stoi(tok));
+    for (std::string tok; std::getline(ss, tok, ',');) o->space.fixed_hidden.push_back(std::stoi(tok));
     const pl::SocNavDataset ds = load(o->data);
-    const pl::TuningData data = pl::tuning_data(ds);  // the test split is not passed on
-    const auto trials = pl::random_search(data, o->trials, o->seed, space, [](const pl::SearchTrial& t, int i) {
-      std::printf("trial %3d dev MAE %6.3f epoch %3d %5.1f s  %s\n", i, t.dev_mae, t.best_epoch, t.seconds,
-                  pl::to_command_line(t.config).c_str());
-      std::fflush(stdout);
-    });
-    std::printf("\nbest (dev MAE %.3f):\n  proxbase train %s\n", trials.front().dev_mae,
-                pl::to_command_line(trials.front().config).c_str());
+    const pl::TuningData data = pl::tuning_data(ds);  // training items only: dev and test are not passed on
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto trials = pl::random_search(
+        data, o->trials, o->seed, o->space,
+        [&](const pl::SearchTrial& t, int i) {
+          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          std::printf("trial %3d cv MAE %6.3f %5.0f s (%4.0f s total)  %s\n", i, t.cv_mae, t.seconds, s,
+                      pl::to_command_line(t.config).c_str());
+          std::fflush(stdout);
+        },
+        [&](int trial, int fold, double s) {
+          std::fprintf(stderr, "trial %d: fold %d/%d done (%.0f s)\n", trial, fold + 1, o->space.folds, s);
+        });
+    std::printf("\nbest (grouped %d-fold CV MAE over the training scenes %.3f):\n  proxbase train %s\n",
+                o->space.folds, trials.front().cv_mae, pl::to_command_line(trials.front().config).c_str());
   });
 });
 
@@ -177,7 +191,7 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
   struct Opts {
     std::string data, split = "test", predictions;
     std::vector<std::string> models;
-    bool json = false, study = false;
+    bool json = false, study = false, with_cv = false;
     int ensemble = 1;
     HyperFlags h;
   };
@@ -190,6 +204,7 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
   cmd->add_flag("--json", o->json, "print the result as JSON");
   cmd->add_option("--ensemble", o->ensemble, "cv10: networks per fold")->capture_default_str();
   cmd->add_flag("--study", o->study, "cv10: the study's recipe");
+  cmd->add_flag("--cv10", o->with_cv, "test|dev: also report the recipe's grouped 10-fold CV MAE (retrains, ~3 min)");
   add_hyper_flags(cmd, o->h);
   cmd->footer("cv10 retrains from the hyper-parameter flags (the defaults reproduce the default model); "
               "with --model, the model's smoothing and score mode are used.");
@@ -200,7 +215,8 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
     nlohmann::json out{{"split", o->split}, {"models", o->models}};
     pl::Examples ex;
     Eigen::VectorXd pred;
-    if (o->split == "cv10") {
+    // The recipe's grouped 10-fold CV over all 743 single-person items: a figure, never a choice.
+    auto run_cv10 = [&]() {
       pl::TrainConfig c = resolve(o->h, o->study);
       if (!models.empty()) {
         c.sg_window = models.front().sg_window;
@@ -208,15 +224,20 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
         c.score_mode = models.front().score_mode;
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const pl::CvResult r = pl::cross_validate(ds, c, 10, o->ensemble, [&](int fold, double mae) {
+      pl::CvResult r = pl::cross_validate(ds, c, 10, o->ensemble, [&](int fold, double mae) {
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::fprintf(stderr, "cv10: fold %d MAE %.3f (%.0f s so far)\n", fold, mae, s);
       });
-      ex = r.examples;
-      pred = r.predictions;
       out["fold_mae"] = r.fold_mae;
       out["config"] = c.describe();
       out["ensemble"] = o->ensemble;
+      return r;
+    };
+    std::optional<double> cv10_mae;
+    if (o->split == "cv10") {
+      const pl::CvResult r = run_cv10();
+      ex = r.examples;
+      pred = r.predictions;
     } else {
       if (models.empty()) throw std::invalid_argument("--model is required for --split dev|test");
       ex = pl::make_examples(o->split == "dev" ? ds.dev : ds.test);
@@ -226,6 +247,10 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
       out["mae_unsmoothed_expectation"] = pl::mean_absolute_error(raw, ex.y);
       out["smoothing"] = {{"window", m0.sg_window}, {"order", m0.sg_order},
                           {"score_mode", m0.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax"}};
+      if (o->with_cv) {
+        cv10_mae = run_cv10().mae;
+        out["cv10_mae"] = *cv10_mae;
+      }
     }
     const double mae = pl::mean_absolute_error(pred, ex.y);
     const double mean_baseline = (ex.y.array() -
@@ -260,6 +285,7 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
         std::printf("%s: %zu items whose scene no training item shares: MAE = %.3f\n",
                     o->split.c_str(), unseen_n, *unseen_mae);
       }
+      if (cv10_mae) std::printf("grouped 10-fold CV of the recipe over all 743 items: MAE = %.3f\n", *cv10_mae);
     }
   });
 });

@@ -14,6 +14,7 @@
 #include "command_registry.hpp"
 #include "proxbase/hil_sim/hil_study.hpp"
 #include "proxbase/hil_sim/study.hpp"
+#include "proxbase/learn/evaluate.hpp"
 #include "proxbase/learn/socnav1.hpp"
 #include "proxbase/learn/trainer.hpp"
 #include "proxbase/proxemics/model_file.hpp"
@@ -64,9 +65,7 @@ int run_study_command(const StudyFlags& f) {
   } else {
     std::fprintf(stderr, "proxbase study: %s not found; training a general model (learn defaults)\n",
                  f.model.c_str());
-    general = pl::train_model(pl::make_examples(dataset.train), pl::make_examples(dataset.dev),
-                              pl::TrainConfig{})
-                  .model;
+    general = pl::train_on_training_items(pl::tuning_data(dataset), pl::TrainConfig{}).model;
   }
   const std::vector<proxemics::FeatureVector> dev = pl::atl_training_domain(dataset);
   const auto started = std::chrono::steady_clock::now();

@@ -1,11 +1,13 @@
 #include "proxbase/learn/evaluate.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 namespace proxbase::learn {
 namespace {
@@ -40,7 +42,29 @@ std::map<std::string, int> group_folds(const std::vector<std::string>& ids, int 
   return fold;
 }
 
-TuningData tuning_data(const SocNavDataset& ds) { return {make_examples(ds.train), make_examples(ds.dev)}; }
+TuningData tuning_data(const SocNavDataset& ds) {
+  std::vector<SocNavItem> scenes, mirrors;
+  for (const auto& it : ds.train) {
+    if (it.mirrored) continue;
+    scenes.push_back(it);
+    mirrors.push_back(mirror(it));
+  }
+  TuningData d;
+  d.scenes = make_examples(scenes);
+  d.mirrors = make_examples(mirrors);
+  d.train = concat(d.scenes, d.mirrors);
+  return d;
+}
+
+TrainResult train_on_training_items(const TuningData& data, const TrainConfig& config, std::uint64_t holdout_seed) {
+  if (config.patience <= 0) return train_model(data.train, Examples{}, config);
+  const auto fold = group_folds(data.scenes.identifiers, 10, holdout_seed);
+  std::vector<int> fit, held;
+  for (int i = 0; i < data.scenes.size(); ++i) {
+    (fold.at(data.scenes.identifiers[static_cast<std::size_t>(i)]) == 0 ? held : fit).push_back(i);
+  }
+  return train_model(concat(select(data.scenes, fit), select(data.mirrors, fit)), select(data.scenes, held), config);
+}
 
 Eigen::VectorXd ensemble_scores(const std::vector<proxemics::ModelData>& models, const Eigen::MatrixXd& x_raw,
                                 int sg_window, int sg_order, proxemics::ScoreMode mode) {
@@ -50,30 +74,64 @@ Eigen::VectorXd ensemble_scores(const std::vector<proxemics::ModelData>& models,
   return scores_from_distributions(p, sg_window, sg_order, mode);
 }
 
-SmoothingChoice choose_smoothing_on_dev(const std::vector<proxemics::ModelData>& models, const Examples& dev,
-                                        bool per_member) {
-  std::vector<Eigen::MatrixXd> ps;
-  for (const auto& m : models) ps.push_back(model_distributions(m, dev.x));
-  if (!per_member) {
-    Eigen::MatrixXd p = Eigen::MatrixXd::Zero(proxemics::kScoreClasses, dev.x.cols());
-    for (const auto& q : ps) p += q;
-    ps = {p / static_cast<double>(models.size())};
-  }
-  auto mae_of = [&](int w, int o, proxemics::ScoreMode mode) {
-    double s = 0.0;
-    for (const auto& q : ps) s += mean_absolute_error(scores_from_distributions(q, w, o, mode), dev.y);
-    return s / static_cast<double>(ps.size());
-  };
+SmoothingChoice choose_smoothing(const Eigen::MatrixXd& p, const Eigen::VectorXd& y) {
   SmoothingChoice best;
-  best.dev_mae = std::numeric_limits<double>::infinity();
+  best.mae = std::numeric_limits<double>::infinity();
+  // The unsmoothed expectation first, then ever stronger filters: a strict improvement is
+  // needed to move on, so ties keep the simpler head.
   for (proxemics::ScoreMode mode : {proxemics::ScoreMode::kExpectation, proxemics::ScoreMode::kArgmax}) {
     for (int w : {1, 5, 9, 15, 21, 31, 41, 61}) {
       for (int o = 0; o <= 3; ++o) {
         if (w == 1 && o > 0) continue;
         if (o >= w) continue;
-        const double mae = mae_of(w, o, mode);
-        if (mae < best.dev_mae - 1e-9) best = {w, w == 1 ? 0 : o, mode, mae};
+        const double mae = mean_absolute_error(scores_from_distributions(p, w, o, mode), y);
+        if (mae < best.mae - 1e-9) best = {w, w == 1 ? 0 : o, mode, mae};
       }
+    }
+  }
+  return best;
+}
+
+OutOfFold out_of_fold(const TuningData& data, const TrainConfig& config, int folds, int checkpoint_every,
+                      std::uint64_t fold_seed, const std::function<void(int, double)>& on_fold) {
+  if (folds < 2 || checkpoint_every < 1) throw std::invalid_argument("out_of_fold: folds >= 2, checkpoint >= 1");
+  OutOfFold r;
+  r.y = data.scenes.y;
+  for (int e = checkpoint_every; e <= config.max_epochs; e += checkpoint_every) r.epochs.push_back(e);
+  if (r.epochs.empty() || r.epochs.back() != config.max_epochs) r.epochs.push_back(config.max_epochs);
+  r.distributions.assign(r.epochs.size(), Eigen::MatrixXd::Zero(proxemics::kScoreClasses, data.scenes.size()));
+  TrainConfig c = config;
+  c.patience = 0;  // the stopping epoch is what is being chosen
+  const auto fold_of = group_folds(data.scenes.identifiers, folds, fold_seed);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int f = 0; f < folds; ++f) {
+    std::vector<int> fit, held;
+    for (int i = 0; i < data.scenes.size(); ++i) {
+      (fold_of.at(data.scenes.identifiers[static_cast<std::size_t>(i)]) == f ? held : fit).push_back(i);
+    }
+    const Examples train = concat(select(data.scenes, fit), select(data.mirrors, fit));
+    const Examples test = select(data.scenes, held);
+    std::size_t next = 0;
+    train_model(train, Examples{}, c, [&](int epoch, const Mlp& net, const Standardiser& s) {
+      if (next >= r.epochs.size() || epoch != r.epochs[next]) return;
+      const Eigen::MatrixXd p = net.distributions(s.apply(test.x));
+      for (std::size_t i = 0; i < held.size(); ++i) r.distributions[next].col(held[i]) = p.col(static_cast<Eigen::Index>(i));
+      ++next;
+    });
+    if (on_fold) on_fold(f, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return r;
+}
+
+Selection select_on_out_of_fold(const OutOfFold& oof) {
+  Selection best;
+  best.smoothing.mae = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < oof.epochs.size(); ++k) {
+    const SmoothingChoice s = choose_smoothing(oof.distributions[k], oof.y);
+    best.mae_by_checkpoint.push_back(s.mae);
+    if (s.mae < best.smoothing.mae - 1e-9) {
+      best.smoothing = s;
+      best.epochs = oof.epochs[k];
     }
   }
   return best;
@@ -91,6 +149,7 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
   r.examples = make_examples(all);
   const Examples mirrored = make_examples(mirrors);
   r.predictions = Eigen::VectorXd::Zero(r.examples.size());
+  const bool early_stopping = config.patience > 0;
   const auto fold_of = group_folds(r.examples.identifiers, folds, config.seed);
   const auto inner_of = group_folds(r.examples.identifiers, 10, config.seed + 1000);
   for (int f = 0; f < folds; ++f) {
@@ -98,7 +157,7 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
     for (int i = 0; i < r.examples.size(); ++i) {
       const auto& id = r.examples.identifiers[static_cast<std::size_t>(i)];
       if (fold_of.at(id) == f) test_idx.push_back(i);
-      else if (inner_of.at(id) == f % 10) inner_idx.push_back(i);
+      else if (early_stopping && inner_of.at(id) == f % 10) inner_idx.push_back(i);
       else train_idx.push_back(i);
     }
     const Examples train = concat(select(r.examples, train_idx), select(mirrored, train_idx));
@@ -121,53 +180,54 @@ CvResult cross_validate(const SocNavDataset& ds, const TrainConfig& config, int 
 
 std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::uint64_t seed,
                                        const SearchSpace& space,
-                                       const std::function<void(const SearchTrial&, int)>& on_trial) {
+                                       const std::function<void(const SearchTrial&, int)>& on_trial,
+                                       const std::function<void(int, int, double)>& on_fold) {
   Rng rng(seed);
   std::vector<SearchTrial> out;
   for (int t = 0; t < trials; ++t) {
+    // Trial 0 is the current default's hyper-parameters, so the search can only keep or beat it.
     TrainConfig c;
-    const int depth = rng.pick(std::vector<int>{1, 2, 3, 4});
-    const int width = rng.pick(std::vector<int>{32, 64, 128});
-    c.hidden.assign(static_cast<std::size_t>(depth), width);
+    if (t > 0) {
+      const int depth = rng.pick(std::vector<int>{1, 2, 3, 4});
+      const int width = rng.pick(std::vector<int>{32, 64, 128});
+      c.hidden.assign(static_cast<std::size_t>(depth), width);
+      c.optimizer = rng.uniform() < 0.5 ? OptimizerKind::kAdamW : OptimizerKind::kSgd;
+      if (c.optimizer == OptimizerKind::kAdamW) {
+        // Decoupled decay scales with lr: 1e-3 .. 0.3 spans "none" to strong shrinkage.
+        c.learning_rate = rng.log_uniform(2e-4, 5e-3);
+        c.weight_decay = rng.log_uniform(1e-3, 3e-1);
+      } else {
+        c.learning_rate = rng.log_uniform(1e-3, 3e-2);
+        c.momentum = rng.pick(std::vector<double>{0.6, 0.9});
+        // Up to 3e-2: with a batch-mean loss 1e-1 collapses the network (docs/design.md §5).
+        c.weight_decay = rng.log_uniform(1e-4, 3e-2);
+      }
+      c.reduction = Reduction::kMean;
+      c.batch_size = rng.pick(std::vector<int>{16, 32, 64});
+      c.sord_metric = rng.uniform() < 0.5 ? SordMetric::kSquared : SordMetric::kAbsolute;
+      // Squared 1e-3 .. 3e-2 is a label sigma of about 22 .. 4 classes: wider targets regularise.
+      c.sord_scale = c.sord_metric == SordMetric::kSquared ? rng.log_uniform(1e-3, 3e-2)
+                                                           : rng.log_uniform(0.02, 0.5);
+      c.input_noise = rng.uniform() < 0.5 ? 0.0 : rng.log_uniform(0.03, 0.3);
+    }
     if (!space.fixed_hidden.empty()) c.hidden = space.fixed_hidden;
-    c.optimizer = rng.uniform() < 0.75 ? OptimizerKind::kAdamW : OptimizerKind::kSgd;
-    if (c.optimizer == OptimizerKind::kAdamW) {
-      c.learning_rate = rng.log_uniform(2e-4, 5e-3);
-      c.weight_decay = rng.log_uniform(1e-5, 1e-1);
-      c.reduction = Reduction::kMean;
-    } else {
-      c.learning_rate = rng.log_uniform(1e-3, 1e-1);
-      c.momentum = rng.pick(std::vector<double>{0.0, 0.6, 0.9});
-      c.weight_decay = rng.log_uniform(1e-6, 1e-2);
-      c.reduction = Reduction::kMean;
-    }
-    c.batch_size = rng.pick(std::vector<int>{16, 32, 64});
-    c.sord_metric = rng.uniform() < 0.5 ? SordMetric::kSquared : SordMetric::kAbsolute;
-    c.sord_scale = c.sord_metric == SordMetric::kSquared ? rng.log_uniform(5e-4, 5e-2)
-                                                         : rng.log_uniform(0.02, 1.0);
-    c.max_epochs = 300;
-    c.patience = 60;
+    c.max_epochs = space.max_epochs;
+    c.patience = 0;
     c.seed = seed + static_cast<std::uint64_t>(t) + 1;
-    std::vector<proxemics::ModelData> members;
-    int epochs = 0;
-    double seconds = 0.0;
-    for (int k = 0; k < std::max(1, space.seeds_per_trial); ++k) {
-      TrainConfig ck = c;
-      ck.seed = c.seed + static_cast<std::uint64_t>(k) * 1000003u;
-      const TrainResult r = train_model(data.train, data.dev, ck);
-      members.push_back(r.model);
-      epochs += r.best_epoch;
-      seconds += r.seconds;
-    }
-    const SmoothingChoice s = choose_smoothing_on_dev(members, data.dev, /*per_member=*/true);
-    c.sg_window = s.sg_window;
-    c.sg_order = s.sg_order;
-    c.score_mode = s.score_mode;
-    SearchTrial trial{c, s.dev_mae, epochs / static_cast<int>(members.size()), seconds};
+    const auto t0 = std::chrono::steady_clock::now();
+    const OutOfFold oof = out_of_fold(data, c, space.folds, space.checkpoint_every, space.fold_seed,
+                                      [&](int f, double s) { if (on_fold) on_fold(t, f, s); });
+    const Selection s = select_on_out_of_fold(oof);
+    c.max_epochs = s.epochs;
+    c.sg_window = s.smoothing.sg_window;
+    c.sg_order = s.smoothing.sg_order;
+    c.score_mode = s.smoothing.score_mode;
+    SearchTrial trial{c, s.smoothing.mae,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
     if (on_trial) on_trial(trial, t);
     out.push_back(trial);
   }
-  std::stable_sort(out.begin(), out.end(), [](const SearchTrial& a, const SearchTrial& b) { return a.dev_mae < b.dev_mae; });
+  std::stable_sort(out.begin(), out.end(), [](const SearchTrial& a, const SearchTrial& b) { return a.cv_mae < b.cv_mae; });
   return out;
 }
 
@@ -179,6 +239,7 @@ std::string to_command_line(const TrainConfig& c) {
   if (c.optimizer == OptimizerKind::kSgd) o << " --momentum " << c.momentum;
   o << " --weight-decay " << c.weight_decay << " --reduction " << (c.reduction == Reduction::kMean ? "mean" : "sum")
     << " --batch " << c.batch_size << " --epochs " << c.max_epochs << " --patience " << c.patience
+    << " --input-noise " << c.input_noise
     << " --sord " << (c.sord_metric == SordMetric::kSquared ? "squared" : "absolute") << " --sord-scale " << c.sord_scale
     << " --sg-window " << c.sg_window << " --sg-order " << c.sg_order
     << " --score " << (c.score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax") << " --seed " << c.seed;
