@@ -186,6 +186,49 @@ const CommandRegistrar search_cmd([](CLI::App& root) {
   });
 });
 
+// One recipe (the hyper-parameter flags) scored like a search trial: for trying a regularisation
+// idea on the default without a random search around it.
+const CommandRegistrar select_cmd([](CLI::App& root) {
+  auto* cmd = root.add_subcommand(
+      "select", "choose the stopping epoch, smoothing and score head of a recipe by grouped k-fold CV over the training items");
+  struct Opts {
+    std::string data;
+    pl::SearchSpace space;
+    HyperFlags h;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--data", o->data, "SocNav1 directory");
+  cmd->add_option("--folds", o->space.folds, "grouped CV folds over the training scenes")->capture_default_str();
+  cmd->add_option("--horizon", o->space.max_epochs, "epochs per fold; the stopping epoch is chosen below it")
+      ->capture_default_str();
+  cmd->add_option("--checkpoint", o->space.checkpoint_every, "stopping-epoch candidates every N epochs")
+      ->capture_default_str();
+  add_hyper_flags(cmd, o->h);
+  cmd->callback([o] {
+    pl::TrainConfig c = resolve(o->h, false);
+    c.max_epochs = o->space.max_epochs;
+    c.patience = 0;
+    const pl::SocNavDataset ds = load(o->data);
+    const pl::TuningData data = pl::tuning_data(ds);  // training items only
+    const auto t0 = std::chrono::steady_clock::now();
+    const pl::OutOfFold oof = pl::out_of_fold(data, c, o->space.folds, o->space.checkpoint_every, o->space.fold_seed,
+                                              [&](int f, double s) {
+                                                std::fprintf(stderr, "fold %d/%d done (%.0f s)\n", f + 1,
+                                                             o->space.folds, s);
+                                              });
+    const pl::Selection s = pl::select_on_out_of_fold(oof);
+    c.max_epochs = s.epochs;
+    c.sg_window = s.smoothing.sg_window;
+    c.sg_order = s.smoothing.sg_order;
+    c.score_mode = s.smoothing.score_mode;
+    std::printf("grouped %d-fold CV MAE over the training scenes %.3f (%.0f s)\n  proxbase train %s\n",
+                o->space.folds, s.smoothing.mae,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                pl::to_command_line(c).c_str());
+    std::fflush(stdout);
+  });
+});
+
 const CommandRegistrar eval_cmd([](CLI::App& root) {
   auto* cmd = root.add_subcommand("eval", "mean absolute error of a model on dev, test or grouped 10-fold CV");
   struct Opts {

@@ -1,7 +1,7 @@
 // Commands of the two executables that are not on a robot, reachable from `proxbase` by name:
 //   proxbase-sim  demo | drive-demo | rig | study | faults   the simulator side (the tools must
 //                 not link the simulator);
-//   proxbase-lab  train | search | eval | model | atl-domain | baseline   model making on SocNav1
+//   proxbase-lab  train | search | select | eval | model | atl-domain | baseline   model making on SocNav1
 //                 (the robot package ships neither the trainer's commands nor the data set).
 // Each name is an alias that runs the sibling built (or installed) beside this executable with
 // the same arguments.
@@ -47,7 +47,7 @@ void add_aliases(CLI::App& root) {
   const Sibling siblings[] = {
       {"proxbase-sim", "simulator side", {"demo", "drive-demo", "rig", "study", "faults"}},
       {"proxbase-lab", "model making on SocNav1, not on a robot",
-       {"train", "search", "eval", "model", "atl-domain", "baseline"}},
+       {"train", "search", "select", "eval", "model", "atl-domain", "baseline"}},
   };
   for (const auto& s : siblings) {
     for (const char* name : s.commands) {
