@@ -29,8 +29,9 @@ enum class OptimizerKind { kSgd, kAdamW };
 enum class Reduction { kMean, kSum };    // of the per-sample KL over a batch
 enum class SordMetric { kAbsolute, kSquared };
 
-// Defaults: the best of `proxbase search --trials 30 --seed 7 --hidden 64,64,64 --seeds 3`
-// (dev MAE averaged over 3 seeds; see docs/proxemics.md). They reproduce models/default.pxbm.
+// Defaults: the optimiser, decay, batch and SORD of the earlier search (no CV-scored trial beat
+// them), with the stopping epoch, smoothing and score head chosen by grouped 5-fold CV over the
+// training scenes (`proxbase select`; docs/proxemics.md). They reproduce models/default.pxbm.
 struct TrainConfig {
   std::vector<int> hidden{64, 64, 64};  // widths of the ReLU hidden layers
   OptimizerKind optimizer = OptimizerKind::kSgd;
@@ -46,15 +47,15 @@ struct TrainConfig {
   // training items (select_on_out_of_fold), so no hold-out set picks the stopping point and the
   // final model sees every training scene. With patience > 0 the held-out set given to
   // train_model stops it (best epoch kept): the older recipes, and cross_validate's inner hold-out.
-  int max_epochs = 1200;
+  int max_epochs = 1000;
   int patience = 0;                     // epochs without a hold-out improvement; 0 = none
   // Gaussian noise (standard deviation, in standardised feature units) added to each batch's
   // inputs: an augmentation against memorising the few hundred training scenes.
   double input_noise = 0.0;
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
-  int sg_window = 5;                    // Savitzky-Golay smoothing written into the model
-  int sg_order = 3;
+  int sg_window = 15;                   // Savitzky-Golay smoothing written into the model
+  int sg_order = 2;
   proxemics::ScoreMode score_mode = proxemics::ScoreMode::kArgmax;
   std::uint64_t seed = 1;
   bool verbose = false;
