@@ -152,8 +152,9 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--stop-timeout", flags->stop_timeout_s, "HIL: s to wait for a trial's stop")
       ->capture_default_str();
-  cmd->add_flag("--train-last-hidden", flags->options.fine_tune.train_last_hidden,
-                "fine-tune the last hidden layer too (experimental; the default trains the output layer only)");
+  cmd->add_flag("--output-layer-only{false}", flags->options.fine_tune.train_last_hidden,
+                "fine-tune the output layer alone, every hidden layer frozen (the study's recipe; "
+                "the default trains the last hidden layer too)");
   cmd->add_flag("-v,--verbose", flags->verbose, "HIL: echo the simulator's and daemon's output");
   cmd->add_flag("--json", flags->json, "print the summary as JSON");
   cmd->callback([flags] { exit_code() = run_study_command(*flags); });

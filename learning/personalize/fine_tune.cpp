@@ -101,9 +101,9 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
                              const std::vector<LabelledExample>& validation,
                              const FineTuneOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (train.empty()) throw std::invalid_argument("fine_tune_output_layer: no training examples");
+  if (train.empty()) throw std::invalid_argument("fine_tune_model: no training examples");
   if (options.batch_size < 1 || options.epochs < 0)
-    throw std::invalid_argument("fine_tune_output_layer: bad batch size or epochs");
+    throw std::invalid_argument("fine_tune_model: bad batch size or epochs");
   const OfflineModel model(base);
   // Frozen layers: their activations are computed once. a = the input of the first trained layer
   // (the penultimate activations, or one layer earlier with train_last_hidden).
@@ -255,10 +255,10 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
 
 }  // namespace
 
-FineTuneResult fine_tune_output_layer(const pr::ModelData& base,
-                                      const std::vector<LabelledExample>& train,
-                                      const std::vector<LabelledExample>& validation,
-                                      const FineTuneOptions& options) {
+FineTuneResult fine_tune_model(const pr::ModelData& base,
+                               const std::vector<LabelledExample>& train,
+                               const std::vector<LabelledExample>& validation,
+                               const FineTuneOptions& options) {
   if (options.learning_rates.empty()) return fine_tune_one(base, train, validation, options);
   std::optional<FineTuneResult> best;
   double seconds = 0;
@@ -298,8 +298,8 @@ FineTuneResult fine_tune_selecting_learning_rate(const proxemics::ModelData& bas
                                                  const std::vector<LabelledExample>& validation,
                                                  FineTuneOptions options,
                                                  const std::vector<double>& learning_rates) {
-  options.learning_rates = learning_rates;  // the grid itself lives in fine_tune_output_layer
-  return fine_tune_output_layer(base, train, validation, options);
+  options.learning_rates = learning_rates;  // the grid itself lives in fine_tune_model
+  return fine_tune_model(base, train, validation, options);
 }
 
 }  // namespace proxbase::personalize

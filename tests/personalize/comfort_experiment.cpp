@@ -90,7 +90,7 @@ proxbase::hil_sim::StudyOptions options_from(const std::map<std::string, std::st
   num("smooth", o.comfort.smooth_half_window);
   num("tau", o.comfort.tau);
   if (kv.count("lrs")) o.learning_rates = list(kv.at("lrs"));
-  if (kv.count("inner_lrs")) {  // the grid inside fine_tune_output_layer (select_by decides)
+  if (kv.count("inner_lrs")) {  // the grid inside fine_tune_model (select_by decides)
     o.fine_tune.learning_rates = list(kv.at("inner_lrs"));
     o.learning_rates.clear();
   }

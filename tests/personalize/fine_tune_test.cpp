@@ -47,7 +47,7 @@ TEST(FineTune, planted_preference_of_1_2_m_is_learnt_from_18_trials) {
   const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
   const auto test = pt::person_examples(&pt::planted_person, 10, 300, 3000);
 
-  const auto result = pp::fine_tune_output_layer(general, train, val, tuned());
+  const auto result = pp::fine_tune_model(general, train, val, tuned());
   const pp::OfflineModel before(general), after(result.model);
   const double mae_before = pp::mean_absolute_error(before.scores([&] {
     std::vector<proxbase::proxemics::FeatureVector> f;
@@ -66,8 +66,8 @@ TEST(FineTune, planted_preference_of_1_2_m_is_learnt_from_18_trials) {
   EXPECT_LT(mae_after, 0.5 * mae_before);
   EXPECT_LT(cm_after, 0.5 * cm_before);
   EXPECT_EQ(result.model.model_version_id, general.model_version_id + 1);
-  // Only the output layer moved.
-  for (std::size_t l = 0; l + 1 < general.layers.size(); ++l)
+  // By default only the last hidden layer and the output layer moved.
+  for (std::size_t l = 0; l + 2 < general.layers.size(); ++l)
     EXPECT_EQ(result.model.layers[l].weight, general.layers[l].weight);
   EXPECT_NE(result.model.layers.back().weight, general.layers.back().weight);
 }
@@ -77,7 +77,7 @@ TEST(FineTune, never_returns_a_model_worse_on_validation_than_the_base) {
   const auto train = pt::person_examples(&pt::planted_person, 5, 1, 0);
   const auto val = pt::person_examples(&pt::general_person, 5, 2, 100);  // contradicts training
   pp::FineTuneOptions o = tuned();
-  const auto result = pp::fine_tune_output_layer(general, train, val, o);
+  const auto result = pp::fine_tune_model(general, train, val, o);
   EXPECT_LE(result.report.validation_mae_after, result.report.validation_mae_before + 1e-9);
 }
 
@@ -87,8 +87,8 @@ TEST(FineTune, study_defaults_measured_on_the_planted_preference) {
   const auto general = pt::random_hidden_model(32, 5);
   const auto train = pt::person_examples(&pt::planted_person, 50, 400, 0);
   const auto val = pt::person_examples(&pt::planted_person, 10, 500, 100);
-  const auto study = pp::fine_tune_output_layer(general, train, val, pp::FineTuneOptions{});
-  const auto ours = pp::fine_tune_output_layer(general, train, val, tuned());
+  const auto study = pp::fine_tune_model(general, train, val, pp::FineTuneOptions{});
+  const auto ours = pp::fine_tune_model(general, train, val, tuned());
   std::printf("[figures] 50 trials (%d examples): study lr 5e-5 val MAE %.2f -> %.2f (%.3f s); "
               "lr 1e-3 %.2f -> %.2f (%.3f s)\n",
               study.report.train_examples, study.report.validation_mae_before,
@@ -140,12 +140,12 @@ TEST(FineTune, selecting_on_the_crossing_keeps_the_epoch_with_the_lowest_crossin
   pp::FineTuneOptions o = tuned();
   o.select_by = pp::ValidationMetric::kCrossing;
   o.learning_rates = {3e-4, 3e-3};
-  const auto r = pp::fine_tune_output_layer(general, train, val, o);
+  const auto r = pp::fine_tune_model(general, train, val, o);
   EXPECT_DOUBLE_EQ(r.report.validation_objective_after, r.report.validation_crossing_cm_after);
   EXPECT_LE(r.report.validation_crossing_cm_after, r.report.validation_crossing_cm_before);
   EXPECT_TRUE(r.report.learning_rate == 3e-4 || r.report.learning_rate == 3e-3);
   o.learning_rates = {r.report.learning_rate == 3e-4 ? 3e-3 : 3e-4};  // the other one alone
-  const auto other = pp::fine_tune_output_layer(general, train, val, o);
+  const auto other = pp::fine_tune_model(general, train, val, o);
   EXPECT_LE(r.report.validation_objective_after, other.report.validation_objective_after);
 }
 
@@ -154,9 +154,12 @@ TEST(FineTune, training_the_last_hidden_layer_moves_only_it_and_the_output_layer
   const auto train = pt::person_examples(&pt::planted_person, 12, 100, 1000);
   const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
   pp::FineTuneOptions o = tuned();
-  const auto frozen = pp::fine_tune_output_layer(general, train, val, o);
+  o.train_last_hidden = false;  // the study's recipe: every hidden layer frozen
+  const auto frozen = pp::fine_tune_model(general, train, val, o);
+  for (std::size_t l = 0; l + 1 < general.layers.size(); ++l)
+    EXPECT_EQ(frozen.model.layers[l].weight, general.layers[l].weight);
   o.train_last_hidden = true;
-  const auto r = pp::fine_tune_output_layer(general, train, val, o);
+  const auto r = pp::fine_tune_model(general, train, val, o);
   std::printf("[figures] planted 1.2 m, 12 trials: validation MAE %.2f -> %.2f (output layer only "
               "%.2f); crossing %.1f -> %.1f cm (output layer only %.1f)\n",
               r.report.validation_mae_before, r.report.validation_mae_after,

@@ -17,7 +17,7 @@ namespace pt = proxbase::personalize::testing;
 // bearing it returns what a ComfortPredictor configured the same way returns on an engine
 // loaded from the same model file.
 TEST(OfflineModel, comfort_distance_is_the_robots_predictor_on_the_same_model) {
-  const auto fitted = pp::fine_tune_output_layer(
+  const auto fitted = pp::fine_tune_model(
       pt::default_shape_model(5), pt::person_examples(&pt::planted_person, 12, 7, 0), {});
   const pp::OfflineModel model(fitted.model);
   ASSERT_NE(model.engine(), nullptr) << model.engine_error();

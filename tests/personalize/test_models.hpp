@@ -75,7 +75,7 @@ inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed, 
   fit.momentum = 0.9;
   fit.keep_best_on_validation = false;
   fit.new_model_version_id = 1;
-  return fine_tune_output_layer(m, sample, {}, fit).model;
+  return fine_tune_model(m, sample, {}, fit).model;
 }
 
 // The deployed shape (14-64-64-64-101): the RT engine, and with it the comfort-distance

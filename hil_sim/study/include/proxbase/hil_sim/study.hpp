@@ -44,7 +44,7 @@ struct StudyOptions {
   bool virtual_condition = true;
   // Learning rates tried on the validation trials (the best one per person is kept). The
   // study's single setting is {5e-5}; see docs/personalization.md for the measurement.
-  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  std::vector<double> learning_rates = personalize::default_learning_rates();
   personalize::FineTuneOptions fine_tune;
   personalize::LabelOptions labels;
   personalize::ComfortOptions comfort;

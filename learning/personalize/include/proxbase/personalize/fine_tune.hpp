@@ -28,6 +28,14 @@ enum class ValidationMetric : std::uint8_t {
   kCrossing,  // mean |model's 50-crossing - d*| over the validation trials, cm (see below)
 };
 
+// The learning-rate grid the robot's personalisation searches (one fine-tune per rate, the best
+// on validation kept). Three rates: the six-rate grid {5e-5 … 3e-2} chose among these and gave the
+// same errors, at twice the time (docs/personalization.md).
+inline const std::vector<double>& default_learning_rates() {
+  static const std::vector<double> rates = {1e-3, 3e-3, 1e-2};
+  return rates;
+}
+
 struct FineTuneOptions {
   int epochs = 50;              // the study's
   double learning_rate = 5e-5;  // the study's
@@ -40,9 +48,11 @@ struct FineTuneOptions {
   double sord_width = 7.0710678;  // score points; = learn::TrainConfig sord_scale 0.01 (squared)
   bool keep_best_on_validation = true;
   ValidationMetric select_by = ValidationMetric::kScoreMae;
-  // Experimental, off (the study's recipe freezes every hidden layer): also train the last hidden
-  // layer (backpropagated through the output layer; the layers before it stay frozen).
-  bool train_last_hidden = false;
+  // Also train the last hidden layer (backpropagated through the output layer; the layers before
+  // it stay frozen). On by default: the study's recipe (false: every hidden layer frozen) leaves
+  // the comfort distance ~8 cm from the person's expected stop, this meets the 4 cm goal with RS
+  // on the study's and a held-out population (docs/personalization.md, "Learning curve").
+  bool train_last_hidden = true;
   std::uint64_t seed = 0;       // mini-batch shuffling
   std::uint32_t new_model_version_id = 0;  // 0 = base's model_version_id + 1
 };
@@ -68,10 +78,10 @@ struct FineTuneResult {
 };
 
 // Throws std::invalid_argument on an empty training set or a malformed model.
-FineTuneResult fine_tune_output_layer(const proxemics::ModelData& base,
-                                      const std::vector<LabelledExample>& train,
-                                      const std::vector<LabelledExample>& validation,
-                                      const FineTuneOptions& options = {});
+FineTuneResult fine_tune_model(const proxemics::ModelData& base,
+                               const std::vector<LabelledExample>& train,
+                               const std::vector<LabelledExample>& validation,
+                               const FineTuneOptions& options = {});
 
 // Fine-tunes once per candidate learning rate (empty: options.learning_rate alone); keeps the run
 // with the lowest validation objective (options.select_by: the score MAE by default).

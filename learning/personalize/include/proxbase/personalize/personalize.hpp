@@ -26,7 +26,7 @@ struct PersonalizeOptions {
   StopOutlierOptions outliers;
   LabelOptions labels;
   FineTuneOptions fine_tune;
-  std::vector<double> learning_rates = {5e-5, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  std::vector<double> learning_rates = default_learning_rates();
   // Restrict the split to sessions (the study's protocol: a training set and a validation set
   // of their own, test sessions never seen). Empty training_sessions = every session not in
   // validation_sessions; empty validation_sessions = the RS rule above. Outlier removal still
