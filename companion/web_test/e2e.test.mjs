@@ -108,7 +108,7 @@ async function shot(page, name) {
   await page.screenshot({ path: join(shots, `${name}.png`), fullPage: false });
 }
 
-async function runTrials(page, count, condition) {
+async function runTrials(page, count, condition, violations) {
   for (let k = 1; k <= count; ++k) {
     await page.locator('#activity-progress', { hasText: `Trial ${k} of ${count}` }).waitFor({ timeout: 60000 });
     // Let the robot come closer, then press Stop.
@@ -126,7 +126,10 @@ async function runTrials(page, count, condition) {
     }
     await tap(page, '#stop');
     await page.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
-    if (k === 1) await shot(page, 'question');
+    if (k === 1) {
+      await shot(page, 'question');
+      await axe(page, `question_${condition}`, violations);
+    }
     await tap(page, '#answer-0');
   }
   await page.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
@@ -207,7 +210,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
       await page.check(`input[name=sampler][value=${sampler}]`);
       await page.fill('#setup-trials', '3');
       await tap(page, '#setup-start');
-      await runTrials(page, 3, condition);
+      await runTrials(page, 3, condition, violations);
       await page.locator('#screen-setup').waitFor({ state: 'visible', timeout: 15000 });
     }
     await tap(page, '#setup-sus');
@@ -226,6 +229,11 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await axe(page, 'comfort', violations);
     await tap(page, '#comfort-back');
     await page.locator('#screen-setup').waitFor({ state: 'visible' });
+    // The approach screen as the last trial left it: checked here, not mid-approach, where the
+    // check's second would delay the Stop.
+    await page.evaluate(() => show('activity'));
+    await axe(page, 'activity', violations);
+    await page.evaluate(() => show('setup'));
 
     // The store: 6 trials, 3 per condition, each a person stop with a distance and an answer.
     const trials = JSON.parse(sql(store, "SELECT t.condition, t.stop_source, t.stop_distance_m, t.answer FROM trials t JOIN sessions s ON s.id = t.session_id JOIN persons p ON p.id = s.person_id WHERE p.external_id = 'ann' ORDER BY t.id"));
