@@ -1,9 +1,9 @@
-// proxbase personalize: fine-tune the output layer on one person's stored trials. The work is
-// personalize_person() (proxbase/personalize/personalize.hpp): person stops only, outliers
-// removed, validation on held-out RS trials, model file written atomically, a model version
-// stored. On the robot pass --out <the daemon's model.path>: the daemon's model
-// watcher hot-swaps the new file without stopping the loop. A store that fails SQLite's integrity
-// check is refused (exit 2) before anything is read from it.
+// proxbase personalize: fine-tune the comfort model (its last hidden and output layers) on one
+// person's stored trials. The work is personalize_person() (proxbase/personalize/
+// personalize.hpp): person stops only, outliers removed, validation on held-out RS trials,
+// model file written atomically, a model version stored. On the robot pass --out <the daemon's
+// model.path>: the daemon's model watcher hot-swaps the new file without stopping the loop. A
+// store that fails SQLite's integrity check is refused (exit 2) before anything is read from it.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -88,7 +88,8 @@ int run_personalize_command(const PersonalizeFlags& f) {
 const CommandRegistrar kRegistrar([](CLI::App& root) {
   auto f = std::make_shared<PersonalizeFlags>();
   auto* cmd = root.add_subcommand(
-      "personalize", "fine-tune the comfort model on a person's stored stops (output layer)");
+      "personalize",
+      "fine-tune the comfort model on a person's stored stops (last hidden and output layers)");
   cmd->add_option("--person", f->person, "person id in the store")->required();
   cmd->add_option("--db", f->db, "preference store (SQLite)")->capture_default_str();
   cmd->add_option("--model", f->model, "base (general) model file")->capture_default_str();
