@@ -38,8 +38,9 @@ function send(message) {
   return false;
 }
 
-// One tap per element per debounce window, on pointerdown (the fastest event a touch gives).
-function onTap(element, action) {
+// One tap per element per debounce window, on pointerdown (the fastest event a touch gives), or
+// on `on` where the action needs the user activation only a touch's release gives.
+function onTap(element, action, on = 'pointerdown') {
   const fire = (event) => {
     event.preventDefault();
     const now = performance.now();
@@ -47,9 +48,9 @@ function onTap(element, action) {
     state.lastTap.set(element, now);
     action();
   };
-  element.addEventListener('pointerdown', fire);
+  element.addEventListener(on, fire);
   element.addEventListener('keydown', (e) => { if (e.key === 'Enter' || e.key === ' ') fire(e); });
-  element.addEventListener('click', (e) => e.preventDefault());
+  if (on !== 'click') element.addEventListener('click', (e) => e.preventDefault());
 }
 
 function setLink(text, cls) {
@@ -364,18 +365,11 @@ function init() {
     $('activity-view').textContent = chair ? 'See it from above' : 'See it from my chair';
     $('map-title').textContent = chair ? 'Where the robot is, seen from your chair' : 'Where the robot is, seen from above';
   });
-  // A click, not onTap's pointerdown: a browser starts an XR session only in answer to a user
+  // On click, not pointerdown: a browser starts an XR session only in answer to a user
   // activation, which a touch gives on its release. Not time-critical, unlike Stop. Best started
   // on the setup screen: starting the camera can hold the page for a moment, and during an
   // approach a page silent for the link timeout halts the robot (safe, but a lost trial).
-  let lastArClick = -1e9;
-  for (const b of [$('activity-ar'), $('setup-ar')]) {
-    b.addEventListener('click', () => {
-      if (performance.now() - lastArClick < TAP_DEBOUNCE_MS) return;
-      lastArClick = performance.now();
-      toggleAr();
-    });
-  }
+  for (const b of [$('activity-ar'), $('setup-ar')]) onTap(b, toggleAr, 'click');
   for (const r of document.querySelectorAll('input[name=condition]')) r.addEventListener('change', updateAr);
   ProxbaseAr.supported().then((ok) => { state.arSupported = ok; updateAr(); });
   for (const i of [0, 1]) {

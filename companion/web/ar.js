@@ -201,13 +201,18 @@ const ProxbaseAr = (() => {
     }
     // Taps on the page over the camera are the page's (its buttons); a tap on the camera image
     // itself is a Stop, the safe reading of a touch during an approach.
-    overlay.addEventListener('beforexrselect', (e) => e.preventDefault());
+    overlay.addEventListener('beforexrselect', keepPageTaps);
     session.addEventListener('select', () => onStop && onStop());
     session.addEventListener('end', () => {
+      overlay.removeEventListener('beforexrselect', keepPageTaps);
       xr = null;
       if (onEnd) onEnd();
     });
     session.requestAnimationFrame(onFrame);
+  }
+
+  function keepPageTaps(e) {
+    e.preventDefault();
   }
 
   function end() {
@@ -232,5 +237,5 @@ const ProxbaseAr = (() => {
   }
 
   return { supported, start, end, place, describe, running: () => xr !== null,
-           framesRendered: () => (xr ? xr.frames : 0), robotPlacement, personFrame };
+           framesRendered: () => (xr ? xr.frames : 0) };
 })();
