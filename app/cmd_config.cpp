@@ -26,9 +26,7 @@ std::vector<std::string> offline_problems(const control::RobotConfig& c) {
   std::vector<std::string> problems;
   try {
     const auto model = proxemics::load_model_file(c.model_path);
-    const std::string why = daemon::check_model_plausibility(
-        model, daemon::comfort_config(c),
-        daemon::ModelGateParams{c.safety.model_min_comfort_m, c.safety.model_max_comfort_m});
+    const std::string why = daemon::model_gate(c)(model);
     if (!why.empty()) problems.push_back("key 'model.path': " + c.model_path + " refused as implausible: " + why);
   } catch (const std::exception& e) {
     problems.push_back("key 'model.path': " + std::string(e.what()));

@@ -13,6 +13,9 @@
 
 #include "command_registry.hpp"
 #include "proxbase/common/install_paths.hpp"
+#include "proxbase/control/config.hpp"
+#include "proxbase/daemon/daemon.hpp"
+#include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/personalize/personalize.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
@@ -26,12 +29,22 @@ struct PersonalizeFlags {
   std::string db = install::paths().store().string();
   std::string model = install::paths().general_model().string();
   std::string out;  // default: <state>/people/<person>/model.pxbm, what the daemon loads for them
+  std::string config = install::paths().robot_config().string();  // the daemon's: its model gate
   bool from_latest = false;
   std::vector<std::int64_t> train_sessions;       // empty = every session not held out
   std::vector<std::int64_t> validation_sessions;  // empty = the last RS trials
 };
 
 int run_personalize_command(const PersonalizeFlags& f) {
+  // The daemon's configuration first: its plausibility gate decides which epochs may be kept.
+  control::RobotConfig config;
+  try {
+    config = daemon::load_config(f.config, {});
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "personalize: robot configuration %s (--config): %s\n", f.config.c_str(),
+                 e.what());
+    return 2;
+  }
   pp::PreferenceStore store(f.db);
   // Before anything is read from it (personalize_person checks again for its other callers).
   try {
@@ -68,6 +81,7 @@ int run_personalize_command(const PersonalizeFlags& f) {
   pp::PersonalizeOptions options;
   options.training_sessions = f.train_sessions;
   options.validation_sessions = f.validation_sessions;
+  options.fine_tune.gate = daemon::model_gate(config);
   const auto r = pp::personalize_person(store, f.person, base, parent_row, out, options);
   const auto& m = r.report;
   std::printf("personalize %s: base %s (version %u) -> %s (version %u)\n", f.person.c_str(),
@@ -77,6 +91,10 @@ int run_personalize_command(const PersonalizeFlags& f) {
               r.outlier_trial_ids.size());
   std::printf("  examples: %d training, %d validation; learning rate %.0e, best epoch %d\n",
               m.train_examples, m.validation_examples, m.learning_rate, m.best_epoch);
+  if (m.gate_refusals > 0) {
+    std::printf("  the daemon's plausibility gate (%s) refused %d epochs better on validation; "
+                "the last: %s\n", f.config.c_str(), m.gate_refusals, m.gate_refusal.c_str());
+  }
   std::printf("  MAE (score points): training %.2f -> %.2f, validation %.2f -> %.2f; %.2f s\n",
               m.train_mae_before, m.train_mae_after, m.validation_mae_before,
               m.validation_mae_after, m.seconds);
@@ -96,6 +114,10 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--out", f->out,
                   "new model file (default models/<person>.pxbm); on the robot: the daemon's "
                   "model.path, which it hot-swaps");
+  cmd->add_option("--config", f->config,
+                  "the daemon's robot configuration: only epochs its model plausibility gate "
+                  "accepts are kept")
+      ->capture_default_str();
   cmd->add_flag("--from-latest", f->from_latest,
                 "start from the person's latest stored model version instead of --model");
   cmd->add_option("--train-sessions", f->train_sessions,

@@ -12,6 +12,8 @@
 #include <memory>
 
 #include "command_registry.hpp"
+#include "proxbase/daemon/daemon.hpp"
+#include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/hil_sim/hil_study.hpp"
 #include "proxbase/hil_sim/study.hpp"
 #include "proxbase/learn/evaluate.hpp"
@@ -58,6 +60,16 @@ int run_study_command(const StudyFlags& f) {
                  f.in_process ? "the file exists" : "the HIL study records into --db");
     return 2;
   }
+  // Fine-tuning keeps only models the daemon of this configuration would accept (both modes:
+  // the in-process figures are those of models the robot would run).
+  proxbase::hil_sim::StudyOptions options = f.options;
+  try {
+    options.fine_tune.gate = daemon::model_gate(daemon::load_config(f.config, {}));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "proxbase study: robot configuration %s (--config): %s\n", f.config.c_str(),
+                 e.what());
+    return 2;
+  }
   const auto dataset = pl::load_socnav1(pl::resolve_socnav1_dir(f.socnav1));
   proxemics::ModelData general;
   if (std::filesystem::exists(f.model)) {
@@ -71,7 +83,7 @@ int run_study_command(const StudyFlags& f) {
   const auto started = std::chrono::steady_clock::now();
   proxbase::hil_sim::StudyResult result;
   if (f.in_process) {
-    result = proxbase::hil_sim::run_study(general, dev, f.options);
+    result = proxbase::hil_sim::run_study(general, dev, options);
   } else {
     hil_sim::HilStudyOptions h;
     h.rig.iface = f.iface;
@@ -82,7 +94,7 @@ int run_study_command(const StudyFlags& f) {
     h.db = f.db;
     h.questions = f.questions;
     h.stop_timeout = std::chrono::milliseconds(static_cast<long>(f.stop_timeout_s * 1000));
-    if (const int rc = hil_sim::run_hil_study(general, dev, f.options, h, result); rc != 0) return rc;
+    if (const int rc = hil_sim::run_hil_study(general, dev, options, h, result); rc != 0) return rc;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -144,7 +156,7 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   cmd->add_option("--speed", flags->options.approach.speed_mps, "approach speed, m/s")
       ->capture_default_str();
   cmd->add_option("--iface", flags->iface, "HIL: CAN interface")->capture_default_str();
-  cmd->add_option("--config", flags->config, "HIL: robot configuration (YAML)")
+  cmd->add_option("--config", flags->config, "robot configuration (YAML): the HIL rig's daemon and, in both modes, the model gate fine-tuning must pass")
       ->capture_default_str();
   cmd->add_option("--rate-hz", flags->rate_hz, "HIL: daemon loop rate, Hz")->capture_default_str();
   cmd->add_option("--db", flags->db, "HIL: preference store (default: <out>/study.db, fresh)");

@@ -21,6 +21,7 @@
 #include "proxbase/comms/stop_publisher.hpp"
 #include "proxbase/comms/types.hpp"
 #include "proxbase/daemon/daemon.hpp"
+#include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/personalize/personalize.hpp"
 #include "proxbase/personalize/preference_store.hpp"
 #include "proxbase/personalize/questions.hpp"
@@ -447,7 +448,9 @@ class Companion::Impl : public session::VirtualPerson {
         pp::PreferenceStore store(o_.store_path);
         const auto base = proxemics::load_model_file(o_.general_model);
         std::filesystem::create_directories(target.parent_path());
-        const auto r = pp::personalize_person(store, person, base, std::nullopt, target);
+        pp::PersonalizeOptions options;
+        options.fine_tune.gate = daemon::model_gate(config_);  // what the daemon will accept
+        const auto r = pp::personalize_person(store, person, base, std::nullopt, target, options);
         out = {{"type", "personalized"}, {"model_version", r.model.model_version_id}};
       } catch (const std::exception& e) {
         out = {{"type", "error"}, {"message", std::string("personalise: ") + e.what()}};

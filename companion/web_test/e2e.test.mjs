@@ -15,7 +15,7 @@
 //      device, so the app must not offer it there; a second tablet runs the session under IWER
 //      (Meta's WebXR emulation runtime, from npm) with chromium's real WebGL, and the robot
 //      must be drawn where the approach puts it;
-//   7. axe-core: no violation on any screen. Screenshots go to docs/companion/.
+//   7. axe-core: no violation on any screen. Screenshots of each screen (see `shots`).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn, execFileSync } from 'node:child_process';
@@ -30,7 +30,9 @@ const require = createRequire(import.meta.url);
 const here = dirname(fileURLToPath(import.meta.url));
 const source = process.env.PROXBASE_SOURCE_DIR || join(here, '..', '..');
 const build = process.env.PROXBASE_BUILD_DIR || join(source, 'build');
-const shots = join(source, 'docs', 'companion');
+// The screenshots land in the build tree; PROXBASE_SCREENSHOT_DIR=docs/companion refreshes the
+// committed ones (a test run does not touch the source tree).
+const shots = process.env.PROXBASE_SCREENSHOT_DIR || join(build, 'companion_screenshots');
 const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const axeSource = readFileSync(require.resolve('axe-core/axe.min.js'), 'utf8');
 const iwerSource = readFileSync(require.resolve('iwer/build/iwer.min.js'), 'utf8');

@@ -128,6 +128,18 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     return relu ? RowMatrix(pre.cwiseMax(0.0f)) : pre;
   };
   RowMatrix h_train = h_of(a_train), h_val = h_of(a_val);
+  // The base model with the trained layers' weights (the gate's candidate, and the result).
+  auto with_weights = [&](const RowMatrix& w_out, const Eigen::VectorXf& b_out,
+                          const RowMatrix& w_hidden, const Eigen::VectorXf& b_hidden) {
+    pr::ModelData m = base;
+    write_output_layer(m, w_out, b_out);
+    if (hidden) {
+      auto& l = m.layers[static_cast<std::size_t>(layers - 2)];
+      std::copy(w_hidden.data(), w_hidden.data() + w_hidden.size(), l.weight.begin());
+      std::copy(b_hidden.data(), b_hidden.data() + b_hidden.size(), l.bias.begin());
+    }
+    return m;
+  };
   const auto n = static_cast<Eigen::Index>(train.size());
   RowMatrix targets(n, pr::kScoreClasses);
   Eigen::VectorXf weights(n);
@@ -217,6 +229,14 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     report.validation_mae.push_back(mean_absolute_error(p, sel));
     const double value = objective(options.select_by, p, sel);
     if (!options.keep_best_on_validation || value < best) {
+      if (options.gate) {
+        std::string why = options.gate(with_weights(w, b, w2, b2));
+        if (!why.empty()) {
+          ++report.gate_refusals;
+          report.gate_refusal = std::move(why);
+          continue;
+        }
+      }
       best = value;
       best_w = w;
       best_b = b;
@@ -226,12 +246,8 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     }
   }
 
-  FineTuneResult result{base, report};
-  write_output_layer(result.model, best_w, best_b);
+  FineTuneResult result{with_weights(best_w, best_b, best_w2, best_b2), report};
   if (hidden) {
-    auto& l = result.model.layers[static_cast<std::size_t>(layers - 2)];
-    std::copy(best_w2.data(), best_w2.data() + best_w2.size(), l.weight.begin());
-    std::copy(best_b2.data(), best_b2.data() + best_b2.size(), l.bias.begin());
     w2 = best_w2;
     b2 = best_b2;
     h_train = h_of(a_train);

@@ -50,6 +50,21 @@ TEST(ModelGate, never_comfortable_is_refused) {
   EXPECT_NE(why.find("no comfort distance"), std::string::npos) << why;
 }
 
+// What personalisation checks its epochs with: the gate of a configuration, its own limits.
+TEST(ModelGate, the_gate_of_a_configuration_applies_its_model_comfort_limits) {
+  const auto model = comfort_test_model(5, TestModelShape{0.55, 0.0, 0.0, 12});
+  const auto lenient = daemon::model_gate(daemon::load_config(
+      PROXBASE_SOURCE_DIR "/config/robot.yaml", {"safety.model_min_comfort_m=0.4"}));
+  const auto strict_config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml",
+                                                 {"safety.model_min_comfort_m=0.7"});
+  const auto strict = daemon::model_gate(strict_config);
+  EXPECT_EQ(lenient(model), "");
+  const std::string why = strict(model);
+  EXPECT_NE(why.find("below the plausible minimum 0.70 m"), std::string::npos) << why;
+  EXPECT_EQ(why, daemon::check_model_plausibility(model, daemon::comfort_config(strict_config),
+                                                  daemon::ModelGateParams{0.7, 3.0}));
+}
+
 TEST(ModelWatcher, a_harmful_hot_swap_is_refused_and_the_running_model_kept) {
   const auto dir = std::filesystem::temp_directory_path() / "proxbase_model_gate_test";
   std::filesystem::create_directories(dir);

@@ -178,3 +178,47 @@ TEST(FineTune, training_the_last_hidden_layer_moves_only_it_and_the_output_layer
   for (const auto& e : val) f.push_back(e.features);
   EXPECT_NEAR(pp::mean_absolute_error(m.scores(f), val), r.report.validation_mae_after, 1e-3);
 }
+
+// The robot's acceptance check (on the robot: the daemon's plausibility gate) decides which
+// epochs may be kept; a refused epoch is counted and its reason reported.
+TEST(FineTune, an_epoch_the_gate_refuses_is_never_kept) {
+  const auto general = pt::default_shape_model(5);
+  const auto train = pt::person_examples(&pt::planted_person, 18, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  const auto free_run = pp::fine_tune_model(general, train, val, tuned());
+  ASSERT_GT(free_run.report.best_epoch, 3) << "the planted person needs several epochs";
+
+  // Refuses every model whose output layer is the free run's best (the same seed gives the same
+  // epochs): that epoch must not come back, and the kept one is accepted by the gate.
+  pp::FineTuneOptions o = tuned();
+  const auto refused_bias = free_run.model.layers.back().bias;
+  int calls = 0;
+  o.gate = [&](const proxbase::proxemics::ModelData& m) -> std::string {
+    ++calls;
+    return m.layers.back().bias == refused_bias ? "refused for the test" : "";
+  };
+  const auto gated = pp::fine_tune_model(general, train, val, o);
+  EXPECT_GT(calls, 0);
+  EXPECT_EQ(gated.report.gate_refusals, 1);
+  EXPECT_EQ(gated.report.gate_refusal, "refused for the test");
+  EXPECT_NE(gated.report.best_epoch, free_run.report.best_epoch);
+  EXPECT_NE(gated.model.layers.back().bias, refused_bias);
+  EXPECT_EQ(o.gate(gated.model), "");
+  EXPECT_GE(gated.report.validation_objective_after, free_run.report.validation_objective_after);
+}
+
+TEST(FineTune, a_gate_that_refuses_everything_keeps_the_base_model) {
+  const auto general = pt::default_shape_model(5);
+  const auto train = pt::person_examples(&pt::planted_person, 18, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  pp::FineTuneOptions o = tuned();
+  o.gate = [](const proxbase::proxemics::ModelData&) { return std::string("never"); };
+  const auto r = pp::fine_tune_model(general, train, val, o);
+  EXPECT_EQ(r.report.best_epoch, 0);
+  EXPECT_GT(r.report.gate_refusals, 0);
+  for (std::size_t l = 0; l < general.layers.size(); ++l) {
+    EXPECT_EQ(r.model.layers[l].weight, general.layers[l].weight) << "layer " << l;
+    EXPECT_EQ(r.model.layers[l].bias, general.layers[l].bias) << "layer " << l;
+  }
+  EXPECT_EQ(r.report.validation_objective_after, r.report.validation_objective_before);
+}

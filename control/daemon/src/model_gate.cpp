@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "proxbase/common/angles.hpp"
+#include "proxbase/daemon/daemon.hpp"
 #include "proxbase/daemon/loop_body.hpp"
 
 namespace proxbase::daemon {
@@ -50,6 +51,14 @@ std::string check_model_plausibility(const px::ModelData& model, const px::Comfo
     }
   }
   return "";
+}
+
+std::function<std::string(const px::ModelData&)> model_gate(const control::RobotConfig& config) {
+  const px::ComfortConfig comfort = comfort_config(config);
+  const ModelGateParams params{config.safety.model_min_comfort_m, config.safety.model_max_comfort_m};
+  return [comfort, params](const px::ModelData& model) {
+    return check_model_plausibility(model, comfort, params);
+  };
 }
 
 }  // namespace proxbase::daemon

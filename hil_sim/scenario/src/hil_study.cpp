@@ -265,6 +265,12 @@ class HilStudySource final : public StudyTrialSource {
                   r.profile.id, seen ? "hot-swapped to" : "did NOT report",
                   stats_.installed_model_version, stats_.daemon_model_version,
                   stats_.swap_seconds);
+      if (!seen) {
+        // Say why: the daemon's own words about its models (a refusal names the gate's probe).
+        for (const auto& line : rig_.daemon_lines()) {
+          if (line.find("model") != std::string::npos) std::printf("  [daemon] %s\n", line.c_str());
+        }
+      }
     }
     stats_.seconds = seconds_since(begun_);
     std::printf("study: person %d done in %.1f s: MAE general %.2f, FT-ATL %.2f, FT-RS %.2f\n",

@@ -11,9 +11,11 @@
 // The distance floor (safety.*) still bounds whatever a passed model predicts on other scenes.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "proxbase/proxemics/comfort_predictor.hpp"
+#include "proxbase/control/config.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::daemon {
@@ -29,5 +31,10 @@ struct ModelGateParams {
 std::string check_model_plausibility(const proxemics::ModelData& model,
                                      const proxemics::ComfortConfig& comfort,
                                      const ModelGateParams& params);
+
+// The gate exactly as a daemon with this configuration applies it (its comfort settings and
+// safety.model_min/max_comfort_m), for whoever makes models for it: personalisation keeps only
+// epochs that pass (personalize::FineTuneOptions::gate), so the hot swap does not refuse them.
+std::function<std::string(const proxemics::ModelData&)> model_gate(const control::RobotConfig& config);
 
 }  // namespace proxbase::daemon

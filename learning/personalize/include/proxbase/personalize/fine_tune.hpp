@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,13 @@ struct FineTuneOptions {
   bool train_last_hidden = true;
   std::uint64_t seed = 0;       // mini-batch shuffling
   std::uint32_t new_model_version_id = 0;  // 0 = base's model_version_id + 1
+  // The robot's acceptance check for a model ("" = accepted, else why not): on the robot, the
+  // daemon's plausibility gate with its configuration (daemon::model_gate). An epoch is kept
+  // only when its model passes, so fine-tuning never hands the daemon a model its hot swap
+  // would refuse (the person would silently get the general model). Checked only for an epoch
+  // that would be kept, i.e. one better on validation. Empty = no check (unit tests, tools
+  // without a robot configuration).
+  std::function<std::string(const proxemics::ModelData&)> gate;
 };
 
 struct FineTuneReport {
@@ -68,6 +76,8 @@ struct FineTuneReport {
   double validation_objective_before = 0, validation_objective_after = 0;
   double learning_rate = 0;
   int best_epoch = 0;                    // 0 = the base model was kept
+  int gate_refusals = 0;                 // better epochs the gate refused (options.gate)
+  std::string gate_refusal;              // the gate's reason for the last of them
   std::vector<double> validation_mae;    // per epoch, [0] = before
   double seconds = 0;                    // wall time of the whole call
 };
