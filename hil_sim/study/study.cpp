@@ -254,6 +254,8 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     ks.push_back(p.ks_atl_vs_rs);
     s.max_fine_tune_seconds = std::max({s.max_fine_tune_seconds, p.atl.report.seconds,
                                         p.rs.report.seconds});
+    s.gate_constrained_models +=
+        (p.atl.report.gate_refusals > 0 ? 1 : 0) + (p.rs.report.gate_refusals > 0 ? 1 : 0);
   }
   s.mean_mae_general = mean(g);
   s.sd_mae_general = sample_sd(g);
@@ -448,6 +450,7 @@ std::string summary_json(const StudyResult& r) {
   j["spearman_ks_vs_atl_mae"] = {{"r", s.ks_vs_atl_mae.r}, {"p", s.ks_vs_atl_mae.p_two_sided},
                                  {"df", s.ks_vs_atl_mae.df}};
   j["max_fine_tune_seconds"] = s.max_fine_tune_seconds;
+  j["gate_constrained_models"] = s.gate_constrained_models;
   if (s.people_with_both_conditions > 0)
     j["virtual_vs_physical"] = {{"people", s.people_with_both_conditions},
                                 {"mean_abs_mean_diff_before_m", s.mean_abs_diff_before_m},
@@ -526,7 +529,9 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << ".\nSpearman, KS(ATL, RS bearings) vs FT-ATL MAE: r(" << s.ks_vs_atl_mae.df
      << ") = " << fmt(s.ks_vs_atl_mae.r) << ", p = " << fmt(s.ks_vs_atl_mae.p_two_sided, 4)
      << ".\n\nSlowest fine-tuning (all learning rates tried): " << fmt(s.max_fine_tune_seconds, 3)
-     << " s.\n";
+     << " s. The robot's plausibility gate held back " << s.gate_constrained_models << " of "
+     << 2 * r.people.size()
+     << " fine-tuned models (an epoch better on validation refused; an earlier one kept).\n";
   if (r.mode == "hil") {
     md << "\nHIL: per-trial overhead beyond the robot's travel time, median " << fmt(s.median_trial_overhead_s, 3)
        << " s (p90 " << fmt(s.p90_trial_overhead_s, 3) << " s); travel time median "

@@ -127,6 +127,9 @@ struct StudySummary {
   personalize::Correlation spread_vs_mae;   // bearing sd vs MAE, ATL and RS models pooled
   personalize::Correlation ks_vs_atl_mae;   // KS(ATL, RS) vs FT-ATL MAE
   double max_fine_tune_seconds = 0;
+  // Fine-tuned models (ATL and RS) in which the robot's plausibility gate refused at least one
+  // epoch better on validation (FineTuneOptions::gate): the kept epoch is an earlier one.
+  int gate_constrained_models = 0;
   // HIL study only (0 in-process): pooled over every trial of every person.
   double median_trial_overhead_s = 0, p90_trial_overhead_s = 0, median_travel_s = 0;
   double median_person_seconds = 0;
