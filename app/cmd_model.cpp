@@ -46,6 +46,15 @@ void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
                   "0: train exactly --epochs; > 0: stop early on a group-disjoint tenth of the training scenes")
       ->capture_default_str();
   cmd->add_option("--input-noise", c.input_noise, "Gaussian input noise, standardised units")->capture_default_str();
+  cmd->add_option("--average-from", c.average_from_epoch,
+                  "from this epoch on, the model is the mean of the weights after each epoch (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--teachers", c.teachers,
+                  "distil: train this many networks first and learn towards their mean distribution")
+      ->capture_default_str();
+  cmd->add_option("--teacher-weight", c.teacher_weight,
+                  "distil: weight of the teachers' mean distribution against the SORD targets")
+      ->capture_default_str();
   cmd->add_option("--sord", h.sord, "SORD distance: squared | absolute")->capture_default_str();
   cmd->add_option("--sord-scale", c.sord_scale, "SORD scale")->capture_default_str();
   cmd->add_option("--sg-window", c.sg_window, "Savitzky-Golay window (odd, 1 = none)")->capture_default_str();

@@ -239,7 +239,8 @@ std::string to_command_line(const TrainConfig& c) {
   if (c.optimizer == OptimizerKind::kSgd) o << " --momentum " << c.momentum;
   o << " --weight-decay " << c.weight_decay << " --reduction " << (c.reduction == Reduction::kMean ? "mean" : "sum")
     << " --batch " << c.batch_size << " --epochs " << c.max_epochs << " --patience " << c.patience
-    << " --input-noise " << c.input_noise
+    << " --input-noise " << c.input_noise << " --average-from " << c.average_from_epoch
+    << " --teachers " << c.teachers << " --teacher-weight " << c.teacher_weight
     << " --sord " << (c.sord_metric == SordMetric::kSquared ? "squared" : "absolute") << " --sord-scale " << c.sord_scale
     << " --sg-window " << c.sg_window << " --sg-order " << c.sg_order
     << " --score " << (c.score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax") << " --seed " << c.seed;

@@ -111,7 +111,10 @@ std::string TrainConfig::describe() const {
   if (optimizer == OptimizerKind::kSgd) o << " momentum=" << momentum;
   o << " wd=" << weight_decay << " reduction=" << (reduction == Reduction::kMean ? "mean" : "sum")
     << " batch=" << batch_size << (patience > 0 ? " epochs<=" : " epochs=") << max_epochs
-    << " patience=" << patience << " noise=" << input_noise
+    << " patience=" << patience << " noise=" << input_noise;
+  if (average_from_epoch > 0) o << " average_from=" << average_from_epoch;
+  if (teachers > 0) o << " teachers=" << teachers << ":" << teacher_weight;
+  o
     << " sord=" << (sord_metric == SordMetric::kSquared ? "squared" : "absolute") << ":" << sord_scale
     << " sg=" << sg_window << "/" << sg_order
     << " score=" << (score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax")
@@ -286,11 +289,26 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
                         const EpochHook& on_epoch) {
   if (train.size() == 0) throw std::invalid_argument("train_model: empty training set");
   if (c.batch_size <= 0 || c.max_epochs <= 0) throw std::invalid_argument("train_model: bad batch/epochs");
+  if (c.average_from_epoch < 0) throw std::invalid_argument("train_model: average_from_epoch < 0");
+  if (c.teachers < 0 || !(c.teacher_weight >= 0.0 && c.teacher_weight <= 1.0))
+    throw std::invalid_argument("train_model: teachers < 0 or teacher_weight outside [0, 1]");
   const auto t0 = std::chrono::steady_clock::now();
   TrainResult r;
   r.standardiser = Standardiser::fit(train.x);
   const Eigen::MatrixXd x = r.standardiser.apply(train.x);
-  const Eigen::MatrixXd t = sord_labels(train.y, c.sord_metric, c.sord_scale);
+  Eigen::MatrixXd t = sord_labels(train.y, c.sord_metric, c.sord_scale);
+  if (c.teachers > 0) {
+    Eigen::MatrixXd mean_p = Eigen::MatrixXd::Zero(t.rows(), t.cols());
+    for (int k = 1; k <= c.teachers; ++k) {
+      TrainConfig tc = c;
+      tc.teachers = 0;
+      tc.seed = c.seed + static_cast<std::uint64_t>(k);
+      tc.verbose = false;
+      const TrainResult teacher = train_model(train, Examples{}, tc);
+      mean_p += teacher.network.distributions(teacher.standardiser.apply(train.x));
+    }
+    t = c.teacher_weight * (mean_p / c.teachers) + (1.0 - c.teacher_weight) * t;
+  }
   const Eigen::MatrixXd xd = dev.size() > 0 ? r.standardiser.apply(dev.x) : Eigen::MatrixXd();
 
   Mlp net(proxemics::kFeatureCount, c.hidden, proxemics::kScoreClasses, c.seed);
@@ -315,6 +333,8 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
   };
   const bool early_stopping = c.patience > 0 && dev.size() > 0;
   Mlp best = net;
+  Mlp mean;        // the weight average (average_from_epoch > 0)
+  int averaged = 0;
   double best_mae = std::numeric_limits<double>::infinity();
   long step = 0;
   MlpGradients g;
@@ -357,22 +377,34 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       }
     }
     r.epochs_run = epoch;
-    if (on_epoch) on_epoch(epoch, net, r.standardiser);
+    if (c.average_from_epoch > 0 && epoch >= c.average_from_epoch) {
+      if (averaged++ == 0) {
+        mean = net;
+      } else {
+        const double k = 1.0 / averaged;
+        for (std::size_t l = 0; l < layers; ++l) {
+          mean.w[l] += k * (net.w[l] - mean.w[l]);
+          mean.b[l] += k * (net.b[l] - mean.b[l]);
+        }
+      }
+    }
+    const Mlp& current = averaged > 0 ? mean : net;
+    if (on_epoch) on_epoch(epoch, current, r.standardiser);
     if (!early_stopping) continue;
-    const double m = dev_mae(net);
+    const double m = dev_mae(current);
     if (c.verbose) std::fprintf(stderr, "epoch %d hold-out MAE %.3f\n", epoch, m);
     if (m < best_mae) {
       best_mae = m;
-      best = net;
+      best = current;
       r.best_epoch = epoch;
     } else if (epoch - r.best_epoch >= c.patience) {
       break;
     }
   }
-  if (!early_stopping) {  // the fixed-count recipe: the last epoch
-    best = net;
+  if (!early_stopping) {  // the fixed-count recipe: the last epoch (or the average up to it)
+    best = averaged > 0 ? mean : net;
     r.best_epoch = r.epochs_run;
-    best_mae = dev_mae(net);
+    best_mae = dev_mae(best);
   }
   r.network = best;
   r.dev_mae = dev.size() > 0 ? best_mae : 0.0;

@@ -143,3 +143,41 @@ TEST(Trainer, exported_model_has_the_engine_shape_and_training_statistics) {
   EXPECT_NEAR(r.model.feature_mean[0], train.x.row(0).mean(), 1e-5);
   EXPECT_NO_THROW(pp::serialize_model(r.model));
 }
+
+TEST(Trainer, weight_averaging_returns_the_mean_of_the_weights_after_each_averaged_epoch) {
+  const pl::Examples train = synthetic(64, 3);
+  pl::TrainConfig c;
+  c.hidden = {8};
+  c.max_epochs = 4;
+  // The plain run's weights after each epoch (the hook sees them as they are).
+  std::vector<pl::Mlp> after;
+  pl::train_model(train, {}, c, [&](int, const pl::Mlp& net, const pl::Standardiser&) {
+    after.push_back(net);
+  });
+  ASSERT_EQ(after.size(), 4u);
+  c.average_from_epoch = 2;
+  const auto averaged = pl::train_model(train, {}, c);
+  for (std::size_t l = 0; l < after[0].w.size(); ++l) {
+    const Eigen::MatrixXd mean_w = (after[1].w[l] + after[2].w[l] + after[3].w[l]) / 3.0;
+    const Eigen::VectorXd mean_b = (after[1].b[l] + after[2].b[l] + after[3].b[l]) / 3.0;
+    EXPECT_LT((averaged.network.w[l] - mean_w).cwiseAbs().maxCoeff(), 1e-12) << "layer " << l;
+    EXPECT_LT((averaged.network.b[l] - mean_b).cwiseAbs().maxCoeff(), 1e-12) << "layer " << l;
+  }
+  c.average_from_epoch = 4;  // averaging only the last epoch: the plain result
+  EXPECT_EQ(pl::train_model(train, {}, c).network.w[0], after[3].w[0]);
+}
+
+TEST(Trainer, distillation_with_teacher_weight_zero_is_plain_training_and_otherwise_changes_it) {
+  const pl::Examples train = synthetic(64, 4);
+  pl::TrainConfig c;
+  c.hidden = {8};
+  c.max_epochs = 5;
+  const auto plain = pl::train_model(train, {}, c);
+  c.teachers = 2;
+  c.teacher_weight = 0.0;
+  EXPECT_EQ(pl::train_model(train, {}, c).network.w[0], plain.network.w[0]);
+  c.teacher_weight = 0.5;
+  const auto distilled = pl::train_model(train, {}, c);
+  EXPECT_GT((distilled.network.w[0] - plain.network.w[0]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NE(c.describe().find("teachers=2:0.5"), std::string::npos) << c.describe();
+}

@@ -52,6 +52,16 @@ struct TrainConfig {
   // Gaussian noise (standard deviation, in standardised feature units) added to each batch's
   // inputs: an augmentation against memorising the few hundred training scenes.
   double input_noise = 0.0;
+  // Weight averaging (SWA): from this epoch on, the model is the running mean of the weights
+  // after each epoch (the epoch hook and the result see the mean); 0 = off, the last weights.
+  // A mean of the points SGD visits at a constant rate lies nearer the middle of the flat
+  // region they wander in than any one of them.
+  int average_from_epoch = 0;
+  // Distillation: first train `teachers` networks on the same items (this recipe, seeds
+  // seed + 1..teachers), then train this one towards teacher_weight x their mean class
+  // distribution + (1 - teacher_weight) x the SORD targets. 0 = plain SORD targets.
+  int teachers = 0;
+  double teacher_weight = 0.5;
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
   int sg_window = 15;                   // Savitzky-Golay smoothing written into the model
