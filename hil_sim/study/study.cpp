@@ -491,8 +491,16 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
     csv << "person,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
            "comfort_cm_ft_atl,comfort_cm_ft_rs,truth_cm_general,truth_cm_ft_atl,truth_cm_ft_rs,"
            "lr_ft_atl,lr_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
-           "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs\n";
-    for (const auto& p : r.people)
+           "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs,"
+           "gate_refusals_atl,gate_refusals_rs,min_expected_stop_m\n";
+    for (const auto& p : r.people) {
+      // The person's closest expected stop over the study's bearings (-90..90 deg): below the
+      // daemon's safety.model_min_comfort_m no model it accepts can match it there.
+      double closest = std::numeric_limits<double>::infinity();
+      for (int deg = -90; deg <= 90; ++deg) {
+        closest = std::min(closest, expected_stop_distance_m(p.profile, deg_to_rad(deg),
+                                                             r.options.approach));
+      }
       csv << p.profile.id << ',' << p.profile.front_m << ',' << p.profile.side_m << ','
           << p.profile.asymmetry_m << ',' << p.general.mae << ',' << p.atl.mae << ',' << p.rs.mae
           << ',' << p.general.comfort_cm << ',' << p.atl.comfort_cm << ',' << p.rs.comfort_cm
@@ -500,7 +508,10 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
           << p.rs.comfort_truth_cm << ',' << p.atl.learning_rate << ',' << p.rs.learning_rate
           << ',' << p.atl.bearing_sd_deg << ',' << p.rs.bearing_sd_deg << ',' << p.ks_atl_vs_rs
           << ',' << p.outliers_removed << ',' << p.planted_outliers << ','
-          << p.atl.report.seconds << ',' << p.rs.report.seconds << '\n';
+          << p.atl.report.seconds << ',' << p.rs.report.seconds << ','
+          << p.atl.report.gate_refusals << ',' << p.rs.report.gate_refusals << ',' << closest
+          << '\n';
+    }
   }
   std::ofstream(dir / "summary.json") << summary_json(r) << '\n';
   const auto& s = r.summary;

@@ -15,9 +15,13 @@ namespace proxbase::hil_sim {
 ChildProcess::~ChildProcess() { stop(std::chrono::milliseconds(1000)); }
 
 std::string ChildProcess::start(const std::vector<std::string>& argv, std::string prefix,
-                                bool verbose) {
+                                bool verbose, const std::string& log_path) {
   prefix_ = std::move(prefix);
   verbose_ = verbose;
+  if (!log_path.empty()) {
+    log_ = std::fopen(log_path.c_str(), "we");
+    if (log_ == nullptr) return "log " + log_path + ": " + std::strerror(errno);
+  }
   int pipe_fds[2];
   if (::pipe2(pipe_fds, O_CLOEXEC) != 0) return std::string("pipe: ") + std::strerror(errno);
   std::vector<char*> args;
@@ -49,12 +53,21 @@ void ChildProcess::read_loop(int fd) {
       std::string line = pending.substr(0, nl);
       pending.erase(0, nl + 1);
       if (verbose_) std::fprintf(stderr, "%s%s\n", prefix_.c_str(), line.c_str());
+      if (log_ != nullptr) {
+        std::fprintf(log_, "%s\n", line.c_str());
+        std::fflush(log_);
+      }
       std::lock_guard lock(mutex_);
       lines_.push_back(std::move(line));
       changed_.notify_all();
     }
   }
   ::close(fd);
+  if (log_ != nullptr) {
+    if (!pending.empty()) std::fprintf(log_, "%s\n", pending.c_str());
+    std::fclose(log_);
+    log_ = nullptr;
+  }
   std::lock_guard lock(mutex_);
   if (!pending.empty()) lines_.push_back(pending);
   eof_ = true;
@@ -94,6 +107,10 @@ int ChildProcess::stop(std::chrono::milliseconds grace) {
     }
   }
   if (reader_.joinable()) reader_.join();
+  if (log_ != nullptr) {  // no reader ever ran (start failed after opening it)
+    std::fclose(log_);
+    log_ = nullptr;
+  }
   return reaped_ ? status_ : -1;
 }
 

@@ -450,10 +450,10 @@ int HilRig::start() {
   dds_ = std::make_unique<comms::Participant>(domain_, security_);
   started_ = true;
 
-  std::printf("%s: starting simulated drives on %s (bus log %s/bus.log)\n", p,
-              options_.iface.c_str(), out.c_str());
+  std::printf("%s: starting simulated drives on %s (bus log %s/bus.log, their output in "
+              "%s/hil_sim.log)\n", p, options_.iface.c_str(), out.c_str(), out.c_str());
   if (auto err = sim_.start(simulator_argv(config_, options_, socket_, out + "/bus.log"),
-                            "  [hil_sim] ", options_.verbose);
+                            "  [hil_sim] ", options_.verbose, out + "/hil_sim.log");
       !err.empty()) {
     std::fprintf(stderr, "%s: %s\n", p, err.c_str());
     return 3;
@@ -463,9 +463,10 @@ int HilRig::start() {
     for (const auto& l : sim_.lines()) std::fprintf(stderr, "  [hil_sim] %s\n", l.c_str());
     return 3;
   }
-  std::printf("%s: starting the daemon (proxbased, %.0f Hz loop, DDS domain %u)\n", p,
-              options_.loop_rate_hz, domain_);
-  if (auto err = daemon_.start(daemon_argv(options_, domain_, security_), "  [daemon] ", options_.verbose);
+  std::printf("%s: starting the daemon (proxbased, %.0f Hz loop, DDS domain %u; its output in "
+              "%s/daemon.log)\n", p, options_.loop_rate_hz, domain_, out.c_str());
+  if (auto err = daemon_.start(daemon_argv(options_, domain_, security_), "  [daemon] ",
+                               options_.verbose, out + "/daemon.log");
       !err.empty()) {
     std::fprintf(stderr, "%s: %s\n", p, err.c_str());
     return 3;

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <condition_variable>
 #include <mutex>
 #include <string>
@@ -23,7 +24,10 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
 
   // Returns an error message, empty on success.
-  std::string start(const std::vector<std::string>& argv, std::string prefix, bool verbose);
+  // A non-empty `log_path` also gets every line as it arrives (flushed per line, so it survives
+  // a crash of either side), whatever `verbose` says.
+  std::string start(const std::vector<std::string>& argv, std::string prefix, bool verbose,
+                    const std::string& log_path = {});
   // Waits until a line containing `needle` was printed, the child exited, or the timeout passed.
   bool wait_for_line(const std::string& needle, std::chrono::milliseconds timeout);
   bool running();
@@ -40,6 +44,7 @@ class ChildProcess {
   bool reaped_ = false;
   std::string prefix_;
   bool verbose_ = false;
+  std::FILE* log_ = nullptr;  // reader thread only, after start()
   std::thread reader_;
   std::mutex mutex_;
   std::condition_variable changed_;
