@@ -23,9 +23,14 @@
       <Peers>
         <Peer address="127.0.0.1" />
       </Peers>
-      <!-- A killed process stays matched for this long (Cyclone's default is 10 s). The stop
-           topic's manual-by-topic lease (qos::stop, 0.5 s) is what the dead-man watches. -->
-      <LeaseDuration>1s</LeaseDuration>
+      <!-- A killed process stays matched for this long (Cyclone's default is 10 s); the stop
+           topic's manual-by-topic lease (qos::stop, 0.5 s) is what the dead-man watches, so this
+           lease is not a safety figure. Not shorter: a User-Mode Linux guest stalls every process
+           for up to a second now and then, and with 1 s a stall let leases lapse; the secure
+           handshake Cyclone then starts anew can hang until its 100 s timeout and leave the two
+           participants unmatched for good (the companion on the vcan rig never reached the
+           daemon, 4 runs of 4; with 5 s, 2 of 2 completed). The robot's file uses 5 s too. -->
+      <LeaseDuration>5s</LeaseDuration>
     </Discovery>
   </Domain>
 </CycloneDDS>
