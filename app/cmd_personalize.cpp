@@ -6,14 +6,15 @@
 // store that fails SQLite's integrity check is refused (exit 2) before anything is read from it.
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "command_registry.hpp"
 #include "proxbase/common/install_paths.hpp"
-#include "proxbase/control/config.hpp"
 #include "proxbase/daemon/daemon.hpp"
 #include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/personalize/personalize.hpp"
@@ -37,9 +38,9 @@ struct PersonalizeFlags {
 
 int run_personalize_command(const PersonalizeFlags& f) {
   // The daemon's configuration first: its plausibility gate decides which epochs may be kept.
-  control::RobotConfig config;
+  std::function<std::string(const proxemics::ModelData&)> gate;
   try {
-    config = daemon::load_config(f.config, {});
+    gate = daemon::model_gate(daemon::load_config(f.config, {}));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "personalize: robot configuration %s (--config): %s\n", f.config.c_str(),
                  e.what());
@@ -81,7 +82,7 @@ int run_personalize_command(const PersonalizeFlags& f) {
   pp::PersonalizeOptions options;
   options.training_sessions = f.train_sessions;
   options.validation_sessions = f.validation_sessions;
-  options.fine_tune.gate = daemon::model_gate(config);
+  options.fine_tune.gate = std::move(gate);
   const auto r = pp::personalize_person(store, f.person, base, parent_row, out, options);
   const auto& m = r.report;
   std::printf("personalize %s: base %s (version %u) -> %s (version %u)\n", f.person.c_str(),

@@ -304,8 +304,8 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       tc.teachers = 0;
       tc.seed = c.seed + static_cast<std::uint64_t>(k);
       tc.verbose = false;
-      const TrainResult teacher = train_model(train, Examples{}, tc);
-      mean_p += teacher.network.distributions(teacher.standardiser.apply(train.x));
+      // Same items, so the teacher's standardiser is this one: `x` is its input too.
+      mean_p += train_model(train, Examples{}, tc).network.distributions(x);
     }
     t = c.teacher_weight * (mean_p / c.teachers) + (1.0 - c.teacher_weight) * t;
   }

@@ -14,8 +14,8 @@
 #include <functional>
 #include <string>
 
-#include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/control/config.hpp"
+#include "proxbase/proxemics/comfort_predictor.hpp"
 #include "proxbase/proxemics/model_file.hpp"
 
 namespace proxbase::daemon {
