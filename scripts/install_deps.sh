@@ -37,10 +37,25 @@ else
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# The companion's browser test: playwright-core and axe-core from npm, pinned by the lock file
-# (no browser download: the test drives Debian's /usr/bin/chromium).
+# Debian's nodejs comes without npm (a package of its own); a NodeSource nodejs bundles it and
+# conflicts with Debian's npm, so npm is installed only when no npm is there.
+if ! command -v npm >/dev/null; then
+  echo "install_deps: installing npm"
+  SUDO=""
+  [[ $(id -u) -eq 0 ]] || SUDO=sudo
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm ||
+    { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm; }
+fi
+
+# The companion's browser test: playwright-core, axe-core and iwer from npm, pinned by the lock
+# file (no browser download: the test drives Debian's /usr/bin/chromium). npm ci again whenever a
+# dependency of package.json is missing from node_modules (an older checkout's node_modules).
 web_test="$(cd "$(dirname "$0")/.." && pwd)/companion/web_test"
-if [[ ! -d $web_test/node_modules/playwright-core || ! -d $web_test/node_modules/axe-core ]]; then
+missing_module=""
+for m in $(node -e 'const p=require(process.argv[1]);console.log(Object.keys({...p.dependencies,...p.devDependencies}).join(" "))' "$web_test/package.json"); do
+  [[ -d $web_test/node_modules/$m ]] || missing_module=$m
+done
+if [[ -n $missing_module ]]; then
   echo "install_deps: npm ci in companion/web_test"
   (cd "$web_test" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
 fi
