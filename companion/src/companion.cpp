@@ -85,7 +85,7 @@ class Companion::Impl : public session::VirtualPerson {
     if (!config_.dds_security) {
       std::fprintf(stderr, "proxbase-companion: WARNING: DDS Security is OFF (dds.security: off)\n");
     }
-    general_profile_ = general_profile();
+    general_profile_ = model_profile(o_.general_model, &general_version_);
     web_ = std::make_unique<WebServer>(
         o_.web, WebHandlers{[this](ClientId c) { on_open(c); },
                             [this](ClientId c, const std::string& t) { on_message(c, t); },
@@ -126,18 +126,19 @@ class Companion::Impl : public session::VirtualPerson {
     virtual_bearing_ = bearing;
   }
   void robot_at(double d) override {
-    web_->broadcast(json{{"type", "virtual_robot"}, {"distance_m", d},
-                         {"bearing_deg", rad_to_deg(-virtual_bearing_)}}.dump());
+    send_to_paired(json{{"type", "virtual_robot"}, {"distance_m", d},
+                        {"bearing_deg", rad_to_deg(-virtual_bearing_)}});
   }
   bool take_stop() override { return virtual_stop_.exchange(false); }
   std::optional<int> ask(const pp::DialogueItem& item, int index) override {
     std::unique_lock lock(mutex_);
     const std::uint32_t id = ++virtual_prompt_id_;
     pending_answer_.reset();
-    web_->broadcast(json{{"type", "prompt"}, {"prompt_id", id}, {"trial_id", index + 1},
-                         {"object", item.object}, {"question", item.question},
-                         {"answers", {item.answers[0], item.answers[1]}}, {"virtual", true}}
-                        .dump());
+    const std::string text = json{{"type", "prompt"}, {"prompt_id", id}, {"trial_id", index + 1},
+                                  {"object", item.object}, {"question", item.question},
+                                  {"answers", {item.answers[0], item.answers[1]}}, {"virtual", true}}
+                                 .dump();
+    for (const ClientId to : paired_clients_locked()) web_->send(to, text);
     virtual_prompt_open_ = id;
     answer_cv_.wait(lock, [&] { return pending_answer_.has_value() || cancel_.load(); });
     virtual_prompt_open_ = 0;
@@ -166,6 +167,25 @@ class Companion::Impl : public session::VirtualPerson {
   }
 
   void reply(ClientId c, const json& j) { web_->send(c, j.dump()); }
+
+  // What a session shows (where the approach is, the object, the question, how it ended) goes to
+  // paired tablets only. Every other browser has the read-only view: the robot's state (the 10 Hz
+  // `state`) and Stop.
+  std::vector<ClientId> paired_clients_locked() const {
+    std::vector<ClientId> out;
+    for (const auto& [id, st] : clients_)
+      if (st.paired) out.push_back(id);
+    return out;
+  }
+  void send_to_paired(const json& j) {
+    std::vector<ClientId> to;
+    {
+      std::lock_guard lock(mutex_);
+      to = paired_clients_locked();
+    }
+    const std::string text = j.dump();
+    for (const ClientId c : to) web_->send(c, text);
+  }
 
   void on_message(ClientId c, const std::string& text) {
     const json m = json::parse(text, nullptr, false);
@@ -204,6 +224,7 @@ class Companion::Impl : public session::VirtualPerson {
     if (type == "pair") {
       const auto token = pairing_.redeem(m.value("code", ""), m.value("device", "tablet"));
       if (!token) {
+        std::fprintf(stderr, "proxbase-companion: pairing refused (a wrong, used or expired code)\n");
         reply(c, {{"type", "pair_refused"}, {"message", "That code is not valid. Ask for a new one."}});
         return;
       }
@@ -221,6 +242,8 @@ class Companion::Impl : public session::VirtualPerson {
     }
     try {
       if (type == "reset") {
+        // During a session the session releases the base itself, after each stop's question.
+        if (session_running() ) throw std::runtime_error("a session is running; it lets the robot move again itself");
         reply(c, {{"type", "reset_ack"}, {"sent", stop_.reset()}});
       } else if (type == "add_person") {
         add_person(c, m.value("name", ""));
@@ -234,7 +257,7 @@ class Companion::Impl : public session::VirtualPerson {
       } else if (type == "sus") {
         sus(c, m);
       } else if (type == "comfort") {
-        reply(c, comfort_message());
+        reply(c, comfort_message(m.value("person", "")));
       } else if (type == "ack_notice") {
         std::lock_guard lock(mutex_);
         link_notice_.clear();
@@ -332,12 +355,12 @@ class Companion::Impl : public session::VirtualPerson {
       so.cancel = &cancel_;
       so.virtual_decel_mps2 = config_.decel;
       so.before_approach = [&](int i, double bearing) {
-        web_->broadcast(json{{"type", "trial"}, {"k", i + 1}, {"n", trials}, {"condition", condition},
-                             {"bearing_deg", rad_to_deg(-bearing)}}.dump());
+        send_to_paired(json{{"type", "trial"}, {"k", i + 1}, {"n", trials}, {"condition", condition},
+                            {"bearing_deg", rad_to_deg(-bearing)}});
         return true;
       };
       so.object_fetched = [&](int i, const pp::DialogueItem& item) {
-        web_->broadcast(json{{"type", "object"}, {"k", i + 1}, {"object", item.object}}.dump());
+        send_to_paired(json{{"type", "object"}, {"k", i + 1}, {"object", item.object}});
       };
       so.approach_sent = [&](int) {
         std::lock_guard lock(mutex_);
@@ -349,10 +372,10 @@ class Companion::Impl : public session::VirtualPerson {
           std::lock_guard lock(mutex_);
           approach_active_ = false;
         }
-        web_->broadcast(json{{"type", "trial_result"}, {"k", r.index + 1}, {"n", r.planned},
-                             {"source", pp::to_string(r.source)},
-                             {"stop_distance_m", r.stop_distance_m ? json(*r.stop_distance_m) : json(nullptr)},
-                             {"answer", r.answer}}.dump());
+        send_to_paired(json{{"type", "trial_result"}, {"k", r.index + 1}, {"n", r.planned},
+                            {"source", pp::to_string(r.source)},
+                            {"stop_distance_m", r.stop_distance_m ? json(*r.stop_distance_m) : json(nullptr)},
+                            {"answer", r.answer}});
       };
       session::SessionResult result;
       if (condition == "virtual") {
@@ -369,7 +392,7 @@ class Companion::Impl : public session::VirtualPerson {
       session_running_ = false;
       approach_active_ = false;
     }
-    web_->broadcast(json{{"type", "session_end"}, {"reason", end}}.dump());
+    send_to_paired(json{{"type", "session_end"}, {"reason", end}});
   }
 
   // The room and person the daemon sees, for the virtual condition's scene.
@@ -463,12 +486,12 @@ class Companion::Impl : public session::VirtualPerson {
     });
   }
 
-  // The general model's profile for a person at the origin of the default room: the baseline of
-  // the comfort picture.
-  std::vector<double> general_profile() {
+  // A model's comfort profile for a person at the origin of the default room (the general one
+  // is the baseline of the comfort picture); empty, with a log line, when it cannot be had.
+  std::vector<double> model_profile(const std::filesystem::path& file, std::uint32_t* version) const {
     std::vector<double> out;
     try {
-      const auto model = proxemics::load_model_file(o_.general_model);
+      const auto model = proxemics::load_model_file(file);
       auto engine = std::make_unique<proxemics::DefaultEngine>();
       std::string error;
       if (!engine->load(model, &error)) throw std::runtime_error(error);
@@ -479,25 +502,55 @@ class Companion::Impl : public session::VirtualPerson {
       float radius[proxemics::kProfileBearings];
       proxemics::comfort_profile_in_world(predictor, *engine, {0.0, 0.0, 0.0}, room.room, scratch, radius);
       for (float r : radius) out.push_back(r);
-      general_version_ = model.model_version_id;
+      *version = model.model_version_id;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "proxbase-companion: no general profile (%s): %s\n",
-                   o_.general_model.c_str(), e.what());
+      std::fprintf(stderr, "proxbase-companion: no comfort profile of %s: %s\n", file.c_str(), e.what());
     }
     return out;
   }
 
-  json comfort_message() {
+  bool session_running() {
     std::lock_guard lock(mutex_);
-    json person = json::array();
-    if (have_radius_ && (radius_msg_.flags & proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_PROFILE_VALID)) {
-      for (float r : radius_msg_.profile) person.push_back(r);
+    return session_running_;
+  }
+
+  // This person's comfort picture: the profile the daemon last published from THEIR model
+  // (ComfortRadius.model_owner). When their own model file is newer than that (they have not been
+  // in front of the robot since it learned) or the daemon never ran it, that file's profile in
+  // the default room; with no model of their own, none, and the app says so. Never another
+  // person's profile, nor the general model's passed off as theirs.
+  json comfort_message(const std::string& person) {
+    json profile = json::array();
+    std::string source = "none";
+    std::uint32_t version = 0;
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto it = radius_by_owner_.find(person); !person.empty() && it != radius_by_owner_.end()) {
+        for (float r : it->second.profile) profile.push_back(r);
+        version = it->second.model_version;
+        source = "robot";
+      }
+    }
+    if (!person.empty() && !config_.model_people_dir.empty()) {
+      const auto own = install::person_model(config_.model_people_dir, person);
+      std::error_code ec;
+      if (own && std::filesystem::exists(*own, ec)) {
+        std::uint32_t v = 0;
+        const auto from_file = model_profile(*own, &v);
+        if (!from_file.empty() && (source == "none" || v > version)) {
+          profile = from_file;
+          source = "model_file";
+          version = v;
+        }
+      }
     }
     return {{"type", "comfort"},
             {"general", general_profile_},
             {"general_version", general_version_},
-            {"person", person},
-            {"person_version", have_radius_ ? radius_msg_.model_version : 0u}};
+            {"person", profile},
+            {"person_id", person},
+            {"person_source", source},
+            {"person_version", version}};
   }
 
   // --- DDS side (the run() thread) -------------------------------------------------------------
@@ -511,7 +564,10 @@ class Companion::Impl : public session::VirtualPerson {
     {
       std::lock_guard lock(mutex_);
       while (states_.take(b)) base_ = b, have_base_ = true;
-      while (radius_.take(r)) radius_msg_ = r, have_radius_ = true;
+      while (radius_.take(r)) {
+        if (r.flags & proxbase_msgs_msg_dds__ComfortRadius_Constants_FLAG_PROFILE_VALID)
+          radius_by_owner_[std::string(comms::get_string(r.model_owner))] = r;
+      }
       while (poses_.take(pose)) pose_ = pose;
       while (rooms_.take(room)) room_ = room;
     }
@@ -521,7 +577,7 @@ class Companion::Impl : public session::VirtualPerson {
                          {"object", comms::get_string(p.object)}, {"question", comms::get_string(p.question)},
                          {"answers", {comms::get_string(p.answers[0]), comms::get_string(p.answers[1])}}});
     }
-    for (const auto& j : prompts) web_->broadcast(j.dump());
+    for (const auto& j : prompts) send_to_paired(j);
   }
 
   json state_message() {
@@ -607,8 +663,7 @@ class Companion::Impl : public session::VirtualPerson {
   std::condition_variable answer_cv_;
   msg::BaseState base_{};
   bool have_base_ = false;
-  msg::ComfortRadius radius_msg_{};
-  bool have_radius_ = false;
+  std::map<std::string, msg::ComfortRadius> radius_by_owner_;  // the last valid profile per model owner
   msg::PersonPose pose_{};
   msg::Room room_{};
   std::thread session_thread_;

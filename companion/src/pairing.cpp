@@ -45,6 +45,7 @@ void PairingStore::load() const {
   // read afresh by every operation.
   codes_.clear();
   devices_.clear();
+  wrong_codes_ = 0;
   std::error_code ec;
   if (!std::filesystem::exists(file_, ec)) return;
   std::ifstream in(file_);
@@ -60,6 +61,7 @@ void PairingStore::load() const {
   for (const auto& c : j.value("codes", nlohmann::json::array())) {
     codes_.push_back({c.value("code_sha256", ""), c.value("expires_ns", std::int64_t{0})});
   }
+  wrong_codes_ = j.value("wrong_codes", 0);
 }
 
 void PairingStore::save() const {
@@ -70,6 +72,7 @@ void PairingStore::save() const {
   }
   j["codes"] = nlohmann::json::array();
   for (const auto& c : codes_) j["codes"].push_back({{"code_sha256", c.hash}, {"expires_ns", c.expires_ns}});
+  j["wrong_codes"] = wrong_codes_;
   std::filesystem::create_directories(file_.parent_path().empty() ? "." : file_.parent_path());
   const std::string tmp = file_.string() + ".tmp";
   const std::string text = j.dump(2) + "\n";
@@ -91,6 +94,7 @@ std::string PairingStore::new_code() {
   const std::int64_t now = now_ns();
   std::erase_if(codes_, [now](const Code& c) { return c.expires_ns < now; });
   codes_.push_back({hash_of(code), now + std::chrono::duration_cast<std::chrono::nanoseconds>(kCodeLifetime).count()});
+  wrong_codes_ = 0;
   save();
   return code;
 }
@@ -102,8 +106,16 @@ std::optional<std::string> PairingStore::redeem(const std::string& code, const s
   const std::string h = hash_of(code);
   const auto it = std::find_if(codes_.begin(), codes_.end(),
                                [&](const Code& c) { return c.hash == h && c.expires_ns >= now; });
-  if (it == codes_.end()) return std::nullopt;
+  if (it == codes_.end()) {
+    if (++wrong_codes_ >= kMaxWrongCodes) {
+      codes_.clear();  // someone is guessing: void every pending code
+      wrong_codes_ = 0;
+    }
+    save();
+    return std::nullopt;
+  }
   codes_.erase(it);  // once
+  wrong_codes_ = 0;
   std::string token = random_hex(32);
   devices_.push_back({hash_of(token), device.substr(0, 64), now});
   save();

@@ -38,20 +38,38 @@ function send(message) {
   return false;
 }
 
+// True once per element per debounce window: a shaky or double touch counts once.
+function firstTap(element) {
+  const now = performance.now();
+  if (now - (state.lastTap.get(element) || -1e9) < TAP_DEBOUNCE_MS) return false;
+  state.lastTap.set(element, now);
+  return true;
+}
+
 // One tap per element per debounce window, on pointerdown (the fastest event a touch gives), or
 // on `on` where the action needs the user activation only a touch's release gives.
 function onTap(element, action, on = 'pointerdown') {
   const fire = (event) => {
     event.preventDefault();
-    const now = performance.now();
-    if (now - (state.lastTap.get(element) || -1e9) < TAP_DEBOUNCE_MS) return;
-    state.lastTap.set(element, now);
-    action();
+    if (firstTap(element)) action();
   };
   element.addEventListener(on, fire);
   element.addEventListener('keydown', (e) => { if (e.key === 'Enter' || e.key === ' ') fire(e); });
   if (on !== 'click') element.addEventListener('click', (e) => e.preventDefault());
 }
+
+// A form's submit, debounced like a tap (a double tap on "Add" adds one person, on "Send" one
+// questionnaire).
+function onSubmit(form, action) {
+  form.addEventListener('submit', (e) => {
+    e.preventDefault();
+    if (firstTap(form)) action();
+  });
+}
+
+// What only a paired tablet is shown: an unpaired browser keeps the read-only view (the robot's
+// state and Stop). The companion sends these to paired tablets only; this is the app's own guard.
+const SESSION_MESSAGES = new Set(['trial', 'object', 'virtual_robot', 'prompt', 'trial_result', 'session_end']);
 
 function setLink(text, cls) {
   const el = $('link');
@@ -75,6 +93,7 @@ function connect() {
 }
 
 function handle(m) {
+  if (SESSION_MESSAGES.has(m.type) && !state.paired) return;
   switch (m.type) {
     case 'welcome':
       state.paired = m.paired;
@@ -104,6 +123,8 @@ function handle(m) {
     case 'state':
       state.lastState = m;
       $('robot-status').textContent = describeRobot(m);
+      // A Stop outside a session (from any browser) keeps the base latched until released here.
+      $('release').hidden = !(state.paired && m.base_seen && m.base && m.base.latched && !m.session_running);
       if (m.link_notice) showNotice(m.link_notice);
       if (state.condition === 'physical') drawMap(m);
       break;
@@ -156,7 +177,10 @@ function handle(m) {
       break;
     case 'personalized':
       $('comfort-text').textContent = `The robot learned from your stops (model ${m.model_version}).`;
-      setTimeout(() => send({ type: 'comfort' }), 1500);
+      setTimeout(() => send({ type: 'comfort', person: state.person.id }), 1500);
+      break;
+    case 'reset_ack':
+      setLink(m.sent ? 'The robot may move again' : 'The robot could NOT be released!', m.sent ? 'ok' : 'bad');
       break;
     case 'stop_ack':
       setLink(m.sent ? 'Stop sent to the robot' : 'Stop could NOT be sent!', m.sent ? 'ok' : 'bad');
@@ -256,7 +280,8 @@ function drawComfort(m) {
   $('comfort-text').textContent = front != null
     ? `In front of you the robot stops at ${(front * 100).toFixed(0)} cm` +
       (m.general.length ? ` (everyone: ${(m.general[0] * 100).toFixed(0)} cm).` : '.')
-    : 'The robot has not seen you yet; the dashed line is the general model.';
+    : 'The robot has no model of your own yet: it keeps the distance most people like (the ' +
+      'dashed line). "Learn from my stops" makes one.';
   show('comfort');
 }
 
@@ -323,8 +348,7 @@ function buildSus() {
   submit.className = 'primary';
   submit.textContent = 'Send';
   form.append(submit);
-  form.addEventListener('submit', (e) => {
-    e.preventDefault();
+  onSubmit(form, () => {
     const answers = SUS_ITEMS.map((_, i) => Number(new FormData(form).get(`sus${i}`)));
     if (answers.some((a) => !(a >= 1 && a <= 5))) {
       $('sus-result').textContent = 'Please choose a number for every sentence.';
@@ -336,12 +360,10 @@ function buildSus() {
 
 function init() {
   onTap($('stop'), sendStop);
-  $('pair-form').addEventListener('submit', (e) => {
-    e.preventDefault();
+  onSubmit($('pair-form'), () => {
     send({ type: 'pair', code: $('pair-code').value.trim(), device: navigator.userAgent.slice(0, 60) });
   });
-  $('person-form').addEventListener('submit', (e) => {
-    e.preventDefault();
+  onSubmit($('person-form'), () => {
     send({ type: 'add_person', name: $('person-name').value.trim() });
     $('person-name').value = '';
   });
@@ -355,7 +377,8 @@ function init() {
            trials: Number($('setup-trials').value), sampler: document.querySelector('input[name="sampler"]:checked').value, token: state.token });
   });
   onTap($('setup-back'), () => { state.person = null; show('people'); });
-  onTap($('setup-comfort'), () => send({ type: 'comfort' }));
+  onTap($('setup-comfort'), () => send({ type: 'comfort', person: state.person.id }));
+  onTap($('release'), () => send({ type: 'reset' }));
   onTap($('setup-sus'), () => { $('sus-result').textContent = ''; show('sus'); });
   onTap($('activity-cancel'), () => send({ type: 'cancel_session' }));
   // The view of the approach: from above, or in perspective from the person's chair.

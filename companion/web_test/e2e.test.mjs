@@ -8,7 +8,10 @@
 //   2. a 3-trial session in each condition: Stop tapped mid-approach, every question answered;
 //   3. the SUS filled and scored; the comfort picture;
 //   4. the store holds the trials (conditions, person stops, distances, answers) and the SUS
-//      score; the daemon's log holds a stop event for each physical tap;
+//      score; the daemon's DDS output (its StopEvents, read back over DDS by inproc_daemon) has
+//      a user stop for each physical tap, at the stored distance and the commanded bearing, after
+//      which the simulated base did not move; an unpaired browser saw none of the session and
+//      was refused when it tried to start one;
 //   5. the page closed mid-approach, and a page that stays open but goes quiet: the base halts
 //      (fail-safe link) and the app says why;
 //   6. camera AR (WebXR immersive-ar) in the virtual condition: Debian's chromium has no AR
@@ -110,7 +113,33 @@ async function shot(page, name) {
   await page.screenshot({ path: join(shots, `${name}.png`), fullPage: false });
 }
 
+// The daemon's StopEvents as inproc_daemon read them over DDS.
+function ddsStopEvents(daemon) {
+  return [...daemon.output.matchAll(/^dds StopEvent (\{.*\})$/gm)].map((m) => JSON.parse(m[1]));
+}
+
+const QUESTIONS = JSON.parse(readFileSync(join(source, 'data', 'questions.json'), 'utf8')).questions;
+
+// Sizes on the current screen: Stop against every other visible thing a person sees or touches
+// (buttons, fields, options, the map and the comfort picture).
+async function stopIsLargest(page, label) {
+  const s = await page.evaluate(() => {
+    const box = (el) => el.getBoundingClientRect();
+    const area = (el) => box(el).width * box(el).height;
+    const visible = (el) => el.id !== 'stop' && box(el).width > 0 && el.closest('[hidden]') === null;
+    const others = [...document.querySelectorAll('button, input, label.option, svg')].filter(visible);
+    const targets = others.filter((e) => e.tagName !== 'svg' && e.type !== 'radio');
+    const largest = others.reduce((a, e) => (area(e) > area(a) ? e : a), others[0]);
+    return { stop: area(document.getElementById('stop')), maxOther: area(largest), largest: largest.id || largest.tagName,
+             minSide: Math.min(...targets.map((e) => Math.min(box(e).width, box(e).height))) };
+  });
+  assert.ok(s.stop > s.maxOther, `${label}: Stop ${s.stop} px² is not the largest (${s.largest}: ${s.maxOther})`);
+  // 2 cm at CSS's 96 px per inch is 75.6 px.
+  assert.ok(s.minSide >= 75.6, `${label}: a touch target is ${s.minSide} px (< 2 cm)`);
+}
+
 async function runTrials(page, count, condition, violations) {
+  const asked = [];
   for (let k = 1; k <= count; ++k) {
     await page.locator('#activity-progress', { hasText: `Trial ${k} of ${count}` }).waitFor({ timeout: 60000 });
     // Let the robot come closer, then press Stop.
@@ -129,12 +158,20 @@ async function runTrials(page, count, condition, violations) {
     await tap(page, '#stop');
     await page.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
     if (k === 1) {
-      await shot(page, 'question');
+      await shot(page, `question_${condition}`);
       await axe(page, `question_${condition}`, violations);
     }
+    // The question is the one of the object the robot brought, from data/questions.json.
+    const question = await page.textContent('#question-text');
+    const item = QUESTIONS.find((q) => q.object === object);
+    assert.ok(item, `trial ${k}: '${object}' is not one of the ${QUESTIONS.length} objects`);
+    assert.equal(question, `The robot brings you the ${object}. ${item.question}`);
+    assert.deepEqual([await page.textContent('#answer-0'), await page.textContent('#answer-1')], item.answers);
+    asked.push({ object, answer: item.answers[0] });
     await tap(page, '#answer-0');
   }
   await page.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
+  return asked;
 }
 
 test('the companion app pairs, runs both conditions, records everything and halts when the tablet goes away', { timeout: 540000 }, async () => {
@@ -142,7 +179,9 @@ test('the companion app pairs, runs both conditions, records everything and halt
   const pki = join(work, 'pki');
   const proxbase = join(build, 'app', 'proxbase');
   execFileSync(proxbase, ['security', 'init', pki], { stdio: 'ignore' });
-  execFileSync(proxbase, ['security', 'add', 'robot', '--pki', pki, '--role', 'daemon,tracker'], { stdio: 'ignore' });
+  // The robot of this test is the daemon, the tracker and the simulated world (which reads the
+  // daemon's StopEvents back over DDS for the checks below).
+  execFileSync(proxbase, ['security', 'add', 'robot', '--pki', pki, '--role', 'daemon,tracker,simulator'], { stdio: 'ignore' });
   const domain = String(150 + (process.pid % 60));
   const common = ['--set', `dds.security.pki=${pki}`, '--set', `dds.domain=${domain}`];
   const daemon = start('daemon', join(build, 'tests', 'companion', 'inproc_daemon'),
@@ -158,7 +197,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
     assert.match(daemon.output, /inproc_daemon: active/, daemon.output);
     companion = start('companion', join(build, 'app', 'proxbase-companion'),
       ['serve', ...common, '--plain-http', '--listen', '127.0.0.1', '--port', '0', '--state', state,
-       '--store', store, '--link-timeout', '1.0'], false);
+       '--store', store, '--link-timeout', '1.0', '--set', `model.people_dir=${join(work, 'people')}`], false);
     const serving = await waitFor(() => /serving http:\/\/127\.0\.0\.1:(\d+)\//.exec(companion.output) || (companion.exitCode !== null && 'dead'), 30000, 'the companion');
     assert.notEqual(serving, 'dead', companion.output);
     const url = `http://127.0.0.1:${serving[1]}/`;
@@ -181,52 +220,100 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await page.fill('#pair-code', code === '000000' ? '111111' : '000000');
     await page.click('#pair-form button[type=submit]');
     await page.locator('#pair-message', { hasText: 'not valid' }).waitFor();
+    await sleep(800);  // a person typing the code again (a second submit within 700 ms is a double tap)
     await page.fill('#pair-code', code);
     await page.click('#pair-form button[type=submit]');
     await page.locator('#screen-people').waitFor({ state: 'visible' });
+    // The Stop taken before pairing left the base latched: the paired tablet may release it.
+    await page.locator('#release').waitFor({ state: 'visible', timeout: 10000 });
+    await tap(page, '#release');
+    await page.locator('#link', { hasText: 'may move again' }).waitFor({ timeout: 10000 });
+    await page.locator('#release').waitFor({ state: 'hidden', timeout: 10000 });
+
+    // A second browser, not paired: the read-only view (the robot's state and Stop). It must be
+    // sent nothing of the sessions below, and what it tries beyond Stop is refused.
+    const watcherContext = await browser.newContext({ viewport: { width: 768, height: 1024 }, hasTouch: true, bypassCSP: true });
+    const watcher = await watcherContext.newPage();
+    const watcherSaw = new Set();
+    watcher.on('websocket', (ws) => ws.on('framereceived', (f) => watcherSaw.add(JSON.parse(f.payload).type)));
+    await watcher.goto(url);
+    await watcher.locator('#screen-pair').waitFor({ state: 'visible' });
+    const refused = await watcher.evaluate((u) => new Promise((resolve) => {
+      const ws = new WebSocket(u.replace(/^http/, 'ws') + 'ws');
+      const errors = [];
+      ws.onopen = () => {
+        ws.send(JSON.stringify({ type: 'start_session', person: 'ann', condition: 'physical', trials: 1, sampler: 'rs', token: 'forged' }));
+        ws.send(JSON.stringify({ type: 'reset' }));
+      };
+      ws.onmessage = (ev) => {
+        const m = JSON.parse(ev.data);
+        if (m.type === 'error') errors.push(m.message);
+        if (errors.length === 2) { ws.close(); resolve(errors); }
+      };
+      setTimeout(() => resolve(errors), 5000);
+    }), url);
+    assert.equal(refused.length, 2, JSON.stringify(refused));
+    for (const r of refused) assert.match(r, /only a paired tablet/);
     await page.fill('#person-name', 'Ann');
     await page.click('#person-form button[type=submit]');
     await page.locator('#people-list button', { hasText: 'Ann' }).waitFor();
     await shot(page, 'people');
     await axe(page, 'people', violations);
     // The Stop button is the largest thing on the screen and every target is at least 2 cm.
-    const sizes = await page.evaluate(() => {
-      const area = (el) => { const r = el.getBoundingClientRect(); return r.width * r.height; };
-      const stop = area(document.getElementById('stop'));
-      const others = [...document.querySelectorAll('button, input, label.option')].filter((e) => e.id !== 'stop' && e.offsetParent !== null);
-      return { stop, maxOther: Math.max(...others.map(area)), minSide: Math.min(...others.map((e) => Math.min(e.getBoundingClientRect().width, e.getBoundingClientRect().height))) };
-    });
-    assert.ok(sizes.stop > sizes.maxOther, `Stop ${sizes.stop} px² is not the largest (${sizes.maxOther})`);
-    assert.ok(sizes.minSide >= 75, `a touch target is ${sizes.minSide} px (< 2 cm)`);
+    await stopIsLargest(page, 'people');
     await tap(page, '#people-list button');
     await page.locator('#screen-setup').waitFor({ state: 'visible' });
     await shot(page, 'setup');
     await axe(page, 'setup', violations);
     // The stop taken before pairing is still latched: reset it as an operator would.
-    await page.evaluate(() => { /* no UI reset: the session's own Reset releases it */ });
 
     // The physical session samples bearings at random (RS), the virtual one by active transfer
     // learning (ATL, from the installed training-domain file): the study's two phases.
+    const asked = [];
+    const basePose = () => page.evaluate(() => state.lastState && state.lastState.base && [state.lastState.base.x, state.lastState.base.y]);
     for (const [condition, sampler] of [['physical', 'rs'], ['virtual', 'atl']]) {
       await page.check(`input[name=condition][value=${condition}]`);
       await page.check(`input[name=sampler][value=${sampler}]`);
       await page.fill('#setup-trials', '3');
+      const poseBefore = await basePose();
+      const eventsBefore = ddsStopEvents(daemon).length;
       await tap(page, '#setup-start');
-      await runTrials(page, 3, condition, violations);
+      asked.push(...await runTrials(page, 3, condition, violations));
       await page.locator('#screen-setup').waitFor({ state: 'visible', timeout: 15000 });
+      if (condition === 'virtual') {
+        // The base stayed where it was (its odometry in the daemon's BaseState) and never stopped.
+        const poseAfter = await basePose();
+        assert.ok(poseBefore && poseAfter && Math.hypot(poseAfter[0] - poseBefore[0], poseAfter[1] - poseBefore[1]) < 0.005,
+          `the base moved in the virtual condition: ${JSON.stringify([poseBefore, poseAfter])}`);
+        assert.equal(ddsStopEvents(daemon).length, eventsBefore, 'a StopEvent in the virtual condition');
+      }
     }
+    assert.equal(await watcher.locator('#screen-pair').isVisible(), true, 'the unpaired browser left the read-only view');
+    const leaked = ['trial', 'object', 'virtual_robot', 'prompt', 'trial_result', 'session_end'].filter((t) => watcherSaw.has(t));
+    assert.deepEqual(leaked, [], 'session messages sent to an unpaired browser');
+    assert.ok(watcherSaw.has('state'), 'the unpaired browser gets the robot state');
     await tap(page, '#setup-sus');
     await page.locator('#screen-sus').waitFor({ state: 'visible' });
     const answers = [4, 2, 4, 2, 4, 2, 4, 2, 4, 1];
     for (let i = 0; i < 10; ++i) await page.check(`input[name=sus${i}][value="${answers[i]}"]`);
     await shot(page, 'sus');
     await axe(page, 'sus', violations);
-    await page.click('#sus-form button[type=submit]');
+    // A double tap on Send stores one questionnaire.
+    await page.evaluate(() => { const f = document.getElementById('sus-form'); f.requestSubmit(); f.requestSubmit(); });
     await page.locator('#sus-result', { hasText: '77.5' }).waitFor();
     await tap(page, '#sus-back');
     await tap(page, '#setup-comfort');
     await page.locator('#screen-comfort').waitFor({ state: 'visible' });
-    await page.locator('#comfort-text', { hasText: 'cm' }).waitFor({ timeout: 15000 });
+    // Ann has no model of her own yet (the daemon runs the general one): the picture says so
+    // rather than showing the general model's profile as hers.
+    await page.locator('#comfort-text', { hasText: 'no model of your own' }).waitFor({ timeout: 15000 });
+    assert.equal(await page.getAttribute('#comfort-person', 'points'), '');
+    assert.ok((await page.getAttribute('#comfort-general', 'points')).split(' ').length === 36, 'the general profile: 36 bearings');
+    await tap(page, '#comfort-personalize');
+    await page.locator('#comfort-text', { hasText: 'In front of you the robot stops at' }).waitFor({ timeout: 60000 });
+    assert.equal((await page.getAttribute('#comfort-person', 'points')).split(' ').length, 36, 'her profile: 36 bearings');
+    const versions = JSON.parse(sql(store, "SELECT v.file_path FROM model_versions v JOIN persons p ON p.id = v.person_id WHERE p.external_id = 'ann'"));
+    assert.deepEqual(versions.map((v) => v.file_path), [join(work, 'people', 'ann', 'model.pxbm')]);
     await shot(page, 'comfort');
     await axe(page, 'comfort', violations);
     await tap(page, '#comfort-back');
@@ -235,26 +322,41 @@ test('the companion app pairs, runs both conditions, records everything and halt
     // check's second would delay the Stop.
     await page.evaluate(() => show('activity'));
     await axe(page, 'activity', violations);
+    // Stop stays the largest thing over the map on tablets and phones, upright and sideways.
+    for (const [width, height] of [[1024, 1366], [768, 1024], [1280, 800], [800, 1280], [390, 844]]) {
+      await page.setViewportSize({ width, height });
+      await stopIsLargest(page, `activity at ${width}x${height}`);
+    }
+    await page.setViewportSize({ width: 1024, height: 1366 });
     await page.evaluate(() => show('setup'));
 
     // The store: 6 trials, 3 per condition, each a person stop with a distance and an answer.
     const trials = JSON.parse(sql(store, "SELECT t.condition, t.stop_source, t.stop_distance_m, t.answer FROM trials t JOIN sessions s ON s.id = t.session_id JOIN persons p ON p.id = s.person_id WHERE p.external_id = 'ann' ORDER BY t.id"));
     assert.equal(trials.length, 6, JSON.stringify(trials));
     assert.deepEqual(trials.map((t) => t.condition), ['physical', 'physical', 'physical', 'virtual', 'virtual', 'virtual']);
-    for (const t of trials) {
+    trials.forEach((t, i) => {
       assert.equal(t.stop_source, 'person', JSON.stringify(t));
       assert.ok(t.stop_distance_m > 0.3 && t.stop_distance_m < 2.0, JSON.stringify(t));
-      assert.ok(t.answer.length > 0, JSON.stringify(t));
-    }
+      assert.equal(t.answer, asked[i].answer, `trial ${i + 1}: the answer tapped for the ${asked[i].object}`);
+    });
     const samplers = JSON.parse(sql(store, "SELECT s.sampler, s.end_reason FROM sessions s JOIN persons p ON p.id = s.person_id WHERE p.external_id = 'ann' ORDER BY s.id"));
     // A virtual session's sampler is stored with its condition (learning/session).
     assert.deepEqual(samplers.map((s) => s.sampler), ['rs', 'atl-virtual'], JSON.stringify(samplers));
     assert.deepEqual(samplers.map((s) => s.end_reason), ['completed', 'completed'], JSON.stringify(samplers));
     const sus = JSON.parse(sql(store, 'SELECT score FROM sus_responses'));
     assert.deepEqual(sus.map((r) => r.score), [77.5]);
-    // The daemon: a stop event for each physical tap, the stop signal its reason.
-    const stops = daemon.output.match(/stop event #\d+: stop signal/g) || [];
-    assert.ok(stops.length >= 3, `daemon stop events: ${stops.length}\n${daemon.output.slice(-3000)}`);
+    // The daemon's DDS output: for each physical tap a user-stop StopEvent at the distance the
+    // store holds, the robot on the commanded bearing, and the simulated base still after it.
+    const events = ddsStopEvents(daemon);
+    for (const t of trials.filter((x) => x.condition === 'physical')) {
+      const ev = events.find((e) => Math.abs(e.stop_distance - t.stop_distance_m) < 1e-4);
+      assert.ok(ev, `no StopEvent at ${t.stop_distance_m} m: ${JSON.stringify(events)}`);
+      assert.equal(ev.user_stop, true, JSON.stringify(ev));
+      assert.ok(ev.trigger_speed > 0.05, `the base was not moving when Stop was tapped: ${JSON.stringify(ev)}`);
+      const off = Math.abs(Math.atan2(Math.sin(ev.bearing - ev.commanded_bearing), Math.cos(ev.bearing - ev.commanded_bearing)));
+      assert.ok(off < 10 * Math.PI / 180, `stopped ${off} rad off the sampled bearing: ${JSON.stringify(ev)}`);
+      assert.ok(ev.moved_after_m < 0.005, `the base moved ${ev.moved_after_m} m after its stop: ${JSON.stringify(ev)}`);
+    }
 
     // Fail-safe link: the page goes away mid-approach; the base halts, and the app says why.
     await page.check('input[name=condition][value=physical]');
@@ -262,13 +364,27 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await tap(page, '#setup-start');
     await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
     await sleep(1200);
-    const before = (daemon.output.match(/stop event #\d+/g) || []).length;
+    // The companion sends a Stop (source link-lost) and ends the session, whose last act is to
+    // cancel the approach: whichever of the two reaches the daemon first ends the approach (one
+    // StopEvent), and the Stop leaves the base latched (checked when the page comes back).
+    const linkHalt = async (since, what) => {
+      const ev = await waitFor(() => ddsStopEvents(daemon)[since], 20000, what);
+      assert.ok(ev.moved_after_m < 0.005, `the base moved after the link-loss stop: ${JSON.stringify(ev)}`);
+      return ev;
+    };
+    const before = ddsStopEvents(daemon).length;
+    const closedAt = Date.now();
     await page.close();
     await waitFor(() => /fail-safe link: .*Stop sent/.test(companion.output), 10000, 'the companion to stop the base');
-    await waitFor(() => (daemon.output.match(/stop event #\d+/g) || []).length > before, 20000, 'the base to halt');
+    const closedHalt = await linkHalt(before, 'the base to halt');
+    // Closing the page is noticed at once; the rest is braking. At rest within 2 s of the close.
+    const closedMs = closedHalt.rest_unix_ms - closedAt;
+    assert.ok(closedMs < 2000, `at rest ${closedMs} ms after the page closed`);
     page = await context.newPage();
     await page.goto(url);
     await page.locator('#notice-text', { hasText: 'lost its connection' }).waitFor({ timeout: 15000 });
+    await page.waitForFunction(() => state.lastState && state.lastState.base && state.lastState.base.latched, null, { timeout: 10000 })
+      .catch(async (e) => { throw new Error(`${e.message}: the base is not latched after the link-loss Stop: ${await page.evaluate(() => JSON.stringify(state.lastState))}`); });
     await shot(page, 'link_lost');
     await axe(page, 'link_lost', violations);
     const aborted = JSON.parse(sql(store, "SELECT stop_source FROM trials ORDER BY id DESC LIMIT 1"));
@@ -285,10 +401,13 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await tap(page, '#setup-start');
     await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
     await sleep(800);
-    const beforeQuiet = (daemon.output.match(/stop event #\d+/g) || []).length;
-    await page.evaluate(() => { for (let id = 1; id < 10000; ++id) clearInterval(id); });  // no more pings
+    const beforeQuiet = ddsStopEvents(daemon).length;
+    const lastPing = await page.evaluate(() => { for (let id = 1; id < 10000; ++id) clearInterval(id); return Date.now(); });  // no more pings
     await waitFor(() => /fail-safe link: no word from the tablet .*Stop sent/.test(companion.output), 10000, 'the companion to notice the silence');
-    await waitFor(() => (daemon.output.match(/stop event #\d+/g) || []).length > beforeQuiet, 20000, 'the base to halt after the silence');
+    const quietHalt = await linkHalt(beforeQuiet, 'the base to halt after the silence');
+    // The link timeout (1 s) after the last message, then braking: at rest within 3 s.
+    const quietMs = quietHalt.rest_unix_ms - lastPing;
+    assert.ok(quietMs < 3000, `at rest ${quietMs} ms after the tablet went quiet`);
     await page.locator('#notice-text', { hasText: 'no word from the tablet' }).waitFor({ timeout: 15000 });
 
     // Camera AR on a second tablet (IWER's emulated AR device, chromium's own WebGL).
@@ -381,7 +500,8 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await arContext.close();
 
     assert.deepEqual(violations, [], violations.join('\n'));
-    console.log(`page load to interactive: ${interactiveMs} ms`);
+    console.log(`page load to interactive: ${interactiveMs} ms; fail-safe link: at rest ${closedMs.toFixed(0)} ms after the page closed, ${quietMs.toFixed(0)} ms after the tablet went quiet (link timeout 1 s)`);
+    await watcherContext.close();
   } catch (e) {
     console.error(`--- companion output:\n${companion ? companion.output.slice(-4000) : '(not started)'}`);
     console.error(`--- daemon output:\n${daemon.output.slice(-4000)}`);

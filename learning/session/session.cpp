@@ -351,7 +351,10 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
         store_answer(store, r.trial_row, r.answer);
       }
     }
-    if (event && event->reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop)) {
+    // The person's own Stop is released for the next trial. A Stop the fail-safe link sent (the
+    // tablet went away) stays latched: the base waits for a person to release it.
+    if (event && event->reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop) &&
+        r.source != StopSource::kAborted) {
       link.reset();
       r.reset_sent = true;
       r.released = link.wait_released(o.release_timeout);

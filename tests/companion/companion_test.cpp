@@ -14,6 +14,7 @@
 #include <boost/beast/websocket.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -68,6 +69,33 @@ TEST(Pairing, a_code_pairs_one_tablet_once_and_the_pairing_survives_a_restart) {
   EXPECT_EQ(text.find(token), std::string::npos) << "tokens are stored only as hashes";
   again.unpair_all();
   EXPECT_FALSE(pc::PairingStore(file).is_paired(token));
+}
+
+TEST(Pairing, five_wrong_codes_in_a_row_void_every_pending_code_even_across_a_restart) {
+  const fs::path file = fresh_dir("guess") / "pairing.json";
+  std::string good, other;
+  {
+    pc::PairingStore store(file);
+    good = store.new_code();
+    other = store.new_code();
+    auto wrong = [&](int k) {  // a six-digit code that is neither pending one
+      for (int v = k;; v += 7919) {
+        char c[8];
+        std::snprintf(c, sizeof c, "%06d", v % 1000000);
+        if (c != good && c != other) return std::string(c);
+      }
+    };
+    for (int k = 0; k < pc::PairingStore::kMaxWrongCodes - 2; ++k) EXPECT_FALSE(store.redeem(wrong(k), "guess"));
+    // A correct code in between clears the count: a person mistyping once is not locked out.
+    ASSERT_TRUE(store.redeem(other, "tablet"));
+    for (int k = 0; k < pc::PairingStore::kMaxWrongCodes - 1; ++k) EXPECT_FALSE(store.redeem(wrong(k), "guess"));
+  }
+  pc::PairingStore again(file);  // a restart keeps the count
+  EXPECT_FALSE(again.redeem("x", "guess"));  // the fifth wrong one in a row
+  EXPECT_FALSE(again.redeem(good, "tablet")) << "after 5 wrong codes every pending code is void";
+  const std::string fresh = again.new_code();
+  EXPECT_TRUE(again.redeem(fresh, "tablet")) << "a new code works";
+  EXPECT_EQ(again.paired_devices().size(), 2u);
 }
 
 TEST(Pairing, a_corrupt_pairing_file_is_refused_naming_it_not_replaced) {

@@ -4,8 +4,18 @@
 // (vcan). It is also the tracker: the person stands start_m ahead of the base and, for each
 // ApproachCommand, is placed so that the base is on the commanded bearing (as the HIL rig
 // places its simulated person), within the daemon's pose-jump grace. One DDS identity with the
-// daemon and tracker roles. Prints "inproc_daemon: active" when ready; stops on SIGTERM/SIGINT.
+// daemon, tracker and simulator roles. Prints "inproc_daemon: active" when ready; stops on
+// SIGTERM/SIGINT.
+//
+// The daemon's DDS output for the browser test: every StopEvent it publishes is read back over
+// DDS (a reader of its own, as any subscriber) and printed as one line
+//   dds StopEvent {"trial_id":1,"reason":1,"user_stop":true,"source":"tablet","stop_distance":0.93,
+//                  "trigger_speed":0.25,"bearing":0.52,"commanded_bearing":0.52,"rest_unix_ms":1.8e12,"moved_after_m":0.0}
+// where moved_after_m is how far the simulated base (the drives' truth, not the daemon's word)
+// travelled in the kHaltCheck after the event, or until the next approach command if that comes
+// first (a quick answer lets the next trial start sooner): 0 when the base really halted.
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -60,6 +70,19 @@ int main(int argc, char** argv) {
     comms::Writer<msg::PersonPose> poses(d.participant());
     comms::Writer<msg::Room> rooms(d.participant());
     comms::Reader<msg::ApproachCommand> commands(d.participant());
+    comms::Reader<msg::StopEvent> events(d.participant());
+    struct Pending {
+      msg::StopEvent event;
+      double travelled_m;
+      std::chrono::steady_clock::time_point due;
+    };
+    std::vector<Pending> pending;
+    constexpr auto kHaltCheck = std::chrono::milliseconds(400);
+    auto travelled = [&] {
+      double m = 0;
+      sim.with_simulator([&](hil_sim::DriveSimulator& s) { m = s.base().travelled_m(); });
+      return m;
+    };
     // The person and room in the simulator's frame (= the odometry frame: both start at the origin).
     double px = start_m, py = 0.0, pyaw = std::numbers::pi;
     auto place = [&](double idl_bearing) {
@@ -78,11 +101,33 @@ int main(int argc, char** argv) {
     std::uint32_t last_command = 0;
     int tick = 0;
     while (!g_stop.load()) {
+      msg::StopEvent e{};
+      while (events.take(e)) pending.push_back({e, travelled(), std::chrono::steady_clock::now() + kHaltCheck});
       msg::ApproachCommand c{};
+      bool next_approach = false;
       while (commands.take(c)) {
         const bool cancel = c.halt_policy == static_cast<std::uint8_t>(msg::HaltPolicy::kCancel);
-        if (!cancel && c.sequence_number != last_command) place(c.bearing);
+        if (!cancel && c.sequence_number != last_command) place(c.bearing), next_approach = true;
         last_command = c.sequence_number;
+      }
+      for (auto it = pending.begin(); it != pending.end();) {
+        if (!next_approach && std::chrono::steady_clock::now() < it->due) {
+          ++it;
+          continue;
+        }
+        const auto& ev = it->event;
+        std::printf(
+            "dds StopEvent {\"trial_id\":%u,\"reason\":%u,\"user_stop\":%s,\"source\":\"%s\","
+            "\"stop_distance\":%.6f,\"trigger_speed\":%.4f,\"bearing\":%.4f,\"commanded_bearing\":%.4f,"
+            "\"rest_unix_ms\":%.1f,\"moved_after_m\":%.6f}\n",
+            ev.trial_id, static_cast<unsigned>(ev.reason),
+            ev.reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop) ? "true" : "false",
+            std::string(comms::get_string(ev.stop_source)).c_str(), static_cast<double>(ev.stop_distance),
+            static_cast<double>(ev.trigger_speed), static_cast<double>(ev.bearing),
+            static_cast<double>(ev.commanded_bearing),
+            1e-6 * static_cast<double>(comms::to_nanoseconds(ev.stamp)), travelled() - it->travelled_m);
+        std::fflush(stdout);
+        it = pending.erase(it);
       }
       msg::PersonPose p{};
       p.stamp = comms::now_stamp();

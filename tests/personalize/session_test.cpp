@@ -46,11 +46,13 @@ double planted_stop_m(std::uint32_t id) {
 
 // The daemon + tablet side. Trials in comfort_halt_trials end with COMFORT_DISTANCE, the rest
 // with the person's USER_STOP at kPlantedStopM; prompts of trials in unanswered_trials get no
-// answer; trials in silent_trials get no StopEvent at all (until a CANCEL).
+// answer; trials in silent_trials get no StopEvent at all (until a CANCEL); trials in
+// link_lost_trials end with the USER_STOP of the companion's fail-safe link (source link-lost).
 class FakeDaemon {
  public:
   struct Plan {
     std::set<std::uint32_t> comfort_halt_trials, unanswered_trials, silent_trials;
+    std::set<std::uint32_t> link_lost_trials = {};
   };
   FakeDaemon(std::uint32_t domain, Plan plan)
       : participant_(domain, pc::insecure()), plan_(std::move(plan)), commands_(participant_), resets_(participant_),
@@ -113,7 +115,8 @@ class FakeDaemon {
     e.trial_id = c.trial_id;
     e.approach_sequence = c.sequence_number;
     e.reason = static_cast<std::uint8_t>(reason);
-    if (reason == msg::StopReason::kUserStop) pc::set_string(e.stop_source, "tablet");
+    if (reason == msg::StopReason::kUserStop)
+      pc::set_string(e.stop_source, plan_.link_lost_trials.count(c.trial_id) != 0 ? "link-lost" : "tablet");
     e.stop_distance = e.trigger_distance = distance;
     e.bearing = e.commanded_bearing = c.bearing;
     e.predicted_comfort_distance = 0.8f;
@@ -256,6 +259,24 @@ TEST_F(SessionTest, cancellation_cancels_the_approach_in_flight_and_keeps_what_w
   EXPECT_EQ(trials[2].stop_source, pp::StopSource::kAborted);
   EXPECT_TRUE(daemon.saw_cancel());
   EXPECT_EQ(store.sessions_for_person(store.find_person("alice")->id)[0].end_reason, "interrupted");
+}
+
+TEST_F(SessionTest, a_fail_safe_link_stop_is_no_preference_ends_the_session_and_stays_latched) {
+  FakeDaemon daemon(domain_, {.comfort_halt_trials = {}, .unanswered_trials = {}, .silent_trials = {},
+                              .link_lost_trials = {2}});
+  pc::Participant participant(domain_, pc::insecure());
+  pp::PreferenceStore store(dir_ / "prefs.sqlite");
+  pp::RandomSampler sampler({}, 5);
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), options(4));
+  EXPECT_EQ(result.end_reason, "interrupted");
+  ASSERT_EQ(result.trials.size(), 2u);
+  EXPECT_EQ(result.trials[0].source, pp::StopSource::kPerson);
+  EXPECT_TRUE(result.trials[0].reset_sent) << "the person's own Stop is released for the next trial";
+  EXPECT_EQ(result.trials[1].source, pp::StopSource::kAborted) << "the tablet went away: not a preference";
+  EXPECT_FALSE(result.trials[1].reset_sent) << "the fail-safe stop must stay latched for a person to release";
+  EXPECT_EQ(daemon.prompts(), 1) << "no question after the link-loss stop";
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(daemon.resets(), 1);
 }
 
 TEST_F(SessionTest, personalize_on_a_session_with_a_planted_preference_writes_a_loadable_model) {
