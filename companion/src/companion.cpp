@@ -1,7 +1,12 @@
 #include "proxbase/companion/companion.hpp"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -41,6 +46,20 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
+std::vector<std::string> host_ipv4_addresses() {
+  std::vector<std::string> out;
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) return out;
+  for (const ifaddrs* i = list; i != nullptr; i = i->ifa_next) {
+    if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET || (i->ifa_flags & IFF_LOOPBACK)) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    const auto* in = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
+    if (::inet_ntop(AF_INET, &in->sin_addr, text, sizeof text) != nullptr) out.emplace_back(text);
+  }
+  ::freeifaddrs(list);
+  return out;
+}
+
 std::pair<std::string, std::string> ensure_tls_certificate(const std::filesystem::path& state_dir,
                                                            const std::vector<std::string>& addresses) {
   const auto dir = state_dir / "tls";
@@ -49,10 +68,19 @@ std::pair<std::string, std::string> ensure_tls_certificate(const std::filesystem
   std::filesystem::create_directories(dir);
   char host[256] = {};
   ::gethostname(host, sizeof host - 1);
-  std::vector<std::string> names = {host[0] ? std::string(host) : std::string("proxbase"), "localhost"};
+  const std::string name = host[0] ? std::string(host) : std::string("proxbase");
+  // The tablet reaches the robot by its name, its mDNS name (name.local) or an address.
+  std::vector<std::string> names = {name, name + ".local", "localhost"};
   std::vector<std::string> ips = {"127.0.0.1"};
   for (const auto& a : addresses) {
-    if (a != "0.0.0.0" && a != "127.0.0.1" && !a.empty()) ips.push_back(a);
+    if (a == "0.0.0.0") {
+      // Serving on every interface: every IPv4 address the robot has now (a later DHCP lease
+      // with another address needs a new certificate: remove <state>/tls).
+      for (const auto& own : host_ipv4_addresses())
+        if (std::find(ips.begin(), ips.end(), own) == ips.end()) ips.push_back(own);
+    } else if (a != "127.0.0.1" && !a.empty()) {
+      ips.push_back(a);
+    }
   }
   pki::make_tls_certificate(cert, key, names, ips);
   std::printf("proxbase-companion: made a TLS certificate for %s (%s); the tablet accepts it once\n",

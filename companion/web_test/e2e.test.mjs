@@ -322,6 +322,8 @@ test('the companion app pairs, runs both conditions, records everything and halt
     // check's second would delay the Stop.
     await page.evaluate(() => show('activity'));
     await axe(page, 'activity', violations);
+    await tap(page, '#activity-view');  // the other of the two views (from above, from the chair)
+    await axe(page, `activity_${await page.getAttribute('#activity-view', 'aria-pressed') === 'true' ? 'chair' : 'above'}`, violations);
     // Stop stays the largest thing over the map on tablets and phones, upright and sideways.
     for (const [width, height] of [[1024, 1366], [768, 1024], [1280, 800], [800, 1280], [390, 844]]) {
       await page.setViewportSize({ width, height });
@@ -437,6 +439,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await arPage.waitForFunction(() => ProxbaseAr.running() && ProxbaseAr.framesRendered() > 0, null, { timeout: 15000 }).catch(async (e) => {
       throw new Error(`${e.message}: ${await arPage.evaluate(() => JSON.stringify([ProxbaseAr.running(), ProxbaseAr.framesRendered(), document.getElementById('ar-status').textContent]))}`);
     });
+    await axe(arPage, 'setup_ar', violations);
     await tap(arPage, '#setup-start');
     await arPage.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
     // (If the session was cut short here, the page went silent: the long gaps say when.)
@@ -495,6 +498,14 @@ test('the companion app pairs, runs both conditions, records everything and halt
     }
     await arPage.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
     await arPage.waitForFunction(() => !ProxbaseAr.running(), null, { timeout: 10000 });
+    // The approach screen in the camera view, checked after the session (mid-approach the
+    // check's pause could reach the link timeout).
+    await arPage.locator('#screen-setup').waitFor({ state: 'visible', timeout: 15000 });
+    await arPage.click('#setup-ar');
+    await arPage.waitForFunction(() => ProxbaseAr.running(), null, { timeout: 15000 });
+    await arPage.evaluate(() => show('activity'));
+    await axe(arPage, 'activity_virtual_ar', violations);
+    await arPage.evaluate(() => ProxbaseAr.end());
     const arTrials = JSON.parse(sql(store, "SELECT t.condition, t.stop_source FROM trials t JOIN sessions s ON s.id = t.session_id WHERE s.id = (SELECT MAX(id) FROM sessions)"));
     assert.deepEqual(arTrials, [{ condition: 'virtual', stop_source: 'person' }, { condition: 'virtual', stop_source: 'person' }]);
     await arContext.close();

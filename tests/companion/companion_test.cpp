@@ -2,6 +2,7 @@
 // certificate, and the web server: static files with their headers over HTTP, a path outside the
 // web root refused, WebSocket messages both ways, plain HTTP refused off loopback.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -128,6 +129,22 @@ TEST(TlsCertificate, is_made_once_with_the_hosts_names_and_a_private_key) {
   X509_free(x);
   const auto again = pc::ensure_tls_certificate(dir, {});
   EXPECT_EQ(fs::last_write_time(again.first), fs::last_write_time(cert)) << "kept, not remade";
+}
+
+TEST(TlsCertificate, serving_on_every_interface_covers_every_address_and_the_mdns_name) {
+  const fs::path dir = fresh_dir("tls_any");
+  const auto [cert, key] = pc::ensure_tls_certificate(dir, {"0.0.0.0"});
+  FILE* f = std::fopen(cert.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  X509* x = PEM_read_X509(f, nullptr, nullptr, nullptr);
+  std::fclose(f);
+  ASSERT_NE(x, nullptr);
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  EXPECT_EQ(X509_check_host(x, (std::string(host) + ".local").c_str(), 0, 0, nullptr), 1);
+  for (const auto& ip : pc::host_ipv4_addresses()) EXPECT_EQ(X509_check_ip_asc(x, ip.c_str(), 0), 1) << ip;
+  EXPECT_EQ(X509_check_ip_asc(x, "0.0.0.0", 0), 0) << "not a host address";
+  X509_free(x);
 }
 
 TEST(QrCode, draws_an_svg) {

@@ -41,10 +41,12 @@ struct CompanionOptions {
   double min_distance_m = 0.45;          // m, the approach's own floor (never below the daemon's)
 };
 
-// Makes <state_dir>/tls/{cert.pem,key.pem} when either is missing (self-signed, the host's name,
-// localhost and the given addresses); returns the two paths.
+// Makes <state_dir>/tls/{cert.pem,key.pem} when either is missing (self-signed, for the host's
+// name, name.local, localhost and the given addresses; "0.0.0.0" stands for every IPv4 address
+// the host has now); returns the two paths.
 std::pair<std::string, std::string> ensure_tls_certificate(const std::filesystem::path& state_dir,
                                                            const std::vector<std::string>& addresses);
+std::vector<std::string> host_ipv4_addresses();  // the host's non-loopback IPv4 addresses
 
 class Companion {
  public:
