@@ -369,6 +369,8 @@ class Companion::Impl : public session::VirtualPerson {
   void run_session(const std::string& person, const std::string& condition,
                    const std::string& sampler_name, int trials) {
     std::string end = "completed";
+    std::fprintf(stderr, "proxbase-companion: session for '%s' (%s, %s, %d trials) starting\n", person.c_str(),
+                 condition.c_str(), sampler_name.c_str(), trials);
     try {
       pp::PreferenceStore store(o_.store_path);
       auto sampler = make_sampler(sampler_name);
@@ -420,6 +422,7 @@ class Companion::Impl : public session::VirtualPerson {
       session_running_ = false;
       approach_active_ = false;
     }
+    std::fprintf(stderr, "proxbase-companion: session for '%s' ended: %s\n", person.c_str(), end.c_str());
     send_to_paired(json{{"type", "session_end"}, {"reason", end}});
   }
 

@@ -82,6 +82,7 @@ function connect() {
   const ws = new WebSocket(url);
   state.ws = ws;
   ws.onopen = () => {
+    state.welcomed = false;
     setLink('Connected to the robot', 'ok');
     send({ type: 'hello', token: state.token });
   };
@@ -96,6 +97,7 @@ function handle(m) {
   if (SESSION_MESSAGES.has(m.type) && !state.paired) return;
   switch (m.type) {
     case 'welcome':
+      state.welcomed = true;
       state.paired = m.paired;
       state.people = m.people || [];
       showNotice(m.link_notice);
@@ -368,13 +370,18 @@ function init() {
     $('person-name').value = '';
   });
   onTap($('setup-start'), () => {
+    const sent = send({ type: 'start_session', person: state.person.id,
+      condition: document.querySelector('input[name=condition]:checked').value,
+      trials: Number($('setup-trials').value), sampler: document.querySelector('input[name="sampler"]:checked').value, token: state.token });
+    if (!sent) {
+      setLink('Not connected to the robot — the session did not start. Try again in a moment.', 'bad');
+      return;
+    }
     state.condition = document.querySelector('input[name=condition]:checked').value;
     state.sessionRunning = true;
     $('activity-progress').textContent = 'Getting ready';
     $('activity-text').textContent = 'The robot is getting ready.';
     show('activity');
-    send({ type: 'start_session', person: state.person.id, condition: state.condition,
-           trials: Number($('setup-trials').value), sampler: document.querySelector('input[name="sampler"]:checked').value, token: state.token });
   });
   onTap($('setup-back'), () => { state.person = null; show('people'); });
   onTap($('setup-comfort'), () => send({ type: 'comfort', person: state.person.id }));

@@ -69,6 +69,8 @@ const arTablet = `${iwerSource}
   };`;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+// PROXBASE_E2E_ECHO=1 echoes the daemon's and companion's output as the test runs.
+const echo = Boolean(process.env.PROXBASE_E2E_ECHO);
 
 function start(name, exe, args, log) {
   const child = spawn(exe, args, { stdio: ['ignore', 'pipe', 'pipe'] });
@@ -94,7 +96,14 @@ function sql(db, query) {
 }
 
 async function tap(page, selector) {
-  // A finger on the screen: pointerdown, which is what the app acts on.
+  // A finger on the screen (a touch through the browser's input pipeline, hit-tested: it lands
+  // on whatever is on top there), whose pointerdown is what the app acts on.
+  await page.locator(selector).tap();
+}
+
+// Under IWER the emulated XR canvas lies over the page (on a real AR tablet the DOM overlay is
+// on top), so a hit-tested tap would land on the canvas: the AR tablet's taps go to the element.
+async function arTap(page, selector) {
   await page.locator(selector).dispatchEvent('pointerdown', { pointerType: 'touch', isPrimary: true });
 }
 
@@ -186,7 +195,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
   const common = ['--set', `dds.security.pki=${pki}`, '--set', `dds.domain=${domain}`];
   const daemon = start('daemon', join(build, 'tests', 'companion', 'inproc_daemon'),
     [...common, '--set', 'dds.security.identity=robot', '--set', 'loop.fifo_priority=0',
-     '--set', 'loop.lock_memory=false'], false);
+     '--set', 'loop.lock_memory=false'], echo);
   const store = join(work, 'store.db');
   const state = join(work, 'state');
   let companion;
@@ -195,17 +204,32 @@ test('the companion app pairs, runs both conditions, records everything and halt
   try {
     await waitFor(() => daemon.output.includes('inproc_daemon: active') || daemon.exitCode !== null, 60000, 'the daemon');
     assert.match(daemon.output, /inproc_daemon: active/, daemon.output);
-    companion = start('companion', join(build, 'app', 'proxbase-companion'),
-      ['serve', ...common, '--plain-http', '--listen', '127.0.0.1', '--port', '0', '--state', state,
-       '--store', store, '--link-timeout', '1.0', '--set', `model.people_dir=${join(work, 'people')}`], false);
-    const serving = await waitFor(() => /serving http:\/\/127\.0\.0\.1:(\d+)\//.exec(companion.output) || (companion.exitCode !== null && 'dead'), 30000, 'the companion');
-    assert.notEqual(serving, 'dead', companion.output);
-    const url = `http://127.0.0.1:${serving[1]}/`;
+    const serve = async (port) => {
+      const c = start('companion', join(build, 'app', 'proxbase-companion'),
+        ['serve', ...common, '--plain-http', '--listen', '127.0.0.1', '--port', port, '--state', state,
+         '--store', store, '--link-timeout', '1.0', '--set', `model.people_dir=${join(work, 'people')}`], echo);
+      const serving = await waitFor(() => /serving http:\/\/127\.0\.0\.1:(\d+)\//.exec(c.output) || (c.exitCode !== null && 'dead'), 30000, 'the companion');
+      assert.notEqual(serving, 'dead', c.output);
+      return [c, serving[1]];
+    };
+    let port;
+    [companion, port] = await serve('0');
+    const url = `http://127.0.0.1:${port}/`;
+    // Every request the app makes goes to the robot (nothing from elsewhere), under its CSP.
+    const foreign = [];
+    const cspErrors = [];
+    const watchPage = (p) => {
+      p.on('request', (r) => { if (!r.url().startsWith(url.replace(/\/$/, '')) && !r.url().startsWith('data:')) foreign.push(r.url()); });
+      p.on('console', (m) => { if (/Content Security Policy|Refused to/.test(m.text())) cspErrors.push(m.text()); });
+    };
     const code = /pairing code: (\d{6})/.exec(execFileSync(join(build, 'app', 'proxbase-companion'), ['pair', '--state', state], { encoding: 'utf8' }))[1];
 
     browser = await chromium.launch({ executablePath: chromiumPath, args: ['--no-sandbox'] });
-    const context = await browser.newContext({ viewport: { width: 1024, height: 1366 }, hasTouch: true, bypassCSP: true });
+    const context = await browser.newContext({ viewport: { width: 1024, height: 1366 }, hasTouch: true });
+    context.on('page', watchPage);
     let page = await context.newPage();
+    const stopsSent = [];
+    page.on('websocket', (ws) => ws.on('framesent', (f) => { if (JSON.parse(f.payload).type === 'stop') stopsSent.push(Date.now()); }));
     const loadStart = Date.now();
     await page.goto(url);
     await page.locator('#screen-pair').waitFor({ state: 'visible' });
@@ -213,9 +237,14 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await page.locator('#link', { hasText: 'Connected' }).waitFor();
     await shot(page, 'pair');
     await axe(page, 'pair', violations);
-    // Stop works before pairing.
-    await tap(page, '#stop');
+    // Stop works before pairing. A shaky double touch on it counts once.
+    await page.evaluate(() => {
+      const stop = document.getElementById('stop');
+      for (let i = 0; i < 2; ++i) stop.dispatchEvent(new PointerEvent('pointerdown', { pointerType: 'touch', isPrimary: true, bubbles: true }));
+    });
     await page.locator('#link', { hasText: 'Stop sent to the robot' }).waitFor({ timeout: 10000 });
+    await sleep(300);
+    assert.equal(stopsSent.length, 1, 'a double touch on Stop sent it twice');
     // A wrong code is refused, the right one pairs.
     await page.fill('#pair-code', code === '000000' ? '111111' : '000000');
     await page.click('#pair-form button[type=submit]');
@@ -360,11 +389,24 @@ test('the companion app pairs, runs both conditions, records everything and halt
       assert.ok(ev.moved_after_m < 0.005, `the base moved ${ev.moved_after_m} m after its stop: ${JSON.stringify(ev)}`);
     }
 
+    // The pairing survives a restart of the companion: the page reconnects by itself, its token
+    // is still good, and it is the paired tablet again.
+    companion.kill('SIGTERM');
+    await waitFor(() => companion.exitCode !== null, 15000, 'the companion to stop');
+    await page.locator('#link', { hasText: 'Not connected' }).waitFor({ timeout: 10000 });
+    [companion] = await serve(port);
+    await page.locator('#link', { hasText: /^Connected to the robot$/ }).waitFor({ timeout: 30000 });
+    await page.waitForFunction(() => state.ws.readyState === WebSocket.OPEN && state.welcomed, null, { timeout: 10000 });
+    await page.locator('#screen-setup').waitFor({ state: 'visible', timeout: 10000 });
+    assert.equal(await page.evaluate(() => state.paired), true, 'not paired after the restart');
+
     // Fail-safe link: the page goes away mid-approach; the base halts, and the app says why.
     await page.check('input[name=condition][value=physical]');
     await page.fill('#setup-trials', '2');
     await tap(page, '#setup-start');
-    await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
+    await page.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 }).catch(async (e) => {
+      throw new Error(`${e.message}: the app says '${await page.textContent('#activity-text')}'`);
+    });
     await sleep(1200);
     // The companion sends a Stop (source link-lost) and ends the session, whose last act is to
     // cancel the approach: whichever of the two reaches the daemon first ends the approach (one
@@ -426,7 +468,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await arPage.fill('#pair-code', arCode);
     await arPage.click('#pair-form button[type=submit]');
     await arPage.locator('#people-list button', { hasText: 'Ann' }).waitFor();
-    await tap(arPage, '#people-list button');
+    await arTap(arPage, '#people-list button');
     await arPage.locator('#screen-setup').waitFor({ state: 'visible' });
     await arPage.check('input[name=condition][value=virtual]');
     await arPage.check('input[name=sampler][value=rs]');
@@ -440,7 +482,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
       throw new Error(`${e.message}: ${await arPage.evaluate(() => JSON.stringify([ProxbaseAr.running(), ProxbaseAr.framesRendered(), document.getElementById('ar-status').textContent]))}`);
     });
     await axe(arPage, 'setup_ar', violations);
-    await tap(arPage, '#setup-start');
+    await arTap(arPage, '#setup-start');
     await arPage.locator('#activity-progress', { hasText: 'Trial 1 of 2' }).waitFor({ timeout: 60000 });
     // (If the session was cut short here, the page went silent: the long gaps say when.)
     assert.equal(await arPage.textContent('#activity-ar'), 'Leave the camera view',
@@ -456,7 +498,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
       await arPage.locator('#activity-progress', { hasText: `Trial ${k} of 2` }).waitFor({ timeout: 60000 });
       await arPage.locator('#ar-status', { hasText: 'm from you' }).waitFor({ timeout: 15000 });
       if (k > 1) await sleep(1000);
-      await tap(arPage, '#stop');
+      await arTap(arPage, '#stop');
       await arPage.locator('#screen-question').waitFor({ state: 'visible', timeout: 60000 });
       // The robot has stopped where the last virtual_robot message put it. Turned toward that
       // bearing and tilted down to the floor at that distance, the tablet must show the robot in
@@ -494,7 +536,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
         await shot(arPage, 'question_ar');
         await axe(arPage, 'question_ar', violations);
       }
-      await tap(arPage, '#answer-0');
+      await arTap(arPage, '#answer-0');
     }
     await arPage.locator('#activity-text', { hasText: 'All done' }).waitFor({ timeout: 60000 });
     await arPage.waitForFunction(() => !ProxbaseAr.running(), null, { timeout: 10000 });
@@ -511,6 +553,8 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await arContext.close();
 
     assert.deepEqual(violations, [], violations.join('\n'));
+    assert.deepEqual(foreign, [], 'requests to anywhere but the robot');
+    assert.deepEqual(cspErrors, [], 'the robot\'s Content Security Policy refused part of the app');
     console.log(`page load to interactive: ${interactiveMs} ms; fail-safe link: at rest ${closedMs.toFixed(0)} ms after the page closed, ${quietMs.toFixed(0)} ms after the tablet went quiet (link timeout 1 s)`);
     await watcherContext.close();
   } catch (e) {
