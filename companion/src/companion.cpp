@@ -15,6 +15,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <thread>
 
 #include "proxbase/common/angles.hpp"
@@ -149,11 +150,65 @@ class Companion::Impl : public session::VirtualPerson {
 
   // --- session::VirtualPerson (the session thread) -------------------------------------------
   // approach_started and robot_at both run on the session thread: virtual_bearing_ is its own.
-  void approach_started(int /*index*/, double bearing, double /*start_m*/) override {
+  void approach_started(int index, double bearing, double start_m) override {
+    play_fetch(index, bearing, start_m);
     virtual_stop_ = false;
     virtual_bearing_ = bearing;
   }
+
+  // The study's activity, before each virtual approach: the household object appears somewhere
+  // in the room, the virtual robot drives there, takes it and goes to where the approach starts.
+  // Positions are polar about the person (m, and bearing in degrees CCW from their facing, as
+  // virtual_robot). Nothing is measured here: a Stop meanwhile (sent to the base as always)
+  // makes the robot wait kFetchPauseOnStop where it is. A cancelled session ends it at once.
+  void play_fetch(int index, double bearing, double start_m) {
+    constexpr double kFetchSpeedMps = 1.0, kObjectMinM = 2.0, kObjectMaxM = 2.8;
+    constexpr double kObjectMinApartDeg = 45.0;  // the object is not on the approach's own line
+    constexpr auto kFetchPauseOnStop = std::chrono::milliseconds(1500);
+    std::mt19937 rng(static_cast<std::uint32_t>(std::time(nullptr)) + static_cast<std::uint32_t>(index) * 7919u);
+    const double approach_deg = rad_to_deg(-bearing);
+    double object_deg = approach_deg;
+    while (std::abs(wrap_angle(deg_to_rad(object_deg - approach_deg))) < deg_to_rad(kObjectMinApartDeg))
+      object_deg = std::uniform_real_distribution<double>(-150.0, 150.0)(rng);
+    const double object_m = std::uniform_real_distribution<double>(kObjectMinM, kObjectMaxM)(rng);
+    // Person frame, x to their left, y ahead (the app's picture).
+    auto xy = [](double d, double deg) {
+      const double b = deg_to_rad(deg);
+      return std::pair{d * std::sin(b), d * std::cos(b)};
+    };
+    auto send_robot = [&](std::pair<double, double> p, bool carrying) {
+      send_to_paired(json{{"type", "virtual_robot"}, {"distance_m", std::hypot(p.first, p.second)},
+                          {"bearing_deg", rad_to_deg(std::atan2(p.first, p.second))}, {"fetching", true},
+                          {"carrying", carrying}});
+    };
+    send_to_paired(json{{"type", "virtual_object"}, {"distance_m", object_m}, {"bearing_deg", object_deg}});
+    const std::pair<double, double> legs[2] = {xy(object_m, object_deg), xy(start_m, approach_deg)};
+    auto at = virtual_robot_xy_;
+    const double dt = std::chrono::duration<double>(session::kVirtualTick).count();
+    for (int leg = 0; leg < 2; ++leg) {
+      const auto to = legs[leg];
+      while (true) {
+        if (cancel_) return;
+        if (virtual_stop_.exchange(false)) {
+          for (auto waited = std::chrono::milliseconds(0); waited < kFetchPauseOnStop && !cancel_;
+               waited += session::kVirtualTick)
+            std::this_thread::sleep_for(session::kVirtualTick);
+        }
+        const double dx = to.first - at.first, dy = to.second - at.second, left = std::hypot(dx, dy);
+        const double step = kFetchSpeedMps * dt;
+        if (left <= step) {
+          at = to;
+          send_robot(at, leg == 1);
+          break;
+        }
+        at = {at.first + dx * step / left, at.second + dy * step / left};
+        send_robot(at, leg == 1);
+        std::this_thread::sleep_for(session::kVirtualTick);
+      }
+    }
+  }
   void robot_at(double d) override {
+    virtual_robot_xy_ = {d * std::sin(-virtual_bearing_), d * std::cos(-virtual_bearing_)};
     send_to_paired(json{{"type", "virtual_robot"}, {"distance_m", d},
                         {"bearing_deg", rad_to_deg(-virtual_bearing_)}});
   }
@@ -688,6 +743,7 @@ class Companion::Impl : public session::VirtualPerson {
   std::atomic<bool> cancel_{false};
   std::atomic<bool> virtual_stop_{false};
   double virtual_bearing_ = 0;  // the session thread's current virtual approach
+  std::pair<double, double> virtual_robot_xy_{-2.5, 0.0};  // session thread: where it is (x left, y ahead), m
   std::uint32_t virtual_prompt_id_ = 1u << 30;  // apart from the daemon-side prompt ids
   std::uint32_t virtual_prompt_open_ = 0;
   std::optional<int> pending_answer_;

@@ -69,7 +69,7 @@ function onSubmit(form, action) {
 
 // What only a paired tablet is shown: an unpaired browser keeps the read-only view (the robot's
 // state and Stop). The companion sends these to paired tablets only; this is the app's own guard.
-const SESSION_MESSAGES = new Set(['trial', 'object', 'virtual_robot', 'prompt', 'trial_result', 'session_end']);
+const SESSION_MESSAGES = new Set(['trial', 'object', 'virtual_object', 'virtual_robot', 'prompt', 'trial_result', 'session_end']);
 
 function setLink(text, cls) {
   const el = $('link');
@@ -133,8 +133,9 @@ function handle(m) {
     case 'trial':
       state.condition = m.condition;
       $('activity-progress').textContent = `Trial ${m.k} of ${m.n}`;
+      state.fetching = m.condition === 'virtual';
       $('activity-text').textContent = m.condition === 'virtual'
-        ? 'Watch the robot on the screen. Press STOP when it is as close as you like.'
+        ? 'Watch the robot on the screen.'
         : 'The robot is coming. Press STOP when it is as close as you like.';
       updateAr();
       show('activity');
@@ -146,8 +147,18 @@ function handle(m) {
       $('activity-object').hidden = false;
       $('map-parcel').setAttribute('display', 'inline');
       break;
+    case 'virtual_object':
+      // The virtual condition's fetch: the object lies somewhere in the room until the robot
+      // has it.
+      $('activity-text').textContent = `The robot goes to fetch the ${$('activity-object-name').textContent}.`;
+      placeParcel(-m.distance_m * Math.sin(m.bearing_deg * Math.PI / 180), -m.distance_m * Math.cos(m.bearing_deg * Math.PI / 180));
+      break;
     case 'virtual_robot':
-      drawVirtual(m.distance_m, m.bearing_deg);
+      if (!m.fetching && state.fetching) {
+        state.fetching = false;
+        $('activity-text').textContent = 'Here it comes. Press STOP when it is as close as you like.';
+      }
+      drawVirtual(m.distance_m, m.bearing_deg, !m.fetching || m.carrying);
       ProxbaseAr.place(m.distance_m, m.bearing_deg);
       break;
     case 'prompt':
@@ -257,15 +268,16 @@ function placeParcel(rx, ry) {
   $('map-parcel').setAttribute('y', (ry - 0.09).toFixed(3));
 }
 
-// The virtual robot: at distance d on the bearing (CCW from the person's facing, facing up).
-function drawVirtual(d, bearingDeg) {
+// The virtual robot: at distance d on the bearing (CCW from the person's facing, facing up),
+// with the object on it once it has it.
+function drawVirtual(d, bearingDeg, carrying = true) {
   const b = bearingDeg * Math.PI / 180;
   $('map-room').replaceChildren();
   $('map-person').setAttribute('cx', 0);
   $('map-person').setAttribute('cy', 0);
   $('map-robot').setAttribute('cx', (-d * Math.sin(b)).toFixed(3));
   $('map-robot').setAttribute('cy', (-d * Math.cos(b)).toFixed(3));
-  placeParcel(-d * Math.sin(b), -d * Math.cos(b));
+  if (carrying) placeParcel(-d * Math.sin(b), -d * Math.cos(b));
 }
 
 function polar(profile) {

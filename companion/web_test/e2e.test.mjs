@@ -151,6 +151,12 @@ async function runTrials(page, count, condition, violations) {
   const asked = [];
   for (let k = 1; k <= count; ++k) {
     await page.locator('#activity-progress', { hasText: `Trial ${k} of ${count}` }).waitFor({ timeout: 60000 });
+    if (condition === 'virtual') {
+      // The study's activity: the object lies in the room, the robot fetches it, then comes.
+      await page.locator('#activity-text', { hasText: 'fetch the' }).waitFor({ timeout: 15000 });
+      if (k === 1) await shot(page, 'activity_virtual_fetch');
+      await page.locator('#activity-text', { hasText: 'Here it comes' }).waitFor({ timeout: 20000 });
+    }
     // Let the robot come closer, then press Stop.
     await sleep(condition === 'virtual' ? 1500 : 2500);
     // The household object the robot is bringing (the one it asks about after the stop).
@@ -318,7 +324,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
       }
     }
     assert.equal(await watcher.locator('#screen-pair').isVisible(), true, 'the unpaired browser left the read-only view');
-    const leaked = ['trial', 'object', 'virtual_robot', 'prompt', 'trial_result', 'session_end'].filter((t) => watcherSaw.has(t));
+    const leaked = ['trial', 'object', 'virtual_object', 'virtual_robot', 'prompt', 'trial_result', 'session_end'].filter((t) => watcherSaw.has(t));
     assert.deepEqual(leaked, [], 'session messages sent to an unpaired browser');
     assert.ok(watcherSaw.has('state'), 'the unpaired browser gets the robot state');
     await tap(page, '#setup-sus');
@@ -496,6 +502,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
     await shot(arPage, 'activity_virtual_ar');
     for (let k = 1; k <= 2; ++k) {
       await arPage.locator('#activity-progress', { hasText: `Trial ${k} of 2` }).waitFor({ timeout: 60000 });
+      await arPage.locator('#activity-text', { hasText: 'Here it comes' }).waitFor({ timeout: 30000 });
       await arPage.locator('#ar-status', { hasText: 'm from you' }).waitFor({ timeout: 15000 });
       if (k > 1) await sleep(1000);
       await arTap(arPage, '#stop');
