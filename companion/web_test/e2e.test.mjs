@@ -158,7 +158,23 @@ async function runTrials(page, count, condition, violations) {
       await page.locator('#activity-text', { hasText: 'Here it comes' }).waitFor({ timeout: 20000 });
     }
     // Let the robot come closer, then press Stop.
-    await sleep(condition === 'virtual' ? 1500 : 2500);
+    if (condition === 'physical') {
+      // The map shows the base live where the daemon reports it (BaseState), coming closer.
+      const where = () => page.evaluate(() => {
+        const s = state.lastState, r = document.getElementById('map-robot');
+        return { cx: Number(r.getAttribute('cx')), cy: Number(r.getAttribute('cy')),
+                 ex: s.base.x - s.person.x, ey: -(s.base.y - s.person.y), d: s.base.person_distance };
+      });
+      await sleep(1000);
+      const a = await where();
+      await sleep(1000);
+      const b = await where();
+      assert.ok(Math.hypot(b.cx - a.cx, b.cy - a.cy) > 0.1 && b.d < a.d, `trial ${k}: the base does not move on the map: ${JSON.stringify([a, b])}`);
+      assert.ok(Math.hypot(b.cx - b.ex, b.cy - b.ey) < 0.01, `trial ${k}: the map is not where BaseState puts the base: ${JSON.stringify(b)}`);
+      await sleep(500);
+    } else {
+      await sleep(1500);
+    }
     // The household object the robot is bringing (the one it asks about after the stop).
     const object = (await page.locator('#activity-object-name').textContent()).trim();
     assert.ok(object.length > 0 && await page.locator('#activity-object').isVisible(), `trial ${k}: no object shown`);
