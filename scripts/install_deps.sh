@@ -21,6 +21,9 @@ packages=(
   user-mode-linux
 )
 
+SUDO=""
+[[ $(id -u) -eq 0 ]] || SUDO=sudo
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -31,8 +34,6 @@ if ((${#missing[@]} == 0)); then
 else
   echo "install_deps: installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
-  SUDO=""
-  [[ $(id -u) -eq 0 ]] || SUDO=sudo
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
@@ -41,8 +42,6 @@ fi
 # conflicts with Debian's npm, so npm is installed only when no npm is there.
 if ! command -v npm >/dev/null; then
   echo "install_deps: installing npm"
-  SUDO=""
-  [[ $(id -u) -eq 0 ]] || SUDO=sudo
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm ||
     { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm; }
 fi

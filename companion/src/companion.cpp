@@ -48,6 +48,15 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
+namespace {
+// The person's frame of the virtual robot's picture: x to their left, y ahead (m), from a
+// distance and a bearing in degrees CCW from their facing (as virtual_robot carries them).
+std::pair<double, double> left_ahead(double distance_m, double bearing_deg) {
+  const double b = deg_to_rad(bearing_deg);
+  return {distance_m * std::sin(b), distance_m * std::cos(b)};
+}
+}  // namespace
+
 std::vector<std::string> host_ipv4_addresses() {
   std::vector<std::string> out;
   ifaddrs* list = nullptr;
@@ -172,18 +181,13 @@ class Companion::Impl : public session::VirtualPerson {
     while (std::abs(wrap_angle(deg_to_rad(object_deg - approach_deg))) < deg_to_rad(kObjectMinApartDeg))
       object_deg = std::uniform_real_distribution<double>(-150.0, 150.0)(rng);
     const double object_m = std::uniform_real_distribution<double>(kObjectMinM, kObjectMaxM)(rng);
-    // Person frame, x to their left, y ahead (the app's picture).
-    auto xy = [](double d, double deg) {
-      const double b = deg_to_rad(deg);
-      return std::pair{d * std::sin(b), d * std::cos(b)};
-    };
     auto send_robot = [&](std::pair<double, double> p, bool carrying) {
       send_to_paired(json{{"type", "virtual_robot"}, {"distance_m", std::hypot(p.first, p.second)},
                           {"bearing_deg", rad_to_deg(std::atan2(p.first, p.second))}, {"fetching", true},
                           {"carrying", carrying}});
     };
     send_to_paired(json{{"type", "virtual_object"}, {"distance_m", object_m}, {"bearing_deg", object_deg}});
-    const std::pair<double, double> legs[2] = {xy(object_m, object_deg), xy(start_m, approach_deg)};
+    const std::pair<double, double> legs[2] = {left_ahead(object_m, object_deg), left_ahead(start_m, approach_deg)};
     auto at = virtual_robot_xy_;
     const double dt = std::chrono::duration<double>(session::kVirtualTick).count();
     for (int leg = 0; leg < 2; ++leg) {
@@ -209,7 +213,7 @@ class Companion::Impl : public session::VirtualPerson {
     }
   }
   void robot_at(double d) override {
-    virtual_robot_xy_ = {d * std::sin(-virtual_bearing_), d * std::cos(-virtual_bearing_)};
+    virtual_robot_xy_ = left_ahead(d, rad_to_deg(-virtual_bearing_));
     send_to_paired(json{{"type", "virtual_robot"}, {"distance_m", d},
                         {"bearing_deg", rad_to_deg(-virtual_bearing_)}});
   }
@@ -327,7 +331,7 @@ class Companion::Impl : public session::VirtualPerson {
     try {
       if (type == "reset") {
         // During a session the session releases the base itself, after each stop's question.
-        if (session_running() ) throw std::runtime_error("a session is running; it lets the robot move again itself");
+        if (session_running()) throw std::runtime_error("a session is running; it lets the robot move again itself");
         reply(c, {{"type", "reset_ack"}, {"sent", stop_.reset()}});
       } else if (type == "add_person") {
         add_person(c, m.value("name", ""));

@@ -151,7 +151,7 @@ function handle(m) {
       // The virtual condition's fetch: the object lies somewhere in the room until the robot
       // has it.
       $('activity-text').textContent = `The robot goes to fetch the ${$('activity-object-name').textContent}.`;
-      placeParcel(-m.distance_m * Math.sin(m.bearing_deg * Math.PI / 180), -m.distance_m * Math.cos(m.bearing_deg * Math.PI / 180));
+      placeParcel(...onMap(m.distance_m, m.bearing_deg));
       break;
     case 'virtual_robot':
       if (!m.fetching && state.fetching) {
@@ -268,16 +268,22 @@ function placeParcel(rx, ry) {
   $('map-parcel').setAttribute('y', (ry - 0.09).toFixed(3));
 }
 
-// The virtual robot: at distance d on the bearing (CCW from the person's facing, facing up),
-// with the object on it once it has it.
-function drawVirtual(d, bearingDeg, carrying = true) {
+// A point at distance d on the bearing (CCW from the person's facing) on the map, where the
+// person is in the middle facing up.
+function onMap(d, bearingDeg) {
   const b = bearingDeg * Math.PI / 180;
+  return [-d * Math.sin(b), -d * Math.cos(b)];
+}
+
+// The virtual robot at distance d on the bearing, with the object on it once it has it.
+function drawVirtual(d, bearingDeg, carrying = true) {
+  const [x, y] = onMap(d, bearingDeg);
   $('map-room').replaceChildren();
   $('map-person').setAttribute('cx', 0);
   $('map-person').setAttribute('cy', 0);
-  $('map-robot').setAttribute('cx', (-d * Math.sin(b)).toFixed(3));
-  $('map-robot').setAttribute('cy', (-d * Math.cos(b)).toFixed(3));
-  if (carrying) placeParcel(-d * Math.sin(b), -d * Math.cos(b));
+  $('map-robot').setAttribute('cx', x.toFixed(3));
+  $('map-robot').setAttribute('cy', y.toFixed(3));
+  if (carrying) placeParcel(x, y);
 }
 
 function polar(profile) {
@@ -382,14 +388,14 @@ function init() {
     $('person-name').value = '';
   });
   onTap($('setup-start'), () => {
-    const sent = send({ type: 'start_session', person: state.person.id,
-      condition: document.querySelector('input[name=condition]:checked').value,
+    const condition = document.querySelector('input[name=condition]:checked').value;
+    const sent = send({ type: 'start_session', person: state.person.id, condition,
       trials: Number($('setup-trials').value), sampler: document.querySelector('input[name="sampler"]:checked').value, token: state.token });
     if (!sent) {
       setLink('Not connected to the robot — the session did not start. Try again in a moment.', 'bad');
       return;
     }
-    state.condition = document.querySelector('input[name=condition]:checked').value;
+    state.condition = condition;
     state.sessionRunning = true;
     $('activity-progress').textContent = 'Getting ready';
     $('activity-text').textContent = 'The robot is getting ready.';

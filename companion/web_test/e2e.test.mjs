@@ -509,12 +509,7 @@ test('the companion app pairs, runs both conditions, records everything and halt
     // (If the session was cut short here, the page went silent: the long gaps say when.)
     assert.equal(await arPage.textContent('#activity-ar'), 'Leave the camera view',
       `the camera view ended; gaps > 400 ms between the page's messages: ${await arPage.evaluate(() => JSON.stringify(window.sendGaps.filter((g) => g[0] > 400)))}`);
-    const arSizes = await arPage.evaluate(() => {
-      const area = (el) => { const r = el.getBoundingClientRect(); return r.width * r.height; };
-      const others = [...document.querySelectorAll('button')].filter((e) => e.id !== 'stop' && e.offsetParent !== null);
-      return { stop: area(document.getElementById('stop')), maxOther: Math.max(...others.map(area)) };
-    });
-    assert.ok(arSizes.stop > arSizes.maxOther, `in the camera view Stop is not the largest: ${JSON.stringify(arSizes)}`);
+    await stopIsLargest(arPage, 'the camera view');
     await shot(arPage, 'activity_virtual_ar');
     for (let k = 1; k <= 2; ++k) {
       await arPage.locator('#activity-progress', { hasText: `Trial ${k} of 2` }).waitFor({ timeout: 60000 });
