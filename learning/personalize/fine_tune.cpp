@@ -157,6 +157,10 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   Eigen::VectorXf best_b = b;
   RowMatrix vw2 = RowMatrix::Zero(w2.rows(), w2.cols()), best_w2 = w2;
   Eigen::VectorXf vb2 = Eigen::VectorXf::Zero(b2.size()), best_b2 = b2;
+  // The best epoch the gate refused (better on validation than every accepted one so far).
+  double refused_value = std::numeric_limits<double>::infinity();
+  RowMatrix refused_w, refused_w2;
+  Eigen::VectorXf refused_b, refused_b2;
 
   FineTuneReport report;
   report.train_examples = static_cast<int>(train.size());
@@ -234,6 +238,13 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
         if (!why.empty()) {
           ++report.gate_refusals;
           report.gate_refusal = std::move(why);
+          if (value < refused_value) {
+            refused_value = value;
+            refused_w = w;
+            refused_b = b;
+            refused_w2 = w2;
+            refused_b2 = b2;
+          }
           continue;
         }
       }
@@ -243,6 +254,44 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
       best_w2 = w2;
       best_b2 = b2;
       report.best_epoch = epoch;
+    }
+  }
+
+  // Gate line search: when the gate refused a better epoch, the weights on the segment from the
+  // accepted best (t = 0) to it (t = 1) are tried; the farthest one the gate still accepts (by
+  // bisection) replaces the accepted best if it is better on validation. A person whose stops
+  // lie below the gate's minimum at some bearings thus keeps the rest of the fit, with the
+  // refused bearings held at the gate's limit, instead of falling back to an epoch that fits
+  // every bearing worse. The gate decides every candidate, so nothing it refuses is kept.
+  if (options.gate && options.gate_line_search && refused_value < best) {
+    auto lerp_m = [](const RowMatrix& a, const RowMatrix& z, float t) { return RowMatrix(a + t * (z - a)); };
+    auto lerp_v = [](const Eigen::VectorXf& a, const Eigen::VectorXf& z, float t) {
+      return Eigen::VectorXf(a + t * (z - a));
+    };
+    auto at = [&](float t) {
+      return with_weights(lerp_m(best_w, refused_w, t), lerp_v(best_b, refused_b, t),
+                          hidden ? lerp_m(best_w2, refused_w2, t) : RowMatrix(),
+                          hidden ? lerp_v(best_b2, refused_b2, t) : Eigen::VectorXf());
+    };
+    float lo = 0.0f, hi = 1.0f;
+    for (int i = 0; i < options.gate_line_search_steps; ++i) {
+      const float mid = 0.5f * (lo + hi);
+      if (options.gate(at(mid)).empty()) lo = mid; else hi = mid;
+    }
+    if (lo > 0.0f) {
+      w2 = hidden ? lerp_m(best_w2, refused_w2, lo) : w2;
+      b2 = hidden ? lerp_v(best_b2, refused_b2, lo) : b2;
+      const RowMatrix wl = lerp_m(best_w, refused_w, lo);
+      const Eigen::VectorXf bl = lerp_v(best_b, refused_b, lo);
+      const double value = objective(options.select_by, scores_with(model, h_of(*(own_val ? &a_val : &a_train)), wl, bl), sel);
+      if (value < best) {
+        best = value;
+        best_w = wl;
+        best_b = bl;
+        best_w2 = w2;
+        best_b2 = b2;
+        report.gate_blend = lo;
+      }
     }
   }
 
@@ -304,6 +353,8 @@ std::string to_json(const FineTuneReport& r) {
   j["validation_objective_after"] = r.validation_objective_after;
   j["learning_rate"] = r.learning_rate;
   j["best_epoch"] = r.best_epoch;
+  j["gate_refusals"] = r.gate_refusals;
+  j["gate_blend"] = r.gate_blend;
   j["validation_mae_per_epoch"] = r.validation_mae;
   j["seconds"] = r.seconds;
   return j.dump();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -205,6 +206,44 @@ TEST(FineTune, an_epoch_the_gate_refuses_is_never_kept) {
   EXPECT_NE(gated.model.layers.back().bias, refused_bias);
   EXPECT_EQ(o.gate(gated.model), "");
   EXPECT_GE(gated.report.validation_objective_after, free_run.report.validation_objective_after);
+}
+
+// A gate that accepts only models near the base (here: output bias within a radius) refuses
+// the better epochs; the line search then keeps the farthest accepted point towards the best
+// refused one, which fits validation better than the best accepted epoch.
+TEST(FineTune, the_gate_line_search_keeps_the_farthest_accepted_point_towards_a_refused_better_epoch) {
+  const auto general = pt::default_shape_model(5);
+  const auto train = pt::person_examples(&pt::planted_person, 18, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  const auto free_run = pp::fine_tune_model(general, train, val, tuned());
+  auto distance = [&](const proxbase::proxemics::ModelData& m) {
+    double d = 0;
+    for (std::size_t k = 0; k < m.layers.back().bias.size(); ++k) {
+      d = std::max(d, static_cast<double>(std::abs(m.layers.back().bias[k] - general.layers.back().bias[k])));
+    }
+    return d;
+  };
+  const double radius = 0.5 * distance(free_run.model);
+  ASSERT_GT(radius, 0.0);
+  pp::FineTuneOptions o = tuned();
+  o.gate = [&](const proxbase::proxemics::ModelData& m) {
+    return distance(m) <= radius ? std::string() : std::string("too far from the base");
+  };
+  o.gate_line_search = false;
+  const auto without = pp::fine_tune_model(general, train, val, o);
+  o.gate_line_search = true;
+  const auto with = pp::fine_tune_model(general, train, val, o);
+  EXPECT_GT(with.report.gate_refusals, 0);
+  EXPECT_EQ(without.report.gate_blend, 0.0);
+  EXPECT_GT(with.report.gate_blend, 0.0);
+  EXPECT_LE(with.report.gate_blend, 1.0);
+  EXPECT_EQ(o.gate(with.model), "");  // the gate decided the kept point too
+  EXPECT_LT(with.report.validation_objective_after, without.report.validation_objective_after);
+  // The report describes the returned model.
+  const pp::OfflineModel m(with.model);
+  std::vector<proxbase::proxemics::FeatureVector> f;
+  for (const auto& e : val) f.push_back(e.features);
+  EXPECT_NEAR(pp::mean_absolute_error(m.scores(f), val), with.report.validation_mae_after, 1e-3);
 }
 
 TEST(FineTune, a_gate_that_refuses_everything_keeps_the_base_model) {

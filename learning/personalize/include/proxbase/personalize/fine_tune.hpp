@@ -63,6 +63,11 @@ struct FineTuneOptions {
   // that would be kept, i.e. one better on validation. Empty = no check (unit tests, tools
   // without a robot configuration).
   std::function<std::string(const proxemics::ModelData&)> gate;
+  // When the gate refused an epoch better than every accepted one: bisect the segment between
+  // the accepted best and it (gate_line_search_steps gate checks) and keep the farthest point the
+  // gate accepts if it is better on validation (fine_tune.cpp).
+  bool gate_line_search = true;
+  int gate_line_search_steps = 6;
 };
 
 struct FineTuneReport {
@@ -78,6 +83,7 @@ struct FineTuneReport {
   int best_epoch = 0;                    // 0 = the base model was kept
   int gate_refusals = 0;                 // better epochs the gate refused (options.gate)
   std::string gate_refusal;              // the gate's reason for the last of them
+  double gate_blend = 0;                 // > 0: the kept weights lie this far towards a refused epoch
   std::vector<double> validation_mae;    // per epoch, [0] = before
   double seconds = 0;                    // wall time of the whole call
 };
