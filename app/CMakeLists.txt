@@ -53,7 +53,7 @@ add_executable(proxbase-sim main.cpp cmd_demo.cpp cmd_drive_demo.cpp cmd_faults.
   cmd_study.cpp)
 target_include_directories(proxbase-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(proxbase-sim PRIVATE proxbase_study_hil proxbase_sim_study
-  proxbase_sim_scenario proxbase_learn proxbase_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
+  proxbase_sim_scenario proxbase_learn proxbase_baseline proxbase_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(proxbase-sim PRIVATE PROXBASE_PROGRAM="proxbase-sim"
   PROXBASE_PROGRAM_ABOUT="proxbase-sim: the hardware-in-the-loop simulator side of proxbase: simulated drives on vcan, simulated people"
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -127,7 +127,7 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
     pb::ModelFigures net = pb::network_figures(model, ds);
     if (o->network_cv) {
       const int folds = o->cv_folds > 0 ? o->cv_folds : 10;
-      pl::TrainConfig c;  // the default recipe (seed 1: the folds the baseline uses)
+      pl::TrainConfig c = pb::default_recipe();  // seed 1: the folds the baseline uses
       c.sg_window = model.sg_window;
       c.sg_order = model.sg_order;
       c.score_mode = model.score_mode;

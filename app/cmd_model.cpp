@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command_registry.hpp"
+#include "proxbase/baseline/fit.hpp"
 #include "proxbase/learn/evaluate.hpp"
 #include "proxbase/learn/socnav1.hpp"
 #include "proxbase/learn/trainer.hpp"
@@ -24,7 +25,7 @@ namespace pl = learn;
 namespace pp = proxemics;
 
 struct HyperFlags {
-  pl::TrainConfig config;  // defaults = the default model's recipe
+  pl::TrainConfig config = proxbase::baseline::default_recipe();  // the default model's recipe
   std::string hidden = "64,64,64";
   std::string optimizer = config.optimizer == pl::OptimizerKind::kSgd ? "sgd" : "adamw";
   std::string reduction = config.reduction == pl::Reduction::kMean ? "mean" : "sum";
@@ -55,6 +56,14 @@ void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
   cmd->add_option("--teacher-weight", c.teacher_weight,
                   "distil: weight of the teachers' mean distribution against the SORD targets")
       ->capture_default_str();
+  cmd->add_option("--sfm-prior", c.prior_weight,
+                  "weight of the social-force baseline's scores (fitted by GA on the same training items) "
+                  "against the labels in the targets (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--sfm-prior-from", c.prior_from_epoch, "the prior's targets from this epoch on (0 = all)")
+      ->capture_default_str();
+  cmd->add_flag("--sfm-prior-head-only", c.prior_head_only,
+                "from --sfm-prior-from on only the last hidden and output layers learn");
   cmd->add_option("--sord", h.sord, "SORD distance: squared | absolute")->capture_default_str();
   cmd->add_option("--sord-scale", c.sord_scale, "SORD scale")->capture_default_str();
   cmd->add_option("--sg-window", c.sg_window, "Savitzky-Golay window (odd, 1 = none)")->capture_default_str();
@@ -82,6 +91,7 @@ pl::TrainConfig resolve(const HyperFlags& h, bool study) {
   else if (h.score == "argmax") c.score_mode = pp::ScoreMode::kArgmax;
   else throw std::invalid_argument("--score must be expectation or argmax");
   if (c.sg_window == 1) c.sg_order = 0;  // no smoothing: the order is meaningless
+  if (c.prior_weight > 0.0) c.prior = proxbase::baseline::social_force_prior();
   return c;
 }
 
@@ -162,6 +172,7 @@ const CommandRegistrar search_cmd([](CLI::App& root) {
     pl::SearchSpace space;
   };
   auto o = std::make_shared<Opts>();
+  o->space.base = proxbase::baseline::default_recipe();
   cmd->add_option("--data", o->data, "SocNav1 directory");
   cmd->add_option("--trials", o->trials, "number of trials (trial 0: the default's hyper-parameters)")
       ->capture_default_str();

@@ -13,6 +13,7 @@
 
 #include "command_registry.hpp"
 #include "proxbase/daemon/daemon.hpp"
+#include "proxbase/baseline/fit.hpp"
 #include "proxbase/daemon/model_gate.hpp"
 #include "proxbase/hil_sim/hil_study.hpp"
 #include "proxbase/hil_sim/study.hpp"
@@ -75,9 +76,9 @@ int run_study_command(const StudyFlags& f) {
   if (std::filesystem::exists(f.model)) {
     general = proxemics::load_model_file(f.model);
   } else {
-    std::fprintf(stderr, "proxbase study: %s not found; training a general model (learn defaults)\n",
+    std::fprintf(stderr, "proxbase study: %s not found; training a general model (the default recipe)\n",
                  f.model.c_str());
-    general = pl::train_on_training_items(pl::tuning_data(dataset), pl::TrainConfig{}).model;
+    general = pl::train_on_training_items(pl::tuning_data(dataset), proxbase::baseline::default_recipe()).model;
   }
   const std::vector<proxemics::FeatureVector> dev = pl::atl_training_domain(dataset);
   const auto started = std::chrono::steady_clock::now();

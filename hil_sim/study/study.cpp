@@ -542,7 +542,8 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << ".\n\nSlowest fine-tuning (all learning rates tried): " << fmt(s.max_fine_tune_seconds, 3)
      << " s. The robot's plausibility gate held back " << s.gate_constrained_models << " of "
      << 2 * r.people.size()
-     << " fine-tuned models (an epoch better on validation refused; an earlier one kept).\n";
+     << " fine-tuned models (an epoch better on validation refused; an earlier one, or the farthest "
+        "point towards the refused one that the gate accepts, kept).\n";
   if (r.mode == "hil") {
     md << "\nHIL: per-trial overhead beyond the robot's travel time, median " << fmt(s.median_trial_overhead_s, 3)
        << " s (p90 " << fmt(s.p90_trial_overhead_s, 3) << " s); travel time median "

@@ -97,6 +97,25 @@ FitResult fit_social_force(const learn::Examples& train, const GaConfig& config,
   return r;
 }
 
+std::function<Eigen::VectorXd(const learn::Examples&)> social_force_prior(const GaConfig& config) {
+  return [config](const learn::Examples& train) {
+    return social_force_scores(fit_social_force(train, config).params, train.x);
+  };
+}
+
+learn::TrainConfig default_recipe() {
+  learn::TrainConfig c;
+  c.prior = social_force_prior();
+  c.prior_weight = kDefaultPriorWeight;
+  c.prior_from_epoch = kDefaultPriorFromEpoch;
+  c.prior_head_only = true;
+  c.max_epochs = kDefaultPriorFromEpoch + kDefaultPriorEpochs;
+  c.sg_window = 5;
+  c.sg_order = 1;
+  c.score_mode = proxemics::ScoreMode::kArgmax;
+  return c;
+}
+
 SfmCvResult cross_validate_social_force(const learn::SocNavDataset& ds, const GaConfig& config, int folds,
                                         const std::function<void(int, double)>& on_fold) {
   if (folds < 2) throw std::invalid_argument("cross_validate_social_force: at least 2 folds");

@@ -153,14 +153,19 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   Eigen::VectorXf b = output_bias(base);
   RowMatrix vw = RowMatrix::Zero(w.rows(), w.cols());
   Eigen::VectorXf vb = Eigen::VectorXf::Zero(b.size());
-  RowMatrix best_w = w;
-  Eigen::VectorXf best_b = b;
-  RowMatrix vw2 = RowMatrix::Zero(w2.rows(), w2.cols()), best_w2 = w2;
-  Eigen::VectorXf vb2 = Eigen::VectorXf::Zero(b2.size()), best_b2 = b2;
+  RowMatrix vw2 = RowMatrix::Zero(w2.rows(), w2.cols());
+  Eigen::VectorXf vb2 = Eigen::VectorXf::Zero(b2.size());
+  // The trained layers' weights: output (w, b) and, with train_last_hidden, the last hidden (w2, b2).
+  struct Trained {
+    RowMatrix w;
+    Eigen::VectorXf b;
+    RowMatrix w2;
+    Eigen::VectorXf b2;
+  };
+  Trained kept{w, b, w2, b2};
   // The best epoch the gate refused (better on validation than every accepted one so far).
   double refused_value = std::numeric_limits<double>::infinity();
-  RowMatrix refused_w, refused_w2;
-  Eigen::VectorXf refused_b, refused_b2;
+  Trained refused;
 
   FineTuneReport report;
   report.train_examples = static_cast<int>(train.size());
@@ -240,19 +245,13 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
           report.gate_refusal = std::move(why);
           if (value < refused_value) {
             refused_value = value;
-            refused_w = w;
-            refused_b = b;
-            refused_w2 = w2;
-            refused_b2 = b2;
+            refused = {w, b, w2, b2};
           }
           continue;
         }
       }
       best = value;
-      best_w = w;
-      best_b = b;
-      best_w2 = w2;
-      best_b2 = b2;
+      kept = {w, b, w2, b2};
       report.best_epoch = epoch;
     }
   }
@@ -269,36 +268,39 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
       return Eigen::VectorXf(a + t * (z - a));
     };
     auto at = [&](float t) {
-      return with_weights(lerp_m(best_w, refused_w, t), lerp_v(best_b, refused_b, t),
-                          hidden ? lerp_m(best_w2, refused_w2, t) : RowMatrix(),
-                          hidden ? lerp_v(best_b2, refused_b2, t) : Eigen::VectorXf());
+      return Trained{lerp_m(kept.w, refused.w, t), lerp_v(kept.b, refused.b, t),
+                     hidden ? lerp_m(kept.w2, refused.w2, t) : RowMatrix(),
+                     hidden ? lerp_v(kept.b2, refused.b2, t) : Eigen::VectorXf()};
+    };
+    auto model_at = [&](float t) {
+      const Trained p = at(t);
+      return with_weights(p.w, p.b, p.w2, p.b2);
     };
     float lo = 0.0f, hi = 1.0f;
     for (int i = 0; i < options.gate_line_search_steps; ++i) {
       const float mid = 0.5f * (lo + hi);
-      if (options.gate(at(mid)).empty()) lo = mid; else hi = mid;
+      if (options.gate(model_at(mid)).empty()) lo = mid; else hi = mid;
     }
     if (lo > 0.0f) {
-      w2 = hidden ? lerp_m(best_w2, refused_w2, lo) : w2;
-      b2 = hidden ? lerp_v(best_b2, refused_b2, lo) : b2;
-      const RowMatrix wl = lerp_m(best_w, refused_w, lo);
-      const Eigen::VectorXf bl = lerp_v(best_b, refused_b, lo);
-      const double value = objective(options.select_by, scores_with(model, h_of(*(own_val ? &a_val : &a_train)), wl, bl), sel);
+      const Trained p = at(lo);
+      if (hidden) {  // h_of reads w2 and b2
+        w2 = p.w2;
+        b2 = p.b2;
+      }
+      const double value =
+          objective(options.select_by, scores_with(model, h_of(own_val ? a_val : a_train), p.w, p.b), sel);
       if (value < best) {
         best = value;
-        best_w = wl;
-        best_b = bl;
-        best_w2 = w2;
-        best_b2 = b2;
+        kept = p;
         report.gate_blend = lo;
       }
     }
   }
 
-  FineTuneResult result{with_weights(best_w, best_b, best_w2, best_b2), report};
+  FineTuneResult result{with_weights(kept.w, kept.b, kept.w2, kept.b2), report};
   if (hidden) {
-    w2 = best_w2;
-    b2 = best_b2;
+    w2 = kept.w2;
+    b2 = kept.b2;
     h_train = h_of(a_train);
     h_val = h_of(a_val);
   }
@@ -306,9 +308,9 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
                                       ? options.new_model_version_id
                                       : base.model_version_id + 1;
   result.report.train_mae_after =
-      mean_absolute_error(scores_with(model, h_train, best_w, best_b), train);
+      mean_absolute_error(scores_with(model, h_train, kept.w, kept.b), train);
   {
-    const auto p = scores_with(model, h_val, best_w, best_b);
+    const auto p = scores_with(model, h_val, kept.w, kept.b);
     result.report.validation_mae_after = mean_absolute_error(p, validation);
     result.report.validation_crossing_cm_after = mean_crossing_error_cm(p, validation);
   }

@@ -186,7 +186,7 @@ std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::
   std::vector<SearchTrial> out;
   for (int t = 0; t < trials; ++t) {
     // Trial 0 is the current default's hyper-parameters, so the search can only keep or beat it.
-    TrainConfig c;
+    TrainConfig c = space.base;
     if (t > 0) {
       const int depth = rng.pick(std::vector<int>{1, 2, 3, 4});
       const int width = rng.pick(std::vector<int>{32, 64, 128});
@@ -240,7 +240,8 @@ std::string to_command_line(const TrainConfig& c) {
   o << " --weight-decay " << c.weight_decay << " --reduction " << (c.reduction == Reduction::kMean ? "mean" : "sum")
     << " --batch " << c.batch_size << " --epochs " << c.max_epochs << " --patience " << c.patience
     << " --input-noise " << c.input_noise << " --average-from " << c.average_from_epoch
-    << " --teachers " << c.teachers << " --teacher-weight " << c.teacher_weight
+    << " --teachers " << c.teachers << " --teacher-weight " << c.teacher_weight << " --sfm-prior " << c.prior_weight
+    << " --sfm-prior-from " << c.prior_from_epoch << (c.prior_head_only ? " --sfm-prior-head-only" : "")
     << " --sord " << (c.sord_metric == SordMetric::kSquared ? "squared" : "absolute") << " --sord-scale " << c.sord_scale
     << " --sg-window " << c.sg_window << " --sg-order " << c.sg_order
     << " --score " << (c.score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax") << " --seed " << c.seed;

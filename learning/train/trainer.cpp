@@ -114,6 +114,10 @@ std::string TrainConfig::describe() const {
     << " patience=" << patience << " noise=" << input_noise;
   if (average_from_epoch > 0) o << " average_from=" << average_from_epoch;
   if (teachers > 0) o << " teachers=" << teachers << ":" << teacher_weight;
+  if (prior && prior_weight > 0.0) {
+    o << " prior=" << prior_weight;
+    if (prior_from_epoch > 0) o << "@" << prior_from_epoch << (prior_head_only ? ":head" : "");
+  }
   o
     << " sord=" << (sord_metric == SordMetric::kSquared ? "squared" : "absolute") << ":" << sord_scale
     << " sg=" << sg_window << "/" << sg_order
@@ -292,11 +296,20 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
   if (c.average_from_epoch < 0) throw std::invalid_argument("train_model: average_from_epoch < 0");
   if (c.teachers < 0 || !(c.teacher_weight >= 0.0 && c.teacher_weight <= 1.0))
     throw std::invalid_argument("train_model: teachers < 0 or teacher_weight outside [0, 1]");
+  if (!(c.prior_weight >= 0.0 && c.prior_weight <= 1.0))
+    throw std::invalid_argument("train_model: prior_weight outside [0, 1]");
   const auto t0 = std::chrono::steady_clock::now();
   TrainResult r;
   r.standardiser = Standardiser::fit(train.x);
   const Eigen::MatrixXd x = r.standardiser.apply(train.x);
   Eigen::MatrixXd t = sord_labels(train.y, c.sord_metric, c.sord_scale);
+  Eigen::MatrixXd t_prior;  // the targets from prior_from_epoch on
+  const bool with_prior = c.prior && c.prior_weight > 0.0;
+  if (with_prior) {
+    const Eigen::VectorXd s = c.prior(train).cwiseMax(0.0).cwiseMin(100.0);
+    if (s.size() != train.y.size()) throw std::invalid_argument("train_model: prior returned a wrong count");
+    t_prior = c.prior_weight * sord_labels(s, c.sord_metric, c.sord_scale) + (1.0 - c.prior_weight) * t;
+  }
   if (c.teachers > 0) {
     Eigen::MatrixXd mean_p = Eigen::MatrixXd::Zero(t.rows(), t.cols());
     for (int k = 1; k <= c.teachers; ++k) {
@@ -309,6 +322,7 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
     }
     t = c.teacher_weight * (mean_p / c.teachers) + (1.0 - c.teacher_weight) * t;
   }
+  if (with_prior && c.prior_from_epoch == 0) t = t_prior;
   const Eigen::MatrixXd xd = dev.size() > 0 ? r.standardiser.apply(dev.x) : Eigen::MatrixXd();
 
   Mlp net(proxemics::kFeatureCount, c.hidden, proxemics::kScoreClasses, c.seed);
@@ -338,7 +352,12 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
   double best_mae = std::numeric_limits<double>::infinity();
   long step = 0;
   MlpGradients g;
+  std::size_t first_layer = 0;  // layers below it are frozen (prior_head_only)
   for (int epoch = 1; epoch <= c.max_epochs; ++epoch) {
+    if (with_prior && c.prior_from_epoch > 0 && epoch == c.prior_from_epoch + 1) {
+      t = t_prior;
+      if (c.prior_head_only && layers >= 2) first_layer = layers - 2;
+    }
     for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
     for (std::size_t start = 0; start < order.size(); start += static_cast<std::size_t>(c.batch_size)) {
       const std::size_t n = std::min(order.size() - start, static_cast<std::size_t>(c.batch_size));
@@ -352,7 +371,7 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       }
       net.loss_and_gradient(xb, tb, c.reduction, g);
       ++step;
-      for (std::size_t l = 0; l < layers; ++l) {
+      for (std::size_t l = first_layer; l < layers; ++l) {
         if (c.optimizer == OptimizerKind::kSgd) {
           // PyTorch's SGD: weight decay as L2 in the gradient (weights and biases), then momentum.
           g.dw[l] += c.weight_decay * net.w[l];

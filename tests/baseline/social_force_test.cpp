@@ -249,6 +249,35 @@ TEST(SocialForceFit, RecoversKnownParametersOnASyntheticProblem) {
   EXPECT_TRUE(r.params.in_bounds());
 }
 
+TEST(SocialForcePrior, ScoresTheItemsItIsGivenWithTheModelFittedOnThem) {
+  const pl::Examples items = synthetic_items(params(70, 90, 1.2, 0.6, 30, 0.4), 150, 23);
+  pb::GaConfig c;
+  c.generations = 30;
+  c.population = 24;
+  const auto prior = pb::social_force_prior(c);
+  const Eigen::VectorXd s = prior(items);
+  const pb::FitResult fit = pb::fit_social_force(items, c);
+  ASSERT_EQ(s.size(), items.size());
+  EXPECT_EQ(s, pb::social_force_scores(fit.params, items.x));  // the same fit, bit for bit
+}
+
+TEST(SocialForcePrior, TheDefaultRecipeTrainsTheHeadTowardsTheFittedModelAfterTheLabelEpochs) {
+  const pl::TrainConfig c = pb::default_recipe();
+  ASSERT_TRUE(static_cast<bool>(c.prior));
+  EXPECT_EQ(c.prior_weight, pb::kDefaultPriorWeight);
+  EXPECT_EQ(c.prior_from_epoch, pb::kDefaultPriorFromEpoch);
+  EXPECT_TRUE(c.prior_head_only);
+  EXPECT_EQ(c.max_epochs, pb::kDefaultPriorFromEpoch + pb::kDefaultPriorEpochs);
+  // Before the prior starts it is the plain recipe: the label epochs are learn::TrainConfig{}'s.
+  const pl::TrainConfig plain;
+  EXPECT_EQ(c.learning_rate, plain.learning_rate);
+  EXPECT_EQ(c.weight_decay, plain.weight_decay);
+  EXPECT_EQ(c.sord_scale, plain.sord_scale);
+  EXPECT_EQ(c.hidden, plain.hidden);
+  EXPECT_EQ(plain.prior_weight, 0.0);
+  EXPECT_EQ(plain.max_epochs, pb::kDefaultPriorFromEpoch);
+}
+
 TEST(SocialForceFit, SameSeedGivesBitIdenticalParameters) {
   const pl::Examples items = synthetic_items(params(70, 90, 1.2, 0.6, 30, 0.4), 150, 21);
   pb::GaConfig c;

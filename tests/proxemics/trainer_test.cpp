@@ -181,3 +181,57 @@ TEST(Trainer, distillation_with_teacher_weight_zero_is_plain_training_and_otherw
   EXPECT_GT((distilled.network.w[0] - plain.network.w[0]).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_NE(c.describe().find("teachers=2:0.5"), std::string::npos) << c.describe();
 }
+
+TEST(Trainer, a_prior_of_weight_one_teaches_the_priors_scores_instead_of_the_labels) {
+  const pl::Examples train = synthetic(300, 9);
+  pl::TrainConfig c;
+  c.hidden = {16};
+  c.max_epochs = 60;
+  c.optimizer = pl::OptimizerKind::kAdamW;
+  c.learning_rate = 3e-3;
+  c.sg_window = 1;
+  c.sg_order = 0;
+  c.score_mode = pp::ScoreMode::kExpectation;
+  int fits = 0;
+  c.prior = [&fits](const pl::Examples& items) {
+    ++fits;
+    return Eigen::VectorXd(Eigen::VectorXd::Constant(items.size(), 80.0));
+  };
+  c.prior_weight = 1.0;
+  const auto r = pl::train_model(train, {}, c);
+  EXPECT_EQ(fits, 1);  // fitted once, on the training items it was given
+  const Eigen::VectorXd s = pl::model_scores(r.model, train.x);
+  EXPECT_NEAR(s.mean(), 80.0, 3.0);           // the prior's answer, not the labels' (mean ~40)
+  EXPECT_LT((s.array() - 80.0).abs().maxCoeff(), 10.0);
+  EXPECT_NE(c.describe().find("prior=1"), std::string::npos) << c.describe();
+  c.prior_weight = 1.5;
+  EXPECT_THROW(pl::train_model(train, {}, c), std::invalid_argument);
+}
+
+TEST(Trainer, a_head_only_prior_leaves_the_layers_before_the_last_hidden_as_the_labels_trained_them) {
+  const pl::Examples train = synthetic(96, 10);
+  pl::TrainConfig c;
+  c.hidden = {8, 8, 8};
+  c.max_epochs = 6;
+  const auto labels_only = pl::train_model(train, {}, c);  // the first 6 epochs of the recipe
+  c.prior = [](const pl::Examples& items) {
+    return Eigen::VectorXd(Eigen::VectorXd::Constant(items.size(), 90.0));
+  };
+  c.prior_weight = 0.5;
+  c.prior_from_epoch = 6;
+  c.prior_head_only = true;
+  c.max_epochs = 10;
+  const auto with_prior = pl::train_model(train, {}, c);
+  for (std::size_t l = 0; l + 2 < with_prior.network.w.size(); ++l) {
+    EXPECT_EQ(with_prior.network.w[l], labels_only.network.w[l]) << "layer " << l;
+    EXPECT_EQ(with_prior.network.b[l], labels_only.network.b[l]) << "layer " << l;
+  }
+  for (std::size_t l = with_prior.network.w.size() - 2; l < with_prior.network.w.size(); ++l) {
+    EXPECT_GT((with_prior.network.w[l] - labels_only.network.w[l]).cwiseAbs().maxCoeff(), 1e-9) << "layer " << l;
+  }
+  // Without head_only every layer goes on learning after epoch 6.
+  c.prior_head_only = false;
+  const auto all_layers = pl::train_model(train, {}, c);
+  EXPECT_GT((all_layers.network.w[0] - labels_only.network.w[0]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NE(with_prior.model.layers.size(), 0u);
+}

@@ -74,6 +74,21 @@ struct FitResult {
 // generations.
 FitResult fit_social_force(const learn::Examples& train, const GaConfig& config, const FitProgress& progress = {});
 
+// A learn::TrainConfig::prior: fits the social force model on the training items it is given
+// (this GA configuration, bit-identical for a seed) and returns its scores of those items.
+std::function<Eigen::VectorXd(const learn::Examples&)> social_force_prior(const GaConfig& config = {});
+
+// The default model's recipe (models/default.pxbm, docs/proxemics.md "Model selection"):
+// learn::TrainConfig{} for its first 1000 epochs, then kDefaultPriorEpochs more in which only the
+// last hidden layer and the output layer learn, towards kDefaultPriorWeight x the social force
+// model's scores (fitted on the same training items) + the rest x the labels. The layers before
+// them, the ones personalisation freezes, are the label-trained ones. Chosen by grouped CV over
+// the training scenes; kept only because personalisation did not get worse (docs/personalization.md).
+inline constexpr double kDefaultPriorWeight = 0.5;
+inline constexpr int kDefaultPriorFromEpoch = 1000;
+inline constexpr int kDefaultPriorEpochs = 950;
+learn::TrainConfig default_recipe();
+
 struct SfmCvResult {
   double mae = 0.0;  // over all items
   std::vector<double> fold_mae;

@@ -96,6 +96,8 @@ struct SearchTrial {
   double seconds = 0.0;
 };
 struct SearchSpace {
+  // Trial 0's recipe, and the prior every trial keeps (the app passes baseline::default_recipe()).
+  TrainConfig base{};
   std::vector<int> fixed_hidden;  // non-empty: do not search width/depth (e.g. the engine's 64x3)
   int folds = 5;                  // grouped folds over the training scenes per trial
   int max_epochs = 800;           // horizon of each fold; the stopping epoch is chosen below it

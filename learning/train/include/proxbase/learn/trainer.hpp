@@ -31,7 +31,10 @@ enum class SordMetric { kAbsolute, kSquared };
 
 // Defaults: the optimiser, decay, batch and SORD of the earlier search (no CV-scored trial beat
 // them), with the stopping epoch, smoothing and score head chosen by grouped 5-fold CV over the
-// training scenes (`proxbase select`; docs/proxemics.md). They reproduce models/default.pxbm.
+// training scenes (`proxbase select`; docs/proxemics.md): the previous default model's recipe,
+// and the first 1000 epochs of the current one. The current default, which goes on with the
+// social force model as a prior for the head, is baseline::default_recipe() (this library cannot
+// fit the social force model: proxbase_baseline sits above it); it reproduces models/default.pxbm.
 struct TrainConfig {
   std::vector<int> hidden{64, 64, 64};  // widths of the ReLU hidden layers
   OptimizerKind optimizer = OptimizerKind::kSgd;
@@ -62,6 +65,18 @@ struct TrainConfig {
   // distribution + (1 - teacher_weight) x the SORD targets. 0 = plain SORD targets.
   int teachers = 0;
   double teacher_weight = 0.5;
+  // Prior: fitted on the training items it is given, it returns a score (0..100) for each of
+  // them; the targets become prior_weight x SORD(prior score) + (1 - prior_weight) x SORD(label).
+  // The social-force baseline (baseline::social_force_prior) is such a prior: a six-parameter
+  // model that generalises across scenes pulls the network's noisy labels towards a smooth
+  // function of distance and bearing. Empty or weight 0 = plain SORD targets.
+  std::function<Eigen::VectorXd(const Examples& train)> prior;
+  double prior_weight = 0.0;
+  // The prior's targets apply from this epoch on (0 = from the first); with prior_head_only only
+  // the last hidden layer and the output layer learn from then on, the layers before them stay
+  // what the labels made them (the layers personalisation freezes).
+  int prior_from_epoch = 0;
+  bool prior_head_only = false;
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
   int sg_window = 15;                   // Savitzky-Golay smoothing written into the model
