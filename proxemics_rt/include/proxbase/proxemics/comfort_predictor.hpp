@@ -62,9 +62,9 @@ struct ComfortConfig {
   float tau = 50.0f;      // comfort threshold on the 0..100 score
   int smooth_half_window = 2;  // moving average over 2h+1 candidates along d; 0 = none
   // Defaults from the measurements in proxemics_rt/README.md: coarse-to-fine at stride 8 gives
-  // the exhaustive answer on 99.96 % of SocNav1 scenes with ~1/5 of the evaluations and meets
-  // the ray and profile goals at fp32; int8 is faster still but moves the answer on ~38 % of
-  // the scenes (mean 0.7 cm, p99 2 cm, 0.2 % change flag), so it is opt-in.
+  // the exhaustive answer on 99.9 % of SocNav1 scenes with ~1/5 of the evaluations and meets
+  // the ray and profile goals at fp32; int8 is faster still but moves the answer on a quarter
+  // or more of the scenes (p99 1-2 cm, ~0.2 % change flag), so it is opt-in.
   ComfortSearch search = ComfortSearch::kCoarseToFine;
   int coarse_stride = 8;  // candidates between coarse samples (kCoarseToFine), 1..64
   EnginePrecision precision = EnginePrecision::kFp32;  // kInt8: fp32 where the CPU lacks it
