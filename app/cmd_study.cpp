@@ -165,9 +165,11 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--stop-timeout", flags->stop_timeout_s, "HIL: s to wait for a trial's stop")
       ->capture_default_str();
-  cmd->add_flag("--output-layer-only{false}", flags->options.fine_tune.train_last_hidden,
-                "fine-tune the output layer alone, every hidden layer frozen (the study's recipe; "
-                "the default trains the last hidden layer too)");
+  cmd->add_option("--trained-layers", flags->options.fine_tune.trained_layers,
+                  "how many of the model's last layers fine-tuning trains (1 = the output layer "
+                  "alone, the study's recipe; the model has 4)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4));
   cmd->add_flag("-v,--verbose", flags->verbose, "HIL: echo the simulator's and daemon's output");
   cmd->add_flag("--json", flags->json, "print the summary as JSON");
   cmd->callback([flags] { exit_code() = run_study_command(*flags); });

@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
@@ -76,26 +78,85 @@ std::vector<pr::FeatureVector> features_of(const std::vector<LabelledExample>& e
   return f;
 }
 
-// Scores of the examples (penultimate activations H) under output layer (W, b).
-std::vector<float> scores_with(const OfflineModel& model, const RowMatrix& h, const RowMatrix& w,
-                               const Eigen::VectorXf& b) {
-  if (h.rows() == 0) return {};
-  RowMatrix logits = h * w.transpose();
-  logits.rowwise() += b.transpose();
-  return model.scores_from_logits(logits);
-}
-
 double objective(ValidationMetric metric, const std::vector<float>& predicted,
                  const std::vector<LabelledExample>& examples) {
   return metric == ValidationMetric::kCrossing ? mean_crossing_error_cm(predicted, examples)
                                                : mean_absolute_error(predicted, examples);
 }
 
-void write_output_layer(pr::ModelData& m, const RowMatrix& w, const Eigen::VectorXf& b) {
-  auto& layer = m.layers.back();
-  std::copy(w.data(), w.data() + w.size(), layer.weight.begin());
-  std::copy(b.data(), b.data() + b.size(), layer.bias.begin());
-}
+// The trained layers (the last `count` of the model): weights and biases, and the forward and
+// backward passes over the frozen layers' activations.
+struct Trained {
+  std::vector<RowMatrix> w;        // out x in, per trained layer, first to last
+  std::vector<Eigen::VectorXf> b;  // out
+
+  Trained lerp(const Trained& to, float t) const {
+    Trained r = *this;
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      r.w[j] += t * (to.w[j] - w[j]);
+      r.b[j] += t * (to.b[j] - b[j]);
+    }
+    return r;
+  }
+};
+
+class TrainedLayers {
+ public:
+  TrainedLayers(const pr::ModelData& base, int count) : base_(base), first_(static_cast<int>(base.layers.size()) - count) {
+    for (int k = first_; k < static_cast<int>(base.layers.size()); ++k) {
+      const auto& l = base.layers[static_cast<std::size_t>(k)];
+      start_.w.push_back(Eigen::Map<const RowMatrix>(l.weight.data(), l.out, l.in));
+      start_.b.push_back(Eigen::Map<const Eigen::VectorXf>(l.bias.data(), l.out));
+      relu_.push_back(l.activation == pr::Activation::kRelu);
+    }
+  }
+  int frozen() const { return first_; }
+  const Trained& start() const { return start_; }
+
+  // Activations: x[0] = the frozen layers' output a, x[j + 1] = trained layer j's output (the last
+  // is the logits).
+  std::vector<RowMatrix> forward(const Trained& p, const RowMatrix& a) const {
+    std::vector<RowMatrix> x{a};
+    for (std::size_t j = 0; j < p.w.size(); ++j) {
+      RowMatrix y = x.back() * p.w[j].transpose();
+      y.rowwise() += p.b[j].transpose();
+      if (relu_[j]) y = y.cwiseMax(0.0f);
+      x.push_back(std::move(y));
+    }
+    return x;
+  }
+  RowMatrix logits(const Trained& p, const RowMatrix& a) const { return std::move(forward(p, a).back()); }
+
+  // Gradients of the loss whose gradient in the logits is g (rows = examples), summed over them,
+  // plus weight decay wd.
+  Trained backward(const Trained& p, const std::vector<RowMatrix>& x, RowMatrix g, float wd) const {
+    Trained d = p;
+    for (std::size_t j = p.w.size(); j-- > 0;) {
+      d.w[j] = g.transpose() * x[j] + wd * p.w[j];
+      d.b[j] = g.colwise().sum().transpose();
+      if (j == 0) break;
+      g = g * p.w[j];
+      if (relu_[j - 1]) g = g.cwiseProduct(RowMatrix((x[j].array() > 0.0f).cast<float>()));
+    }
+    return d;
+  }
+
+  pr::ModelData model(const Trained& p) const {
+    pr::ModelData m = base_;
+    for (std::size_t j = 0; j < p.w.size(); ++j) {
+      auto& l = m.layers[static_cast<std::size_t>(first_) + j];
+      std::copy(p.w[j].data(), p.w[j].data() + p.w[j].size(), l.weight.begin());
+      std::copy(p.b[j].data(), p.b[j].data() + p.b[j].size(), l.bias.begin());
+    }
+    return m;
+  }
+
+ private:
+  const pr::ModelData& base_;
+  int first_;
+  Trained start_;
+  std::vector<bool> relu_;
+};
 
 FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<LabelledExample>& train,
                              const std::vector<LabelledExample>& validation,
@@ -105,40 +166,16 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   if (options.batch_size < 1 || options.epochs < 0)
     throw std::invalid_argument("fine_tune_model: bad batch size or epochs");
   const OfflineModel model(base);
-  // Frozen layers: their activations are computed once. a = the input of the first trained layer
-  // (the penultimate activations, or one layer earlier with train_last_hidden).
   const int layers = static_cast<int>(base.layers.size());
-  const bool hidden = options.train_last_hidden && layers >= 2;
-  const int frozen = hidden ? layers - 2 : layers - 1;
-  const RowMatrix a_train = model.hidden(features_of(train), frozen);
-  const RowMatrix a_val = model.hidden(features_of(validation), frozen);
-  const pr::LayerData* last_hidden = hidden ? &base.layers[static_cast<std::size_t>(layers - 2)] : nullptr;
-  RowMatrix w2 = hidden ? RowMatrix(Eigen::Map<const RowMatrix>(last_hidden->weight.data(),
-                                                                last_hidden->out, last_hidden->in))
-                        : RowMatrix();
-  Eigen::VectorXf b2 =
-      hidden ? Eigen::VectorXf(Eigen::Map<const Eigen::VectorXf>(last_hidden->bias.data(),
-                                                                 last_hidden->out))
-             : Eigen::VectorXf();
-  const bool relu = hidden && last_hidden->activation == pr::Activation::kRelu;
-  auto h_of = [&](const RowMatrix& a) -> RowMatrix {
-    if (!hidden) return a;
-    RowMatrix pre = a * w2.transpose();
-    pre.rowwise() += b2.transpose();
-    return relu ? RowMatrix(pre.cwiseMax(0.0f)) : pre;
-  };
-  RowMatrix h_train = h_of(a_train), h_val = h_of(a_val);
-  // The base model with the trained layers' weights (the gate's candidate, and the result).
-  auto with_weights = [&](const RowMatrix& w_out, const Eigen::VectorXf& b_out,
-                          const RowMatrix& w_hidden, const Eigen::VectorXf& b_hidden) {
-    pr::ModelData m = base;
-    write_output_layer(m, w_out, b_out);
-    if (hidden) {
-      auto& l = m.layers[static_cast<std::size_t>(layers - 2)];
-      std::copy(w_hidden.data(), w_hidden.data() + w_hidden.size(), l.weight.begin());
-      std::copy(b_hidden.data(), b_hidden.data() + b_hidden.size(), l.bias.begin());
-    }
-    return m;
+  if (options.trained_layers < 1 || options.trained_layers > layers)
+    throw std::invalid_argument("fine_tune_model: trained_layers must be 1.." + std::to_string(layers));
+  const TrainedLayers net(base, options.trained_layers);
+  // Frozen layers: their activations are computed once.
+  const RowMatrix a_train = model.hidden(features_of(train), net.frozen());
+  const RowMatrix a_val = model.hidden(features_of(validation), net.frozen());
+  auto scores = [&](const Trained& p, const RowMatrix& a) -> std::vector<float> {
+    if (a.rows() == 0) return {};
+    return model.scores_from_logits(net.logits(p, a));
   };
   const auto n = static_cast<Eigen::Index>(train.size());
   RowMatrix targets(n, pr::kScoreClasses);
@@ -149,20 +186,13 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
     for (int k = 0; k < pr::kScoreClasses; ++k) targets(i, k) = t[static_cast<std::size_t>(k)];
   }
 
-  RowMatrix w = output_weights(base);
-  Eigen::VectorXf b = output_bias(base);
-  RowMatrix vw = RowMatrix::Zero(w.rows(), w.cols());
-  Eigen::VectorXf vb = Eigen::VectorXf::Zero(b.size());
-  RowMatrix vw2 = RowMatrix::Zero(w2.rows(), w2.cols());
-  Eigen::VectorXf vb2 = Eigen::VectorXf::Zero(b2.size());
-  // The trained layers' weights: output (w, b) and, with train_last_hidden, the last hidden (w2, b2).
-  struct Trained {
-    RowMatrix w;
-    Eigen::VectorXf b;
-    RowMatrix w2;
-    Eigen::VectorXf b2;
-  };
-  Trained kept{w, b, w2, b2};
+  Trained p = net.start();  // the weights being trained
+  Trained v = p;            // their momentum
+  for (std::size_t j = 0; j < v.w.size(); ++j) {
+    v.w[j].setZero();
+    v.b[j].setZero();
+  }
+  Trained kept = p;
   // The best epoch the gate refused (better on validation than every accepted one so far).
   double refused_value = std::numeric_limits<double>::infinity();
   Trained refused;
@@ -173,16 +203,15 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   report.learning_rate = options.learning_rate;
   // Without validation examples the training set stands in for them.
   const bool own_val = !validation.empty();
-  const RowMatrix* h_sel = own_val ? &h_val : &h_train;
+  const RowMatrix& a_sel = own_val ? a_val : a_train;
   const std::vector<LabelledExample>& sel = own_val ? validation : train;
-  report.train_mae_before = mean_absolute_error(scores_with(model, h_train, w, b), train);
+  report.train_mae_before = mean_absolute_error(scores(p, a_train), train);
   {
-    const auto p = scores_with(model, h_val, w, b);
-    report.validation_mae_before = mean_absolute_error(p, validation);
-    report.validation_crossing_cm_before = mean_crossing_error_cm(p, validation);
+    const auto s = scores(p, a_val);
+    report.validation_mae_before = mean_absolute_error(s, validation);
+    report.validation_crossing_cm_before = mean_crossing_error_cm(s, validation);
   }
-  report.validation_objective_before =
-      objective(options.select_by, scores_with(model, *h_sel, w, b), sel);
+  report.validation_objective_before = objective(options.select_by, scores(p, a_sel), sel);
   report.validation_mae.push_back(report.validation_mae_before);
   double best = report.validation_objective_before;
 
@@ -203,9 +232,8 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
         tb.row(r) = targets.row(order[static_cast<std::size_t>(s + r)]);
         wb(r) = weights(order[static_cast<std::size_t>(s + r)]);
       }
-      const RowMatrix hb = h_of(ab);
-      RowMatrix g = hb * w.transpose();  // logits, then softmax - target
-      g.rowwise() += b.transpose();
+      const std::vector<RowMatrix> x = net.forward(p, ab);
+      RowMatrix g = x.back();  // logits, then softmax - target
       for (Eigen::Index r = 0; r < m; ++r) {
         g.row(r).array() -= g.row(r).maxCoeff();
         g.row(r) = g.row(r).array().exp().matrix();
@@ -213,45 +241,32 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
       }
       g -= tb;
       g = wb.asDiagonal() * g;  // weighted KL: each row's gradient scaled by its weight
-      const RowMatrix gw = g.transpose() * hb + wd * w;  // summed over the batch
-      const Eigen::VectorXf gb = g.colwise().sum().transpose();
-      if (hidden) {  // back through the last hidden layer (before w moves)
-        RowMatrix dpre = g * w;
-        if (relu) dpre = dpre.cwiseProduct(RowMatrix((hb.array() > 0.0f).cast<float>()));
-        const RowMatrix gw2 = dpre.transpose() * ab + wd * w2;
-        const Eigen::VectorXf gb2 = dpre.colwise().sum().transpose();
-        vw2 = mu * vw2 + gw2;
-        vb2 = mu * vb2 + gb2;
-        w2 -= lr * vw2;
-        b2 -= lr * vb2;
+      const Trained d = net.backward(p, x, std::move(g), wd);  // summed over the batch
+      for (std::size_t j = 0; j < p.w.size(); ++j) {
+        v.w[j] = mu * v.w[j] + d.w[j];
+        v.b[j] = mu * v.b[j] + d.b[j];
+        p.w[j] -= lr * v.w[j];
+        p.b[j] -= lr * v.b[j];
       }
-      vw = mu * vw + gw;
-      vb = mu * vb + gb;
-      w -= lr * vw;
-      b -= lr * vb;
     }
-    if (hidden) {
-      h_train = h_of(a_train);
-      h_val = h_of(a_val);
-    }
-    const auto p = scores_with(model, *h_sel, w, b);
-    report.validation_mae.push_back(mean_absolute_error(p, sel));
-    const double value = objective(options.select_by, p, sel);
+    const auto s = scores(p, a_sel);
+    report.validation_mae.push_back(mean_absolute_error(s, sel));
+    const double value = objective(options.select_by, s, sel);
     if (!options.keep_best_on_validation || value < best) {
       if (options.gate) {
-        std::string why = options.gate(with_weights(w, b, w2, b2));
+        std::string why = options.gate(net.model(p));
         if (!why.empty()) {
           ++report.gate_refusals;
           report.gate_refusal = std::move(why);
           if (value < refused_value) {
             refused_value = value;
-            refused = {w, b, w2, b2};
+            refused = p;
           }
           continue;
         }
       }
       best = value;
-      kept = {w, b, w2, b2};
+      kept = p;
       report.best_epoch = epoch;
     }
   }
@@ -263,56 +278,31 @@ FineTuneResult fine_tune_one(const pr::ModelData& base, const std::vector<Labell
   // refused bearings held at the gate's limit, instead of falling back to an epoch that fits
   // every bearing worse. The gate decides every candidate, so nothing it refuses is kept.
   if (options.gate && options.gate_line_search && refused_value < best) {
-    auto lerp_m = [](const RowMatrix& a, const RowMatrix& z, float t) { return RowMatrix(a + t * (z - a)); };
-    auto lerp_v = [](const Eigen::VectorXf& a, const Eigen::VectorXf& z, float t) {
-      return Eigen::VectorXf(a + t * (z - a));
-    };
-    auto at = [&](float t) {
-      return Trained{lerp_m(kept.w, refused.w, t), lerp_v(kept.b, refused.b, t),
-                     hidden ? lerp_m(kept.w2, refused.w2, t) : RowMatrix(),
-                     hidden ? lerp_v(kept.b2, refused.b2, t) : Eigen::VectorXf()};
-    };
-    auto model_at = [&](float t) {
-      const Trained p = at(t);
-      return with_weights(p.w, p.b, p.w2, p.b2);
-    };
     float lo = 0.0f, hi = 1.0f;
     for (int i = 0; i < options.gate_line_search_steps; ++i) {
       const float mid = 0.5f * (lo + hi);
-      if (options.gate(model_at(mid)).empty()) lo = mid; else hi = mid;
+      if (options.gate(net.model(kept.lerp(refused, mid))).empty()) lo = mid; else hi = mid;
     }
     if (lo > 0.0f) {
-      const Trained p = at(lo);
-      if (hidden) {  // h_of reads w2 and b2
-        w2 = p.w2;
-        b2 = p.b2;
-      }
-      const double value =
-          objective(options.select_by, scores_with(model, h_of(own_val ? a_val : a_train), p.w, p.b), sel);
+      const Trained q = kept.lerp(refused, lo);
+      const double value = objective(options.select_by, scores(q, a_sel), sel);
       if (value < best) {
         best = value;
-        kept = p;
+        kept = q;
         report.gate_blend = lo;
       }
     }
   }
 
-  FineTuneResult result{with_weights(kept.w, kept.b, kept.w2, kept.b2), report};
-  if (hidden) {
-    w2 = kept.w2;
-    b2 = kept.b2;
-    h_train = h_of(a_train);
-    h_val = h_of(a_val);
-  }
+  FineTuneResult result{net.model(kept), report};
   result.model.model_version_id = options.new_model_version_id != 0
                                       ? options.new_model_version_id
                                       : base.model_version_id + 1;
-  result.report.train_mae_after =
-      mean_absolute_error(scores_with(model, h_train, kept.w, kept.b), train);
+  result.report.train_mae_after = mean_absolute_error(scores(kept, a_train), train);
   {
-    const auto p = scores_with(model, h_val, kept.w, kept.b);
-    result.report.validation_mae_after = mean_absolute_error(p, validation);
-    result.report.validation_crossing_cm_after = mean_crossing_error_cm(p, validation);
+    const auto s = scores(kept, a_val);
+    result.report.validation_mae_after = mean_absolute_error(s, validation);
+    result.report.validation_crossing_cm_after = mean_crossing_error_cm(s, validation);
   }
   result.report.validation_objective_after = best;
   result.report.seconds =

@@ -86,7 +86,7 @@ proxbase::hil_sim::StudyOptions options_from(const std::map<std::string, std::st
   num("momentum", o.fine_tune.momentum);
   num("batch", o.fine_tune.batch_size);
   num("weight_decay", o.fine_tune.weight_decay);
-  num("train_last_hidden", o.fine_tune.train_last_hidden);
+  num("trained_layers", o.fine_tune.trained_layers);
   num("smooth", o.comfort.smooth_half_window);
   num("tau", o.comfort.tau);
   if (kv.count("lrs")) o.learning_rates = list(kv.at("lrs"));

@@ -25,10 +25,14 @@ double comfort_error_m(const pp::OfflineModel& model, double (*preferred)(double
   return sum / n;
 }
 
+// The synthetic models' hidden layers are random, unlike the trained model's: at 1e-3 the
+// default three trained layers diverge on them (a second hidden layer's gradient is large), so
+// the tests of fine-tuning's mechanics train the last hidden and the output layer.
 pp::FineTuneOptions tuned() {
   pp::FineTuneOptions o;
   o.learning_rate = 1e-3;
   o.epochs = 50;
+  o.trained_layers = 2;
   return o;
 }
 
@@ -155,11 +159,11 @@ TEST(FineTune, training_the_last_hidden_layer_moves_only_it_and_the_output_layer
   const auto train = pt::person_examples(&pt::planted_person, 12, 100, 1000);
   const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
   pp::FineTuneOptions o = tuned();
-  o.train_last_hidden = false;  // the study's recipe: every hidden layer frozen
+  o.trained_layers = 1;  // the study's recipe: every hidden layer frozen
   const auto frozen = pp::fine_tune_model(general, train, val, o);
   for (std::size_t l = 0; l + 1 < general.layers.size(); ++l)
     EXPECT_EQ(frozen.model.layers[l].weight, general.layers[l].weight);
-  o.train_last_hidden = true;
+  o.trained_layers = 2;
   const auto r = pp::fine_tune_model(general, train, val, o);
   std::printf("[figures] planted 1.2 m, 12 trials: validation MAE %.2f -> %.2f (output layer only "
               "%.2f); crossing %.1f -> %.1f cm (output layer only %.1f)\n",
@@ -260,4 +264,37 @@ TEST(FineTune, a_gate_that_refuses_everything_keeps_the_base_model) {
     EXPECT_EQ(r.model.layers[l].bias, general.layers[l].bias) << "layer " << l;
   }
   EXPECT_EQ(r.report.validation_objective_after, r.report.validation_objective_before);
+}
+
+// trained_layers counts from the output layer backwards; the layers before them keep the base's
+// weights bit for bit, and a count outside 1..layers is refused.
+TEST(FineTune, trained_layers_counts_the_layers_that_learn_from_the_output_backwards) {
+  const auto general = pt::default_shape_model(5);  // 14-64-64-64-101: four layers
+  const auto train = pt::person_examples(&pt::planted_person, 12, 100, 1000);
+  const auto val = pt::person_examples(&pt::planted_person, 6, 200, 2000);
+  const std::size_t layers = general.layers.size();
+  ASSERT_EQ(layers, 4u);
+  for (int count = 1; count <= 4; ++count) {
+    pp::FineTuneOptions o = tuned();
+    o.learning_rate = 1e-4;  // every count learns at this rate on the synthetic model
+    o.trained_layers = count;
+    const auto r = pp::fine_tune_model(general, train, val, o);
+    ASSERT_GT(r.report.best_epoch, 0) << count;
+    for (std::size_t l = 0; l < layers; ++l) {
+      const bool trained = l + static_cast<std::size_t>(count) >= layers;
+      EXPECT_EQ(r.model.layers[l].weight != general.layers[l].weight, trained) << count << " " << l;
+      EXPECT_EQ(r.model.layers[l].bias != general.layers[l].bias, trained) << count << " " << l;
+    }
+    EXPECT_LT(r.report.validation_mae_after, r.report.validation_mae_before) << count;
+    // The report describes the returned model.
+    const pp::OfflineModel m(r.model);
+    std::vector<proxbase::proxemics::FeatureVector> f;
+    for (const auto& e : val) f.push_back(e.features);
+    EXPECT_NEAR(pp::mean_absolute_error(m.scores(f), val), r.report.validation_mae_after, 1e-3) << count;
+  }
+  pp::FineTuneOptions o = tuned();
+  for (int bad : {0, 5}) {
+    o.trained_layers = bad;
+    EXPECT_THROW(pp::fine_tune_model(general, train, val, o), std::invalid_argument) << bad;
+  }
 }

@@ -74,6 +74,7 @@ inline proxemics::ModelData random_hidden_model(int hidden, std::uint64_t seed, 
   fit.learning_rate = 2e-3;
   fit.momentum = 0.9;
   fit.keep_best_on_validation = false;
+  fit.trained_layers = 2;  // the last hidden layer and the output layer, as these helpers always did
   fit.new_model_version_id = 1;
   return fine_tune_model(m, sample, {}, fit).model;
 }

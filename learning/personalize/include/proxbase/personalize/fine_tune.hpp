@@ -1,6 +1,7 @@
-// On-robot fine-tuning of the output layer only (docs/design.md §6, the study's §IV-A): every hidden
-// layer is frozen, so the penultimate activations of the training examples are computed once and
-// the output layer (logits = W h + b) is trained on them with SORD targets and the KL loss.
+// On-robot fine-tuning of the model's last layers (docs/design.md §6; the study's §IV-A trains the
+// output layer alone): the layers before them are frozen, so their activations of the training
+// examples are computed once, and the trained layers (trained_layers, the last three by default)
+// learn on them by backpropagation with SORD targets and the KL loss.
 //
 // SORD targets (Diaz & Marathe 2019): t_k ∝ exp(-phi(y, k)), phi(y, k) = (k - y)^2 / (2 w^2),
 // k = 0..100, w = sord_width (score points). KL(t || softmax(z)) has gradient softmax(z) - t
@@ -49,11 +50,12 @@ struct FineTuneOptions {
   double sord_width = 7.0710678;  // score points; = learn::TrainConfig sord_scale 0.01 (squared)
   bool keep_best_on_validation = true;
   ValidationMetric select_by = ValidationMetric::kScoreMae;
-  // Also train the last hidden layer (backpropagated through the output layer; the layers before
-  // it stay frozen). On by default: the study's recipe (false: every hidden layer frozen) leaves
-  // the comfort distance ~8 cm from the person's expected stop, this meets the 4 cm goal with RS
-  // on the study's and a held-out population (docs/personalization.md, "Learning curve").
-  bool train_last_hidden = true;
+  // How many of the model's last layers learn, counted from the output layer (the others stay
+  // frozen): 1 = the output layer alone (the study's recipe), 2 = and the last hidden layer, up to
+  // every layer. 3 (the two last hidden layers and the output layer) by default: median comfort
+  // error at 18 RS trials 8.1 / 7.9 cm (1), 4.2 / 4.3 (2), 3.1 / 3.2 (3), 3.9 / 3.8 (4) on the
+  // study's and a held-out population (docs/personalization.md, "The default path").
+  int trained_layers = 3;
   std::uint64_t seed = 0;       // mini-batch shuffling
   std::uint32_t new_model_version_id = 0;  // 0 = base's model_version_id + 1
   // The robot's acceptance check for a model ("" = accepted, else why not): on the robot, the
