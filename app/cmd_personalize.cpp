@@ -108,7 +108,7 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
   auto f = std::make_shared<PersonalizeFlags>();
   auto* cmd = root.add_subcommand(
       "personalize",
-      "fine-tune the comfort model on a person's stored stops (last hidden and output layers)");
+      "fine-tune the comfort model on a person's stored stops (its last three layers)");
   cmd->add_option("--person", f->person, "person id in the store")->required();
   cmd->add_option("--db", f->db, "preference store (SQLite)")->capture_default_str();
   cmd->add_option("--model", f->model, "base (general) model file")->capture_default_str();

@@ -304,7 +304,8 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
   const Eigen::MatrixXd x = r.standardiser.apply(train.x);
   Eigen::MatrixXd t = sord_labels(train.y, c.sord_metric, c.sord_scale);
   Eigen::MatrixXd t_prior;  // the targets from prior_from_epoch on
-  const bool with_prior = c.prior && c.prior_weight > 0.0;
+  // Fitting the prior costs a GA run; skip it when its phase would never start.
+  const bool with_prior = c.prior && c.prior_weight > 0.0 && c.prior_from_epoch < c.max_epochs;
   if (with_prior) {
     const Eigen::VectorXd s = c.prior(train).cwiseMax(0.0).cwiseMin(100.0);
     if (s.size() != train.y.size()) throw std::invalid_argument("train_model: prior returned a wrong count");
@@ -315,6 +316,7 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
     for (int k = 1; k <= c.teachers; ++k) {
       TrainConfig tc = c;
       tc.teachers = 0;
+      tc.prior = nullptr;  // teachers learn the labels alone (and need no prior fit of their own)
       tc.seed = c.seed + static_cast<std::uint64_t>(k);
       tc.verbose = false;
       // Same items, so the teacher's standardiser is this one: `x` is its input too.

@@ -208,6 +208,32 @@ TEST(Trainer, a_prior_of_weight_one_teaches_the_priors_scores_instead_of_the_lab
   EXPECT_THROW(pl::train_model(train, {}, c), std::invalid_argument);
 }
 
+// A prior whose phase would start after the last epoch is never fitted (its GA costs time), and
+// distillation teachers learn the labels alone: the prior is fitted once, for this model only.
+TEST(Trainer, a_prior_is_fitted_only_when_its_phase_starts_and_only_for_the_model_itself) {
+  const pl::Examples train = synthetic(96, 11);
+  pl::TrainConfig c;
+  c.hidden = {8};
+  c.max_epochs = 4;
+  int fits = 0;
+  c.prior = [&fits](const pl::Examples& items) {
+    ++fits;
+    return Eigen::VectorXd(Eigen::VectorXd::Constant(items.size(), 80.0));
+  };
+  c.prior_weight = 0.5;
+  c.prior_from_epoch = 4;  // = max_epochs: the phase never starts
+  const auto never = pl::train_model(train, {}, c);
+  EXPECT_EQ(fits, 0);
+  c.prior_weight = 0.0;
+  const auto plain = pl::train_model(train, {}, c);
+  EXPECT_EQ(pl::model_scores(never.model, train.x), pl::model_scores(plain.model, train.x));
+  c.prior_weight = 0.5;
+  c.prior_from_epoch = 2;
+  c.teachers = 2;
+  pl::train_model(train, {}, c);
+  EXPECT_EQ(fits, 1);
+}
+
 TEST(Trainer, a_head_only_prior_leaves_the_layers_before_the_last_hidden_as_the_labels_trained_them) {
   const pl::Examples train = synthetic(96, 10);
   pl::TrainConfig c;

@@ -506,13 +506,20 @@ void personalize_killed_row(const FaultCampaignOptions& o, FaultRow& row) {
   RigProcess r;
   const auto watch = begin_data_row(o, row, r);
   if (!watch) return;
-  ChildProcess session;
-  session.start(r.session_argv(4, 1), "  [session] ", o.verbose);
-  const auto deadline = std::chrono::steady_clock::now() + 240s;
-  while (session.running() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(200ms);
-  if (session.stop(1000ms) != 0) {
-    row.note = "the preparatory session failed; it said: " + tail_of(session);
-    return;
+  // The preparatory session only fills the store; in a starved guest its first Reset can miss
+  // the release timeout (base_fault before any trial), so it gets a second attempt, said in the
+  // note. The row's subject is the kill below.
+  for (int attempt = 1;; ++attempt) {
+    ChildProcess session;
+    session.start(r.session_argv(4, attempt), "  [session] ", o.verbose);
+    const auto deadline = std::chrono::steady_clock::now() + 240s;
+    while (session.running() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(200ms);
+    if (session.stop(1000ms) == 0) break;
+    if (attempt == 2) {
+      row.note += "the preparatory session failed twice; it said: " + tail_of(session);
+      return;
+    }
+    row.note += "preparatory session retried (" + tail_of(session, 1) + "); ";
   }
   const auto before = trial_ids(r.db);
   const auto model_before = proxemics::load_model_file(r.model_file);

@@ -82,7 +82,7 @@ std::function<Eigen::VectorXd(const learn::Examples&)> social_force_prior(const 
 // learn::TrainConfig{} for its first 1000 epochs, then kDefaultPriorEpochs more in which only the
 // last hidden layer and the output layer learn, towards kDefaultPriorWeight x the social force
 // model's scores (fitted on the same training items) + the rest x the labels. The layers before
-// them, the ones personalisation freezes, are the label-trained ones. Chosen by grouped CV over
+// them are the label-trained ones. Chosen by grouped CV over
 // the training scenes; kept only because personalisation did not get worse (docs/personalization.md).
 inline constexpr double kDefaultPriorWeight = 0.5;
 inline constexpr int kDefaultPriorFromEpoch = 1000;

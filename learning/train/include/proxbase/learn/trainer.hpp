@@ -60,8 +60,8 @@ struct TrainConfig {
   // A mean of the points SGD visits at a constant rate lies nearer the middle of the flat
   // region they wander in than any one of them.
   int average_from_epoch = 0;
-  // Distillation: first train `teachers` networks on the same items (this recipe, seeds
-  // seed + 1..teachers), then train this one towards teacher_weight x their mean class
+  // Distillation: first train `teachers` networks on the same items (this recipe without the
+  // prior, seeds seed + 1..teachers), then train this one towards teacher_weight x their mean class
   // distribution + (1 - teacher_weight) x the SORD targets. 0 = plain SORD targets.
   int teachers = 0;
   double teacher_weight = 0.5;
@@ -74,7 +74,7 @@ struct TrainConfig {
   double prior_weight = 0.0;
   // The prior's targets apply from this epoch on (0 = from the first); with prior_head_only only
   // the last hidden layer and the output layer learn from then on, the layers before them stay
-  // what the labels made them (the layers personalisation freezes).
+  // what the labels made them.
   int prior_from_epoch = 0;
   bool prior_head_only = false;
   SordMetric sord_metric = SordMetric::kSquared;
