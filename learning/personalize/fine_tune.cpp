@@ -5,8 +5,6 @@
 #include <limits>
 #include <map>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
@@ -105,8 +103,8 @@ class TrainedLayers {
   TrainedLayers(const pr::ModelData& base, int count) : base_(base), first_(static_cast<int>(base.layers.size()) - count) {
     for (int k = first_; k < static_cast<int>(base.layers.size()); ++k) {
       const auto& l = base.layers[static_cast<std::size_t>(k)];
-      start_.w.push_back(Eigen::Map<const RowMatrix>(l.weight.data(), l.out, l.in));
-      start_.b.push_back(Eigen::Map<const Eigen::VectorXf>(l.bias.data(), l.out));
+      start_.w.push_back(layer_weights(l));
+      start_.b.push_back(layer_bias(l));
       relu_.push_back(l.activation == pr::Activation::kRelu);
     }
   }

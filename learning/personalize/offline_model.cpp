@@ -18,11 +18,10 @@ Eigen::Map<const RowMatrix> weights_of(const pr::LayerData& layer) {
 }
 }  // namespace
 
-RowMatrix output_weights(const pr::ModelData& model) { return weights_of(model.layers.back()); }
+RowMatrix layer_weights(const pr::LayerData& layer) { return weights_of(layer); }
 
-Eigen::VectorXf output_bias(const pr::ModelData& model) {
-  const auto& b = model.layers.back().bias;
-  return Eigen::Map<const Eigen::VectorXf>(b.data(), static_cast<Eigen::Index>(b.size()));
+Eigen::VectorXf layer_bias(const pr::LayerData& layer) {
+  return Eigen::Map<const Eigen::VectorXf>(layer.bias.data(), static_cast<Eigen::Index>(layer.bias.size()));
 }
 
 OfflineModel::OfflineModel(pr::ModelData model) : model_(std::move(model)) {
@@ -87,7 +86,7 @@ std::vector<float> OfflineModel::scores_from_logits(const RowMatrix& logits) con
 std::vector<float> OfflineModel::scores(const std::vector<pr::FeatureVector>& features) const {
   const RowMatrix h = penultimate(features);
   RowMatrix logits = h * weights_of(model_.layers.back()).transpose();
-  logits.rowwise() += output_bias(model_).transpose();
+  logits.rowwise() += layer_bias(model_.layers.back()).transpose();
   return scores_from_logits(logits);
 }
 

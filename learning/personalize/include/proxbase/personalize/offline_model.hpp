@@ -45,9 +45,9 @@ class OfflineModel {
   std::string engine_error_;
 };
 
-// Output layer of a model as Eigen (weights out x in, bias out).
-RowMatrix output_weights(const proxemics::ModelData& model);
-Eigen::VectorXf output_bias(const proxemics::ModelData& model);
+// One layer of a model as Eigen (weights out x in, bias out).
+RowMatrix layer_weights(const proxemics::LayerData& layer);
+Eigen::VectorXf layer_bias(const proxemics::LayerData& layer);
 
 // Comfort distance along a ray (docs/design.md §5), by the robot's own rules: the evaluation runs
 // proxemics::ComfortPredictor (candidates far to near, one batched engine call, moving average
