@@ -44,7 +44,7 @@ proxbase_target_warnings(proxbase-lab)
 proxbase_product_target(proxbase-lab)
 
 add_executable(proxbase-companion proxbase_companion.cpp)
-target_link_libraries(proxbase-companion PRIVATE proxbase_companion CLI11::CLI11)
+target_link_libraries(proxbase-companion PRIVATE proxbase_companion CLI11::CLI11 PkgConfig::PROXBASE_SYSTEMD)
 target_compile_definitions(proxbase-companion PRIVATE PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 proxbase_target_warnings(proxbase-companion)
 proxbase_product_target(proxbase-companion)

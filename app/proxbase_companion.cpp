@@ -1,13 +1,26 @@
 // proxbase-companion: the tablet companion service (companion/companion.hpp), and its pairing.
 //   proxbase-companion serve --config robot.yaml [--listen ADDR --port N] [--state DIR] ...
 //   proxbase-companion pair --state DIR [--url URL] [--qr FILE.svg]
-//   proxbase-companion unpair --state DIR
+//   proxbase-companion unpair --state DIR [--device NAME]
+//   proxbase-companion list --state DIR
+// pair/unpair change the pairing file under its lock while the service runs; the service closes
+// a revoked tablet's connections at once (pairing.hpp).
+//
+// Ending: SIGTERM/SIGINT are taken by a thread of their own (sigwait; blocked in every other
+// thread), so they are seen however wedged the rest is; an orderly stop gets kShutdownGrace,
+// then the process ends anyway. systemd (Type=notify): READY=1 once serving, WATCHDOG=1 from the
+// I/O loop (CompanionOptions::on_alive), so a hung loop is killed and restarted.
 #include <CLI/CLI.hpp>
+#include <pthread.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <thread>
 
 #include "proxbase/common/install_paths.hpp"
 #include "proxbase/companion/companion.hpp"
@@ -17,7 +30,29 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+constexpr auto kShutdownGrace = std::chrono::seconds(3);
+
+// Blocks SIGTERM/SIGINT here (inherited by every thread made after) and waits for them on a
+// thread of its own.
+void take_signals() {
+  static sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::thread([] {
+    int sig = 0;
+    while (sigwait(&set, &sig) != 0) {
+    }
+    g_stop = true;
+    sd_notify(0, "STOPPING=1");
+    std::this_thread::sleep_for(kShutdownGrace);
+    std::fprintf(stderr, "proxbase-companion: did not end within %lld s of signal %d: ending now\n",
+                 static_cast<long long>(kShutdownGrace.count()), sig);
+    std::fflush(stderr);
+    ::_exit(1);
+  }).detach();
+}
 
 }  // namespace
 
@@ -60,8 +95,12 @@ int main(int argc, char** argv) {
   pair->add_option("--state", state_for_pair, "the companion's state folder")->capture_default_str();
   pair->add_option("--url", url, "the app's address, put into the QR code with the code");
   pair->add_option("--qr", qr_file, "write the QR code here (SVG)");
-  auto* unpair = app.add_subcommand("unpair", "forget every paired tablet");
+  auto* unpair = app.add_subcommand("unpair", "forget every paired tablet, or the ones named --device");
   unpair->add_option("--state", state_for_pair, "the companion's state folder")->capture_default_str();
+  std::string device;
+  unpair->add_option("--device", device, "only the tablets of this name (as `list` shows)");
+  auto* list = app.add_subcommand("list", "the paired tablets");
+  list->add_option("--state", state_for_pair, "the companion's state folder")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     if (*pair) {
@@ -77,16 +116,29 @@ int main(int argc, char** argv) {
     }
     if (*unpair) {
       pc::PairingStore store(std::filesystem::path(state_for_pair) / "pairing.json");
-      store.unpair_all();
-      std::printf("every tablet unpaired\n");
+      if (device.empty()) {
+        store.unpair_all();
+        std::printf("every tablet unpaired\n");
+        return 0;
+      }
+      const int n = store.unpair(device);
+      std::printf("%d tablet(s) named '%s' unpaired\n", n, device.c_str());
+      return n > 0 ? 0 : 3;
+    }
+    if (*list) {
+      pc::PairingStore store(std::filesystem::path(state_for_pair) / "pairing.json");
+      for (const auto& d : store.paired_devices()) std::printf("%s\n", d.c_str());
       return 0;
     }
     o.web.tls = !plain;
     if (domain_option->count() > 0) o.domain = domain;
+    take_signals();
+    o.on_alive = [] { sd_notify(0, "WATCHDOG=1"); };
     pc::Companion companion(o);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    return companion.run(g_stop);
+    sd_notify(0, "READY=1\nSTATUS=serving the tablet app");
+    const int rc = companion.run(g_stop);
+    std::fflush(stdout);
+    return rc;
   } catch (const proxbase::control::ConfigError& e) {
     for (const auto& err : e.errors()) std::fprintf(stderr, "proxbase-companion: error: %s\n", err.c_str());
     return 2;

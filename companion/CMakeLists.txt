@@ -8,7 +8,7 @@ if(NOT PROXBASE_QRENCODE_INCLUDE OR NOT PROXBASE_QRENCODE_LIB)
 endif()
 
 add_library(proxbase_companion STATIC
-  src/companion.cpp src/pairing.cpp src/qr_svg.cpp src/web_server.cpp)
+  src/companion.cpp src/http_policy.cpp src/messages.cpp src/pairing.cpp src/qr_svg.cpp src/web_server.cpp)
 target_include_directories(proxbase_companion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${PROXBASE_QRENCODE_INCLUDE})
 target_link_libraries(proxbase_companion PUBLIC proxbase_session proxbase_personalize

@@ -4,7 +4,12 @@
 #include <openssl/pem.h>
 #include <openssl/rand.h>
 #include <openssl/x509v3.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <filesystem>
@@ -90,15 +95,18 @@ ossl::Cert make_certificate(EVP_PKEY* key, const std::string& common_name, X509*
 
 void write_file(const fs::path& path, const std::string& text, mode_t mode = 0644) {
   // Written beside and renamed: a crash never leaves half a certificate under the real name.
+  // Created with its mode (a key is never readable by others, not even between an open and a
+  // chmod); a leftover .tmp of a crash is removed first, so O_EXCL never meets an old mode.
   const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(path.string(), "cannot write");
-    out << text;
-    out.flush();
-    if (!out) fail(path.string(), "write failed");
-  }
-  ::chmod(tmp.c_str(), mode);
+  ::unlink(tmp.c_str());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, mode);
+  if (fd < 0) fail(path.string(), std::string("cannot write: ") + std::strerror(errno));
+  // A public file (a certificate) gets its exact mode whatever the umask; a private one keeps
+  // the creation's.
+  if ((mode & 077) != 0) ::fchmod(fd, mode);
+  const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) && ::fsync(fd) == 0;
+  ::close(fd);
+  if (!ok) fail(path.string(), "write failed");
   fs::rename(tmp, path);
 }
 

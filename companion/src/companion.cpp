@@ -4,7 +4,14 @@
 #include <ifaddrs.h>
 #include <net/if.h>
 #include <netinet/in.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <utility>  // Boost 1.74's asio/awaitable.hpp uses std::exchange without it
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -18,10 +25,12 @@
 #include <optional>
 #include <random>
 #include <thread>
+#include <tuple>
 
 #include "proxbase/common/angles.hpp"
 #include "proxbase/common/clock.hpp"
 #include "proxbase/common/install_paths.hpp"
+#include "proxbase/companion/messages.hpp"
 #include "proxbase/companion/pairing.hpp"
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
@@ -107,7 +116,7 @@ class Companion::Impl : public session::VirtualPerson {
         domain_(o_.domain.value_or(static_cast<std::uint32_t>(config_.dds_domain))),
         participant_((comms::use_default_config_if_unset(), domain_),
                      daemon::dds_security(config_, o_.identity)),
-        stop_(participant_, {.source = "tablet"}),
+        stop_(participant_, {.source = kPersonSource, .liveliness = comms::StopPublisher::Liveliness::kByCaller}),
         answers_(participant_),
         states_(participant_),
         radius_(participant_),
@@ -125,18 +134,27 @@ class Companion::Impl : public session::VirtualPerson {
       std::fprintf(stderr, "proxbase-companion: WARNING: DDS Security is OFF (dds.security: off)\n");
     }
     general_profile_ = model_profile(o_.general_model, &general_version_);
+    worker_thread_ = std::thread([this] { worker_io_.run(); });
+    worker_io_.post([this] { watch_pairing_file(); });
     web_ = std::make_unique<WebServer>(
-        o_.web, WebHandlers{[this](ClientId c) { on_open(c); },
-                            [this](ClientId c, const std::string& t) { on_message(c, t); },
-                            [this](ClientId c) { on_close(c); }});
+        o_.web, WebHandlers{[this](ClientId c, const ClientInfo& i) { on_open(c, i); },
+                            [this](ClientId c, std::string_view t, bool binary) { on_message(c, t, binary); },
+                            [this](ClientId c) { on_close(c); }, [this] { on_tick(); }});
   }
 
   ~Impl() override {
     cancel_ = true;
     answer_cv_.notify_all();
+    if (web_) web_->stop();  // no handler runs after this
+    worker_guard_.reset();
+    worker_io_.stop();
+    if (worker_thread_.joinable()) worker_thread_.join();
     if (session_thread_.joinable()) session_thread_.join();
-    if (web_) web_->stop();
   }
+
+  WebServerStats web_stats() const { return web_->stats(); }
+  void run_on_io_thread_for_testing(std::function<void()> fn) { web_->post(std::move(fn)); }
+  void run_on_worker_for_testing(std::function<void()> fn) { worker_io_.post(std::move(fn)); }
 
   unsigned short port() const noexcept { return web_->port(); }
 
@@ -149,7 +167,6 @@ class Companion::Impl : public session::VirtualPerson {
     while (!stop.load()) {
       std::this_thread::sleep_for(20ms);
       poll_dds();
-      watch_link();
       if (Clock::now() >= next_state) {
         next_state += 100ms;
         web_->broadcast(state_message().dump());
@@ -222,141 +239,308 @@ class Companion::Impl : public session::VirtualPerson {
     std::unique_lock lock(mutex_);
     const std::uint32_t id = ++virtual_prompt_id_;
     pending_answer_.reset();
-    const std::string text = json{{"type", "prompt"}, {"prompt_id", id}, {"trial_id", index + 1},
-                                  {"object", item.object}, {"question", item.question},
-                                  {"answers", {item.answers[0], item.answers[1]}}, {"virtual", true}}
-                                 .dump();
-    for (const ClientId to : paired_clients_locked()) web_->send(to, text);
+    send_to_paired(json{{"type", "prompt"}, {"prompt_id", id}, {"trial_id", index + 1},
+                        {"object", item.object}, {"question", item.question},
+                        {"answers", {item.answers[0], item.answers[1]}}, {"virtual", true}});
     virtual_prompt_open_ = id;
-    answer_cv_.wait(lock, [&] { return pending_answer_.has_value() || cancel_.load(); });
+    // cancel_ is set without this mutex (the I/O thread takes none): look again now and then.
+    while (!pending_answer_.has_value() && !cancel_.load()) answer_cv_.wait_for(lock, 100ms);
     virtual_prompt_open_ = 0;
     if (!pending_answer_) return std::nullopt;
     return *pending_answer_;
   }
 
  private:
-  struct ClientState {
+  // What the I/O thread knows of a WebSocket client: its own, touched by no other thread.
+  struct IoClient {
+    std::string address;
     bool paired = false;
-    std::string device;
     Clock::time_point last_seen = Clock::now();
+    Clock::time_point last_pair_attempt{};
+    double budget = kMessageBurst;  // messages it may still send now (Stop and ping aside)
+    Clock::time_point budget_at = Clock::now();
+    Clock::time_point last_refusal{};
   };
+  // The one person's Stop source (SessionOptions::person_stop_source); the others' Stops are
+  // someone else's.
+  static constexpr const char* kPersonSource = "tablet";
+  static constexpr const char* kOtherTabletSource = "tablet-other";
+  static constexpr const char* kBrowserSource = "browser";
+  static constexpr double kMessageBurst = 40, kMessagesPerSecond = 20;
+  static constexpr int kMaxQueuedJobs = 64;
+  static constexpr auto kPairInterval = 1s;  // one pairing attempt per connection per second
 
-  // --- web side (the web server's I/O thread) -------------------------------------------------
-  void on_open(ClientId c) {
-    std::lock_guard lock(mutex_);
-    clients_[c] = {};
-  }
+  // --- web side: the web server's I/O thread. The Stop path lives here, and nothing here waits
+  // on anything: no lock of the companion's, no file, no store, no other thread. The rest of a
+  // message's work is handed to the worker (worker_io_), whose answers come back by
+  // web_->send / web_->post. ------------------------------------------------------------------
+  void on_open(ClientId c, const ClientInfo& info) { io_clients_[c].address = info.address; }
+
   void on_close(ClientId c) {
-    std::lock_guard lock(mutex_);
-    clients_.erase(c);
-    if (c == controller_ && approach_active_) {
-      link_lost_locked("the tablet's page was closed");
-    }
+    io_clients_.erase(c);
+    if (c == controller_.load() && approach_active_.load()) link_lost_io("the tablet's page was closed");
+    worker_io_.post([this, c] { worker_paired_.erase(c); });
   }
 
   void reply(ClientId c, const json& j) { web_->send(c, j.dump()); }
 
   // What a session shows (where the approach is, the object, the question, how it ended) goes to
   // paired tablets only. Every other browser has the read-only view: the robot's state (the 10 Hz
-  // `state`) and Stop.
-  std::vector<ClientId> paired_clients_locked() const {
-    std::vector<ClientId> out;
-    for (const auto& [id, st] : clients_)
-      if (st.paired) out.push_back(id);
-    return out;
-  }
+  // `state`) and Stop. From any thread.
   void send_to_paired(const json& j) {
-    std::vector<ClientId> to;
-    {
-      std::lock_guard lock(mutex_);
-      to = paired_clients_locked();
-    }
-    const std::string text = j.dump();
-    for (const ClientId c : to) web_->send(c, text);
+    web_->post([this, text = j.dump()] {
+      for (const auto& [id, st] : io_clients_)
+        if (st.paired) web_->send(id, text);
+    });
   }
 
-  void on_message(ClientId c, const std::string& text) {
-    const json m = json::parse(text, nullptr, false);
-    if (!m.is_object() || !m.contains("type") || !m["type"].is_string()) {
-      reply(c, {{"type", "error"}, {"message", "not a message object"}});
-      return;
-    }
-    const std::string type = m["type"];
-    bool paired = false;
-    {
-      std::lock_guard lock(mutex_);
-      auto& st = clients_[c];
-      st.last_seen = Clock::now();
-      paired = st.paired;
-    }
-    // Stop first, from anyone, before anything that could fail.
-    if (type == "stop") {
-      const bool sent = stop_.stop();
-      virtual_stop_ = true;
-      reply(c, {{"type", "stop_ack"}, {"sent", sent}});
-      return;
-    }
-    if (type == "ping") return;
-    if (type == "hello") {
-      const std::string token = m.value("token", "");
-      const bool ok = pairing_.is_paired(token);
-      {
-        std::lock_guard lock(mutex_);
-        clients_[c].paired = ok;
-        // The tablet that ran the session is back: it continues to watch the link.
-        if (ok && session_running_ && token == controller_token_) controller_ = c;
-      }
-      reply(c, welcome(ok));
-      return;
-    }
-    if (type == "pair") {
-      const auto token = pairing_.redeem(m.value("code", ""), m.value("device", "tablet"));
-      if (!token) {
-        std::fprintf(stderr, "proxbase-companion: pairing refused (a wrong, used or expired code)\n");
-        reply(c, {{"type", "pair_refused"}, {"message", "That code is not valid. Ask for a new one."}});
+  void on_message(ClientId c, std::string_view text, bool binary) noexcept {
+    try {
+      const auto it = io_clients_.find(c);
+      if (it == io_clients_.end()) return;
+      IoClient& st = it->second;
+      if (binary) {
+        reply(c, {{"type", "error"}, {"message", "binary frames are not messages"}});
         return;
       }
-      {
-        std::lock_guard lock(mutex_);
-        clients_[c].paired = true;
+      auto parsed = parse_message(text);
+      // Stop first, from anyone, before anything that could fail or wait.
+      if (parsed.message && parsed.message->type == MessageType::kStop) {
+        st.last_seen = Clock::now();
+        stop_from(c, st);
+        return;
       }
-      reply(c, {{"type", "paired"}, {"token", *token}});
-      reply(c, welcome(true));
-      return;
-    }
-    if (!paired) {
-      reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
-      return;
-    }
-    try {
-      if (type == "reset") {
-        // During a session the session releases the base itself, after each stop's question.
-        if (session_running()) throw std::runtime_error("a session is running; it lets the robot move again itself");
-        reply(c, {{"type", "reset_ack"}, {"sent", stop_.reset()}});
-      } else if (type == "add_person") {
-        add_person(c, m.value("name", ""));
-      } else if (type == "start_session") {
-        start_session(c, m);
-      } else if (type == "cancel_session") {
-        cancel_ = true;
+      if (!parsed.message) {
+        refuse(c, st, parsed.error);
+        return;
+      }
+      Message& m = *parsed.message;
+      st.last_seen = Clock::now();
+      if (m.type == MessageType::kPing) return;
+      if (!within_budget(st)) {
+        refuse(c, st, "too many messages; slow down (Stop always works)");
+        return;
+      }
+      if (m.spec->needs_pairing && !st.paired) {
+        reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
+        return;
+      }
+      if (m.type == MessageType::kCancelSession) {
+        cancel_ = true;  // at once: a session thread stuck elsewhere sees it on its next look
         answer_cv_.notify_all();
-      } else if (type == "answer") {
-        answer(m);
-      } else if (type == "sus") {
-        sus(c, m);
-      } else if (type == "comfort") {
-        reply(c, comfort_message(m.value("person", "")));
-      } else if (type == "ack_notice") {
+        return;
+      }
+      if (m.type == MessageType::kPair) {
+        const auto now = Clock::now();
+        if (now - st.last_pair_attempt < kPairInterval) {
+          reply(c, {{"type", "pair_refused"}, {"message", "Wait a second, then type the code again."}});
+          return;
+        }
+        st.last_pair_attempt = now;
+      }
+      to_worker(c, st, std::move(m));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "proxbase-companion: message from client %llu: %s\n",
+                   static_cast<unsigned long long>(c), e.what());
+    }
+  }
+
+  // The Stop: published before anything else is done with the message, then acked. The person's
+  // (the session's tablet, or a paired one outside a session) is the session's to learn from; the
+  // others' are Stops all the same, named as someone else's.
+  void stop_from(ClientId c, const IoClient& st) {
+    const bool running = session_running_.load();
+    const char* source = st.paired ? ((!running || c == controller_.load()) ? kPersonSource : kOtherTabletSource)
+                                   : kBrowserSource;
+    const bool sent = stop_.stop(source);
+    stop_.assert_alive();
+    if (std::string_view(source) == kPersonSource) virtual_stop_ = true;
+    reply(c, {{"type", "stop_ack"}, {"sent", sent}});
+  }
+
+  // Per-connection budget (a token bucket): a client flooding requests gets one error a second
+  // and its excess dropped; it never holds up another client's Stop.
+  static bool within_budget(IoClient& st) {
+    const auto now = Clock::now();
+    st.budget = std::min(kMessageBurst, st.budget + kMessagesPerSecond *
+                                                        std::chrono::duration<double>(now - st.budget_at).count());
+    st.budget_at = now;
+    if (st.budget < 1) return false;
+    st.budget -= 1;
+    return true;
+  }
+  void refuse(ClientId c, IoClient& st, const std::string& why) {
+    const auto now = Clock::now();
+    if (now - st.last_refusal < 1s && why.rfind("too many", 0) == 0) return;
+    st.last_refusal = now;
+    reply(c, {{"type", "error"}, {"message", why}});
+  }
+
+  void to_worker(ClientId c, const IoClient& st, Message m) {
+    if (queued_jobs_.load() >= kMaxQueuedJobs) {
+      reply(c, {{"type", "error"}, {"message", "the robot is busy; try again in a moment"}});
+      return;
+    }
+    ++queued_jobs_;
+    worker_io_.post([this, c, paired = st.paired, address = st.address, m = std::move(m)] {
+      --queued_jobs_;
+      try {
+        handle(c, paired, address, m);
+      } catch (const std::exception& e) {
+        reply(c, {{"type", "error"}, {"message", e.what()}});
+      }
+    });
+  }
+
+  // Every on_tick (the I/O thread's own timer): the proof that this thread, the one that would
+  // carry a Stop, is alive: the Stop writer's liveliness (the daemon's dead-man) and the
+  // caller's watchdog (systemd's); then the fail-safe link.
+  void on_tick() {
+    const auto now = Clock::now();
+    if (now - last_alive_ >= std::chrono::duration_cast<Clock::duration>(stop_.lease() / 4)) {
+      last_alive_ = now;
+      stop_.assert_alive();
+      if (o_.on_alive) o_.on_alive();
+    }
+    watch_link();
+  }
+
+  // The fail-safe link: mid-approach, the session's tablet must keep talking.
+  void watch_link() {
+    if (!approach_active_.load()) return;
+    const auto it = io_clients_.find(controller_.load());
+    if (it == io_clients_.end()) {
+      link_lost_io("the tablet's connection closed");
+      return;
+    }
+    const double quiet = std::chrono::duration<double>(Clock::now() - it->second.last_seen).count();
+    if (quiet > o_.link_timeout_s) {
+      char why[128];
+      std::snprintf(why, sizeof why, "no word from the tablet for %.1f s (Wi-Fi or a closed lid?)", quiet);
+      link_lost_io(why);
+    }
+  }
+
+  void link_lost_io(const std::string& why) {
+    const bool sent = stop_.stop(session::SessionOptions{}.link_loss_source);
+    virtual_stop_ = true;
+    cancel_ = true;
+    approach_active_ = false;
+    answer_cv_.notify_all();
+    std::fprintf(stderr, "proxbase-companion: fail-safe link: %s: Stop %s\n", why.c_str(), sent ? "sent" : "NOT sent");
+    worker_io_.post([this, why] {
+      std::lock_guard lock(mutex_);
+      link_notice_ = "The robot stopped because the tablet lost its connection during the approach: " + why + ".";
+    });
+  }
+
+  // --- the worker thread: everything of a message but the Stop -----------------------------------
+  void handle(ClientId c, bool paired, const std::string& address, const Message& m) {
+    const json& b = m.body;
+    switch (m.type) {
+      case MessageType::kHello: hello(c, b.at("token").get<std::string>()); break;
+      case MessageType::kPair: pair(c, b.at("code").get<std::string>(), b.at("device").get<std::string>(), address); break;
+      case MessageType::kReset:
+        // During a session the session releases the base itself, after each stop's question.
+        if (session_running_) throw std::runtime_error("a session is running; it lets the robot move again itself");
+        reply(c, {{"type", "reset_ack"}, {"sent", stop_.reset()}});
+        break;
+      case MessageType::kAddPerson: add_person(c, b.at("name").get<std::string>()); break;
+      case MessageType::kStartSession: start_session(c, b); break;
+      case MessageType::kAnswer: answer(b); break;
+      case MessageType::kSus: sus(c, b); break;
+      case MessageType::kComfort: reply(c, comfort_message(b.at("person").get<std::string>())); break;
+      case MessageType::kAckNotice: {
         std::lock_guard lock(mutex_);
         link_notice_.clear();
-      } else if (type == "personalize") {
-        start_personalize(c, m.value("person", ""));
-      } else {
-        reply(c, {{"type", "error"}, {"message", "unknown message type '" + type + "'"}});
+        break;
       }
-    } catch (const std::exception& e) {
-      reply(c, {{"type", "error"}, {"message", e.what()}});
+      case MessageType::kPersonalize: start_personalize(c, b.at("person").get<std::string>()); break;
+      case MessageType::kStop:
+      case MessageType::kPing:
+      case MessageType::kCancelSession: break;  // the I/O thread's
     }
+    (void)paired;
+  }
+
+  // The pairing's verdict for a client, on the I/O thread (its own state) and here (for
+  // revocations).
+  void set_paired(ClientId c, const std::string& token) {
+    const bool ok = !token.empty();
+    if (ok) worker_paired_[c] = PairingStore::token_hash(token);
+    else worker_paired_.erase(c);
+    web_->post([this, c, ok] {
+      if (auto it = io_clients_.find(c); it != io_clients_.end()) it->second.paired = ok;
+    });
+  }
+
+  void hello(ClientId c, const std::string& token) {
+    bool ok = false;
+    try {
+      ok = pairing_.is_paired(token);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "proxbase-companion: pairing: %s\n", e.what());
+      reply(c, {{"type", "error"}, {"message", "pairing is unavailable just now; Stop works"}});
+    }
+    set_paired(c, ok ? token : std::string());
+    if (ok) {
+      std::lock_guard lock(mutex_);
+      // The tablet that ran the session is back: it continues to watch the link.
+      if (session_running_ && token == controller_token_) controller_ = c;
+    }
+    reply(c, welcome(ok));
+  }
+
+  void pair(ClientId c, const std::string& code, const std::string& device, const std::string& address) {
+    PairingStore::Refusal why = PairingStore::Refusal::kNone;
+    const auto token = pairing_.redeem(code, device.empty() ? "tablet" : device, address, &why);
+    if (!token) {
+      std::fprintf(stderr, "proxbase-companion: pairing refused from %s (%s)\n", address.c_str(),
+                   why == PairingStore::Refusal::kAddressBlocked ? "too many wrong codes from there" : "a wrong, used or expired code");
+      reply(c, {{"type", "pair_refused"},
+                {"message", why == PairingStore::Refusal::kAddressBlocked
+                                ? "Too many wrong codes from this device. Make a new code on the robot."
+                                : "That code is not valid. Ask for a new one."}});
+      return;
+    }
+    set_paired(c, *token);
+    reply(c, {{"type", "paired"}, {"token", *token}});
+    reply(c, welcome(true));
+  }
+
+  // Revocations: `proxbase-companion unpair` (another process) rewrites the pairing file; a
+  // tablet no longer in it is unpaired and its connections closed at once.
+  void watch_pairing_file() {
+    struct stat st {};
+    const bool exists = ::stat(pairing_.file().c_str(), &st) == 0;
+    const auto signature = std::make_tuple(exists, st.st_ino, st.st_size, st.st_mtim.tv_sec, st.st_mtim.tv_nsec);
+    if (signature != pairing_signature_ && !worker_paired_.empty()) {
+      try {
+        const auto hashes = pairing_.paired_token_hashes();
+        for (auto it = worker_paired_.begin(); it != worker_paired_.end();) {
+          if (std::find(hashes.begin(), hashes.end(), it->second) == hashes.end()) {
+            const ClientId c = it->first;
+            std::fprintf(stderr, "proxbase-companion: a tablet was unpaired: its connection is closed\n");
+            web_->post([this, c] {
+              if (auto i = io_clients_.find(c); i != io_clients_.end()) i->second.paired = false;
+            });
+            web_->close(c);
+            it = worker_paired_.erase(it);
+          } else {
+            ++it;
+          }
+        }
+        pairing_signature_ = signature;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "proxbase-companion: pairing: %s\n", e.what());
+      }
+    } else {
+      pairing_signature_ = signature;
+    }
+    pairing_timer_.expires_after(kPairingPoll);
+    pairing_timer_.async_wait([this](boost::system::error_code ec) {
+      if (!ec) watch_pairing_file();
+    });
   }
 
   json people() const {
@@ -371,17 +555,24 @@ class Companion::Impl : public session::VirtualPerson {
   }
 
   json welcome(bool paired) {
+    json list = json::array();
+    if (paired) {
+      try {
+        list = people();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "proxbase-companion: the store: %s\n", e.what());
+      }
+    }
     std::lock_guard lock(mutex_);
     return {{"type", "welcome"},
             {"paired", paired},
-            {"people", paired ? people() : json::array()},
-            {"session_running", session_running_},
+            {"people", list},
+            {"session_running", session_running_.load()},
             {"link_notice", link_notice_},
             {"link_timeout_s", o_.link_timeout_s}};
   }
 
-  void add_person(ClientId c, const std::string& name) {
-    if (name.empty() || name.size() > 31) throw std::invalid_argument("a name of 1 to 31 characters, please");
+  void add_person(ClientId c, const std::string& name) {  // name: validated (1 to 31 code points)
     std::string id;
     for (char ch : name) {
       if (std::isalnum(static_cast<unsigned char>(ch))) id += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -394,22 +585,27 @@ class Companion::Impl : public session::VirtualPerson {
     reply(c, {{"type", "people"}, {"people", people()}, {"added", id}});
   }
 
-  void start_session(ClientId c, const json& m) {
-    std::lock_guard lock(mutex_);
-    if (session_running_) throw std::runtime_error("a session is already running");
+  // The session thread is joined only once it said it is done (session_running_ false is its
+  // last act), so this never waits on a session; a burst of starts and cancels gets "still
+  // ending" until it is.
+  void claim_session_thread() {
+    if (session_running_) throw std::runtime_error("a session is running; wait until it has ended");
     if (session_thread_.joinable()) session_thread_.join();
-    const std::string person = m.value("person", "");
-    const std::string condition = m.value("condition", "physical");
-    const std::string sampler = m.value("sampler", "rs");
-    const int trials = m.value("trials", 6);
-    if (person.empty()) throw std::invalid_argument("pick a person first");
-    if (condition != "physical" && condition != "virtual") throw std::invalid_argument("condition: physical or virtual");
-    if (sampler != "rs" && sampler != "atl") throw std::invalid_argument("sampler: rs or atl");
-    if (trials < 1 || trials > 60) throw std::invalid_argument("trials: 1 to 60");
+  }
+
+  void start_session(ClientId c, const json& m) {  // m: validated
+    claim_session_thread();
+    const std::string person = m.at("person").get<std::string>();
+    const std::string condition = m.at("condition").get<std::string>();
+    const std::string sampler = m.at("sampler").get<std::string>();
+    const int trials = m.at("trials").get<int>();
+    {
+      std::lock_guard lock(mutex_);
+      controller_token_ = m.at("token").get<std::string>();
+    }
     cancel_ = false;
-    session_running_ = true;
     controller_ = c;
-    controller_token_ = m.value("token", "");
+    session_running_ = true;
     session_thread_ = std::thread(
         [this, person, condition, sampler, trials] { run_session(person, condition, sampler, trials); });
   }
@@ -442,6 +638,7 @@ class Companion::Impl : public session::VirtualPerson {
       so.min_distance_m = o_.min_distance_m;
       so.answer_timeout = std::chrono::hours(24);  // no time limit on answers
       so.source = "tablet";
+      so.person_stop_source = kPersonSource;
       so.cancel = &cancel_;
       so.virtual_decel_mps2 = config_.decel;
       so.before_approach = [&](int i, double bearing) {
@@ -453,15 +650,14 @@ class Companion::Impl : public session::VirtualPerson {
         send_to_paired(json{{"type", "object"}, {"k", i + 1}, {"object", item.object}});
       };
       so.approach_sent = [&](int) {
-        std::lock_guard lock(mutex_);
-        approach_active_ = true;
-        if (clients_.count(controller_)) clients_[controller_].last_seen = Clock::now();
+        // The link is watched from now, counted from now (the I/O thread's own clock of the tablet).
+        web_->post([this] {
+          if (auto it = io_clients_.find(controller_.load()); it != io_clients_.end()) it->second.last_seen = Clock::now();
+          if (!cancel_) approach_active_ = true;
+        });
       };
       const auto progress = [&](const session::SessionTrialReport& r) {
-        {
-          std::lock_guard lock(mutex_);
-          approach_active_ = false;
-        }
+        web_->post([this] { approach_active_ = false; });
         send_to_paired(json{{"type", "trial_result"}, {"k", r.index + 1}, {"n", r.planned},
                             {"source", pp::to_string(r.source)},
                             {"stop_distance_m", r.stop_distance_m ? json(*r.stop_distance_m) : json(nullptr)},
@@ -477,13 +673,10 @@ class Companion::Impl : public session::VirtualPerson {
     } catch (const std::exception& e) {
       end = std::string("error: ") + e.what();
     }
-    {
-      std::lock_guard lock(mutex_);
-      session_running_ = false;
-      approach_active_ = false;
-    }
+    web_->post([this] { approach_active_ = false; });
     std::fprintf(stderr, "proxbase-companion: session for '%s' ended: %s\n", person.c_str(), end.c_str());
     send_to_paired(json{{"type", "session_end"}, {"reason", end}});
+    session_running_ = false;  // the last act: the worker may join this thread now
   }
 
   // The room and person the daemon sees, for the virtual condition's scene.
@@ -497,9 +690,9 @@ class Companion::Impl : public session::VirtualPerson {
     return proxemics::scene_from_world(p, p, proxemics::scene_room_from_world(world, n));
   }
 
-  void answer(const json& m) {
-    const auto prompt = m.value("prompt_id", 0u);
-    const int choice = m.value("choice", -1);
+  void answer(const json& m) {  // validated
+    const auto prompt = m.at("prompt_id").get<std::uint32_t>();
+    const int choice = m.at("choice").get<int>();
     {
       std::lock_guard lock(mutex_);
       if (virtual_prompt_open_ != 0 && prompt == virtual_prompt_open_) {
@@ -510,17 +703,16 @@ class Companion::Impl : public session::VirtualPerson {
     }
     msg::SessionAnswer a{};
     a.stamp = comms::now_stamp();
-    a.trial_id = m.value("trial_id", 0u);
+    a.trial_id = m.at("trial_id").get<std::uint32_t>();
     a.prompt_id = prompt;
     a.answer_index = static_cast<std::int8_t>(choice == 0 || choice == 1 ? choice : -1);
     comms::set_string(a.source, "tablet");
     answers_.write(a);
   }
 
-  void sus(ClientId c, const json& m) {
-    const std::string person = m.value("person", "");
+  void sus(ClientId c, const json& m) {  // validated: 10 answers of 1 to 5
+    const std::string person = m.at("person").get<std::string>();
     const auto& a = m.at("answers");
-    if (!a.is_array() || a.size() != 10) throw std::invalid_argument("the SUS has 10 answers");
     pp::SusAnswers answers{};
     for (std::size_t i = 0; i < 10; ++i) answers[i] = a[i].get<int>();
     pp::PreferenceStore store(o_.store_path);
@@ -552,9 +744,7 @@ class Companion::Impl : public session::VirtualPerson {
 
   void start_personalize(ClientId c, const std::string& person) {
     const std::filesystem::path target = personal_model_path(person);
-    std::lock_guard lock(mutex_);
-    if (session_running_) throw std::runtime_error("a session is running");
-    if (session_thread_.joinable()) session_thread_.join();
+    claim_session_thread();
     session_running_ = true;
     session_thread_ = std::thread([this, c, person, target] {
       json out;
@@ -569,11 +759,8 @@ class Companion::Impl : public session::VirtualPerson {
       } catch (const std::exception& e) {
         out = {{"type", "error"}, {"message", std::string("personalise: ") + e.what()}};
       }
-      {
-        std::lock_guard l(mutex_);
-        session_running_ = false;
-      }
       web_->send(c, out.dump());
+      session_running_ = false;  // the last act: the worker may join this thread now
     });
   }
 
@@ -598,11 +785,6 @@ class Companion::Impl : public session::VirtualPerson {
       std::fprintf(stderr, "proxbase-companion: no comfort profile of %s: %s\n", file.c_str(), e.what());
     }
     return out;
-  }
-
-  bool session_running() {
-    std::lock_guard lock(mutex_);
-    return session_running_;
   }
 
   // This person's comfort picture: the profile the daemon last published from THEIR model
@@ -681,7 +863,7 @@ class Companion::Impl : public session::VirtualPerson {
               {"base_seen", have_base_},
               {"person", {{"x", pose_.x}, {"y", pose_.y}, {"yaw", pose_.yaw}}},
               {"room", room},
-              {"session_running", session_running_},
+              {"session_running", session_running_.load()},
               {"link_notice", link_notice_}};
     if (have_base_) {
       j["base"] = {{"x", base_.pose.x}, {"y", base_.pose.y}, {"yaw", base_.pose.theta},
@@ -689,37 +871,6 @@ class Companion::Impl : public session::VirtualPerson {
                    {"stop_reason", base_.stop_reason}, {"person_distance", base_.person_distance}};
     }
     return j;
-  }
-
-  // The fail-safe link: mid-approach, the session's tablet must keep talking.
-  void watch_link() {
-    std::lock_guard lock(mutex_);
-    if (!approach_active_) return;
-    const auto it = clients_.find(controller_);
-    if (it == clients_.end()) {
-      link_lost_locked("the tablet's connection closed");
-      return;
-    }
-    const double quiet = std::chrono::duration<double>(Clock::now() - it->second.last_seen).count();
-    if (quiet > o_.link_timeout_s) {
-      char why[128];
-      std::snprintf(why, sizeof why, "no word from the tablet for %.1f s (Wi-Fi or a closed lid?)", quiet);
-      link_lost_locked(why);
-    }
-  }
-
-  void link_lost_locked(const std::string& why) {
-    msg::Stop s{};
-    s.stamp = comms::now_stamp();
-    comms::set_string(s.source, "link-lost");
-    const bool sent = stop_.stop_writer().write(s);
-    virtual_stop_ = true;
-    cancel_ = true;
-    approach_active_ = false;
-    answer_cv_.notify_all();
-    link_notice_ = "The robot stopped because the tablet lost its connection during the approach: " + why + ".";
-    std::fprintf(stderr, "proxbase-companion: fail-safe link: %s: Stop %s\n", why.c_str(),
-                 sent ? "sent" : "NOT sent");
   }
 
   CompanionOptions o_;
@@ -738,12 +889,22 @@ class Companion::Impl : public session::VirtualPerson {
   std::vector<double> general_profile_;
   std::uint32_t general_version_ = 0;
 
+  // The I/O thread's own (no lock): its clients and when it last proved itself alive.
+  std::map<ClientId, IoClient> io_clients_;
+  Clock::time_point last_alive_{};
+  // Between the threads, lock-free: the session's tablet, whether an approach is under way (the
+  // link watch), whether a session (or personalising) holds the session thread.
+  std::atomic<ClientId> controller_{0};
+  std::atomic<bool> approach_active_{false};
+  std::atomic<bool> session_running_{false};
+  std::atomic<int> queued_jobs_{0};
+  // The worker's own: paired clients by token hash (revocations), the pairing file last seen.
+  static constexpr auto kPairingPoll = 200ms;
+  std::map<ClientId, std::string> worker_paired_;
+  std::tuple<bool, ino_t, off_t, time_t, long> pairing_signature_{};
+  // Held only for copies of plain data, never across I/O or a wait (the I/O thread takes none).
   mutable std::mutex mutex_;
-  std::map<ClientId, ClientState> clients_;
-  ClientId controller_ = 0;
   std::string controller_token_;
-  bool session_running_ = false;
-  bool approach_active_ = false;
   std::string link_notice_;
   std::atomic<bool> cancel_{false};
   std::atomic<bool> virtual_stop_{false};
@@ -758,13 +919,21 @@ class Companion::Impl : public session::VirtualPerson {
   std::map<std::string, msg::ComfortRadius> radius_by_owner_;  // the last valid profile per model owner
   msg::PersonPose pose_{};
   msg::Room room_{};
-  std::thread session_thread_;
+  std::thread session_thread_;  // the worker starts and joins it
+  boost::asio::io_context worker_io_;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> worker_guard_ =
+      boost::asio::make_work_guard(worker_io_);
+  boost::asio::steady_timer pairing_timer_{worker_io_};
+  std::thread worker_thread_;
   std::unique_ptr<WebServer> web_;
 };
 
 Companion::Companion(CompanionOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
 Companion::~Companion() = default;
 unsigned short Companion::port() const noexcept { return impl_->port(); }
+WebServerStats Companion::web_stats() const { return impl_->web_stats(); }
+void Companion::run_on_io_thread_for_testing(std::function<void()> fn) { impl_->run_on_io_thread_for_testing(std::move(fn)); }
+void Companion::run_on_worker_for_testing(std::function<void()> fn) { impl_->run_on_worker_for_testing(std::move(fn)); }
 int Companion::run(const std::atomic<bool>& stop) { return impl_->run(stop); }
 
 }  // namespace proxbase::companion

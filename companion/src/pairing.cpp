@@ -2,9 +2,13 @@
 
 #include <fcntl.h>
 #include <openssl/rand.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -35,8 +39,37 @@ std::string random_hex(std::size_t bytes) {
 
 }  // namespace
 
+// flock(2) on a lock file beside the pairing file (never renamed, so every process locks the
+// same inode). Blocks until granted: the other holder is a short read-change-write.
+class PairingStore::FileLock {
+ public:
+  FileLock(const std::filesystem::path& file, bool exclusive) {
+    const std::string path = file.string() + ".lock";
+    std::error_code ec;
+    std::filesystem::create_directories(file.parent_path().empty() ? "." : file.parent_path(), ec);
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0600);
+    if (fd_ < 0) throw PairingError(path + ": cannot open the lock: " + std::strerror(errno));
+    while (::flock(fd_, exclusive ? LOCK_EX : LOCK_SH) != 0) {
+      if (errno != EINTR) {
+        const int e = errno;
+        ::close(fd_);
+        throw PairingError(path + ": cannot lock: " + std::strerror(e));
+      }
+    }
+  }
+  ~FileLock() { ::close(fd_); }  // closing releases the lock
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+std::string PairingStore::token_hash(const std::string& token) { return hash_of(token); }
+
 PairingStore::PairingStore(std::filesystem::path file) : file_(std::move(file)) {
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, false);
   load();
 }
 
@@ -46,22 +79,36 @@ void PairingStore::load() const {
   codes_.clear();
   devices_.clear();
   wrong_codes_ = 0;
+  wrong_by_address_.clear();
   std::error_code ec;
-  if (!std::filesystem::exists(file_, ec)) return;
+  if (!std::filesystem::exists(file_, ec)) {
+    if (ec) throw PairingError(file_.string() + ": cannot read: " + ec.message());
+    return;
+  }
   std::ifstream in(file_);
+  // A file that cannot be opened (out of descriptors, permissions) is not a corrupt one.
+  if (!in) throw PairingError(file_.string() + ": cannot read: " + std::strerror(errno));
   std::stringstream text;
   text << in.rdbuf();
+  if (in.bad()) throw PairingError(file_.string() + ": cannot read");
   const auto j = nlohmann::json::parse(text.str(), nullptr, false);
   if (j.is_discarded() || !j.is_object() || !j.contains("devices") || !j["devices"].is_array()) {
     throw PairingError(file_.string() + ": not a pairing file (remove it to pair every tablet again)");
   }
-  for (const auto& d : j["devices"]) {
-    devices_.push_back({d.value("token_sha256", ""), d.value("name", ""), d.value("paired_at_ns", std::int64_t{0})});
+  try {
+    for (const auto& d : j["devices"]) {
+      devices_.push_back({d.at("token_sha256").get<std::string>(), d.value("name", ""),
+                          d.value("paired_at_ns", std::int64_t{0})});
+    }
+    for (const auto& c : j.value("codes", nlohmann::json::array())) {
+      codes_.push_back({c.at("code_sha256").get<std::string>(), c.value("expires_ns", std::int64_t{0})});
+    }
+    wrong_codes_ = j.value("wrong_codes", 0);
+    const auto by_address = j.value("wrong_by_address", nlohmann::json::object());
+    for (const auto& [address, n] : by_address.items()) wrong_by_address_.emplace_back(address, n.get<int>());
+  } catch (const nlohmann::json::exception& e) {
+    throw PairingError(file_.string() + ": not a pairing file (" + e.what() + "; remove it to pair every tablet again)");
   }
-  for (const auto& c : j.value("codes", nlohmann::json::array())) {
-    codes_.push_back({c.value("code_sha256", ""), c.value("expires_ns", std::int64_t{0})});
-  }
-  wrong_codes_ = j.value("wrong_codes", 0);
 }
 
 void PairingStore::save() const {
@@ -73,11 +120,13 @@ void PairingStore::save() const {
   j["codes"] = nlohmann::json::array();
   for (const auto& c : codes_) j["codes"].push_back({{"code_sha256", c.hash}, {"expires_ns", c.expires_ns}});
   j["wrong_codes"] = wrong_codes_;
+  j["wrong_by_address"] = nlohmann::json::object();
+  for (const auto& [address, n] : wrong_by_address_) j["wrong_by_address"][address] = n;
   std::filesystem::create_directories(file_.parent_path().empty() ? "." : file_.parent_path());
-  const std::string tmp = file_.string() + ".tmp";
+  const std::string tmp = file_.string() + ".tmp";  // only ever written under the exclusive lock
   const std::string text = j.dump(2) + "\n";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-  if (fd < 0) throw PairingError(tmp + ": cannot write");
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0600);
+  if (fd < 0) throw PairingError(tmp + ": cannot write: " + std::strerror(errno));
   const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
                   ::fsync(fd) == 0;
   ::close(fd);
@@ -90,35 +139,54 @@ std::string PairingStore::new_code() {
   char code[8];
   std::snprintf(code, sizeof code, "%06u", r % 1'000'000u);
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, true);
   load();
   const std::int64_t now = now_ns();
   std::erase_if(codes_, [now](const Code& c) { return c.expires_ns < now; });
   codes_.push_back({hash_of(code), now + std::chrono::duration_cast<std::chrono::nanoseconds>(kCodeLifetime).count()});
   wrong_codes_ = 0;
+  wrong_by_address_.clear();
   save();
   return code;
 }
 
-std::optional<std::string> PairingStore::redeem(const std::string& code, const std::string& device) {
+std::optional<std::string> PairingStore::redeem(const std::string& code, const std::string& device,
+                                                const std::string& address, Refusal* why) {
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, true);
   load();
   const std::int64_t now = now_ns();
+  auto counted = std::find_if(wrong_by_address_.begin(), wrong_by_address_.end(),
+                              [&](const auto& a) { return a.first == address; });
+  if (counted != wrong_by_address_.end() && counted->second >= kMaxWrongCodesPerAddress) {
+    if (why) *why = Refusal::kAddressBlocked;
+    return std::nullopt;  // not tried: this address has had its tries for the codes made
+  }
   const std::string h = hash_of(code);
   const auto it = std::find_if(codes_.begin(), codes_.end(),
                                [&](const Code& c) { return c.hash == h && c.expires_ns >= now; });
   if (it == codes_.end()) {
+    if (why) *why = Refusal::kWrongCode;
+    if (counted == wrong_by_address_.end()) {
+      wrong_by_address_.emplace_back(address.substr(0, 64), 0);
+      counted = std::prev(wrong_by_address_.end());
+    }
+    ++counted->second;
     if (++wrong_codes_ >= kMaxWrongCodes) {
-      codes_.clear();  // someone is guessing: void every pending code
-      wrong_codes_ = 0;
+      codes_.clear();  // someone is guessing from many places: void every pending code
     }
     save();
     return std::nullopt;
   }
   codes_.erase(it);  // once
-  wrong_codes_ = 0;
+  if (counted != wrong_by_address_.end()) wrong_by_address_.erase(counted);
   std::string token = random_hex(32);
-  devices_.push_back({hash_of(token), device.substr(0, 64), now});
+  std::string name = device.substr(0, 256);
+  while (!name.empty() && name.size() < device.size() && (static_cast<unsigned char>(device[name.size()]) & 0xc0) == 0x80)
+    name.pop_back();  // never half a UTF-8 character
+  devices_.push_back({hash_of(token), name, now});
   save();
+  if (why) *why = Refusal::kNone;
   return token;
 }
 
@@ -126,19 +194,40 @@ bool PairingStore::is_paired(const std::string& token) const {
   if (token.empty()) return false;
   const std::string h = hash_of(token);
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, false);
   load();
   return std::any_of(devices_.begin(), devices_.end(), [&](const Device& d) { return d.token_hash == h; });
 }
 
+std::vector<std::string> PairingStore::paired_token_hashes() const {
+  std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, false);
+  load();
+  std::vector<std::string> out;
+  for (const auto& d : devices_) out.push_back(d.token_hash);
+  return out;
+}
+
 void PairingStore::unpair_all() {
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, true);
   load();
   devices_.clear();
   save();
 }
 
+int PairingStore::unpair(const std::string& device) {
+  std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, true);
+  load();
+  const auto n = std::erase_if(devices_, [&](const Device& d) { return d.name == device; });
+  if (n > 0) save();
+  return static_cast<int>(n);
+}
+
 std::vector<std::string> PairingStore::paired_devices() const {
   std::lock_guard lock(mutex_);
+  FileLock file_lock(file_, false);
   load();
   std::vector<std::string> out;
   for (const auto& d : devices_) out.push_back(d.name);

@@ -297,7 +297,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop);
     const std::int64_t sent_ns = wall_clock_ns();
     if (o.approach_sent) o.approach_sent(i);
-    bool interrupted = false;
+    bool interrupted = false, stopped_by_other = false;
     auto event = link.wait_event(seq, o.stop_timeout, true, &interrupted);
     if (!event) {
       // Timed out or interrupted: halt the base before anything else.
@@ -310,6 +310,10 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
           comms::get_string(event->stop_source) == o.link_loss_source) {
         r.source = StopSource::kAborted;  // the fail-safe link halted it, not the person
         interrupted = true;
+      } else if (r.source == StopSource::kPerson && !o.person_stop_source.empty() &&
+                 comms::get_string(event->stop_source) != o.person_stop_source) {
+        r.source = StopSource::kOperator;  // someone else pressed Stop: not this person's wish
+        stopped_by_other = true;
       }
     }
     t.stopped_at_ns = wall_clock_ns();
@@ -354,7 +358,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     // The person's own Stop is released for the next trial. A Stop the fail-safe link sent (the
     // tablet went away) stays latched: the base waits for a person to release it.
     if (event && event->reason == static_cast<std::uint8_t>(msg::StopReason::kUserStop) &&
-        r.source != StopSource::kAborted) {
+        r.source != StopSource::kAborted && !stopped_by_other) {
       link.reset();
       r.reset_sent = true;
       r.released = link.wait_released(o.release_timeout);
@@ -365,6 +369,10 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
     if (progress) progress(r);
     if (interrupted) {
       result.end_reason = "interrupted";
+      break;
+    }
+    if (stopped_by_other) {
+      result.end_reason = "stopped_by_someone_else";  // their Stop stays latched for a person to release
       break;
     }
     if ((event && is_base_fault(event->reason)) || !r.released) {

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <utility>
 
 #include <boost/asio.hpp>
@@ -72,31 +73,75 @@ TEST(Pairing, a_code_pairs_one_tablet_once_and_the_pairing_survives_a_restart) {
   EXPECT_FALSE(pc::PairingStore(file).is_paired(token));
 }
 
-TEST(Pairing, five_wrong_codes_in_a_row_void_every_pending_code_even_across_a_restart) {
+namespace {
+// A six-digit code that is none of the pending ones.
+std::string wrong_code(int k, const std::vector<std::string>& pending) {
+  for (int v = k;; v += 7919) {
+    char c[8];
+    std::snprintf(c, sizeof c, "%06d", v % 1000000);
+    if (std::find(pending.begin(), pending.end(), c) == pending.end()) return c;
+  }
+}
+}  // namespace
+
+TEST(Pairing, an_address_with_five_wrong_codes_may_try_no_more_but_the_owners_tablet_still_pairs) {
   const fs::path file = fresh_dir("guess") / "pairing.json";
-  std::string good, other;
+  pc::PairingStore store(file);
+  const std::string good = store.new_code();
+  pc::PairingStore::Refusal why{};
+  for (int k = 0; k < pc::PairingStore::kMaxWrongCodesPerAddress; ++k) {
+    EXPECT_FALSE(store.redeem(wrong_code(k, {good}), "guess", "192.168.1.66", &why));
+    EXPECT_EQ(why, pc::PairingStore::Refusal::kWrongCode);
+  }
+  // The stranger's address is done, even with the right code; the owner's tablet is not.
+  EXPECT_FALSE(store.redeem(good, "guess", "192.168.1.66", &why));
+  EXPECT_EQ(why, pc::PairingStore::Refusal::kAddressBlocked);
+  EXPECT_TRUE(store.redeem(good, "kitchen tablet", "192.168.1.20", &why)) << "a stranger cannot lock the owner out";
+  // A new code gives every address its tries again.
+  const std::string fresh = store.new_code();
+  EXPECT_TRUE(pc::PairingStore(file).redeem(fresh, "second", "192.168.1.66"));
+}
+
+TEST(Pairing, twenty_wrong_codes_in_all_void_every_pending_code_even_across_a_restart) {
+  const fs::path file = fresh_dir("guess_all") / "pairing.json";
+  std::string good;
   {
     pc::PairingStore store(file);
     good = store.new_code();
-    other = store.new_code();
-    auto wrong = [&](int k) {  // a six-digit code that is neither pending one
-      for (int v = k;; v += 7919) {
-        char c[8];
-        std::snprintf(c, sizeof c, "%06d", v % 1000000);
-        if (c != good && c != other) return std::string(c);
-      }
-    };
-    for (int k = 0; k < pc::PairingStore::kMaxWrongCodes - 2; ++k) EXPECT_FALSE(store.redeem(wrong(k), "guess"));
-    // A correct code in between clears the count: a person mistyping once is not locked out.
-    ASSERT_TRUE(store.redeem(other, "tablet"));
-    for (int k = 0; k < pc::PairingStore::kMaxWrongCodes - 1; ++k) EXPECT_FALSE(store.redeem(wrong(k), "guess"));
+    for (int k = 0; k < pc::PairingStore::kMaxWrongCodes - 1; ++k) {
+      const std::string from = "10.0.0." + std::to_string(k / pc::PairingStore::kMaxWrongCodesPerAddress);
+      EXPECT_FALSE(store.redeem(wrong_code(k, {good}), "guess", from));
+    }
   }
   pc::PairingStore again(file);  // a restart keeps the count
-  EXPECT_FALSE(again.redeem("x", "guess"));  // the fifth wrong one in a row
-  EXPECT_FALSE(again.redeem(good, "tablet")) << "after 5 wrong codes every pending code is void";
+  EXPECT_FALSE(again.redeem("1", "guess", "10.0.9.9"));  // the twentieth in all
+  EXPECT_FALSE(again.redeem(good, "tablet", "192.168.1.20")) << "after 20 wrong codes every pending code is void";
   const std::string fresh = again.new_code();
-  EXPECT_TRUE(again.redeem(fresh, "tablet")) << "a new code works";
-  EXPECT_EQ(again.paired_devices().size(), 2u);
+  EXPECT_TRUE(again.redeem(fresh, "tablet", "192.168.1.20")) << "a new code works";
+  EXPECT_EQ(again.paired_devices().size(), 1u);
+}
+
+TEST(Pairing, a_device_is_unpaired_by_name_and_the_others_stay) {
+  const fs::path file = fresh_dir("unpair") / "pairing.json";
+  pc::PairingStore store(file);
+  const auto a = store.redeem(store.new_code(), "kitchen");
+  const auto b = store.redeem(store.new_code(), "lost phone");
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(pc::PairingStore(file).unpair("lost phone"), 1);
+  EXPECT_TRUE(store.is_paired(*a));
+  EXPECT_FALSE(store.is_paired(*b));
+  EXPECT_EQ(store.paired_token_hashes(), std::vector<std::string>{pc::PairingStore::token_hash(*a)});
+}
+
+TEST(Pairing, a_device_name_cut_inside_a_utf8_character_is_stored_whole_characters) {
+  const fs::path file = fresh_dir("utf8") / "pairing.json";
+  pc::PairingStore store(file);
+  std::string name(255, 'a');
+  name += "\xc3\xa9\xc3\xa9";  // a 2-byte character across the 256-byte cut
+  ASSERT_TRUE(store.redeem(store.new_code(), name));
+  const auto devices = pc::PairingStore(file).paired_devices();
+  ASSERT_EQ(devices.size(), 1u);
+  EXPECT_EQ(devices[0], std::string(255, 'a'));
 }
 
 TEST(Pairing, a_corrupt_pairing_file_is_refused_naming_it_not_replaced) {
@@ -170,12 +215,12 @@ TEST(WebServer, serves_the_app_and_carries_websocket_messages_both_ways) {
   o.web_root = PROXBASE_COMPANION_WEB_ROOT;
   std::promise<std::string> got;
   pc::WebServer* server_ptr = nullptr;
-  pc::WebServer server(o, {[](pc::ClientId) {},
-                           [&](pc::ClientId c, const std::string& t) {
-                             got.set_value(t);
+  pc::WebServer server(o, {[](pc::ClientId, const pc::ClientInfo&) {},
+                           [&](pc::ClientId c, std::string_view t, bool) {
+                             got.set_value(std::string(t));
                              server_ptr->send(c, "{\"type\":\"echo\"}");
                            },
-                           [](pc::ClientId) {}});
+                           [](pc::ClientId) {}, {}});
   server_ptr = &server;
   asio::io_context io;
   asio::ip::tcp::resolver resolver(io);

@@ -9,11 +9,17 @@
 //   - the fail-safe link: the companion is the stop publisher the daemon's dead-man watches, and
 //     during an approach it stops the base itself when the tablet that started the session goes
 //     quiet for link_timeout_s or closes its page; the app is told why when it reconnects.
+// Threads (companion/README.md, "The Stop path"): the web server's I/O thread receives, checks
+// (messages.hpp), publishes and acks every Stop, renews the Stop writer's liveliness and watches
+// the link, and waits on nothing; a worker thread does the rest of every message (pairing, the
+// store, the comfort picture); the session thread runs a session or a personalisation; run()'s
+// thread polls DDS and sends the 10 Hz state.
 // Messages (JSON, one object per WebSocket message) are listed in companion/README.md.
 #pragma once
 
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +45,9 @@ struct CompanionOptions {
   double start_distance_m = 2.0;         // m
   double speed_mps = 0.33;               // m/s
   double min_distance_m = 0.45;          // m, the approach's own floor (never below the daemon's)
+  // Called from the I/O thread each time it proves itself alive (every Stop lease / 4): where
+  // proxbase-companion pets systemd's watchdog. Must not block.
+  std::function<void()> on_alive;
 };
 
 // Makes <state_dir>/tls/{cert.pem,key.pem} when either is missing (self-signed, for the host's
@@ -58,6 +67,11 @@ class Companion {
   Companion& operator=(const Companion&) = delete;
 
   unsigned short port() const noexcept;
+  WebServerStats web_stats() const;
+  // Tests: runs fn on the I/O thread (the Stop path's) or on the worker (everything else), to
+  // wedge one of them and show what the other still does.
+  void run_on_io_thread_for_testing(std::function<void()> fn);
+  void run_on_worker_for_testing(std::function<void()> fn);
   // Runs until *stop (polls DDS, the link watchdog). Returns 0.
   int run(const std::atomic<bool>& stop);
 

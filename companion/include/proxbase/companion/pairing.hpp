@@ -7,10 +7,17 @@
 // the new file, never half of one): codes and tokens only as SHA-256 hashes, so the file alone
 // lets nobody pair or pose as a paired tablet. The pairing survives restarts.
 //
-// Guessing: a code has a million values, and the page lets anyone on the home network try. After
-// kMaxWrongCodes wrong codes in a row (kept in the file, so a restart does not reset the count)
-// every pending code is void and a new one must be made with `pair`: a guesser then has at most
-// kMaxWrongCodes / 10^6 chance per code made. A correct code also clears the count.
+// Guessing: a code has a million values, and the page lets anyone on the home network try.
+// Wrong codes are counted per address and in all since the last code was made (kept in the file,
+// so a restart does not reset them): an address with kMaxWrongCodesPerAddress wrong codes may
+// try no more until a new code is made, and kMaxWrongCodes wrong codes in all void every pending
+// code. A guesser then has at most kMaxWrongCodes / 10^6 chance per code made, and a stranger at
+// one address (or a few) cannot lock the owner's tablet out: it keeps its own tries. (The
+// companion also lets each connection try only once a second.)
+//
+// One writer at a time: every change (the server's and `proxbase-companion pair|unpair`'s, other
+// processes) holds an exclusive flock on <file>.lock across read, change and rename, and every
+// read a shared one, so no update is lost and nobody reads half a file.
 #pragma once
 
 #include <chrono>
@@ -18,6 +25,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <utility>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,7 +40,8 @@ class PairingError : public std::runtime_error {
 class PairingStore {
  public:
   static constexpr std::chrono::minutes kCodeLifetime{10};
-  static constexpr int kMaxWrongCodes = 5;
+  static constexpr int kMaxWrongCodesPerAddress = 5;
+  static constexpr int kMaxWrongCodes = 20;
 
   // Loads `file` if it exists (a corrupt file is a PairingError naming it, never silently
   // replaced: the paired tablets would be lost).
@@ -40,13 +49,22 @@ class PairingStore {
 
   // A new one-time code (replaces none: several may be pending).
   std::string new_code();
+  enum class Refusal { kNone, kWrongCode, kAddressBlocked };
   // Redeems a code once: the new token for the tablet (named `device`), or empty when the code is
-  // unknown, used or expired (a wrong code counts towards kMaxWrongCodes).
-  std::optional<std::string> redeem(const std::string& code, const std::string& device);
+  // unknown, used or expired (counted against `address` and in all), or `address` has had
+  // kMaxWrongCodesPerAddress wrong codes since the last code was made (not tried at all).
+  std::optional<std::string> redeem(const std::string& code, const std::string& device,
+                                    const std::string& address = "local", Refusal* why = nullptr);
   bool is_paired(const std::string& token) const;
-  // Forgets every paired tablet (a lost tablet: pair the others again).
+  // The SHA-256 of a token, as the file keeps it; the hashes of the tablets paired now.
+  static std::string token_hash(const std::string& token);
+  std::vector<std::string> paired_token_hashes() const;
+  // Forgets every paired tablet (a lost tablet: pair the others again); or the ones named
+  // `device` (returns how many).
   void unpair_all();
+  int unpair(const std::string& device);
   std::vector<std::string> paired_devices() const;
+  const std::filesystem::path& file() const noexcept { return file_; }
 
  private:
   struct Code {
@@ -58,14 +76,16 @@ class PairingStore {
     std::string name;
     std::int64_t paired_at_ns = 0;
   };
-  void load() const;  // (re)reads the file: the caller holds mutex_
-  void save() const;
+  class FileLock;      // flock on <file>.lock, shared or exclusive
+  void load() const;  // (re)reads the file: the caller holds mutex_ and a FileLock
+  void save() const;  // the caller holds mutex_ and an exclusive FileLock
 
   std::filesystem::path file_;
   mutable std::mutex mutex_;
   mutable std::vector<Code> codes_;      // as last read from file_
   mutable std::vector<Device> devices_;
-  mutable int wrong_codes_ = 0;          // wrong codes in a row since the last good or new code
+  mutable int wrong_codes_ = 0;          // wrong codes in all since the last new code
+  mutable std::vector<std::pair<std::string, int>> wrong_by_address_;  // since the last new code
 };
 
 }  // namespace proxbase::companion

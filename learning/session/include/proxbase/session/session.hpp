@@ -53,6 +53,11 @@ struct SessionOptions {
   // A Stop whose source is this is not the person's preference: the companion's fail-safe link
   // sends it when the tablet goes quiet mid-approach; the trial is recorded as aborted.
   std::string link_loss_source = "link-lost";
+  // When set, only a Stop with this source is the person's: a user Stop from any other source
+  // (the companion names an unpaired browser's Stop "browser", another tablet's "tablet-other")
+  // is someone else's, recorded as the operator's, never learnt; it stays latched and the
+  // session ends "stopped_by_someone_else". Empty: every user Stop is the person's (the CLI).
+  std::string person_stop_source;
   // Virtual condition: the robot shown on the tablet halts with this deceleration after the
   // press, as the base would (limits.decel).
   double virtual_decel_mps2 = 0.5;

@@ -1,0 +1,86 @@
+// The app's messages to the companion: the schema, declared once, and the one function that
+// checks a WebSocket text against it. Nothing of a message is used before it passed here: every
+// field has a declared type, a length in UTF-8 code points or a range, enums name their values,
+// ids are [A-Za-z0-9_-], unknown fields are refused. A bad message is an error naming the field;
+// it changes nothing. `stop` alone takes anything beside its type: a Stop is never refused.
+//
+// The messages to the app are built by the companion (companion.cpp) and listed with these in
+// companion/README.md.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace proxbase::companion {
+
+enum class MessageType : std::uint8_t {
+  kStop,
+  kPing,
+  kHello,
+  kPair,
+  kReset,
+  kAddPerson,
+  kStartSession,
+  kCancelSession,
+  kAnswer,
+  kSus,
+  kComfort,
+  kPersonalize,
+  kAckNotice,
+};
+
+enum class FieldKind : std::uint8_t {
+  kText,      // printable text (no control characters), min..max code points
+  kId,        // [A-Za-z0-9_-], min..max characters (a person's id, as install::kPersonIdRule)
+  kHex,       // [0-9a-f], min..max characters (a pairing token)
+  kDigits,    // [0-9], min..max characters (a pairing code)
+  kInt,       // an integer in min..max
+  kEnum,      // one of `values` ('|'-separated)
+  kIntArray,  // exactly `count` integers, each in min..max
+};
+
+struct FieldSpec {
+  std::string_view name;
+  FieldKind kind;
+  bool required;
+  std::int64_t min = 0, max = 0;
+  std::string_view values = {};  // kEnum: "a|b"; the first is the default when not required
+  std::size_t count = 0;         // kIntArray
+  std::int64_t default_int = 0;  // kInt when not required
+};
+
+struct MessageSpec {
+  std::string_view type;
+  MessageType id;
+  bool needs_pairing;  // refused from an unpaired browser (after validation)
+  std::span<const FieldSpec> fields;
+};
+
+// Every message the app may send, in one table.
+std::span<const MessageSpec> message_specs() noexcept;
+
+// A validated message: `body` holds exactly the declared fields, with defaults filled in, so
+// `body.at(name).get<T>()` of a declared field cannot throw.
+struct Message {
+  MessageType type;
+  const MessageSpec* spec;
+  nlohmann::json body;
+};
+
+struct ParseResult {
+  std::optional<Message> message;
+  std::string error;  // set when !message: what is wrong, naming the field
+};
+
+// Never throws (allocation failure aside): text is whatever arrived.
+ParseResult parse_message(std::string_view text) noexcept;
+
+// UTF-8 code points in a string nlohmann::json accepted (so well-formed UTF-8).
+std::size_t utf8_code_points(std::string_view s) noexcept;
+
+}  // namespace proxbase::companion
