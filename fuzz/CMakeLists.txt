@@ -25,6 +25,18 @@ target_compile_definitions(proxbase_fuzz_learn PUBLIC
   PROXBASE_DEFAULT_SOCNAV1_DIR="${PROXBASE_SOCNAV1_DIR}")
 proxbase_target_warnings(proxbase_fuzz_learn)
 
+# The companion's message schema and HTTP policy are two files of proxbase_companion, which links
+# the session, personalisation and daemon libraries (the whole project); they need only
+# nlohmann_json, Boost headers (Beast) and libcrypto (certificate_hosts), so they are compiled
+# on their own too.
+add_library(proxbase_fuzz_companion STATIC
+  ${CMAKE_SOURCE_DIR}/companion/src/messages.cpp
+  ${CMAKE_SOURCE_DIR}/companion/src/http_policy.cpp)
+target_include_directories(proxbase_fuzz_companion PUBLIC ${CMAKE_SOURCE_DIR}/companion/include)
+target_link_libraries(proxbase_fuzz_companion PUBLIC nlohmann_json::nlohmann_json Boost::boost
+  OpenSSL::Crypto)
+proxbase_target_warnings(proxbase_fuzz_companion)
+
 proxbase_add_fuzzer(canopen_codec_fuzz LIBS proxbase_firmware_if)
 proxbase_add_fuzzer(cia402_drive_fuzz LIBS proxbase_firmware_if)
 proxbase_add_fuzzer(candump_fuzz LIBS proxbase_firmware_if)
@@ -32,3 +44,5 @@ proxbase_add_fuzzer(model_file_fuzz LIBS proxbase_proxemics_rt)
 proxbase_add_fuzzer(robot_config_fuzz LIBS proxbase_control_config)
 proxbase_add_fuzzer(socnav1_fuzz LIBS proxbase_fuzz_learn)
 proxbase_add_fuzzer(predict_line_fuzz LIBS proxbase_fuzz_learn)
+proxbase_add_fuzzer(companion_message_fuzz LIBS proxbase_fuzz_companion)
+proxbase_add_fuzzer(companion_web_fuzz LIBS proxbase_fuzz_companion)

@@ -266,6 +266,7 @@ class Companion::Impl : public session::VirtualPerson {
   static constexpr const char* kPersonSource = "tablet";
   static constexpr const char* kOtherTabletSource = "tablet-other";
   static constexpr const char* kBrowserSource = "browser";
+  static constexpr const char* kStalledSource = "companion-stalled";
   static constexpr double kMessageBurst = 40, kMessagesPerSecond = 20;
   static constexpr int kMaxQueuedJobs = 64;
   static constexpr auto kPairInterval = 1s;  // one pairing attempt per connection per second
@@ -395,9 +396,26 @@ class Companion::Impl : public session::VirtualPerson {
   // Every on_tick (the I/O thread's own timer): the proof that this thread, the one that would
   // carry a Stop, is alive: the Stop writer's liveliness (the daemon's dead-man) and the
   // caller's watchdog (systemd's); then the fail-safe link.
+  //
+  // A loop that was stalled for longer than the lease has let it lapse: the daemon's dead-man has
+  // latched the base, and a lapsed writer's liveliness comes back only with a sample (Cyclone
+  // does not revive it on an assertion). So the loop, back, sends a Stop of its own
+  // (kStalledSource): it says why the base stopped, renews the lease, and leaves the latch for a
+  // person to release.
   void on_tick() {
     const auto now = Clock::now();
-    if (now - last_alive_ >= std::chrono::duration_cast<Clock::duration>(stop_.lease() / 4)) {
+    const auto lease = std::chrono::duration_cast<Clock::duration>(stop_.lease());
+    if (now - last_alive_ >= lease / 4) {
+      if (now - last_alive_ > lease) {
+        const double ms = std::chrono::duration<double, std::milli>(now - last_alive_).count();
+        const bool sent = stop_.stop(kStalledSource);
+        std::fprintf(stderr,
+                     "proxbase-companion: the Stop loop was stalled for %.0f ms (lease %.0f ms): the daemon's "
+                     "dead-man has stopped the base; Stop '%s' %s\n",
+                     ms, std::chrono::duration<double, std::milli>(lease).count(), kStalledSource,
+                     sent ? "sent" : "NOT sent");
+        virtual_stop_ = true;
+      }
       last_alive_ = now;
       stop_.assert_alive();
       if (o_.on_alive) o_.on_alive();
@@ -891,7 +909,7 @@ class Companion::Impl : public session::VirtualPerson {
 
   // The I/O thread's own (no lock): its clients and when it last proved itself alive.
   std::map<ClientId, IoClient> io_clients_;
-  Clock::time_point last_alive_{};
+  Clock::time_point last_alive_ = Clock::now();  // the StopPublisher asserted at construction
   // Between the threads, lock-free: the session's tablet, whether an approach is under way (the
   // link watch), whether a session (or personalising) holds the session thread.
   std::atomic<ClientId> controller_{0};

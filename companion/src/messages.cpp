@@ -148,11 +148,16 @@ ParseResult parse_message(std::string_view text) noexcept {
     const auto spec = std::find_if(std::begin(kSpecs), std::end(kSpecs),
                                    [&](const MessageSpec& s) { return s.type == type; });
     if (spec == std::end(kSpecs)) {
-      return {std::nullopt, "unknown message type '" + type.substr(0, 32) + "'"};
+      // At most 32 bytes, cut before a code point (the error goes back in JSON: valid UTF-8).
+      std::size_t cut = std::min<std::size_t>(type.size(), 32);
+      while (cut > 0 && cut < type.size() && (static_cast<unsigned char>(type[cut]) & 0xc0) == 0x80)
+        --cut;
+      return {std::nullopt, "unknown message type '" + type.substr(0, cut) + "'"};
     }
     Message out{spec->id, spec, json::object()};
     if (spec->id == MessageType::kStop) return {std::move(out), {}};
-    for (const auto& [key, value] : m.items()) {
+    for (const auto& item : m.items()) {
+      const std::string& key = item.key();  // no structured binding: clang < 16 cannot capture it
       if (key == "type") continue;
       const auto f = std::find_if(spec->fields.begin(), spec->fields.end(),
                                   [&](const FieldSpec& fs) { return fs.name == key; });

@@ -70,9 +70,12 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
   };
   // Frees the connection's place in the counts when its last holder goes (or at once on evict).
   struct Slot {
+    Slot(std::shared_ptr<Impl> s, std::uint64_t i) : server(std::move(s)), id(i) {}
+    ~Slot() { server->release(id); }
+    Slot(const Slot&) = delete;
+    Slot& operator=(const Slot&) = delete;
     std::shared_ptr<Impl> server;
     std::uint64_t id;
-    ~Slot() { server->release(id); }
   };
 
   Impl(WebServerOptions o, WebHandlers h)
@@ -144,7 +147,7 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
       self->tick_.cancel();
       self->backoff_timer_.cancel();
       for (auto& [id, c] : self->conns_) {
-        if (auto h = c.holder.lock()) h->kill();
+        if (auto holder = c.holder.lock()) holder->kill();
       }
     });
     io_.stop();
@@ -216,8 +219,8 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
  private:
   void accept();
   void admit(tcp::socket socket);
-  bool evict_from(const std::string& address, bool websockets_too);
-  bool evict_heaviest();
+  std::optional<std::uint64_t> victim(const std::string* only_address, bool websockets_too) const;
+  bool evict(std::optional<std::uint64_t> id);
   void schedule_tick() {
     tick_.expires_after(options_.tick);
     tick_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
@@ -474,27 +477,39 @@ bool out_of_descriptors(const boost::system::error_code& ec) {
 
 }  // namespace
 
-bool WebServer::Impl::evict_from(const std::string& address, bool websockets_too) {
-  std::optional<std::uint64_t> victim;
-  for (int pass = 0; pass < (websockets_too ? 2 : 1) && !victim; ++pass) {
-    SteadyClock::time_point oldest = SteadyClock::time_point::max();
+// The victim when a place must be made: a connection that is not (yet) a WebSocket if there is
+// one (bare TCP, a TLS handshake, HTTP: cheap to redo, and what a flood is made of), from the
+// address holding the most such, the oldest of them; else a WebSocket from the address holding
+// the most, the newest (a page open for long is the person's). So an address's first
+// connection goes only when every address has no more than one.
+std::optional<std::uint64_t> WebServer::Impl::victim(const std::string* only_address, bool websockets_too) const {
+  for (const bool ws : {false, true}) {
+    if (ws && !websockets_too) break;
+    std::map<std::string, std::size_t> count;
+    for (const auto& [id, c] : conns_)
+      if (c.websocket == ws && (!only_address || c.address == *only_address)) ++count[c.address];
+    std::optional<std::uint64_t> best;
+    std::size_t best_count = 0;
+    SteadyClock::time_point best_at{};
     for (const auto& [id, c] : conns_) {
-      if (c.address != address || (pass == 0 && c.websocket)) continue;
-      if (c.opened < oldest) oldest = c.opened, victim = id;
+      if (c.websocket != ws || (only_address && c.address != *only_address)) continue;
+      const std::size_t n = count[c.address];
+      const bool better = !best || n > best_count ||
+                          (n == best_count && (ws ? c.opened > best_at : c.opened < best_at));
+      if (better) best = id, best_count = n, best_at = c.opened;
     }
+    if (best) return best;
   }
-  if (!victim) return false;
-  auto holder = conns_[*victim].holder.lock();
-  release(*victim);  // its place is free now; the socket closes below
+  return std::nullopt;
+}
+
+bool WebServer::Impl::evict(std::optional<std::uint64_t> id) {
+  if (!id) return false;
+  auto holder = conns_[*id].holder.lock();
+  release(*id);  // its place is free now; the socket closes below
   if (holder) holder->kill();
   ++counters.evicted;
   return true;
-}
-
-bool WebServer::Impl::evict_heaviest() {
-  const auto heaviest = std::max_element(by_address_.begin(), by_address_.end(),
-                                         [](const auto& a, const auto& b) { return a.second < b.second; });
-  return heaviest != by_address_.end() && evict_from(heaviest->first, true);
 }
 
 void WebServer::Impl::accept() {
@@ -509,7 +524,7 @@ void WebServer::Impl::accept() {
                      ec.message().c_str(), self->conns_.size());
       }
       std::chrono::milliseconds wait;
-      if (out_of_descriptors(ec) && self->evict_heaviest()) {
+      if (out_of_descriptors(ec) && self->evict(self->victim(nullptr, true))) {
         wait = std::chrono::milliseconds(5);  // a descriptor is being freed: try again at once
       } else {
         self->backoff_ = std::min(self->options_.limits.accept_backoff_max,
@@ -535,20 +550,23 @@ void WebServer::Impl::admit(tcp::socket socket) {
   std::string address = remote.address().to_string();
   const auto& limits = options_.limits;
   if (const auto it = by_address_.find(address);
-      it != by_address_.end() && it->second >= limits.max_per_address && !evict_from(address, false)) {
+      it != by_address_.end() && it->second >= limits.max_per_address && !evict(victim(&address, false))) {
     ++counters.refused_per_address;  // this address has max_per_address WebSockets open already
     socket.close(ec);
     return;
   }
-  while (conns_.size() >= limits.max_connections && evict_heaviest()) {
+  while (conns_.size() >= limits.max_connections && evict(victim(nullptr, true))) {
   }
   ++counters.accepted;
   const std::uint64_t id = ++next_conn_;
   conns_[id] = Conn{address, SteadyClock::now(), false, {}};
   ++by_address_[address];
   stat_open_ = conns_.size();
-  auto slot = std::make_shared<Slot>(Slot{shared_from_this(), id});
+  auto slot = std::make_shared<Slot>(shared_from_this(), id);
   socket.set_option(tcp::no_delay(true), ec);
+  // A fixed send buffer: what the kernel holds for a client that does not read is bounded too
+  // (autotuning would grow it to megabytes), and the outbox limit is reached in seconds.
+  socket.set_option(asio::socket_base::send_buffer_size(static_cast<int>(limits.socket_send_buffer)), ec);
   if (options_.tls) {
     std::make_shared<TlsHandshake>(shared_from_this(), std::move(slot), std::move(address), std::move(socket))->run();
   } else {

@@ -48,6 +48,7 @@ struct WebLimits {
   std::size_t max_per_address = 16;                // per remote address
   std::size_t max_message_bytes = 16 * 1024;       // one WebSocket message
   std::size_t max_outbox_bytes = 512 * 1024;       // queued output per client
+  std::size_t socket_send_buffer = 64 * 1024;      // SO_SNDBUF per connection (the kernel's part)
   std::chrono::milliseconds write_stall{5000};     // oldest queued output waiting this long: dropped
   std::chrono::milliseconds request_timeout{10000};  // TCP + TLS handshake + HTTP request
   std::chrono::milliseconds accept_backoff_max{1000};
