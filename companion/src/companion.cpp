@@ -312,7 +312,12 @@ class Companion::Impl : public session::VirtualPerson {
         return;
       }
       if (!parsed.message) {
-        refuse(c, st, parsed.error);
+        // A stranger learns nothing of the fields of what it may not send anyway.
+        if (parsed.spec && parsed.spec->needs_pairing && !st.paired) {
+          reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
+        } else {
+          refuse(c, st, parsed.error);
+        }
         return;
       }
       Message& m = *parsed.message;

@@ -154,8 +154,9 @@ ParseResult parse_message(std::string_view text) noexcept {
         --cut;
       return {std::nullopt, "unknown message type '" + type.substr(0, cut) + "'"};
     }
+    const auto refused = [&](std::string why) { return ParseResult{std::nullopt, std::move(why), spec}; };
     Message out{spec->id, spec, json::object()};
-    if (spec->id == MessageType::kStop) return {std::move(out), {}};
+    if (spec->id == MessageType::kStop) return {std::move(out), {}, spec};
     for (const auto& item : m.items()) {
       const std::string& key = item.key();  // no structured binding: clang < 16 cannot capture it
       if (key == "type") continue;
@@ -163,21 +164,21 @@ ParseResult parse_message(std::string_view text) noexcept {
                                   [&](const FieldSpec& fs) { return fs.name == key; });
       if (f == spec->fields.end()) {
         const std::string shown = utf8_code_points(key) <= 32 ? key : "(a long name)";
-        return {std::nullopt, type + ": unknown field '" + shown + "'"};
+        return refused(type + ": unknown field '" + shown + "'");
       }
     }
     for (const auto& f : spec->fields) {
       const std::string name(f.name);
       const auto v = m.find(name);
       if (v == m.end() || v->is_null()) {
-        if (f.required) return {std::nullopt, type + ": " + name + " is missing"};
+        if (f.required) return refused(type + ": " + name + " is missing");
         out.body[name] = default_of(f);
         continue;
       }
-      if (auto e = check_field(f, *v); !e.empty()) return {std::nullopt, type + ": " + e};
+      if (auto e = check_field(f, *v); !e.empty()) return refused(type + ": " + e);
       out.body[name] = *v;
     }
-    return {std::move(out), {}};
+    return {std::move(out), {}, spec};
   } catch (const std::exception&) {
     return {std::nullopt, "not a valid message"};
   }

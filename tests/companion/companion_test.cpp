@@ -21,10 +21,13 @@
 #include <fstream>
 #include <future>
 #include <openssl/pem.h>
+#include <openssl/ssl.h>
 #include <openssl/x509v3.h>
 #include <thread>
 
 #include "proxbase/companion/companion.hpp"
+#include "proxbase/companion/http_policy.hpp"
+#include "proxbase/companion/messages.hpp"
 #include "proxbase/companion/pairing.hpp"
 #include "proxbase/companion/web_server.hpp"
 
@@ -284,4 +287,131 @@ TEST(WebServer, serves_https_with_the_certificate_made_at_first_start) {
   EXPECT_EQ(res.result(), http::status::ok);
   EXPECT_EQ(std::string(res[http::field::content_type]), "text/css; charset=utf-8");
   EXPECT_FALSE(std::string(res["Strict-Transport-Security"]).empty());
+}
+
+TEST(Messages, every_message_of_the_app_passes_with_its_defaults_filled_in) {
+  const std::vector<std::string> good = {
+      R"({"type":"stop","anything":[1,{"x":null}]})",
+      R"({"type":"ping"})",
+      R"({"type":"hello","token":""})",
+      R"x({"type":"pair","code":"123456","device":"Mozilla/5.0 (Linux; Android 14)"})x",
+      R"({"type":"reset"})",
+      R"({"type":"add_person","name":"Zoë Ångström"})",
+      R"({"type":"start_session","person":"ada","condition":"virtual","trials":6,"sampler":"atl","token":"ab12"})",
+      R"({"type":"cancel_session"})",
+      R"({"type":"answer","prompt_id":1073741825,"trial_id":3,"choice":1})",
+      R"({"type":"sus","person":"ada","answers":[1,2,3,4,5,5,4,3,2,1]})",
+      R"({"type":"comfort","person":"ada"})",
+      R"({"type":"personalize","person":"ada_2-b"})",
+      R"({"type":"ack_notice"})",
+  };
+  for (const auto& text : good) {
+    const auto r = pc::parse_message(text);
+    EXPECT_TRUE(r.message) << text << ": " << r.error;
+  }
+  const auto s = pc::parse_message(R"({"type":"start_session","person":"ada"})");
+  ASSERT_TRUE(s.message);
+  EXPECT_EQ(s.message->body.at("condition"), "physical");
+  EXPECT_EQ(s.message->body.at("sampler"), "rs");
+  EXPECT_EQ(s.message->body.at("trials"), 6);
+  EXPECT_EQ(s.message->body.at("token"), "");
+}
+
+TEST(Messages, a_wrong_type_length_enum_or_id_is_an_error_naming_the_field) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {R"({"type":"pair","code":123456})", "code"},
+      {R"({"type":"hello","token":1})", "token"},
+      {R"({"type":"pair","device":null})", "code"},  // null is absent: the code is missing
+      {R"({"type":"start_session","person":"../etc","condition":"physical"})", "person"},
+      {R"({"type":"start_session","person":"ada","condition":"teleport"})", "condition"},
+      {R"({"type":"start_session","person":"ada","trials":0})", "trials"},
+      {R"({"type":"answer","prompt_id":1,"trial_id":1,"choice":2})", "choice"},
+      {R"({"type":"answer","prompt_id":18446744073709551615,"trial_id":1,"choice":0})", "prompt_id"},
+      {R"({"type":"sus","person":"ada","answers":[1,2,3,4,5,5,4,3,2,"1"]})", "answers"},
+      {R"({"type":"add_person","name":"a\u0007b"})", "name"},
+      {R"({"type":"add_person","name":"ok","admin":true})", "admin"},
+      {R"({"type":["stop"]})", "type"},
+  };
+  for (const auto& [text, field] : bad) {
+    const auto r = pc::parse_message(text);
+    EXPECT_FALSE(r.message) << text;
+    EXPECT_NE(r.error.find(field), std::string::npos) << text << ": " << r.error;
+  }
+}
+
+TEST(Messages, lengths_are_counted_in_code_points_not_bytes) {
+  std::string name;
+  for (int i = 0; i < 31; ++i) name += "\xc3\xa9";  // 31 characters, 62 bytes
+  EXPECT_TRUE(pc::parse_message(nlohmann::json{{"type", "add_person"}, {"name", name}}.dump()).message);
+  name += "\xc3\xa9";
+  EXPECT_FALSE(pc::parse_message(nlohmann::json{{"type", "add_person"}, {"name", name}}.dump()).message);
+  EXPECT_EQ(pc::utf8_code_points("a\xc3\xa9\xf0\x9f\x98\x81"), 3u);
+}
+
+// Found by companion_message_fuzz: an unknown type's name in the error was cut in bytes, inside a
+// UTF-8 character, and the error reply could not be sent.
+TEST(Messages, an_unknown_type_is_cut_before_a_code_point_in_the_error) {
+  const auto r = pc::parse_message("{\"type\":\"" + std::string(31, 'a') + "\xc3\xa9\"}");
+  ASSERT_FALSE(r.message);
+  EXPECT_NO_THROW((void)nlohmann::json(r.error).dump());
+}
+
+TEST(WebServer, a_symlink_out_of_the_root_or_into_a_sibling_folder_is_not_served) {
+  const fs::path d = fresh_dir("root_escape");
+  fs::create_directories(d / "web");
+  fs::create_directories(d / "web-private");
+  std::ofstream(d / "web" / "index.html") << "<p>STOP</p>";
+  std::ofstream(d / "web-private" / "secret.txt") << "secret";
+  fs::create_symlink(d / "web-private" / "secret.txt", d / "web" / "secret.txt");
+  fs::create_symlink(d / "web-private", d / "web" / "more");
+  const fs::path root = fs::canonical(d / "web");
+  EXPECT_EQ(pc::resolve_static(root, "/"), root / "index.html");
+  EXPECT_TRUE(pc::resolve_static(root, "/secret.txt").empty());
+  EXPECT_TRUE(pc::resolve_static(root, "/more/secret.txt").empty());
+  EXPECT_TRUE(pc::resolve_static(root, "/../web-private/secret.txt").empty());
+  EXPECT_TRUE(pc::resolve_static(root, "//index.html").empty());
+  EXPECT_TRUE(pc::resolve_static(root, "/%2e%2e/web-private/secret.txt").empty());
+}
+
+namespace {
+// A TLS handshake with the server offering only `ciphers` (TLS 1.2) or only TLS 1.3.
+bool tls_handshake(unsigned short port, const char* tls12_ciphers, bool tls13) {
+  asio::io_context io;
+  asio::ssl::context ctx(asio::ssl::context::tls_client);
+  ctx.set_verify_mode(asio::ssl::verify_none);
+  if (tls13) {
+    SSL_CTX_set_min_proto_version(ctx.native_handle(), TLS1_3_VERSION);
+  } else {
+    SSL_CTX_set_max_proto_version(ctx.native_handle(), TLS1_2_VERSION);
+    SSL_CTX_set_cipher_list(ctx.native_handle(), tls12_ciphers);
+  }
+  beast::ssl_stream<beast::tcp_stream> stream(io, ctx);
+  beast::get_lowest_layer(stream).connect(asio::ip::tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  beast::error_code ec;
+  stream.handshake(asio::ssl::stream_base::client, ec);
+  return !ec;
+}
+}  // namespace
+
+TEST(WebServer, tls_is_1_2_with_aead_suites_or_1_3_and_cbc_is_refused) {
+  const fs::path dir = fresh_dir("tls_suites");
+  const auto [cert, key] = pc::ensure_tls_certificate(dir, {});
+  pc::WebServerOptions o;
+  o.address = "127.0.0.1";
+  o.port = 0;
+  o.cert_file = cert;
+  o.key_file = key;
+  o.web_root = PROXBASE_COMPANION_WEB_ROOT;
+  pc::WebServer server(o, {});
+  EXPECT_TRUE(tls_handshake(server.port(), "ECDHE-RSA-AES128-GCM-SHA256:ECDHE-ECDSA-AES128-GCM-SHA256", false));
+  EXPECT_TRUE(tls_handshake(server.port(), "ECDHE-RSA-CHACHA20-POLY1305:ECDHE-ECDSA-CHACHA20-POLY1305", false));
+  EXPECT_TRUE(tls_handshake(server.port(), nullptr, true));
+  EXPECT_FALSE(tls_handshake(server.port(), "ECDHE-RSA-AES128-SHA:ECDHE-ECDSA-AES128-SHA:AES128-SHA256:AES256-SHA", false))
+      << "a CBC suite was accepted";
+  EXPECT_FALSE(tls_handshake(server.port(), "AES128-GCM-SHA256:AES256-GCM-SHA384", false))
+      << "RSA key exchange (no forward secrecy) was accepted";
+  // The names on the certificate are the Host and Origin the server answers to.
+  const auto& hosts = server.hosts();
+  EXPECT_NE(std::find(hosts.begin(), hosts.end(), "localhost"), hosts.end());
+  EXPECT_NE(std::find(hosts.begin(), hosts.end(), "127.0.0.1"), hosts.end());
 }

@@ -74,7 +74,8 @@ struct Message {
 
 struct ParseResult {
   std::optional<Message> message;
-  std::string error;  // set when !message: what is wrong, naming the field
+  std::string error;                // set when !message: what is wrong, naming the field
+  const MessageSpec* spec = nullptr;  // the type's, when the type was known (even if refused)
 };
 
 // Never throws (allocation failure aside): text is whatever arrived.
