@@ -269,7 +269,7 @@ class Companion::Impl : public session::VirtualPerson {
   static constexpr const char* kStalledSource = "companion-stalled";
   static constexpr double kMessageBurst = 40, kMessagesPerSecond = 20;
   static constexpr int kMaxQueuedJobs = 64;
-  static constexpr auto kPairInterval = 1s;  // one pairing attempt per connection per second
+  static constexpr auto kPairInterval = 500ms;  // pairing attempts per connection: two a second at most
 
   // --- web side: the web server's I/O thread. The Stop path lives here, and nothing here waits
   // on anything: no lock of the companion's, no file, no store, no other thread. The rest of a
@@ -339,7 +339,7 @@ class Companion::Impl : public session::VirtualPerson {
       if (m.type == MessageType::kPair) {
         const auto now = Clock::now();
         if (now - st.last_pair_attempt < kPairInterval) {
-          reply(c, {{"type", "pair_refused"}, {"message", "Wait a second, then type the code again."}});
+          reply(c, {{"type", "pair_refused"}, {"message", "Wait a moment, then type the code again."}});
           return;
         }
         st.last_pair_attempt = now;

@@ -5,7 +5,11 @@
 // the quick-stop RPDO to the bus (TapBus) after the base was released.
 #pragma once
 
+#include <arpa/inet.h>
 #include <netinet/in.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -366,5 +370,42 @@ class CompanionRig {
   std::atomic<bool> stop_service_{false};
   std::thread service_;
 };
+
+// A child process holding `count` bare TCP connections to the port, from 127.`net`.x.y
+// addresses, `per_address` per address, until killed. Only system calls after fork().
+inline pid_t hold_connections(unsigned short port, int count, int per_address, int net) {
+  std::vector<sockaddr_in> from(static_cast<std::size_t>((count + per_address - 1) / per_address));
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    from[i] = {};
+    from[i].sin_family = AF_INET;
+    from[i].sin_addr.s_addr = htonl((127u << 24) | (static_cast<unsigned>(net) << 16) | static_cast<unsigned>(i + 1));
+  }
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(port);
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  const pid_t pid = ::fork();
+  if (pid != 0) return pid;
+  rlimit r{};
+  ::getrlimit(RLIMIT_NOFILE, &r);
+  r.rlim_cur = r.rlim_max;
+  ::setrlimit(RLIMIT_NOFILE, &r);
+  for (int i = 0; i < count; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0) break;
+    const auto& a = from[static_cast<std::size_t>(i / per_address)];
+    ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a);
+    ::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  }
+  ::write(1, "", 0);
+  while (true) ::pause();
+}
+
+inline void end_child(pid_t pid) {
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
+
 
 }  // namespace proxbase::companion::testing

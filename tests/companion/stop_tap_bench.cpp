@@ -1,146 +1,175 @@
-// Benchmark (not a test): a tap on the app's Stop -> the quick-stop RPDO on the drive bus.
-// The tap is the app's WebSocket message {"type":"stop"} written by a WebSocket client on
-// loopback (what the browser sends on pointerdown); the companion turns it into a DDS Stop, the
-// daemon's stop thread wakes the RT loop, whose safety cycle hands the quick-stop RPDO to the CAN
-// transport (a tap on CanBus::send, in-process bus). N taps, each followed by a Reset from the
-// paired client and a wait for the drives to be enabled again. Also prints the app's size.
-// In one process, so every participant runs as the test PKI's all-roles identity.
+// Benchmark (not a test): a tap on the app's Stop -> its ack and the quick-stop RPDO on the drive
+// bus, quiet and under each flood a stranger on the home network (or a misbehaving tablet) can
+// make. The tap is the app's WebSocket message {"type":"stop"} from a raw client on loopback
+// (what the browser sends on pointerdown); the companion turns it into a DDS Stop, the daemon's
+// stop thread wakes the RT loop, whose safety cycle hands the quick-stop RPDO to the CAN
+// transport (TapBus, in-process bus). Before each tap the base is released and both drives are
+// enabled again (companion_rig.hpp). One process, the test PKI's all-roles identity; the floods
+// run on the same two cores.
+//
+// Floods: wrong-codes (50 addresses, pairing attempts as fast as each connection may),
+// sessions (a paired tablet bursting start_session/cancel_session), connections (1100 bare TCP
+// connections held, and one more opened and closed without pause), slow-reader (a paired
+// connection that never reads, asking for the comfort picture), garbage (malformed messages as
+// fast as one client writes), big-frames (frames over the limit, reconnecting each time).
+// Goals (issue 25): ack p99 within 2x the quiet one; tap -> quick stop p99 <= 50 ms.
 #include <CLI/CLI.hpp>
 
-#include <utility>
-
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/websocket.hpp>
-
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cstdio>
-#include <filesystem>
-#include <nlohmann/json.hpp>
-#include <thread>
-#include <vector>
+#include <functional>
+#include <map>
 
-#include "proxbase/companion/companion.hpp"
-#include "proxbase/companion/pairing.hpp"
-#include "proxbase/comms/config.hpp"
-#include "proxbase/comms/endpoint.hpp"
-#include "proxbase/daemon/daemon.hpp"
-#include "proxbase/firmware_if/in_process_bus.hpp"
-#include "proxbase/hil_sim/sim_bus.hpp"
-#include "sim_fixture.hpp"
-#include "test_pki.hpp"
+#include "companion_rig.hpp"
 
 namespace {
 
 using namespace proxbase;
-using namespace std::chrono_literals;
-namespace fs = std::filesystem;
-namespace msg = comms::msg;
-using daemon::testing::drives_ready;
-using daemon::testing::pct;
-namespace beast = boost::beast;
-namespace asio = boost::asio;
+using namespace proxbase::companion::testing;
+
+struct Row {
+  std::string flood;
+  std::vector<double> ack, rpdo;
+  int taps = 0, lost = 0;
+};
+
+double q(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+// Starts a flood against the rig; returns what ends it.
+std::function<void()> start_flood(const std::string& kind, CompanionRig& rig) {
+  auto running = std::make_shared<std::atomic<bool>>(true);
+  auto threads = std::make_shared<std::vector<std::thread>>();
+  std::vector<pid_t> children;
+  const auto loop = [running](auto body) {
+    return [running, body]() mutable {
+      try {
+        while (*running) body();
+      } catch (const std::exception&) {
+      }
+    };
+  };
+  if (kind == "wrong-codes") {
+    for (int a = 0; a < 50; ++a) {
+      threads->emplace_back(loop([&rig, a, c = std::shared_ptr<RawClient>()]() mutable {
+        if (!c || c->closed()) c = rig.client(at("127.0.4." + std::to_string(a + 1)));
+        char code[8];
+        std::snprintf(code, sizeof code, "%06d", std::rand() % 1000000);
+        c->send({{"type", "pair"}, {"code", code}, {"device", "guesser"}});
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }));
+    }
+  } else if (kind == "sessions") {
+    std::string token;
+    auto tablet = std::shared_ptr<RawClient>(rig.paired_client("burst", &token, at("127.0.5.1")));
+    tablet->send({{"type", "add_person"}, {"name", "Ada"}});
+    tablet->wait_for("people");
+    threads->emplace_back(loop([tablet, token] {
+      tablet->send({{"type", "start_session"}, {"person", "ada"}, {"condition", "virtual"}, {"trials", 3}, {"token", token}});
+      tablet->send({{"type", "cancel_session"}});
+    }));
+  } else if (kind == "connections") {
+    children.push_back(hold_connections(rig.port(), 1000, 10, 6));
+    children.push_back(hold_connections(rig.port(), 100, 100, 7));
+    threads->emplace_back(loop([&rig] {
+      asio::io_context io;
+      asio::ip::tcp::socket s(io);
+      s.open(asio::ip::tcp::v4());
+      s.bind({asio::ip::make_address("127.0.8.1"), 0});
+      boost::system::error_code ec;
+      s.connect({asio::ip::make_address("127.0.0.1"), rig.port()}, ec);
+      s.close(ec);
+    }));
+  } else if (kind == "slow-reader") {
+    std::string token;
+    auto paired = std::shared_ptr<RawClient>(rig.paired_client("slow", &token, at("127.0.9.1")));
+    auto sink = std::shared_ptr<RawClient>(rig.client(never_reading("127.0.9.1", 4096)));
+    sink->send({{"type", "hello"}, {"token", token}});
+    threads->emplace_back(loop([&rig, sink, paired, token]() mutable {
+      if (sink->closed() || !sink->send({{"type", "comfort"}, {"person", "nobody"}})) {
+        sink = std::shared_ptr<RawClient>(rig.client(never_reading("127.0.9.1", 4096)));
+        sink->send({{"type", "hello"}, {"token", token}});
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }));
+  } else if (kind == "garbage") {
+    threads->emplace_back(loop([&rig, c = std::shared_ptr<RawClient>()]() mutable {
+      if (!c || c->closed()) c = rig.client(at("127.0.10.1"));
+      c->send_text(R"({"type":"pair","code":123456,"device":null})");
+    }));
+  } else if (kind == "big-frames") {
+    const std::string big = "{\"type\":\"add_person\",\"name\":\"" + std::string(20000, 'a') + "\"}";
+    threads->emplace_back(loop([&rig, big] {
+      auto c = rig.client(at("127.0.11.1"));
+      c->send_text(big);
+      for (int i = 0; i < 50 && !c->closed(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }));
+  } else if (kind != "none") {
+    throw std::invalid_argument("unknown flood '" + kind + "'");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));  // the flood under way
+  return [running, threads, children] {
+    *running = false;
+    for (auto& t : *threads) t.join();
+    for (const pid_t p : children) end_child(p);
+  };
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"stop_tap_bench: a tap on the companion's Stop -> quick-stop RPDO"};
-  int taps = 200;
-  app.add_option("--taps", taps, "taps")->capture_default_str();
+  CLI::App app{"stop_tap_bench: a tap on the companion's Stop -> ack and quick-stop RPDO, quiet and under floods"};
+  int taps = 100;
+  std::vector<std::string> floods = {"none", "wrong-codes", "sessions", "connections", "slow-reader", "garbage",
+                                     "big-frames"};
+  app.add_option("--taps", taps, "taps per flood")->capture_default_str();
+  app.add_option("--flood", floods, "floods to run (none = quiet)");
   CLI11_PARSE(app, argc, argv);
-
-  comms::use_default_config_if_unset();
-  const fs::path work = fs::temp_directory_path() / ("stop_tap_bench_" + std::to_string(getpid()));
-  fs::remove_all(work);
-  fs::create_directories(work);
-  const std::vector<std::string> sets = {"loop.rate_hz=200", "watchdog.stop_release_debounce_s=0.02",
-                                         "dds.security.pki=" + proxbase::testing::test_pki(),
-                                         "dds.security.identity=in-process", "dds.domain=7",
-                                         "loop.fifo_priority=0", "loop.lock_memory=false"};
-  const auto config = daemon::load_config(PROXBASE_SOURCE_DIR "/config/robot.yaml", sets);
-  firmware_if::InProcessHub hub(2, 4096);
-  daemon::testing::TapBus tap(hub.endpoint(0));
-  hil_sim::SimBus sim(hub.endpoint(1), daemon::testing::sim_config_for(config), "inproc");
-  sim.power_on(0.0);
-  sim.start(2000.0);
-  daemon::Daemon d(config, &tap);
-  if (auto e = d.configure(); !e.empty()) { std::fprintf(stderr, "%s\n", e.c_str()); return 1; }
-  if (auto e = d.activate(); !e.empty()) { std::fprintf(stderr, "%s\n", e.c_str()); return 1; }
-
-  companion::CompanionOptions o;
-  o.config_path = PROXBASE_SOURCE_DIR "/config/robot.yaml";
-  o.overrides = sets;
-  o.identity = "in-process";
-  o.web.address = "127.0.0.1";
-  o.web.port = 0;
-  o.web.tls = false;
-  o.web.web_root = PROXBASE_COMPANION_WEB_ROOT;
-  o.state_dir = work / "state";
-  o.store_path = work / "store.db";
-  o.questions_path = PROXBASE_SOURCE_DIR "/data/questions.json";
-  o.general_model = PROXBASE_SOURCE_DIR "/models/default.pxbm";
-  fs::create_directories(o.state_dir);
-  const std::string code = companion::PairingStore(o.state_dir / "pairing.json").new_code();
-  companion::Companion c(o);
-  std::atomic<bool> stop{false};
-  std::thread service([&] { c.run(stop); });
-
-  comms::Writer<msg::PersonPose> poses(d.participant());
-  comms::Reader<msg::BaseState> states(d.participant());
-  std::atomic<bool> feeding{true};
-  std::thread feed([&] {
-    msg::PersonPose p{};
-    p.x = 2.0;
-    p.yaw = M_PI;
-    while (feeding) {
-      p.stamp = comms::now_stamp();
-      poses.write(p);
-      std::this_thread::sleep_for(33ms);
+  std::vector<Row> rows;
+  std::string pairing_after, store_after;
+  for (const auto& kind : floods) {
+    CompanionRig rig;
+    std::string token;
+    auto tablet = rig.paired_client("tablet", &token, at("127.0.0.2"));
+    auto end = start_flood(kind, rig);
+    Row row{kind, {}, {}, taps, 0};
+    for (int i = 0; i < taps; ++i) {
+      std::this_thread::sleep_for(std::chrono::microseconds(300 + (i * 137) % 5000));
+      const auto t = rig.stop_from(*tablet);
+      if (!t.acked || !t.landed) {
+        ++row.lost;
+        continue;
+      }
+      row.ack.push_back(t.ack_ms);
+      row.rpdo.push_back(t.rpdo_ms);
     }
-  });
-
-  asio::io_context io;
-  beast::websocket::stream<beast::tcp_stream> ws(io);
-  asio::ip::tcp::resolver resolver(io);
-  beast::get_lowest_layer(ws).connect(resolver.resolve("127.0.0.1", std::to_string(c.port())));
-  ws.handshake("127.0.0.1", "/ws");
-  ws.text(true);
-  const auto say = [&](const nlohmann::json& j) { ws.write(asio::buffer(j.dump())); };
-  say({{"type", "pair"}, {"code", code}, {"device", "bench"}});
-  // The server's replies and 10 Hz state messages are left unread: a run's worth fits in the
-  // socket buffers, and one thread on the stream keeps Beast's synchronous calls safe.
-  std::this_thread::sleep_for(1s);
-
-  std::vector<std::int64_t> latency;
-  for (int i = 0; i < taps; ++i) {
-    const auto deadline = std::chrono::steady_clock::now() + 3s;
-    while (!drives_ready(states) && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(2ms);
-    std::this_thread::sleep_for(std::chrono::microseconds(300 + (i * 137) % 5000));
-    tap.arm();
-    const std::int64_t t0 = monotonic_now();
-    say({{"type", "stop"}});
-    while (tap.hit() == 0 && monotonic_now() - t0 < 1'000'000'000) std::this_thread::sleep_for(20us);
-    if (tap.hit() != 0) latency.push_back(tap.hit() - t0);
-    std::this_thread::sleep_for(40ms);  // past the release debounce
-    say({{"type", "reset"}});
+    end();
+    // After the flood: the tablet is still paired and the store answers.
+    tablet->clear();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    tablet->send({{"type", "hello"}, {"token", token}});
+    const auto w = tablet->wait_for("welcome", std::chrono::milliseconds(5000));
+    const bool paired = w && (*w)["paired"].get<bool>();
+    const auto s = rig.companion().web_stats();
+    std::fprintf(stderr, "%s: after it the tablet is %s; accepted %llu, evicted %llu, accept errors %llu, dropped %llu\n",
+                 kind.c_str(), paired ? "still paired" : "NOT PAIRED", static_cast<unsigned long long>(s.accepted),
+                 static_cast<unsigned long long>(s.evicted), static_cast<unsigned long long>(s.accept_errors),
+                 static_cast<unsigned long long>(s.dropped_slow));
+    if (!paired) row.lost += 1000;
+    rows.push_back(row);
+  }
+  std::printf("tap on Stop (WebSocket on loopback) -> stop_ack, and -> quick-stop RPDO handed to the in-process bus\n");
+  std::printf("| flood | taps ok | ack p50 (ms) | ack p99 | ack max | RPDO p50 (ms) | RPDO p99 | RPDO max |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : rows) {
+    std::printf("| %s | %zu/%d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", r.flood.c_str(), r.ack.size(), r.taps,
+                q(r.ack, 0.5), q(r.ack, 0.99), q(r.ack, 1.0), q(r.rpdo, 0.5), q(r.rpdo, 0.99), q(r.rpdo, 1.0));
   }
   std::size_t bytes = 0;
-  for (const auto& f : fs::directory_iterator(PROXBASE_COMPANION_WEB_ROOT)) bytes += fs::file_size(f.path());
-  std::printf("tap on Stop (WebSocket message on loopback) -> quick-stop RPDO handed to the in-process bus\n");
-  std::printf("| taps | p50 (ms) | p99 (ms) | max (ms) |\n|---|---|---|---|\n");
-  std::printf("| %zu/%d | %.2f | %.2f | %.2f |\n", latency.size(), taps, 1e-6 * static_cast<double>(pct(latency, 0.5)),
-              1e-6 * static_cast<double>(pct(latency, 0.99)),
-              1e-6 * static_cast<double>(latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end())));
+  for (const auto& f : std::filesystem::directory_iterator(PROXBASE_COMPANION_WEB_ROOT)) bytes += std::filesystem::file_size(f.path());
   std::printf("app size (companion/web, uncompressed): %zu bytes\n", bytes);
-  beast::error_code ec;
-  beast::get_lowest_layer(ws).socket().shutdown(asio::ip::tcp::socket::shutdown_both, ec);
-  feeding = false;
-  feed.join();
-  stop = true;
-  service.join();
-  d.shutdown();
-  sim.stop();
-  return 0;
+  return std::any_of(rows.begin(), rows.end(), [](const Row& r) { return r.lost > 0; }) ? 1 : 0;
 }

@@ -13,7 +13,7 @@
 // try no more until a new code is made, and kMaxWrongCodes wrong codes in all void every pending
 // code. A guesser then has at most kMaxWrongCodes / 10^6 chance per code made, and a stranger at
 // one address (or a few) cannot lock the owner's tablet out: it keeps its own tries. (The
-// companion also lets each connection try only once a second.)
+// companion also lets each connection try only twice a second.)
 //
 // One writer at a time: every change (the server's and `proxbase-companion pair|unpair`'s, other
 // processes) holds an exclusive flock on <file>.lock across read, change and rename, and every
