@@ -4,6 +4,7 @@
 #include <ifaddrs.h>
 #include <net/if.h>
 #include <netinet/in.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -58,6 +59,11 @@ using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
 namespace {
+// The worker and session threads run at a lower priority (nice +10) than the I/O thread that
+// carries Stops: on a loaded robot computer the Stop is scheduled first. Lowering needs no
+// privilege; a refusal leaves the thread as it was.
+void yield_to_the_stop_path() { (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10); }
+
 // The person's frame of the virtual robot's picture: x to their left, y ahead (m), from a
 // distance and a bearing in degrees CCW from their facing (as virtual_robot carries them).
 std::pair<double, double> left_ahead(double distance_m, double bearing_deg) {
@@ -134,7 +140,10 @@ class Companion::Impl : public session::VirtualPerson {
       std::fprintf(stderr, "proxbase-companion: WARNING: DDS Security is OFF (dds.security: off)\n");
     }
     general_profile_ = model_profile(o_.general_model, &general_version_);
-    worker_thread_ = std::thread([this] { worker_io_.run(); });
+    worker_thread_ = std::thread([this] {
+      yield_to_the_stop_path();
+      worker_io_.run();
+    });
     worker_io_.post([this] { watch_pairing_file(); });
     web_ = std::make_unique<WebServer>(
         o_.web, WebHandlers{[this](ClientId c, const ClientInfo& i) { on_open(c, i); },
@@ -339,7 +348,10 @@ class Companion::Impl : public session::VirtualPerson {
       if (m.type == MessageType::kPair) {
         const auto now = Clock::now();
         if (now - st.last_pair_attempt < kPairInterval) {
-          reply(c, {{"type", "pair_refused"}, {"message", "Wait a moment, then type the code again."}});
+          if (now - st.last_refusal >= 1s) {  // a flood of attempts gets one answer a second
+            st.last_refusal = now;
+            reply(c, {{"type", "pair_refused"}, {"message", "Wait a moment, then type the code again."}});
+          }
           return;
         }
         st.last_pair_attempt = now;
@@ -629,8 +641,10 @@ class Companion::Impl : public session::VirtualPerson {
     cancel_ = false;
     controller_ = c;
     session_running_ = true;
-    session_thread_ = std::thread(
-        [this, person, condition, sampler, trials] { run_session(person, condition, sampler, trials); });
+    session_thread_ = std::thread([this, person, condition, sampler, trials] {
+      yield_to_the_stop_path();
+      run_session(person, condition, sampler, trials);
+    });
   }
 
   // The study's two ways of choosing bearings: random sampling, or active transfer learning
@@ -770,6 +784,7 @@ class Companion::Impl : public session::VirtualPerson {
     claim_session_thread();
     session_running_ = true;
     session_thread_ = std::thread([this, c, person, target] {
+      yield_to_the_stop_path();
       json out;
       try {
         pp::PreferenceStore store(o_.store_path);

@@ -110,9 +110,9 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
       policy_.hosts = {"localhost", "127.0.0.1", "::1"};
       if (options_.address != "0.0.0.0" && options_.address != "::") policy_.hosts.push_back(options_.address);
     }
-    for (auto h : options_.extra_hosts) {
-      for (char& c : h) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      policy_.hosts.push_back(h);
+    for (auto name : options_.extra_hosts) {
+      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      policy_.hosts.push_back(name);
     }
     policy_.tls = options_.tls;
     policy_.web_root = options_.web_root;
@@ -212,7 +212,7 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
 
   struct Counters {
     std::atomic<std::uint64_t> accepted{0}, accept_errors{0}, evicted{0}, refused_per_address{0};
-    std::atomic<std::uint64_t> refused_host{0}, refused_origin{0}, dropped_slow{0}, too_big{0};
+    std::atomic<std::uint64_t> refused_host{0}, refused_origin{0}, dropped_slow{0}, too_big{0}, paced{0};
   } counters;
   std::atomic<std::size_t> stat_open_{0}, stat_websockets_{0};
 
@@ -258,7 +258,8 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
  public:
   WsSession(std::shared_ptr<Impl> server, std::shared_ptr<Impl::Slot> slot, std::string address, Stream&& stream)
       : server_(std::move(server)), slot_(std::move(slot)), address_(std::move(address)),
-        ws_(std::move(stream)), close_timer_(ws_.get_executor()) {}
+        ws_(std::move(stream)), close_timer_(ws_.get_executor()), pace_timer_(ws_.get_executor()),
+        budget_(static_cast<double>(server_->options().limits.max_messages_per_second)) {}
 
   template <class Body>
   void run(http::request<Body> request) {
@@ -287,6 +288,7 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
   void kill() override {
     beast::error_code ec;
     beast::get_lowest_layer(ws_).socket().close(ec);
+    pace_timer_.cancel();
   }
 
  private:
@@ -302,7 +304,28 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
                              std::string_view(static_cast<const char*>(data.data()), data.size()),
                              !self->ws_.got_text());
       self->buffer_.consume(self->buffer_.size());
-      self->read();
+      self->paced_read();
+    });
+  }
+  // Flow control: a connection gets at most max_messages_per_second read (a burst of as many),
+  // so one flooding client takes a bounded share of this thread, whatever it writes; the rest
+  // waits in its own socket (and then in its sender's).
+  void paced_read() {
+    const auto& limits = server_->options().limits;
+    const auto now = SteadyClock::now();
+    const double rate = static_cast<double>(limits.max_messages_per_second);
+    budget_ = std::min(rate, budget_ + rate * std::chrono::duration<double>(now - budget_at_).count());
+    budget_at_ = now;
+    if (budget_ >= 1.0) {
+      budget_ -= 1.0;
+      read();
+      return;
+    }
+    ++server_->counters.paced;
+    pace_timer_.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>((1.0 - budget_) / rate)));
+    pace_timer_.async_wait([self = this->shared_from_this()](beast::error_code ec) {
+      if (!ec) self->paced_read();
     });
   }
   void queue(std::string text) {
@@ -353,7 +376,9 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
   std::shared_ptr<Impl::Slot> slot_;
   std::string address_;
   websocket::stream<Stream> ws_;
-  asio::steady_timer close_timer_;
+  asio::steady_timer close_timer_, pace_timer_;
+  double budget_;
+  SteadyClock::time_point budget_at_ = SteadyClock::now();
   beast::flat_buffer buffer_;
   std::deque<std::string> outbox_;
   std::size_t outbox_bytes_ = 0;
@@ -600,6 +625,7 @@ WebServerStats WebServer::stats() const {
   s.refused_origin = c.refused_origin;
   s.dropped_slow = c.dropped_slow;
   s.too_big = c.too_big;
+  s.paced = c.paced;
   s.open_connections = impl_->stat_open_;
   s.websockets = impl_->stat_websockets_;
   return s;

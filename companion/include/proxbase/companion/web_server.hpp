@@ -19,7 +19,8 @@
 //   - a slow reader: a client whose queued output exceeds max_outbox_bytes, or whose oldest
 //     queued message waited write_stall, is dropped;
 //   - messages of more than max_message_bytes close the connection (1009); binary frames are
-//     passed on marked as such, for the caller to refuse;
+//     passed on marked as such, for the caller to refuse; a connection is read at most
+//     max_messages_per_second (flow control: a flood waits in its own socket);
 //   - HTTP: the request (head and body) within request_timeout of the connection, 8 KiB of
 //     head, no body; Host and Origin checked (http_policy.hpp) before anything is served or
 //     upgraded;
@@ -47,6 +48,7 @@ struct WebLimits {
   std::size_t max_connections = 256;               // in all (below LimitNOFILE in the unit)
   std::size_t max_per_address = 16;                // per remote address
   std::size_t max_message_bytes = 16 * 1024;       // one WebSocket message
+  std::size_t max_messages_per_second = 100;       // read from one connection (a burst of as many)
   std::size_t max_outbox_bytes = 512 * 1024;       // queued output per client
   std::size_t socket_send_buffer = 64 * 1024;      // SO_SNDBUF per connection (the kernel's part)
   std::chrono::milliseconds write_stall{5000};     // oldest queued output waiting this long: dropped
@@ -82,7 +84,7 @@ struct WebHandlers {
 
 struct WebServerStats {
   std::uint64_t accepted = 0, accept_errors = 0, evicted = 0, refused_per_address = 0;
-  std::uint64_t refused_host = 0, refused_origin = 0, dropped_slow = 0, too_big = 0;
+  std::uint64_t refused_host = 0, refused_origin = 0, dropped_slow = 0, too_big = 0, paced = 0;
   std::size_t open_connections = 0, websockets = 0;
 };
 
