@@ -246,6 +246,11 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
   ClientId next_client_ = 0;
   std::map<std::uint64_t, Conn> conns_;
   std::map<std::string, std::size_t> by_address_;
+  struct Budget {
+    double tokens = 0;
+    SteadyClock::time_point at{};
+  };
+  std::map<std::string, Budget> accept_budget_;
   std::uint64_t next_conn_ = 0;
 };
 
@@ -574,6 +579,25 @@ void WebServer::Impl::admit(tcp::socket socket) {
   if (ec) return;  // already gone
   std::string address = remote.address().to_string();
   const auto& limits = options_.limits;
+  // New connections per address and second (a burst of as many): a client opening and closing
+  // without pause is closed at once, before any work is spent on it. An address's first
+  // connection is always within its budget.
+  {
+    if (accept_budget_.size() > 4096) accept_budget_.clear();
+    auto& b = accept_budget_[address];
+    const auto now = SteadyClock::now();
+    const double rate = static_cast<double>(limits.max_new_connections_per_second);
+    b.tokens = b.at == SteadyClock::time_point{}
+                   ? rate
+                   : std::min(rate, b.tokens + rate * std::chrono::duration<double>(now - b.at).count());
+    b.at = now;
+    if (b.tokens < 1.0) {
+      ++counters.refused_per_address;
+      socket.close(ec);
+      return;
+    }
+    b.tokens -= 1.0;
+  }
   if (const auto it = by_address_.find(address);
       it != by_address_.end() && it->second >= limits.max_per_address && !evict(victim(&address, false))) {
     ++counters.refused_per_address;  // this address has max_per_address WebSockets open already

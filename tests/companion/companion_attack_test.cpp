@@ -159,7 +159,8 @@ TEST(CompanionStop, a_stop_lands_while_a_tablet_bursts_start_and_cancel_and_the_
   ASSERT_TRUE(tablet->wait_for("people"));
   std::atomic<bool> bursting{true};
   std::thread burst([&] {
-    while (bursting) {
+    // 300 messages at once: read at the flow-control rate, they last the 15 Stops below.
+    for (int i = 0; i < 150 && bursting; ++i) {
       tablet->send({{"type", "start_session"}, {"person", "ada"}, {"condition", "virtual"}, {"trials", 3}, {"token", token}});
       tablet->send({{"type", "cancel_session"}});
     }
@@ -176,11 +177,14 @@ TEST(CompanionStop, a_stop_lands_while_a_tablet_bursts_start_and_cancel_and_the_
   burst.join();
   std::sort(acks.begin(), acks.end());
   EXPECT_LT(acks.back(), 250.0) << "slowest Stop ack (ms)";
-  // Not wedged: the tablet is answered, and the companion ends at once.
-  std::this_thread::sleep_for(1500ms);  // the budget refills
-  tablet->clear();
-  tablet->send({{"type", "hello"}, {"token", token}});
-  EXPECT_TRUE(tablet->wait_for("welcome", 3000ms));
+  // Not wedged: the same tablet on a new connection is answered at once (its flooded one is read
+  // at the flow-control rate), and the companion ends at once.
+  auto again = rig.client(at("127.0.0.10"));
+  again->send({{"type", "hello"}, {"token", token}});
+  const auto w = again->wait_for("welcome", 3000ms);
+  ASSERT_TRUE(w);
+  EXPECT_TRUE((*w)["paired"].get<bool>());
+  EXPECT_GT(rig.companion().web_stats().paced, 0u) << "the flooding connection was paced";
   EXPECT_LT(rig.stop_companion().count(), 3000);
 }
 

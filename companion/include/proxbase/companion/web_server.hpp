@@ -10,7 +10,8 @@
 // to hand to another thread.
 //
 // Bounded whatever a client does (companion/README.md, "What a client cannot do"):
-//   - connections: at most max_per_address per address and max_connections in all. A new
+//   - connections: at most max_per_address per address and max_connections in all, and
+//     max_new_connections_per_second from one address (the excess closed at once). A new
 //     connection from an address with none is always taken: when the total is reached (or the
 //     process is out of file descriptors) the oldest connection of the address holding the most
 //     is closed for it, so the robot's own Stop page always gets its first connection;
@@ -47,6 +48,7 @@ class WebServerError : public std::runtime_error {
 struct WebLimits {
   std::size_t max_connections = 256;               // in all (below LimitNOFILE in the unit)
   std::size_t max_per_address = 16;                // per remote address
+  std::size_t max_new_connections_per_second = 20; // per remote address (a burst of as many)
   std::size_t max_message_bytes = 16 * 1024;       // one WebSocket message
   std::size_t max_messages_per_second = 100;       // read from one connection (a burst of as many)
   std::size_t max_outbox_bytes = 512 * 1024;       // queued output per client
