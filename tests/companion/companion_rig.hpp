@@ -220,17 +220,7 @@ class CompanionRig {
     states_ = std::make_unique<comms::Reader<comms::msg::BaseState>>(daemon_.participant());
     resets_ = std::make_unique<comms::Writer<comms::msg::Reset>>(daemon_.participant(), comms::qos::reset(),
                                                                   comms::topic::kReset);
-    feed_ = std::thread([this] {
-      comms::Writer<comms::msg::PersonPose> poses(daemon_.participant());
-      comms::msg::PersonPose p{};
-      p.x = 2.0;
-      p.yaw = M_PI;
-      while (feeding_) {
-        p.stamp = comms::now_stamp();
-        poses.write(p);
-        std::this_thread::sleep_for(33ms);
-      }
-    });
+    feed_ = std::make_unique<daemon::testing::PersonFeed>(daemon_.participant());
     if (ro.companion) {
       options_ = companion_options();
       options_.web.limits = ro.limits;
@@ -240,8 +230,7 @@ class CompanionRig {
   }
   ~CompanionRig() {
     stop_companion();
-    feeding_ = false;
-    feed_.join();
+    feed_.reset();
     daemon_.shutdown();
     sim_.stop();
     std::error_code ec;
@@ -363,8 +352,7 @@ class CompanionRig {
   std::unique_ptr<comms::Reader<comms::msg::BaseState>> states_;
   std::unique_ptr<comms::Writer<comms::msg::Reset>> resets_;
   std::uint32_t reset_seq_ = 0;
-  std::atomic<bool> feeding_{true};
-  std::thread feed_;
+  std::unique_ptr<daemon::testing::PersonFeed> feed_;
   CompanionOptions options_;
   std::unique_ptr<Companion> companion_;
   std::atomic<bool> stop_service_{false};

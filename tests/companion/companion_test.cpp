@@ -260,16 +260,24 @@ TEST(WebServer, serves_the_app_and_carries_websocket_messages_both_ways) {
   ws.close(beast::websocket::close_code::normal);
 }
 
-TEST(WebServer, serves_https_with_the_certificate_made_at_first_start) {
-  const fs::path dir = fresh_dir("https");
-  const auto [cert, key] = pc::ensure_tls_certificate(dir, {});
+namespace {
+// An HTTPS server on loopback with the certificate made at first start in a fresh `name` folder.
+pc::WebServerOptions https_options(const std::string& name, std::string* cert_file = nullptr) {
+  const auto [cert, key] = pc::ensure_tls_certificate(fresh_dir(name), {});
   pc::WebServerOptions o;
   o.address = "127.0.0.1";
   o.port = 0;
   o.cert_file = cert;
   o.key_file = key;
   o.web_root = PROXBASE_COMPANION_WEB_ROOT;
-  pc::WebServer server(o, {});
+  if (cert_file) *cert_file = cert;
+  return o;
+}
+}  // namespace
+
+TEST(WebServer, serves_https_with_the_certificate_made_at_first_start) {
+  std::string cert;
+  pc::WebServer server(https_options("https", &cert), {});
   asio::io_context io;
   asio::ssl::context ctx(asio::ssl::context::tls_client);
   ctx.load_verify_file(cert);  // the tablet, once it has accepted the robot's certificate
@@ -394,15 +402,7 @@ bool tls_handshake(unsigned short port, const char* tls12_ciphers, bool tls13) {
 }  // namespace
 
 TEST(WebServer, tls_is_1_2_with_aead_suites_or_1_3_and_cbc_is_refused) {
-  const fs::path dir = fresh_dir("tls_suites");
-  const auto [cert, key] = pc::ensure_tls_certificate(dir, {});
-  pc::WebServerOptions o;
-  o.address = "127.0.0.1";
-  o.port = 0;
-  o.cert_file = cert;
-  o.key_file = key;
-  o.web_root = PROXBASE_COMPANION_WEB_ROOT;
-  pc::WebServer server(o, {});
+  pc::WebServer server(https_options("tls_suites"), {});
   EXPECT_TRUE(tls_handshake(server.port(), "ECDHE-RSA-AES128-GCM-SHA256:ECDHE-ECDSA-AES128-GCM-SHA256", false));
   EXPECT_TRUE(tls_handshake(server.port(), "ECDHE-RSA-CHACHA20-POLY1305:ECDHE-ECDSA-CHACHA20-POLY1305", false));
   EXPECT_TRUE(tls_handshake(server.port(), nullptr, true));

@@ -9,6 +9,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "proxbase/comms/endpoint.hpp"
@@ -54,6 +55,33 @@ class TapBus final : public firmware_if::CanBus {
   std::atomic<bool> armed_{false};
   std::atomic<std::int64_t> hit_ns_{0};
 };
+
+// Publishes the person at 30 Hz over DDS (the daemon's predictor then runs on live input).
+class PersonFeed {
+ public:
+  explicit PersonFeed(const comms::Participant& p) : writer_(p) {
+    thread_ = std::thread([this] {
+      comms::msg::PersonPose pose{};
+      pose.x = 2.0;
+      pose.yaw = M_PI;
+      while (run_) {
+        pose.stamp = comms::now_stamp();
+        writer_.write(pose);
+        std::this_thread::sleep_for(std::chrono::milliseconds(33));
+      }
+    });
+  }
+  ~PersonFeed() {
+    run_ = false;
+    thread_.join();
+  }
+
+ private:
+  comms::Writer<comms::msg::PersonPose> writer_;
+  std::atomic<bool> run_{true};
+  std::thread thread_;
+};
+
 
 // Benchmarks' helpers: the q-quantile of v (0 when empty), and "the base reported both drives
 // enabled and no latched stop" from the newest BaseState.

@@ -41,6 +41,7 @@ namespace fw = firmware_if;
 namespace msg = comms::msg;
 using daemon::testing::drives_ready;
 using daemon::testing::pct;
+using daemon::testing::PersonFeed;
 
 using daemon::testing::TapBus;
 
@@ -103,32 +104,6 @@ struct Rig {
   control::RobotConfig config;
   std::unique_ptr<hil_sim::SimBus> sim;
   std::unique_ptr<daemon::Daemon> d;
-};
-
-// Publishes the person at 30 Hz over DDS (the daemon's predictor then runs on live input).
-class PersonFeed {
- public:
-  explicit PersonFeed(const comms::Participant& p) : writer_(p) {
-    thread_ = std::thread([this] {
-      msg::PersonPose pose{};
-      pose.x = 2.0;
-      pose.yaw = M_PI;
-      while (run_) {
-        pose.stamp = comms::now_stamp();
-        writer_.write(pose);
-        std::this_thread::sleep_for(33ms);
-      }
-    });
-  }
-  ~PersonFeed() {
-    run_ = false;
-    thread_.join();
-  }
-
- private:
-  comms::Writer<msg::PersonPose> writer_;
-  std::atomic<bool> run_{true};
-  std::thread thread_;
 };
 
 }  // namespace
