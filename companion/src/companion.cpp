@@ -140,15 +140,17 @@ class Companion::Impl : public session::VirtualPerson {
       std::fprintf(stderr, "proxbase-companion: WARNING: DDS Security is OFF (dds.security: off)\n");
     }
     general_profile_ = model_profile(o_.general_model, &general_version_);
-    worker_thread_ = std::thread([this] {
-      yield_to_the_stop_path();
-      worker_io_.run();
-    });
-    worker_io_.post([this] { watch_pairing_file(); });
+    // The server first (it may refuse: port in use); what it hands the worker waits in the
+    // worker's queue until the worker runs.
     web_ = std::make_unique<WebServer>(
         o_.web, WebHandlers{[this](ClientId c, const ClientInfo& i) { on_open(c, i); },
                             [this](ClientId c, std::string_view t, bool binary) { on_message(c, t, binary); },
                             [this](ClientId c) { on_close(c); }, [this] { on_tick(); }});
+    worker_io_.post([this] { watch_pairing_file(); });
+    worker_thread_ = std::thread([this] {
+      yield_to_the_stop_path();
+      worker_io_.run();
+    });
   }
 
   ~Impl() override {

@@ -53,6 +53,7 @@ class FakeDaemon {
   struct Plan {
     std::set<std::uint32_t> comfort_halt_trials, unanswered_trials, silent_trials;
     std::set<std::uint32_t> link_lost_trials = {};
+    std::set<std::uint32_t> other_stop_trials = {};  // a USER_STOP from someone else (source browser)
   };
   FakeDaemon(std::uint32_t domain, Plan plan)
       : participant_(domain, pc::insecure()), plan_(std::move(plan)), commands_(participant_), resets_(participant_),
@@ -116,7 +117,9 @@ class FakeDaemon {
     e.approach_sequence = c.sequence_number;
     e.reason = static_cast<std::uint8_t>(reason);
     if (reason == msg::StopReason::kUserStop)
-      pc::set_string(e.stop_source, plan_.link_lost_trials.count(c.trial_id) != 0 ? "link-lost" : "tablet");
+      pc::set_string(e.stop_source, plan_.link_lost_trials.count(c.trial_id) != 0    ? "link-lost"
+                                    : plan_.other_stop_trials.count(c.trial_id) != 0 ? "browser"
+                                                                                      : "tablet");
     e.stop_distance = e.trigger_distance = distance;
     e.bearing = e.commanded_bearing = c.bearing;
     e.predicted_comfort_distance = 0.8f;
@@ -277,6 +280,29 @@ TEST_F(SessionTest, a_fail_safe_link_stop_is_no_preference_ends_the_session_and_
   EXPECT_EQ(daemon.prompts(), 1) << "no question after the link-loss stop";
   std::this_thread::sleep_for(100ms);
   EXPECT_EQ(daemon.resets(), 1);
+}
+
+TEST_F(SessionTest, someone_elses_stop_mid_trial_is_no_preference_ends_the_session_and_stays_latched) {
+  FakeDaemon daemon(domain_, {.comfort_halt_trials = {}, .unanswered_trials = {}, .silent_trials = {},
+                              .link_lost_trials = {}, .other_stop_trials = {2}});
+  pc::Participant participant(domain_, pc::insecure());
+  pp::PreferenceStore store(dir_ / "prefs.sqlite");
+  pp::RandomSampler sampler({}, 5);
+  auto o = options(4);
+  o.person_stop_source = "tablet";  // as the companion runs it
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), o);
+  EXPECT_EQ(result.end_reason, "stopped_by_someone_else");
+  ASSERT_EQ(result.trials.size(), 2u);
+  EXPECT_EQ(result.trials[0].source, pp::StopSource::kPerson);
+  EXPECT_EQ(result.trials[1].source, pp::StopSource::kOperator) << "an unpaired browser's Stop is not the person's";
+  EXPECT_FALSE(result.trials[1].reset_sent) << "someone else's Stop stays latched for a person to release";
+  EXPECT_EQ(result.person_stops, 1);
+  EXPECT_EQ(daemon.prompts(), 1) << "no question after someone else's Stop";
+  const auto person = store.find_person("alice");
+  ASSERT_TRUE(person);
+  const auto trials = store.trials_for_person(person->id);
+  ASSERT_EQ(trials.size(), 2u);
+  EXPECT_EQ(trials[1].stop_source, pp::StopSource::kOperator) << "recorded as someone else's, never learnt";
 }
 
 TEST_F(SessionTest, personalize_on_a_session_with_a_planted_preference_writes_a_loadable_model) {
