@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/file.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -481,6 +482,7 @@ TEST(CompanionProcess, pets_the_watchdog_from_its_io_loop_trips_the_dead_man_whe
   for (const auto& s : rig.sets()) args.insert(args.end(), {"--set", s});
   const pid_t pid = ::fork();
   if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlives a failed test
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -511,6 +513,17 @@ TEST(CompanionProcess, pets_the_watchdog_from_its_io_loop_trips_the_dead_man_whe
   ASSERT_TRUE(rig.release_base()) << "the base is released while the companion is alive";
   ::kill(pid, SIGSTOP);  // hung: nothing of it runs
   const auto hung_at = SteadyClock::now();
+  // Once it is stopped, forget the pets it sent before.
+  for (int i = 0; i < 200; ++i) {
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string field, state;
+    stat >> field >> field >> state;  // pid, (comm), state
+    if (state == "T" || state == "t") break;
+    std::this_thread::sleep_for(5ms);
+  }
+  char drain[512];
+  while (::recv(sock, drain, sizeof drain, MSG_DONTWAIT) > 0) {
+  }
   std::optional<comms::msg::BaseState> latched;
   while (SteadyClock::now() - hung_at < 2000ms && !latched) {
     const auto b = rig.base_state(50ms);

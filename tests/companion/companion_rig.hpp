@@ -8,6 +8,8 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
+#include <fcntl.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <sys/socket.h>
@@ -374,6 +376,11 @@ inline pid_t hold_connections(unsigned short port, int count, int per_address, i
   to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   const pid_t pid = ::fork();
   if (pid != 0) return pid;
+  // Dies with the test, and keeps none of its output pipes (ctest waits for those to close).
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  const int null = ::open("/dev/null", O_RDWR);
+  ::dup2(null, 1);
+  ::dup2(null, 2);
   rlimit r{};
   ::getrlimit(RLIMIT_NOFILE, &r);
   r.rlim_cur = r.rlim_max;
@@ -385,7 +392,6 @@ inline pid_t hold_connections(unsigned short port, int count, int per_address, i
     ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a);
     ::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to);
   }
-  ::write(1, "", 0);
   while (true) ::pause();
 }
 
