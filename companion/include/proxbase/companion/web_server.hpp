@@ -13,8 +13,9 @@
 //   - connections: at most max_per_address per address and max_connections in all, and
 //     max_new_connections_per_second from one address (the excess closed at once). A new
 //     connection from an address with none is always taken: when the total is reached (or the
-//     process is out of file descriptors) the oldest connection of the address holding the most
-//     is closed for it, so the robot's own Stop page always gets its first connection;
+//     process is out of file descriptors) a connection is closed for it, the oldest one not yet
+//     a WebSocket of the address holding the most such (a WebSocket only when no other kind is
+//     open), so the robot's own Stop page always gets its first connection;
 //   - accept errors (EMFILE, ENFILE, ECONNABORTED, ...) are counted, backed off and retried:
 //     the accept loop never ends but with stop();
 //   - a slow reader: a client whose queued output exceeds max_outbox_bytes, or whose oldest
