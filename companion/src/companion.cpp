@@ -49,6 +49,7 @@
 #include "proxbase/proxemics/model_file.hpp"
 #include "proxbase/proxemics/world_frame.hpp"
 #include "proxbase/session/session.hpp"
+#include "token_bucket.hpp"
 
 namespace proxbase::companion {
 
@@ -268,9 +269,8 @@ class Companion::Impl : public session::VirtualPerson {
     bool paired = false;
     Clock::time_point last_seen = Clock::now();
     Clock::time_point last_pair_attempt{};
-    double budget = kMessageBurst;  // messages it may still send now (Stop and ping aside)
-    Clock::time_point budget_at = Clock::now();
-    Clock::time_point last_refusal{};
+    TokenBucket requests{kMessagesPerSecond, kMessageBurst};  // Stop and ping aside
+    Clock::time_point last_throttled_reply{};
   };
   // The one person's Stop source (SessionOptions::person_stop_source); the others' Stops are
   // someone else's.
@@ -278,6 +278,8 @@ class Companion::Impl : public session::VirtualPerson {
   static constexpr const char* kOtherTabletSource = "tablet-other";
   static constexpr const char* kBrowserSource = "browser";
   static constexpr const char* kStalledSource = "companion-stalled";
+  static constexpr const char* kLinkLostSource = "link-lost";  // SessionOptions::link_loss_source
+  static constexpr const char* kPairedOnly = "only a paired tablet may do that; Stop works everywhere";
   static constexpr double kMessageBurst = 40, kMessagesPerSecond = 20;
   static constexpr int kMaxQueuedJobs = 64;
   static constexpr auto kPairInterval = 500ms;  // pairing attempts per connection: two a second at most
@@ -324,22 +326,19 @@ class Companion::Impl : public session::VirtualPerson {
       }
       if (!parsed.message) {
         // A stranger learns nothing of the fields of what it may not send anyway.
-        if (parsed.spec && parsed.spec->needs_pairing && !st.paired) {
-          reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
-        } else {
-          refuse(c, st, parsed.error);
-        }
+        const bool stranger = parsed.spec && parsed.spec->needs_pairing && !st.paired;
+        reply(c, {{"type", "error"}, {"message", stranger ? kPairedOnly : parsed.error}});
         return;
       }
       Message& m = *parsed.message;
       st.last_seen = Clock::now();
       if (m.type == MessageType::kPing) return;
-      if (!within_budget(st)) {
-        refuse(c, st, "too many messages; slow down (Stop always works)");
+      if (!st.requests.take()) {
+        throttled_reply(c, st, {{"type", "error"}, {"message", "too many messages; slow down (Stop always works)"}});
         return;
       }
       if (m.spec->needs_pairing && !st.paired) {
-        reply(c, {{"type", "error"}, {"message", "only a paired tablet may do that; Stop works everywhere"}});
+        reply(c, {{"type", "error"}, {"message", kPairedOnly}});
         return;
       }
       if (m.type == MessageType::kCancelSession) {
@@ -350,10 +349,7 @@ class Companion::Impl : public session::VirtualPerson {
       if (m.type == MessageType::kPair) {
         const auto now = Clock::now();
         if (now - st.last_pair_attempt < kPairInterval) {
-          if (now - st.last_refusal >= 1s) {  // a flood of attempts gets one answer a second
-            st.last_refusal = now;
-            reply(c, {{"type", "pair_refused"}, {"message", "Wait a moment, then type the code again."}});
-          }
+          throttled_reply(c, st, {{"type", "pair_refused"}, {"message", "Wait a moment, then type the code again."}});
           return;
         }
         st.last_pair_attempt = now;
@@ -372,28 +368,17 @@ class Companion::Impl : public session::VirtualPerson {
     const bool running = session_running_.load();
     const char* source = st.paired ? ((!running || c == controller_.load()) ? kPersonSource : kOtherTabletSource)
                                    : kBrowserSource;
-    const bool sent = stop_.stop(source);
-    stop_.assert_alive();
+    const bool sent = stop_.stop(source);  // a sample renews the lease too
     if (std::string_view(source) == kPersonSource) virtual_stop_ = true;
     reply(c, {{"type", "stop_ack"}, {"sent", sent}});
   }
 
-  // Per-connection budget (a token bucket): a client flooding requests gets one error a second
-  // and its excess dropped; it never holds up another client's Stop.
-  static bool within_budget(IoClient& st) {
+  // A refusal for going too fast: a flood of them gets one answer a second.
+  void throttled_reply(ClientId c, IoClient& st, const json& j) {
     const auto now = Clock::now();
-    st.budget = std::min(kMessageBurst, st.budget + kMessagesPerSecond *
-                                                        std::chrono::duration<double>(now - st.budget_at).count());
-    st.budget_at = now;
-    if (st.budget < 1) return false;
-    st.budget -= 1;
-    return true;
-  }
-  void refuse(ClientId c, IoClient& st, const std::string& why) {
-    const auto now = Clock::now();
-    if (now - st.last_refusal < 1s && why.rfind("too many", 0) == 0) return;
-    st.last_refusal = now;
-    reply(c, {{"type", "error"}, {"message", why}});
+    if (now - st.last_throttled_reply < 1s) return;
+    st.last_throttled_reply = now;
+    reply(c, j);
   }
 
   void to_worker(ClientId c, const IoClient& st, Message m) {
@@ -402,10 +387,10 @@ class Companion::Impl : public session::VirtualPerson {
       return;
     }
     ++queued_jobs_;
-    worker_io_.post([this, c, paired = st.paired, address = st.address, m = std::move(m)] {
+    worker_io_.post([this, c, address = st.address, m = std::move(m)] {
       --queued_jobs_;
       try {
-        handle(c, paired, address, m);
+        handle(c, address, m);
       } catch (const std::exception& e) {
         reply(c, {{"type", "error"}, {"message", e.what()}});
       }
@@ -459,7 +444,7 @@ class Companion::Impl : public session::VirtualPerson {
   }
 
   void link_lost_io(const std::string& why) {
-    const bool sent = stop_.stop(session::SessionOptions{}.link_loss_source);
+    const bool sent = stop_.stop(kLinkLostSource);
     virtual_stop_ = true;
     cancel_ = true;
     approach_active_ = false;
@@ -472,7 +457,8 @@ class Companion::Impl : public session::VirtualPerson {
   }
 
   // --- the worker thread: everything of a message but the Stop -----------------------------------
-  void handle(ClientId c, bool paired, const std::string& address, const Message& m) {
+  // Pairing was checked on the I/O thread, before the message was handed here.
+  void handle(ClientId c, const std::string& address, const Message& m) {
     const json& b = m.body;
     switch (m.type) {
       case MessageType::kHello: hello(c, b.at("token").get<std::string>()); break;
@@ -497,7 +483,6 @@ class Companion::Impl : public session::VirtualPerson {
       case MessageType::kPing:
       case MessageType::kCancelSession: break;  // the I/O thread's
     }
-    (void)paired;
   }
 
   // The pairing's verdict for a client, on the I/O thread (its own state) and here (for
@@ -554,18 +539,13 @@ class Companion::Impl : public session::VirtualPerson {
     if (signature != pairing_signature_ && !worker_paired_.empty()) {
       try {
         const auto hashes = pairing_.paired_token_hashes();
-        for (auto it = worker_paired_.begin(); it != worker_paired_.end();) {
-          if (std::find(hashes.begin(), hashes.end(), it->second) == hashes.end()) {
-            const ClientId c = it->first;
-            std::fprintf(stderr, "proxbase-companion: a tablet was unpaired: its connection is closed\n");
-            web_->post([this, c] {
-              if (auto i = io_clients_.find(c); i != io_clients_.end()) i->second.paired = false;
-            });
-            web_->close(c);
-            it = worker_paired_.erase(it);
-          } else {
-            ++it;
-          }
+        std::vector<ClientId> revoked;
+        for (const auto& [c, hash] : worker_paired_)
+          if (std::find(hashes.begin(), hashes.end(), hash) == hashes.end()) revoked.push_back(c);
+        for (const ClientId c : revoked) {
+          std::fprintf(stderr, "proxbase-companion: a tablet was unpaired: its connection is closed\n");
+          set_paired(c, std::string());
+          web_->close(c);
         }
         pairing_signature_ = signature;
       } catch (const std::exception& e) {
@@ -678,6 +658,7 @@ class Companion::Impl : public session::VirtualPerson {
       so.answer_timeout = std::chrono::hours(24);  // no time limit on answers
       so.source = "tablet";
       so.person_stop_source = kPersonSource;
+      so.link_loss_source = kLinkLostSource;
       so.cancel = &cancel_;
       so.virtual_decel_mps2 = config_.decel;
       so.before_approach = [&](int i, double bearing) {
@@ -744,7 +725,7 @@ class Companion::Impl : public session::VirtualPerson {
     a.stamp = comms::now_stamp();
     a.trial_id = m.at("trial_id").get<std::uint32_t>();
     a.prompt_id = prompt;
-    a.answer_index = static_cast<std::int8_t>(choice == 0 || choice == 1 ? choice : -1);
+    a.answer_index = static_cast<std::int8_t>(choice);  // validated: 0 or 1
     comms::set_string(a.source, "tablet");
     answers_.write(a);
   }

@@ -79,6 +79,8 @@ bool under(const std::filesystem::path& root, const std::filesystem::path& p) {
 
 }  // namespace
 
+void add_host(HttpPolicy& policy, std::string_view name) { policy.hosts.push_back(lower(name)); }
+
 std::vector<std::string> certificate_hosts(const std::string& cert_file) {
   std::vector<std::string> out;
   FILE* f = std::fopen(cert_file.c_str(), "r");

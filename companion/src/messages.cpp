@@ -137,6 +137,12 @@ std::size_t utf8_code_points(std::string_view s) noexcept {
       std::count_if(s.begin(), s.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xc0) != 0x80; }));
 }
 
+std::string_view utf8_prefix(std::string_view s, std::size_t max_bytes) noexcept {
+  std::size_t cut = std::min(s.size(), max_bytes);
+  while (cut > 0 && cut < s.size() && (static_cast<unsigned char>(s[cut]) & 0xc0) == 0x80) --cut;
+  return s.substr(0, cut);
+}
+
 ParseResult parse_message(std::string_view text) noexcept {
   try {
     // Well-formed UTF-8 is checked by the parser; anything else is not JSON.
@@ -148,11 +154,7 @@ ParseResult parse_message(std::string_view text) noexcept {
     const auto spec = std::find_if(std::begin(kSpecs), std::end(kSpecs),
                                    [&](const MessageSpec& s) { return s.type == type; });
     if (spec == std::end(kSpecs)) {
-      // At most 32 bytes, cut before a code point (the error goes back in JSON: valid UTF-8).
-      std::size_t cut = std::min<std::size_t>(type.size(), 32);
-      while (cut > 0 && cut < type.size() && (static_cast<unsigned char>(type[cut]) & 0xc0) == 0x80)
-        --cut;
-      return {std::nullopt, "unknown message type '" + type.substr(0, cut) + "'"};
+      return {std::nullopt, "unknown message type '" + std::string(utf8_prefix(type, 32)) + "'"};
     }
     const auto refused = [&](std::string why) { return ParseResult{std::nullopt, std::move(why), spec}; };
     Message out{spec->id, spec, json::object()};

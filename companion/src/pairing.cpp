@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "proxbase/companion/messages.hpp"
 #include "proxbase/personalize/preference_store.hpp"
 
 namespace proxbase::companion {
@@ -65,12 +66,22 @@ class PairingStore::FileLock {
   int fd_ = -1;
 };
 
+// The store's mutex and the file's lock, taken together (in this order, everywhere), with the
+// file read afresh under them: what every operation starts with.
+class PairingStore::Held {
+ public:
+  enum Kind : bool { kRead = false, kChange = true };
+  Held(const PairingStore& store, Kind kind) : lock_(store.mutex_), file_lock_(store.file_, kind) { store.load(); }
+
+ private:
+  std::lock_guard<std::mutex> lock_;
+  FileLock file_lock_;
+};
+
 std::string PairingStore::token_hash(const std::string& token) { return hash_of(token); }
 
 PairingStore::PairingStore(std::filesystem::path file) : file_(std::move(file)) {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, false);
-  load();
+  const Held held(*this, Held::kRead);
 }
 
 void PairingStore::load() const {
@@ -138,9 +149,7 @@ std::string PairingStore::new_code() {
   if (RAND_bytes(reinterpret_cast<unsigned char*>(&r), sizeof r) != 1) throw PairingError("no randomness (RAND_bytes)");
   char code[8];
   std::snprintf(code, sizeof code, "%06u", r % 1'000'000u);
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, true);
-  load();
+  const Held held(*this, Held::kChange);
   const std::int64_t now = now_ns();
   std::erase_if(codes_, [now](const Code& c) { return c.expires_ns < now; });
   codes_.push_back({hash_of(code), now + std::chrono::duration_cast<std::chrono::nanoseconds>(kCodeLifetime).count()});
@@ -152,9 +161,7 @@ std::string PairingStore::new_code() {
 
 std::optional<std::string> PairingStore::redeem(const std::string& code, const std::string& device,
                                                 const std::string& address, Refusal* why) {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, true);
-  load();
+  const Held held(*this, Held::kChange);
   const std::int64_t now = now_ns();
   auto counted = std::find_if(wrong_by_address_.begin(), wrong_by_address_.end(),
                               [&](const auto& a) { return a.first == address; });
@@ -181,10 +188,7 @@ std::optional<std::string> PairingStore::redeem(const std::string& code, const s
   codes_.erase(it);  // once
   if (counted != wrong_by_address_.end()) wrong_by_address_.erase(counted);
   std::string token = random_hex(32);
-  std::string name = device.substr(0, 256);
-  while (!name.empty() && name.size() < device.size() && (static_cast<unsigned char>(device[name.size()]) & 0xc0) == 0x80)
-    name.pop_back();  // never half a UTF-8 character
-  devices_.push_back({hash_of(token), name, now});
+  devices_.push_back({hash_of(token), std::string(utf8_prefix(device, 256)), now});
   save();
   if (why) *why = Refusal::kNone;
   return token;
@@ -193,42 +197,32 @@ std::optional<std::string> PairingStore::redeem(const std::string& code, const s
 bool PairingStore::is_paired(const std::string& token) const {
   if (token.empty()) return false;
   const std::string h = hash_of(token);
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, false);
-  load();
+  const Held held(*this, Held::kRead);
   return std::any_of(devices_.begin(), devices_.end(), [&](const Device& d) { return d.token_hash == h; });
 }
 
 std::vector<std::string> PairingStore::paired_token_hashes() const {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, false);
-  load();
+  const Held held(*this, Held::kRead);
   std::vector<std::string> out;
   for (const auto& d : devices_) out.push_back(d.token_hash);
   return out;
 }
 
 void PairingStore::unpair_all() {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, true);
-  load();
+  const Held held(*this, Held::kChange);
   devices_.clear();
   save();
 }
 
 int PairingStore::unpair(const std::string& device) {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, true);
-  load();
+  const Held held(*this, Held::kChange);
   const auto n = std::erase_if(devices_, [&](const Device& d) { return d.name == device; });
   if (n > 0) save();
   return static_cast<int>(n);
 }
 
 std::vector<std::string> PairingStore::paired_devices() const {
-  std::lock_guard lock(mutex_);
-  FileLock file_lock(file_, false);
-  load();
+  const Held held(*this, Held::kRead);
   std::vector<std::string> out;
   for (const auto& d : devices_) out.push_back(d.name);
   return out;

@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "proxbase/companion/http_policy.hpp"
+#include "token_bucket.hpp"
 
 namespace proxbase::companion {
 
@@ -108,12 +109,9 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
       if (policy_.hosts.empty()) throw WebServerError("TLS certificate " + options_.cert_file + ": no names on it");
     } else {
       policy_.hosts = {"localhost", "127.0.0.1", "::1"};
-      if (options_.address != "0.0.0.0" && options_.address != "::") policy_.hosts.push_back(options_.address);
+      if (options_.address != "0.0.0.0" && options_.address != "::") add_host(policy_, options_.address);
     }
-    for (auto name : options_.extra_hosts) {
-      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      policy_.hosts.push_back(name);
-    }
+    for (const auto& name : options_.extra_hosts) add_host(policy_, name);
     policy_.tls = options_.tls;
     policy_.web_root = options_.web_root;
     boost::system::error_code ec;
@@ -246,11 +244,7 @@ class WebServer::Impl : public std::enable_shared_from_this<WebServer::Impl> {
   ClientId next_client_ = 0;
   std::map<std::uint64_t, Conn> conns_;
   std::map<std::string, std::size_t> by_address_;
-  struct Budget {
-    double tokens = 0;
-    SteadyClock::time_point at{};
-  };
-  std::map<std::string, Budget> accept_budget_;
+  std::map<std::string, TokenBucket> accept_budget_;  // new connections, per address
   std::uint64_t next_conn_ = 0;
 };
 
@@ -264,7 +258,8 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
   WsSession(std::shared_ptr<Impl> server, std::shared_ptr<Impl::Slot> slot, std::string address, Stream&& stream)
       : server_(std::move(server)), slot_(std::move(slot)), address_(std::move(address)),
         ws_(std::move(stream)), close_timer_(ws_.get_executor()), pace_timer_(ws_.get_executor()),
-        budget_(static_cast<double>(server_->options().limits.max_messages_per_second)) {}
+        budget_(static_cast<double>(server_->options().limits.max_messages_per_second),
+                static_cast<double>(server_->options().limits.max_messages_per_second)) {}
 
   template <class Body>
   void run(http::request<Body> request) {
@@ -316,19 +311,12 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
   // so one flooding client takes a bounded share of this thread, whatever it writes; the rest
   // waits in its own socket (and then in its sender's).
   void paced_read() {
-    const auto& limits = server_->options().limits;
-    const auto now = SteadyClock::now();
-    const double rate = static_cast<double>(limits.max_messages_per_second);
-    budget_ = std::min(rate, budget_ + rate * std::chrono::duration<double>(now - budget_at_).count());
-    budget_at_ = now;
-    if (budget_ >= 1.0) {
-      budget_ -= 1.0;
+    if (budget_.take()) {
       read();
       return;
     }
     ++server_->counters.paced;
-    pace_timer_.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
-        std::chrono::duration<double>((1.0 - budget_) / rate)));
+    pace_timer_.expires_after(budget_.until_one());
     pace_timer_.async_wait([self = this->shared_from_this()](beast::error_code ec) {
       if (!ec) self->paced_read();
     });
@@ -382,8 +370,7 @@ class WsSession final : public Killable, public std::enable_shared_from_this<WsS
   std::string address_;
   websocket::stream<Stream> ws_;
   asio::steady_timer close_timer_, pace_timer_;
-  double budget_;
-  SteadyClock::time_point budget_at_ = SteadyClock::now();
+  TokenBucket budget_;  // messages read
   beast::flat_buffer buffer_;
   std::deque<std::string> outbox_;
   std::size_t outbox_bytes_ = 0;
@@ -582,21 +569,12 @@ void WebServer::Impl::admit(tcp::socket socket) {
   // New connections per address and second (a burst of as many): a client opening and closing
   // without pause is closed at once, before any work is spent on it. An address's first
   // connection is always within its budget.
-  {
-    if (accept_budget_.size() > 4096) accept_budget_.clear();
-    auto& b = accept_budget_[address];
-    const auto now = SteadyClock::now();
-    const double rate = static_cast<double>(limits.max_new_connections_per_second);
-    b.tokens = b.at == SteadyClock::time_point{}
-                   ? rate
-                   : std::min(rate, b.tokens + rate * std::chrono::duration<double>(now - b.at).count());
-    b.at = now;
-    if (b.tokens < 1.0) {
-      ++counters.refused_per_address;
-      socket.close(ec);
-      return;
-    }
-    b.tokens -= 1.0;
+  if (accept_budget_.size() > 4096) accept_budget_.clear();
+  const double rate = static_cast<double>(limits.max_new_connections_per_second);
+  if (!accept_budget_.try_emplace(address, rate, rate).first->second.take()) {
+    ++counters.refused_per_address;
+    socket.close(ec);
+    return;
   }
   if (const auto it = by_address_.find(address);
       it != by_address_.end() && it->second >= limits.max_per_address && !evict(victim(&address, false))) {

@@ -27,6 +27,9 @@ struct HttpPolicy {
   std::filesystem::path web_root;    // canonical
 };
 
+// Adds a name or address to policy.hosts, in lower case (how they are compared).
+void add_host(HttpPolicy& policy, std::string_view name);
+
 // The names (DNS) and addresses (IP) on a PEM certificate's subjectAltName, lower case.
 std::vector<std::string> certificate_hosts(const std::string& cert_file);
 

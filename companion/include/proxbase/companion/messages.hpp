@@ -83,5 +83,8 @@ ParseResult parse_message(std::string_view text) noexcept;
 
 // UTF-8 code points in a string nlohmann::json accepted (so well-formed UTF-8).
 std::size_t utf8_code_points(std::string_view s) noexcept;
+// The longest prefix of well-formed UTF-8 `s` of at most max_bytes that ends before a code
+// point (never half a character: it is written back as JSON).
+std::string_view utf8_prefix(std::string_view s, std::size_t max_bytes) noexcept;
 
 }  // namespace proxbase::companion

@@ -77,6 +77,7 @@ class PairingStore {
     std::int64_t paired_at_ns = 0;
   };
   class FileLock;      // flock on <file>.lock, shared or exclusive
+  class Held;          // mutex_ and a FileLock, and the file loaded: every operation's start
   void load() const;  // (re)reads the file: the caller holds mutex_ and a FileLock
   void save() const;  // the caller holds mutex_ and an exclusive FileLock
 
