@@ -30,6 +30,7 @@
 #include "fuzz_check.hpp"
 #include "proxbase/companion/http_policy.hpp"
 #include "proxbase/companion/messages.hpp"
+#include "proxbase/companion/web_server.hpp"
 
 namespace pc = proxbase::companion;
 namespace beast = boost::beast;
@@ -39,7 +40,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::size_t kMaxMessageBytes = 16 * 1024;
+const std::size_t kMaxMessageBytes = pc::WebLimits{}.max_message_bytes;  // as the server reads
 
 boost::asio::io_context* ioc = nullptr;
 pc::HttpPolicy* policy = nullptr;
