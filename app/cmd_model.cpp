@@ -105,7 +105,10 @@ pl::SocNavDataset load(const std::string& dir) {
 nlohmann::json model_json(const pp::ModelData& m) {
   nlohmann::json j;
   j["format"] = "proxbase proxemics model";
-  j["file_version"] = pp::kModelFileVersion;
+  j["file_version"] = m.bearing_correction_m.empty() ? 1 : 2;
+  if (!m.bearing_correction_m.empty()) {
+    j["bearing_correction_m"] = {{"bearings_deg", "k * 5, k = 0..71"}, {"values", m.bearing_correction_m}};
+  }
   j["model_version_id"] = m.model_version_id;
   j["feature_order"] = std::vector<std::string>(pp::kFeatureNames.begin(), pp::kFeatureNames.end());
   j["normalisation"] = {{"mean", m.feature_mean}, {"std", m.feature_std},
@@ -378,7 +381,13 @@ const CommandRegistrar model_cmd([](CLI::App& root) {
   ins->callback([o] {
     const pp::ModelData m = pp::load_model_file(o->model);
     std::printf("%s: proxbase model file v%u, model_version_id %u, CRC ok\n", o->model.c_str(),
-                pp::kModelFileVersion, m.model_version_id);
+                m.bearing_correction_m.empty() ? 1u : 2u, m.model_version_id);
+    if (!m.bearing_correction_m.empty()) {
+      float lo = m.bearing_correction_m.front(), hi = lo;
+      for (float v : m.bearing_correction_m) lo = std::min(lo, v), hi = std::max(hi, v);
+      std::printf("  bearing correction: %d knots, %+.3f..%+.3f m\n", pp::kBearingCorrectionKnots,
+                  static_cast<double>(lo), static_cast<double>(hi));
+    }
     std::printf("  smoothing: Savitzky-Golay window %d order %d; score: %s; tau default %.1f\n", m.sg_window,
                 m.sg_order, m.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax",
                 static_cast<double>(m.tau_default));

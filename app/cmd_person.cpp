@@ -51,6 +51,15 @@ nlohmann::json trial_json(const pp::TrialRecord& t) {
   j["predicted_comfort_m"] =
       t.predicted_comfort_m ? nlohmann::json(*t.predicted_comfort_m) : nlohmann::json();
   j["model_version"] = t.model_version ? nlohmann::json(*t.model_version) : nlohmann::json();
+  auto optional_number = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json();
+  };
+  j["press_distance_m"] = optional_number(t.press_distance_m);
+  j["trigger_distance_m"] = optional_number(t.trigger_distance_m);
+  j["press_speed_mps"] = optional_number(t.press_speed_mps);
+  j["link_latency_s"] = optional_number(t.link_latency_s);
+  j["stop_sender"] = t.stop_sender;
+  j["censoring"] = pp::to_string(t.censoring);
   j["features"] = t.features;
   j["scenario"] = nlohmann::json::parse(t.scenario_json, nullptr, false);
   return j;
@@ -118,6 +127,12 @@ int run_export(const PersonFlags& f) {
     j["sus"].push_back({{"id", s.id}, {"answers", s.answers}, {"score", s.score},
                         {"recorded_at_ns", s.recorded_at_ns}});
   }
+  j["reaction_tests"] = nlohmann::json::array();
+  for (const auto& r : store.reaction_tests_for_person(person->id)) {
+    j["reaction_tests"].push_back({{"id", r.id}, {"taps_s", r.taps_s}, {"kept", r.kept},
+                                   {"reaction_time_s", r.reaction_time_s},
+                                   {"recorded_at_ns", r.recorded_at_ns}});
+  }
   j["model_versions"] = nlohmann::json::array();
   for (const auto& m : store.model_versions_for_person(person->id)) {
     j["model_versions"].push_back({{"id", m.id},
@@ -142,13 +157,17 @@ int run_export(const PersonFlags& f) {
     std::ofstream out(csv_path);
     out << "trial_id,session_id,trial_index,condition,bearing_rad,start_distance_m,speed_mps,"
            "stop_distance_m,stop_source,answer,predicted_comfort_m,model_version,started_at_ns,"
-           "stopped_at_ns\n";
+           "stopped_at_ns,press_distance_m,trigger_distance_m,press_speed_mps,link_latency_s,"
+           "stop_sender,censoring\n";
     for (const auto& t : trials) {
       out << t.id << ',' << t.session_id << ',' << t.trial_index << ',' << pp::to_string(t.condition)
           << ',' << t.bearing_rad << ',' << t.start_distance_m << ',' << t.speed_mps << ','
           << opt(t.stop_distance_m) << ',' << pp::to_string(t.stop_source) << ','
           << csv_field(t.answer) << ',' << opt(t.predicted_comfort_m) << ','
-          << opt(t.model_version) << ',' << t.started_at_ns << ',' << t.stopped_at_ns << '\n';
+          << opt(t.model_version) << ',' << t.started_at_ns << ',' << t.stopped_at_ns << ','
+          << opt(t.press_distance_m) << ',' << opt(t.trigger_distance_m) << ','
+          << opt(t.press_speed_mps) << ',' << opt(t.link_latency_s) << ','
+          << csv_field(t.stop_sender) << ',' << pp::to_string(t.censoring) << '\n';
     }
     if (!out) throw std::runtime_error("cannot write " + csv_path.string());
   }
@@ -189,6 +208,11 @@ int run_forget(const PersonFlags& f) {
 
 int run_check(const PersonFlags& f) {
   pp::PreferenceStore store(f.store);
+  const int was = store.opened_at_version();
+  if (was != 0 && was != store.schema_version()) {
+    std::printf("person check: %s: migrated schema v%d -> v%d (each step in its own transaction; "
+                "every row kept)\n", f.store.c_str(), was, store.schema_version());
+  }
   const auto problems = store.integrity_problems();
   for (const auto& p : problems) std::fprintf(stderr, "person check: %s: %s\n", f.store.c_str(), p.c_str());
   if (!problems.empty()) return 2;

@@ -170,6 +170,22 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
                   "alone, the study's recipe; the model has 4)")
       ->capture_default_str()
       ->check(CLI::Range(1, 4));
+  cmd->add_option("--population", flags->options.population_kind,
+                  "simulated people: family (the project's own) | extended (people unlike them)")
+      ->check(CLI::IsMember({"family", "extended"}))
+      ->capture_default_str();
+  cmd->add_flag("--at-rest-labels", [flags](std::int64_t) { flags->options.corrected_labels = false; },
+                "learn the distance at rest (the old label) instead of press + speed x reaction time");
+  cmd->add_flag("--no-bearing-correction", [flags](std::int64_t) { flags->options.correction.enabled = false; },
+                "the personal model without its bearing correction (the fine-tuned network alone)");
+  cmd->add_flag("--no-fine-tune", [flags](std::int64_t) { flags->options.fine_tune_network = false; },
+                "the personal model = the general network + the bearing correction (no fine-tuning)");
+  cmd->add_flag("--correction-train-only", [flags](std::int64_t) { flags->options.correction_uses_validation = false; },
+                "the bearing correction fits the training stops only (not the validation stops)");
+  cmd->add_flag("--no-reaction-task", [flags](std::int64_t) { flags->options.reaction_task = false; },
+                "every person gets the reaction-time prior (0.5 s) instead of their measured time");
+  cmd->add_flag("--fixed-start", [flags](std::int64_t) { flags->options.start_from_room = false; },
+                "start every approach at 2 m instead of as far as the room allows");
   cmd->add_flag("-v,--verbose", flags->verbose, "HIL: echo the simulator's and daemon's output");
   cmd->add_flag("--json", flags->json, "print the summary as JSON");
   cmd->callback([flags] { exit_code() = run_study_command(*flags); });

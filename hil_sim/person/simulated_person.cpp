@@ -4,13 +4,19 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 namespace proxbase::hil_sim {
 
 double PersonProfile::preferred_distance_m(double bearing_rad) const noexcept {
   const double b = std::remainder(bearing_rad, 2.0 * std::numbers::pi);
   const double c = std::abs(b) <= std::numbers::pi / 2 ? std::pow(std::abs(std::cos(b)), shape) : 0.0;
-  const double d = side_m + (front_m - side_m) * c + asymmetry_m * std::sin(b);
+  double d = side_m + (front_m - side_m) * c + asymmetry_m * std::sin(b);
+  if (bump_m != 0.0) {
+    const double z = std::remainder(b - bump_center_rad, 2.0 * std::numbers::pi) / bump_width_rad;
+    d += bump_m * std::exp(-0.5 * z * z);
+  }
+  if (step_m != 0.0) d += step_m * std::tanh(b / (5.0 * std::numbers::pi / 180.0));
   return std::clamp(d, min_m, max_m);
 }
 
@@ -51,8 +57,75 @@ std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
   return out;
 }
 
+const std::vector<std::string>& extended_population_kinds() {
+  static const std::vector<std::string> kinds = {"family", "bump",        "dip",  "step",
+                                                 "roomy",  "close", "anticipator", "noisy"};
+  return kinds;
+}
+
+std::vector<PersonProfile> draw_extended_population(int people, std::uint64_t seed) {
+  // The family's draws first (their shape, side, asymmetry), then each kind's own traits from
+  // a stream of its own.
+  auto out = draw_population(people, seed);
+  std::mt19937_64 rng(seed ^ 0x4558'5445'4E44'4544ULL);
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  const auto& kinds = extended_population_kinds();
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  for (auto& p : out) {
+    p.kind = kinds[static_cast<std::size_t>(p.id) % kinds.size()];
+    p.min_m = 0.25;
+    p.max_m = 2.4;
+    p.reaction_delay_mean_s = uniform(0.5, 0.9);
+    p.reaction_delay_sd_s = uniform(0.05, 0.15);
+    const double sign = uniform(0.0, 1.0) < 0.5 ? -1.0 : 1.0;
+    const double centre = uniform(-75.0, 75.0) * kDeg;
+    const double width = uniform(8.0, 15.0) * kDeg;
+    if (p.kind == "bump") {
+      p.bump_m = uniform(0.2, 0.45);
+      p.bump_center_rad = centre;
+      p.bump_width_rad = width;
+    } else if (p.kind == "dip") {
+      p.bump_m = -uniform(0.15, 0.35);
+      p.bump_center_rad = centre;
+      p.bump_width_rad = width;
+    } else if (p.kind == "step") {
+      p.step_m = sign * uniform(0.15, 0.35);
+    } else if (p.kind == "roomy") {
+      p.front_m = uniform(1.6, 2.2);
+      p.side_m = p.front_m * uniform(0.75, 0.95);
+    } else if (p.kind == "close") {
+      p.front_m = uniform(0.4, 0.6);
+      p.side_m = p.front_m * uniform(0.75, 1.0);
+      p.asymmetry_m *= 0.5;
+    } else if (p.kind == "anticipator") {
+      p.anticipation_s = uniform(0.2, 0.45);
+    } else if (p.kind == "noisy") {
+      p.stop_noise_sd_m = uniform(0.08, 0.15);
+      p.outlier_probability = uniform(0.1, 0.2);
+    }
+  }
+  return out;
+}
+
 VirtualUser::VirtualUser(PersonProfile profile, std::uint64_t seed)
-    : profile_(profile), rng_(seed) {}
+    : profile_(std::move(profile)), rng_(seed), task_rng_(seed ^ 0x5254'5441'534BULL) {}
+
+std::vector<double> VirtualUser::reaction_task(int taps) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> delay(profile_.reaction_delay_mean_s, profile_.reaction_delay_sd_s);
+  std::vector<double> out;
+  for (int i = 0; i < taps; ++i) {
+    const double u = unit(task_rng_);
+    if (u < 0.08) {
+      out.push_back(0.12 * unit(task_rng_));           // tapped before the target
+    } else if (u < 0.13) {
+      out.push_back(2.2 + 2.0 * unit(task_rng_));      // looked away
+    } else {
+      out.push_back(std::max(0.1, delay(task_rng_)));
+    }
+  }
+  return out;
+}
 
 void VirtualUser::begin_trial(double bearing_rad, RobotCondition condition) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -68,7 +141,7 @@ void VirtualUser::begin_trial(double bearing_rad, RobotCondition condition) {
   }
   std::normal_distribution<double> delay(profile_.reaction_delay_mean_s,
                                          profile_.reaction_delay_sd_s);
-  delay_s_ = std::max(0.05, delay(rng_));
+  delay_s_ = std::max(0.05, delay(rng_) - profile_.anticipation_s);
   decided_at_s_ = -1;
   sent_ = false;
 }
@@ -94,6 +167,7 @@ ApproachOutcome approach(VirtualUser& user, const ApproachOptions& o) {
       braking = true;
       out.stopped_by_person = true;
       out.stop_command_m = d;
+      out.press_speed_mps = v;
     }
     if (braking) v = std::max(0.0, v - o.decel_mps2 * o.dt_s);
     d -= v * o.dt_s;

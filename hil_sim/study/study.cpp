@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -20,6 +21,20 @@ namespace hs = proxbase::hil_sim;
 
 pr::Scene default_study_room() {
   return rectangular_room_scene(-3.5, -2.5, 3.5, 2.5, {0.0, 0.0}, 0.0);
+}
+
+hs::ApproachOptions study_approach() {
+  hs::ApproachOptions a;
+  a.min_m = 0.35;  // the robot's floor (config safety.*: 0.35 m centre to centre)
+  return a;
+}
+
+std::vector<hs::PersonProfile> study_population(const StudyOptions& o) {
+  if (o.population_kind == "extended") return hs::draw_extended_population(o.people, o.seed);
+  if (o.population_kind != "family") {
+    throw std::invalid_argument("study: population '" + o.population_kind + "' (family | extended)");
+  }
+  return hs::draw_population(o.people, o.seed, o.population);
 }
 
 std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept {
@@ -50,44 +65,157 @@ StopOutlierOptions person_outlier_options(const StudyOptions& o, int person_id) 
 
 namespace {
 
+}  // namespace
+
+std::optional<TrialObservation> sim_observation(const SimTrial& t, double reaction_time_s,
+                                                bool corrected) {
+  if (!corrected) {  // the old label: where the robot came to rest, censored trials unknown
+    if (t.censoring != Censoring::kNone || !t.press_distance_m) return std::nullopt;
+    return TrialObservation{t.stop_distance_m, Censoring::kNone};
+  }
+  // The store's label model, on the trial as the store would hold it.
+  TrialRecord r;
+  r.stop_distance_m = t.stop_distance_m;
+  r.stop_source = t.press_distance_m ? StopSource::kPerson : StopSource::kComfortHalt;
+  r.speed_mps = t.speed_mps;
+  r.press_distance_m = t.press_distance_m;
+  if (t.press_distance_m) r.press_speed_mps = t.press_speed_mps;
+  r.censoring = t.censoring;
+  LabelModel m;
+  m.reaction_time_s = reaction_time_s;
+  return trial_observation(r, m);
+}
+
+namespace {
+
+// validation: only exact observations (a censored one has no crossing to validate against).
 std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, const pr::Scene& room,
-                                       const LabelOptions& options, bool skip_outliers) {
+                                       const LabelOptions& options, bool skip_outliers,
+                                       double reaction_s, bool corrected, bool exact_only = false) {
   std::vector<LabelledExample> out;
   std::int64_t id = 0;
   for (const auto& t : trials) {
     ++id;
     if (skip_outliers && t.outlier) continue;
-    auto e = labels_from_stop(t.scene.value_or(room), t.bearing_rad, t.stop_distance_m, options,
-                              t.trial_row != 0 ? t.trial_row : id);
+    const auto obs = sim_observation(t, reaction_s, corrected);
+    if (!obs || (exact_only && obs->censoring != Censoring::kNone)) continue;
+    auto e = labels_from_observation(t.scene.value_or(room), t.bearing_rad, obs->distance_m,
+                                     obs->censoring, options, t.trial_row != 0 ? t.trial_row : id);
     out.insert(out.end(), e.begin(), e.end());
   }
   return out;
 }
 
+// The person's exact (uncensored, not outlier) preferences of a set, for the baselines and the
+// bearing correction.
+std::vector<BearingObservation> exact_observations(const std::vector<SimTrial>& trials,
+                                                   const pr::Scene& room, double reaction_s,
+                                                   bool corrected, bool skip_outliers) {
+  std::vector<BearingObservation> out;
+  for (const auto& t : trials) {
+    if (skip_outliers && t.outlier) continue;
+    const auto obs = sim_observation(t, reaction_s, corrected);
+    if (!obs || obs->censoring != Censoring::kNone) continue;
+    out.push_back({t.scene.value_or(room), t.bearing_rad, obs->distance_m});
+  }
+  return out;
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  return median(v);
+}
+
+// The comfort-distance errors of any predictor at the test bearings: vs where the person's test
+// stops came to rest (their own presses), and vs their preference (every test bearing).
+template <typename Predict>
+void comfort_errors(const Predict& predict, const std::vector<SimTrial>& test, const pr::Scene& room,
+                    ConditionResult& r) {
+  double at_rest = 0, pref = 0;
+  int n_rest = 0, n_pref = 0;
+  for (const auto& t : test) {
+    const double c = predict(t.scene.value_or(room), t.bearing_rad);
+    if (t.press_distance_m && t.censoring == Censoring::kNone) {
+      at_rest += 100.0 * std::abs(c - t.stop_distance_m);
+      ++n_rest;
+    }
+    pref += 100.0 * std::abs(c - t.preference_m);
+    ++n_pref;
+  }
+  r.comfort_cm = at_rest / std::max(n_rest, 1);
+  r.comfort_pref_cm = pref / std::max(n_pref, 1);
+}
+
 ConditionResult evaluate(const pr::ModelData& model, const std::vector<SimTrial>& test,
-                         const hs::PersonProfile& person, const StudyOptions& o) {
+                         double reaction_s, const StudyOptions& o) {
   const OfflineModel m(model);
-  const auto examples = labels_of(test, o.room, o.labels, /*skip_outliers=*/false);
+  const auto examples = labels_of(test, o.room, o.labels, /*skip_outliers=*/false, reaction_s,
+                                  o.corrected_labels, /*exact_only=*/true);
   std::vector<pr::FeatureVector> f;
   for (const auto& e : examples) f.push_back(e.features);
   ConditionResult r;
-  r.mae = mean_absolute_error(m.scores(f), examples);
-  double cm = 0, truth = 0;
-  for (const auto& t : test) {
-    const double c = comfort_distance(m, t.scene.value_or(o.room), t.bearing_rad, o.comfort);
-    cm += 100.0 * std::abs(c - t.stop_distance_m);
-    truth += 100.0 * std::abs(c - expected_stop_distance_m(person, t.bearing_rad, o.approach));
-  }
-  const double n = static_cast<double>(std::max<std::size_t>(test.size(), 1));
-  r.comfort_cm = cm / n;
-  r.comfort_truth_cm = truth / n;
+  r.mae = examples.empty() ? 0.0 : mean_absolute_error(m.scores(f), examples);
+  comfort_errors([&](const pr::Scene& scene, double b) { return comfort_distance(m, scene, b, o.comfort); },
+                 test, o.room, r);
   return r;
+}
+
+// The baselines: a Gaussian kernel smoother over bearing, and the median, of the person's own
+// exact training preferences (the floor and the 2.5 m search limit as the robot's answers).
+// A person with no exact stop (every trial censored) gets the general model from both.
+ConditionResult evaluate_baselines(const pr::ModelData& general,
+                                   const std::vector<BearingObservation>& train,
+                                   const std::vector<SimTrial>& test, const StudyOptions& o,
+                                   ConditionResult& own_median) {
+  if (train.empty()) {
+    own_median = evaluate(general, test, 0.0, o);
+    return own_median;
+  }
+  std::vector<double> d;
+  for (const auto& t : train) d.push_back(t.preference_m);
+  const double med = median(d);
+  const double sigma = deg_to_rad(o.smoother_width_deg);
+  const auto limit = [&](double v) { return std::clamp(v, o.approach.min_m, o.comfort.far_m); };
+  ConditionResult smoother;
+  comfort_errors([&](const pr::Scene&, double b) {
+                   double w = 0, s = 0;
+                   for (const auto& t : train) {
+                     const double z = std::remainder(b - t.bearing_rad, 2.0 * std::numbers::pi) / sigma;
+                     const double k = std::exp(-0.5 * z * z);
+                     w += k;
+                     s += k * t.preference_m;
+                   }
+                   return limit(w > 1e-9 ? s / w : med);
+                 },
+                 test, o.room, smoother);
+  comfort_errors([&](const pr::Scene&, double) { return limit(med); }, test, o.room, own_median);
+  return smoother;
 }
 
 std::vector<double> bearings_deg(const std::vector<SimTrial>& trials) {
   std::vector<double> out;
   for (const auto& t : trials) out.push_back(rad_to_deg(t.bearing_rad));
   return out;
+}
+
+// The Isolation Forest over the person's exact preferences (all four sets); censored trials are
+// not judged (they carry a bound, not a distance).
+void flag_exact_outliers(PersonResult& r, const StudyOptions& o) {
+  std::vector<SimTrial*> all;
+  std::vector<double> b, d;
+  for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
+    for (auto& t : *set) {
+      const auto obs = sim_observation(t, r.reaction_time_s, o.corrected_labels);
+      if (!obs || obs->censoring != Censoring::kNone) continue;
+      all.push_back(&t);
+      b.push_back(t.bearing_rad);
+      d.push_back(obs->distance_m);
+    }
+  const auto flags = flag_outlier_stops(b, d, person_outlier_options(o, r.profile.id));
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    all[i]->outlier = flags[i];
+    r.outliers_removed += flags[i] ? 1 : 0;
+  }
 }
 
 // hil_sim's simulated approach, in-process: no daemon, no DDS, no vcan.
@@ -101,38 +229,36 @@ class InProcessSource final : public StudyTrialSource {
   std::vector<SimTrial> run_trials(const std::vector<double>& bearings, StudySet) override {
     std::vector<SimTrial> out;
     for (double b : bearings) {
-      const auto outcome = hs::simulate_approach(*user_, b, o_.approach);
-      if (!outcome.stopped_by_person) continue;  // not a preference
+      hs::ApproachOptions a = o_.approach;
+      if (o_.start_from_room) a.start_m = start_distance_in_room(o_.room, b);
+      const auto outcome = hs::simulate_approach(*user_, b, a);
       SimTrial t;
       t.bearing_rad = b;
+      t.start_m = a.start_m;
+      t.speed_mps = a.speed_mps;
       t.stop_distance_m = outcome.stop_distance_m;
       t.planted_outlier = user_->outlier_trial();
+      t.preference_m = user_->profile().preferred_distance_m(b);
+      if (outcome.stopped_by_person) {
+        t.press_distance_m = outcome.stop_command_m;
+        t.press_speed_mps = outcome.press_speed_mps;
+        t.censoring = press_censoring(a.start_m, outcome.stop_command_m, a.speed_mps);
+      } else {
+        t.censoring = Censoring::kCloserThan;  // the floor came first: data, not a fault
+      }
       out.push_back(t);
     }
     return out;
   }
-  void flag_outliers(PersonResult& r) override {
-    std::vector<SimTrial*> all;
-    for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
-      for (auto& t : *set) all.push_back(&t);
-    std::vector<double> b, d;
-    for (auto* t : all) {
-      b.push_back(t->bearing_rad);
-      d.push_back(t->stop_distance_m);
-    }
-    const auto flags = flag_outlier_stops(b, d, person_outlier_options(o_, r.profile.id));
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      all[i]->outlier = flags[i];
-      r.outliers_removed += flags[i] ? 1 : 0;
-    }
-  }
+  void flag_outliers(PersonResult& r) override { flag_exact_outliers(r, o_); }
   FineTuneResult fine_tune(const pr::ModelData& general, StudySet training,
                            const PersonResult& r) override {
     const bool skip = o_.remove_outliers;
     const auto& set = training == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
-    return fine_tune_selecting_learning_rate(general, labels_of(set, o_.room, o_.labels, skip),
-                                             labels_of(r.validation, o_.room, o_.labels, skip),
-                                             o_.fine_tune, o_.learning_rates);
+    return fine_tune_selecting_learning_rate(
+        general, labels_of(set, o_.room, o_.labels, skip, r.reaction_time_s, o_.corrected_labels),
+        labels_of(r.validation, o_.room, o_.labels, skip, r.reaction_time_s, o_.corrected_labels, true),
+        o_.fine_tune, o_.learning_rates);
   }
 
  private:
@@ -146,13 +272,32 @@ std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, 
   auto& condition = set == StudySet::kAtlTraining ? r.atl : r.rs;
   const auto& train = set == StudySet::kAtlTraining ? r.atl_train : r.rs_train;
   bool usable = false;
-  for (const auto& t : train) usable = usable || !(o.remove_outliers && t.outlier);
+  for (const auto& t : train)
+    usable = usable || (!(o.remove_outliers && t.outlier) &&
+                        sim_observation(t, r.reaction_time_s, o.corrected_labels).has_value());
   if (!usable) {
-    condition = evaluate(general, r.test, r.profile, o);
+    condition = evaluate(general, r.test, r.reaction_time_s, o);
+    if (set == StudySet::kRsTraining) r.rs_network = condition;
     return std::nullopt;
   }
-  auto ft = source.fine_tune(general, set, r);
-  condition = evaluate(ft.model, r.test, r.profile, o);
+  auto ft = o.fine_tune_network ? source.fine_tune(general, set, r) : FineTuneResult{general, {}};
+  if (set == StudySet::kRsTraining) {
+    r.rs_network = evaluate(ft.model, r.test, r.reaction_time_s, o);
+    r.rs_network.report = ft.report;
+  }
+  // The personal model: the fine-tuned network plus the bearing correction of the person's own
+  // exact training preferences, through the robot's gate.
+  BearingCorrectionReport correction;
+  auto exact = exact_observations(train, o.room, r.reaction_time_s, o.corrected_labels, o.remove_outliers);
+  if (o.correction_uses_validation) {
+    const auto more = exact_observations(r.validation, o.room, r.reaction_time_s, o.corrected_labels,
+                                         o.remove_outliers);
+    exact.insert(exact.end(), more.begin(), more.end());
+  }
+  ft.model = with_bearing_correction(ft.model, exact, o.comfort, o.correction, o.fine_tune.gate,
+                                     &correction);
+  if (set == StudySet::kRsTraining) r.rs_correction = correction;
+  condition = evaluate(ft.model, r.test, r.reaction_time_s, o);
   condition.report = ft.report;
   condition.bearing_sd_deg = sample_sd(bearings_deg(train));
   condition.learning_rate = ft.report.learning_rate;
@@ -165,11 +310,17 @@ void run_virtual_condition(PersonResult& r, std::uint64_t seed, const StudyOptio
   hs::VirtualUser user(r.profile, seed + 5);
   for (const auto* set : {&r.validation, &r.test, &r.rs_train, &r.atl_train})
     for (const auto& physical : *set) {
+      if (!physical.press_distance_m) continue;  // halted at the floor: no stop to repeat
       const auto outcome = hs::simulate_virtual_approach(user, physical.bearing_rad, o.approach);
       if (!outcome.stopped_by_person) continue;
       SimTrial t;
       t.bearing_rad = physical.bearing_rad;
       t.stop_distance_m = outcome.stop_distance_m;
+      t.start_m = o.approach.start_m;
+      t.speed_mps = o.approach.speed_mps;
+      t.press_distance_m = outcome.stop_command_m;
+      t.press_speed_mps = outcome.press_speed_mps;
+      t.preference_m = r.profile.virtual_preferred_distance_m(t.bearing_rad);
       t.planted_outlier = user.outlier_trial();
       r.virtual_trials.push_back(t);
     }
@@ -196,6 +347,13 @@ PersonResult run_person(const pr::ModelData& general,
   source.begin_person(profile, s);
   PersonResult r;
   r.profile = profile;
+  r.reaction_time_s = kReactionTimePriorS;
+  if (o.reaction_task) {  // the companion's task, before the sessions
+    hs::VirtualUser task(profile, s + 9);
+    const auto summary = summarise_reaction_taps(task.reaction_task(kReactionTaps));
+    r.reaction_measured = summary.reaction_time_s.has_value();
+    r.reaction_time_s = reaction_time_or_prior(summary.reaction_time_s);
+  }
   RandomSampler validation_sampler(o.range, s + 1), test_sampler(o.range, s + 2),
       rs_sampler(o.range, s + 3);
   r.validation = source.run_trials(validation_sampler.next_batch(o.validation_trials),
@@ -212,21 +370,34 @@ PersonResult run_person(const pr::ModelData& general,
     const auto batch = source.run_trials(atl.next_batch(n), StudySet::kAtlTraining);
     std::vector<LabelledTrial> labelled;
     for (const auto& t : batch) {
-      LabelledTrial lt{t.bearing_rad, t.stop_distance_m, {}};
-      pr::compute_features(scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, t.stop_distance_m),
+      r.atl_train.push_back(t);
+      const auto obs = sim_observation(t, r.reaction_time_s, o.corrected_labels);
+      if (!obs) continue;
+      LabelledTrial lt{t.bearing_rad, obs->distance_m, {}};
+      pr::compute_features(scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, obs->distance_m),
                            lt.features);
       labelled.push_back(lt);
-      r.atl_train.push_back(t);
     }
     if (batch.empty()) break;  // the person never stops: nothing to learn from
     atl.observe(labelled);     // the study's retrain after each labelled batch
   }
 
   for (const auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test})
-    for (const auto& t : *set) r.planted_outliers += t.planted_outlier ? 1 : 0;
+    for (const auto& t : *set) {
+      r.planted_outliers += t.planted_outlier ? 1 : 0;
+      r.censored_trials += t.censoring != Censoring::kNone ? 1 : 0;
+    }
   if (o.remove_outliers) source.flag_outliers(r);
   if (o.virtual_condition) run_virtual_condition(r, s, o);
-  r.general = evaluate(general, r.test, r.profile, o);
+  r.general = evaluate(general, r.test, r.reaction_time_s, o);
+  // The baselines see what the RS personal model sees: the RS training and validation stops.
+  auto seen = exact_observations(r.rs_train, o.room, r.reaction_time_s, o.corrected_labels, o.remove_outliers);
+  if (o.correction_uses_validation) {
+    const auto more = exact_observations(r.validation, o.room, r.reaction_time_s, o.corrected_labels,
+                                         o.remove_outliers);
+    seen.insert(seen.end(), more.begin(), more.end());
+  }
+  r.smoother = evaluate_baselines(general, seen, r.test, o, r.own_median);
   const auto atl_ft = fine_tune_condition(general, StudySet::kAtlTraining, r, o, source);
   const auto rs_ft = fine_tune_condition(general, StudySet::kRsTraining, r, o, source);
   r.ks_atl_vs_rs = ks_statistic_two_sample(bearings_deg(r.atl_train), bearings_deg(r.rs_train));
@@ -235,7 +406,7 @@ PersonResult run_person(const pr::ModelData& general,
 }
 
 StudySummary summarise(const std::vector<PersonResult>& people) {
-  std::vector<double> g, a, rs, cg, ca, cr, tg, ta, tr, spread, spread_mae, ks;
+  std::vector<double> g, a, rs, cg, ca, cr, tg, ta, tr, tn, tsm, tmed, spread, spread_mae, ks;
   StudySummary s;
   for (const auto& p : people) {
     g.push_back(p.general.mae);
@@ -244,9 +415,13 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     cg.push_back(p.general.comfort_cm);
     ca.push_back(p.atl.comfort_cm);
     cr.push_back(p.rs.comfort_cm);
-    tg.push_back(p.general.comfort_truth_cm);
-    ta.push_back(p.atl.comfort_truth_cm);
-    tr.push_back(p.rs.comfort_truth_cm);
+    tg.push_back(p.general.comfort_pref_cm);
+    ta.push_back(p.atl.comfort_pref_cm);
+    tr.push_back(p.rs.comfort_pref_cm);
+    tn.push_back(p.rs_network.comfort_pref_cm);
+    tsm.push_back(p.smoother.comfort_pref_cm);
+    tmed.push_back(p.own_median.comfort_pref_cm);
+    s.censored_trials += p.censored_trials;
     spread.push_back(p.atl.bearing_sd_deg);
     spread_mae.push_back(p.atl.mae);
     spread.push_back(p.rs.bearing_sd_deg);
@@ -268,9 +443,48 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
   s.median_cm_general = median(cg);
   s.median_cm_atl = median(ca);
   s.median_cm_rs = median(cr);
-  s.median_truth_cm_general = median(tg);
-  s.median_truth_cm_atl = median(ta);
-  s.median_truth_cm_rs = median(tr);
+  s.median_pref_cm_general = median_of(tg);
+  s.median_pref_cm_atl = median_of(ta);
+  s.median_pref_cm_rs = median_of(tr);
+  s.median_pref_cm_rs_network = median_of(tn);
+  s.median_pref_cm_smoother = median_of(tsm);
+  s.median_pref_cm_own_median = median_of(tmed);
+  if (people.size() >= 2) {
+    s.rs_vs_smoother_pref = paired_t_test_lower(tr, tsm);
+    s.rs_vs_general_pref = paired_t_test_lower(tr, tg);
+  }
+  for (const auto& p : people) {
+    auto it = std::find_if(s.kinds.begin(), s.kinds.end(),
+                           [&](const StudySummary::Kind& k) { return k.kind == p.profile.kind; });
+    if (it == s.kinds.end()) {
+      s.kinds.push_back({});
+      s.kinds.back().kind = p.profile.kind;
+      it = s.kinds.end() - 1;
+    }
+    ++it->people;
+  }
+  for (auto& k : s.kinds) {
+    std::vector<double> kg, ka, kr, kn, ks2, km;
+    for (const auto& p : people) {
+      if (p.profile.kind != k.kind) continue;
+      kg.push_back(p.general.comfort_pref_cm);
+      ka.push_back(p.atl.comfort_pref_cm);
+      kr.push_back(p.rs.comfort_pref_cm);
+      kn.push_back(p.rs_network.comfort_pref_cm);
+      ks2.push_back(p.smoother.comfort_pref_cm);
+      km.push_back(p.own_median.comfort_pref_cm);
+    }
+    k.general = median_of(kg);
+    k.atl = median_of(ka);
+    k.rs = median_of(kr);
+    k.rs_network = median_of(kn);
+    k.smoother = median_of(ks2);
+    k.own_median = median_of(km);
+    if (kr.size() >= 2) {
+      k.rs_vs_smoother = paired_t_test_lower(kr, ks2);
+      k.rs_vs_general = paired_t_test_lower(kr, kg);
+    }
+  }
   if (people.size() >= 2) {
     s.rs_vs_atl = paired_t_test_lower(rs, a);
     s.rs_vs_general = paired_t_test_lower(rs, g);
@@ -319,6 +533,7 @@ ConditionComparison compare_conditions(const PersonResult& p) {
   ConditionComparison c;
   for (const auto* set : {&p.validation, &p.test, &p.rs_train, &p.atl_train})
     for (const auto& t : *set) {
+      if (!t.press_distance_m) continue;  // halted at the floor, not stopped
       phys_all.push_back(t.stop_distance_m);
       if (!t.outlier) phys_kept.push_back(t.stop_distance_m);
       c.physical_outliers += t.outlier ? 1 : 0;
@@ -361,10 +576,14 @@ int record_study_trials(const StudyResult& r, PreferenceStore& store) {
       rec.session_id = session;
       rec.trial_index = static_cast<int>(i);
       rec.bearing_rad = t.bearing_rad;
-      rec.start_distance_m = o.approach.start_m;
-      rec.speed_mps = o.approach.speed_mps;
+      rec.start_distance_m = t.start_m > 0 ? t.start_m : o.approach.start_m;
+      rec.speed_mps = t.speed_mps > 0 ? t.speed_mps : o.approach.speed_mps;
       rec.stop_distance_m = t.stop_distance_m;
-      rec.stop_source = StopSource::kPerson;
+      rec.stop_source = t.press_distance_m ? StopSource::kPerson : StopSource::kComfortHalt;
+      rec.press_distance_m = rec.trigger_distance_m = t.press_distance_m;
+      if (t.press_distance_m) rec.press_speed_mps = t.press_speed_mps;
+      rec.censoring = t.censoring;
+      rec.stop_sender = t.press_distance_m ? "virtual_user" : "";
       const auto scene = scene_on_ray(t.scene.value_or(o.room), t.bearing_rad, t.stop_distance_m);
       rec.scenario_json = scene_to_json(scene);
       // A stop outside the room has no features; the trial is still the person's stop.
@@ -393,7 +612,7 @@ StudyResult run_study(const pr::ModelData& general,
   StudyResult result;
   result.options = options;
   result.mode = source.mode();
-  const auto population = hs::draw_population(options.people, options.seed, options.population);
+  const auto population = study_population(options);
   for (const auto& profile : population)
     result.people.push_back(run_person(general, training_domain, profile, options, source));
   result.summary = summarise(result.people);
@@ -438,9 +657,28 @@ std::string summary_json(const StudyResult& r) {
   j["relative_improvement"] = {{"atl", s.improvement_atl}, {"rs", s.improvement_rs}};
   j["median_comfort_error_cm"] = {
       {"general", s.median_cm_general}, {"atl", s.median_cm_atl}, {"rs", s.median_cm_rs}};
-  j["median_comfort_error_vs_expected_stop_cm"] = {{"general", s.median_truth_cm_general},
-                                                   {"atl", s.median_truth_cm_atl},
-                                                   {"rs", s.median_truth_cm_rs}};
+  j["population"] = r.options.population_kind;
+  j["label"] = r.options.corrected_labels ? "press + speed x reaction time" : "at rest";
+  // The headline: how far the robot halts from where the person wants it.
+  j["median_comfort_error_vs_preference_cm"] = {{"general", s.median_pref_cm_general},
+                                                {"atl", s.median_pref_cm_atl},
+                                                {"rs", s.median_pref_cm_rs},
+                                                {"rs_network_only", s.median_pref_cm_rs_network},
+                                                {"kernel_smoother", s.median_pref_cm_smoother},
+                                                {"own_median", s.median_pref_cm_own_median}};
+  j["median_comfort_error_vs_rest_cm"] = j["median_comfort_error_cm"];
+  j["t_tests_vs_preference"] = {{"rs_lt_kernel_smoother", ttest_json(s.rs_vs_smoother_pref)},
+                                {"rs_lt_general", ttest_json(s.rs_vs_general_pref)}};
+  nlohmann::json kinds = nlohmann::json::array();
+  for (const auto& k : s.kinds) {
+    kinds.push_back({{"kind", k.kind}, {"people", k.people}, {"general", k.general}, {"atl", k.atl},
+                     {"rs", k.rs}, {"rs_network_only", k.rs_network},
+                     {"kernel_smoother", k.smoother}, {"own_median", k.own_median},
+                     {"rs_lt_kernel_smoother", ttest_json(k.rs_vs_smoother)},
+                     {"rs_lt_general", ttest_json(k.rs_vs_general)}});
+  }
+  j["by_kind_median_vs_preference_cm"] = kinds;
+  j["censored_trials"] = s.censored_trials;
   j["t_tests"] = {{"rs_lt_atl", ttest_json(s.rs_vs_atl)},
                   {"rs_lt_general", ttest_json(s.rs_vs_general)},
                   {"atl_lt_general", ttest_json(s.atl_vs_general)},
@@ -488,8 +726,9 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
   std::filesystem::create_directories(dir);
   {
     std::ofstream csv(dir / "people.csv");
-    csv << "person,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
-           "comfort_cm_ft_atl,comfort_cm_ft_rs,truth_cm_general,truth_cm_ft_atl,truth_cm_ft_rs,"
+    csv << "person,kind,front_m,side_m,asymmetry_m,mae_general,mae_ft_atl,mae_ft_rs,comfort_cm_general,"
+           "comfort_cm_ft_atl,comfort_cm_ft_rs,pref_cm_general,pref_cm_ft_atl,pref_cm_ft_rs,"
+           "pref_cm_rs_network,pref_cm_smoother,pref_cm_own_median,reaction_time_s,censored,"
            "lr_ft_atl,lr_ft_rs,bearing_sd_atl_deg,bearing_sd_rs_deg,ks_atl_rs,"
            "outliers_removed,planted_outliers,ft_seconds_atl,ft_seconds_rs,"
            "gate_refusals_atl,gate_refusals_rs,min_expected_stop_m\n";
@@ -501,11 +740,15 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
         closest = std::min(closest, expected_stop_distance_m(p.profile, deg_to_rad(deg),
                                                              r.options.approach));
       }
-      csv << p.profile.id << ',' << p.profile.front_m << ',' << p.profile.side_m << ','
+      csv << p.profile.id << ',' << p.profile.kind << ',' << p.profile.front_m << ','
+          << p.profile.side_m << ','
           << p.profile.asymmetry_m << ',' << p.general.mae << ',' << p.atl.mae << ',' << p.rs.mae
           << ',' << p.general.comfort_cm << ',' << p.atl.comfort_cm << ',' << p.rs.comfort_cm
-          << ',' << p.general.comfort_truth_cm << ',' << p.atl.comfort_truth_cm << ','
-          << p.rs.comfort_truth_cm << ',' << p.atl.learning_rate << ',' << p.rs.learning_rate
+          << ',' << p.general.comfort_pref_cm << ',' << p.atl.comfort_pref_cm << ','
+          << p.rs.comfort_pref_cm << ',' << p.rs_network.comfort_pref_cm << ','
+          << p.smoother.comfort_pref_cm << ',' << p.own_median.comfort_pref_cm << ','
+          << p.reaction_time_s << ',' << p.censored_trials << ','
+          << p.atl.learning_rate << ',' << p.rs.learning_rate
           << ',' << p.atl.bearing_sd_deg << ',' << p.rs.bearing_sd_deg << ',' << p.ks_atl_vs_rs
           << ',' << p.outliers_removed << ',' << p.planted_outliers << ','
           << p.atl.report.seconds << ',' << p.rs.report.seconds << ','
@@ -520,17 +763,36 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << r.people.size() << " people, seed " << r.options.seed << ", " << r.options.training_trials
      << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
      << r.options.validation_trials << " RS validation and " << r.options.test_trials
-     << " RS test trials per person.\n\n"
-     << "| model | test MAE mean (sd) | vs general | median comfort-distance error vs test stops |"
-        " vs the person's expected stop |\n| --- | --- | --- | --- | --- |\n"
+     << " RS test trials per person; population " << r.options.population_kind << "; label "
+     << (r.options.corrected_labels ? "press + speed x reaction time" : "distance at rest") << "; "
+     << s.censored_trials << " censored trials.\n\n"
+     << "Median comfort-distance error **vs the person's preference** (where they want the robot; "
+        "the headline) and vs where their test stops came to rest:\n\n"
+     << "| model | test MAE mean (sd) | vs general | vs preference | vs test stops at rest |\n"
+        "| --- | --- | --- | --- | --- |\n"
      << "| general | " << fmt(s.mean_mae_general) << " (" << fmt(s.sd_mae_general) << ") | - | "
-     << fmt(s.median_cm_general, 1) << " cm | " << fmt(s.median_truth_cm_general, 1) << " cm |\n"
-     << "| FT-ATL | " << fmt(s.mean_mae_atl) << " (" << fmt(s.sd_mae_atl) << ") | "
-     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_cm_atl, 1) << " cm | "
-     << fmt(s.median_truth_cm_atl, 1) << " cm |\n"
-     << "| FT-RS | " << fmt(s.mean_mae_rs) << " (" << fmt(s.sd_mae_rs) << ") | "
-     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_cm_rs, 1) << " cm | "
-     << fmt(s.median_truth_cm_rs, 1) << " cm |\n\n"
+     << fmt(s.median_pref_cm_general, 1) << " cm | " << fmt(s.median_cm_general, 1) << " cm |\n"
+     << "| personal, ATL | " << fmt(s.mean_mae_atl) << " (" << fmt(s.sd_mae_atl) << ") | "
+     << fmt(-100 * s.improvement_atl, 1) << " % | " << fmt(s.median_pref_cm_atl, 1) << " cm | "
+     << fmt(s.median_cm_atl, 1) << " cm |\n"
+     << "| personal, RS (the default) | " << fmt(s.mean_mae_rs) << " (" << fmt(s.sd_mae_rs) << ") | "
+     << fmt(-100 * s.improvement_rs, 1) << " % | " << fmt(s.median_pref_cm_rs, 1) << " cm | "
+     << fmt(s.median_cm_rs, 1) << " cm |\n"
+     << "| FT-RS network alone | | | " << fmt(s.median_pref_cm_rs_network, 1) << " cm | |\n"
+     << "| baseline: " << fmt(r.options.smoother_width_deg, 0) << " deg kernel smoother | | | "
+     << fmt(s.median_pref_cm_smoother, 1) << " cm | |\n"
+     << "| baseline: own median | | | " << fmt(s.median_pref_cm_own_median, 1) << " cm | |\n\n"
+     << "Personal RS < smoother: " << ttest_row("personal RS", "smoother", s.rs_vs_smoother_pref)
+     << "\nBy kind of person (median cm vs preference):\n\n"
+        "| kind | people | general | smoother | own median | FT-RS network | personal RS | "
+        "p (RS < smoother) | p (RS < general) |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& k : s.kinds) {
+    md << "| " << k.kind << " | " << k.people << " | " << fmt(k.general, 1) << " | "
+       << fmt(k.smoother, 1) << " | " << fmt(k.own_median, 1) << " | " << fmt(k.rs_network, 1)
+       << " | " << fmt(k.rs, 1) << " | " << fmt(k.rs_vs_smoother.p_lower, 4) << " | "
+       << fmt(k.rs_vs_general.p_lower, 4) << " |\n";
+  }
+  md << "\n"
      << "Lower-tailed paired t-tests (the study's Table I):\n\n"
      << "| A | B | mean (sd) A | mean (sd) B | p | df | t |\n| --- | --- | --- | --- | --- | --- | --- |\n"
      << ttest_row("RS", "ATL", s.rs_vs_atl) << ttest_row("RS", "not FT", s.rs_vs_general)

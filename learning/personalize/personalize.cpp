@@ -35,29 +35,65 @@ std::set<std::int64_t> validation_ids(const PreferenceStore& store, std::int64_t
 
 }  // namespace
 
+std::optional<TrialObservation> trial_observation(const TrialRecord& t, const LabelModel& m) {
+  // Physical trials only: a stop in front of the tablet's virtual robot is a different
+  // measurement (people stop it nearer, docs/personalization.md) and would teach the base a
+  // distance it should not keep; the virtual->physical mapping (learning/mapping) uses them.
+  if (t.condition != Condition::kPhysical || !t.stop_distance_m) return std::nullopt;
+  if (t.censoring == Censoring::kCloserThan &&
+      (t.stop_source == StopSource::kComfortHalt || t.stop_source == StopSource::kPerson)) {
+    // The press had not arrived when the base reached the floor: the person's crossing came
+    // less than a reaction time before, so they want less than floor + speed x reaction time.
+    return TrialObservation{corrected_preference_m(*t.stop_distance_m, t.speed_mps, m.reaction_time_s),
+                            Censoring::kCloserThan};
+  }
+  if (t.stop_source != StopSource::kPerson) return std::nullopt;
+  if (t.press_distance_m) {
+    const double v = t.press_speed_mps.value_or(t.speed_mps);
+    return TrialObservation{corrected_preference_m(*t.press_distance_m, v, m.reaction_time_s),
+                            t.censoring};
+  }
+  const double v = t.speed_mps;  // a v5 row: only the distance at rest and the commanded speed
+  const double press = *t.stop_distance_m + v * v / (2.0 * m.legacy_brake_decel_mps2);
+  return TrialObservation{corrected_preference_m(press, v, m.reaction_time_s), Censoring::kNone};
+}
+
+std::optional<double> trial_preference_m(const TrialRecord& t, double reaction_time_s) {
+  LabelModel m;
+  m.reaction_time_s = reaction_time_s;
+  const auto o = trial_observation(t, m);
+  if (!o || o->censoring != Censoring::kNone) return std::nullopt;
+  return o->distance_m;
+}
+
+double person_reaction_time_s(const PreferenceStore& store, std::int64_t person_row) {
+  const auto test = store.latest_reaction_test(person_row);
+  return reaction_time_or_prior(test ? std::optional<double>(test->reaction_time_s) : std::nullopt);
+}
+
 std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row) {
   std::vector<TrialRecord> usable;
-  // Physical stops only: a stop in front of the tablet's virtual robot is a different
-  // measurement (people stop it nearer, docs/personalization.md) and would teach the base a
-  // distance it should not keep; the virtual->physical mapping (learning/mapping) is what uses them.
   for (auto& t : store.trials_for_person(person_row))
-    if (t.stop_source == StopSource::kPerson && t.stop_distance_m && t.condition == Condition::kPhysical)
-      usable.push_back(std::move(t));
+    if (trial_observation(t, LabelModel{})) usable.push_back(std::move(t));
   return usable;
 }
 
 std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops,
-                                           const PersonalizeOptions& o) {
+                                           const PersonalizeOptions& o, double reaction_time_s) {
   std::vector<std::int64_t> out;
   if (!o.remove_outliers || stops.empty()) return out;
   std::vector<double> b, d;
+  std::vector<std::int64_t> ids;
   for (const auto& t : stops) {
-    b.push_back(t.bearing_rad);
-    d.push_back(*t.stop_distance_m);
+    if (const auto wanted = trial_preference_m(t, reaction_time_s)) {
+      b.push_back(t.bearing_rad);
+      d.push_back(*wanted);
+      ids.push_back(t.id);
+    }
   }
   const auto flags = flag_outlier_stops(b, d, o.outliers);
-  for (std::size_t i = 0; i < stops.size(); ++i)
-    if (flags[i]) out.push_back(stops[i].id);
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (flags[i]) out.push_back(ids[i]);
   return out;
 }
 
@@ -87,7 +123,9 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
   if (usable.empty())
     throw std::runtime_error("personalize: '" + person + "' has no stops made by the person");
 
-  const auto outlier_ids = outlier_stop_ids(usable, o);
+  LabelModel label_model = o.label_model;
+  if (o.reaction_time_from_store) label_model.reaction_time_s = person_reaction_time_s(store, record->id);
+  const auto outlier_ids = outlier_stop_ids(usable, o, label_model.reaction_time_s);
   const std::set<std::int64_t> outliers(outlier_ids.begin(), outlier_ids.end());
   const std::set<std::int64_t> training_sessions(o.training_sessions.begin(),
                                                  o.training_sessions.end());
@@ -107,7 +145,9 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
   };
 
   PersonalizeResult result;
+  result.reaction_time_s = label_model.reaction_time_s;
   std::vector<LabelledExample> train, validation;
+  std::vector<BearingObservation> exact;
   for (const auto& t : usable) {
     const bool is_validation = held_out.count(t.id) > 0;
     if (!is_validation && !in_training(t)) continue;
@@ -115,8 +155,18 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
       result.outlier_trial_ids.push_back(t.id);
       continue;
     }
+    const auto obs = trial_observation(t, label_model);
+    if (!obs) continue;
+    // A censored trial says only on which side the preference lies: a one-sided constraint in
+    // training; validation measures crossings, which it has none of.
+    if (is_validation && obs->censoring != Censoring::kNone) continue;
+    if (obs->censoring != Censoring::kNone) ++result.censored_training_trials;
     const auto scene = scene_from_json(t.scenario_json);
-    auto e = labels_from_stop(scene, t.bearing_rad, *t.stop_distance_m, o.labels, t.id);
+    auto e = labels_from_observation(scene, t.bearing_rad, obs->distance_m, obs->censoring,
+                                     o.labels, t.id);
+    // The correction fits every exact stop, validation ones too: fine-tuning only chose its
+    // epoch and rate on them (measured: 5.8 -> 5.6 and 6.2 -> 5.0 cm on the dev populations).
+    if (obs->censoring == Censoring::kNone) exact.push_back({scene, t.bearing_rad, obs->distance_m});
     auto& dest = is_validation ? validation : train;
     (is_validation ? result.validation_trial_ids : result.training_trial_ids).push_back(t.id);
     dest.insert(dest.end(), e.begin(), e.end());
@@ -124,6 +174,8 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
   if (train.empty()) throw std::runtime_error("personalize: no training stops left after outlier removal");
 
   auto ft = fine_tune_selecting_learning_rate(base, train, validation, o.fine_tune, o.learning_rates);
+  ft.model = with_bearing_correction(ft.model, exact, o.comfort, o.correction, o.fine_tune.gate,
+                                     &result.correction);
   proxemics::save_model_file(ft.model, model_file);
   result.model = std::move(ft.model);
   result.report = ft.report;
@@ -134,7 +186,16 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
   version.model_version_id = result.model.model_version_id;
   version.file_path = std::filesystem::absolute(model_file).string();
   version.file_sha256 = sha256_file_hex(model_file);
-  version.metrics_json = to_json(result.report);
+  auto metrics = nlohmann::json::parse(to_json(result.report));
+  metrics["reaction_time_s"] = result.reaction_time_s;
+  metrics["censored_training_trials"] = result.censored_training_trials;
+  metrics["bearing_correction"] = {{"applied", result.correction.applied},
+                                   {"points", result.correction.points},
+                                   {"length_scale_rad", result.correction.length_scale_rad},
+                                   {"mean_residual_m", result.correction.mean_residual_m},
+                                   {"max_abs_m", result.correction.max_abs_m},
+                                   {"gate_shrinks", result.correction.gate_shrinks}};
+  version.metrics_json = metrics.dump();
   version.training_trial_ids = result.training_trial_ids;
   version.validation_trial_ids = result.validation_trial_ids;
   version.outlier_trial_ids = result.outlier_trial_ids;

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <array>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -18,6 +19,9 @@ namespace {
 //     StopEvent's): how far off the model in use was from this person's stop.
 // v5: the condition of each trial (the physical base, or the virtual robot on the tablet) and
 //     the System Usability Scale answers with their score.
+// v6: what happened when the person pressed Stop (docs/personalization.md, "The label"): the
+//     distance and speed at the press, the daemon's trigger distance, the link latency, the Stop
+//     message's sender, whether the trial is censored; and each person's reaction-time tests.
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {
     R"sql(
 CREATE TABLE persons (
@@ -92,6 +96,24 @@ CREATE TABLE sus_responses (
   score          REAL NOT NULL CHECK (score >= 0 AND score <= 100),
   recorded_at_ns INTEGER NOT NULL
 );
+)sql",
+    R"sql(
+ALTER TABLE trials ADD COLUMN press_distance_m REAL;
+ALTER TABLE trials ADD COLUMN trigger_distance_m REAL;
+ALTER TABLE trials ADD COLUMN press_speed_mps REAL;
+ALTER TABLE trials ADD COLUMN link_latency_s REAL;
+ALTER TABLE trials ADD COLUMN stop_sender TEXT NOT NULL DEFAULT '';
+ALTER TABLE trials ADD COLUMN censoring TEXT NOT NULL DEFAULT 'none'
+    CHECK (censoring IN ('none', 'closer_than', 'farther_than'));
+CREATE TABLE reaction_tests (
+  id              INTEGER PRIMARY KEY,
+  person_id       INTEGER NOT NULL REFERENCES persons(id),
+  taps_json       TEXT NOT NULL,
+  kept_json       TEXT NOT NULL,
+  reaction_time_s REAL NOT NULL CHECK (reaction_time_s > 0 AND reaction_time_s < 5),
+  recorded_at_ns  INTEGER NOT NULL
+);
+CREATE INDEX reaction_tests_by_person ON reaction_tests(person_id);
 )sql",
 };
 
@@ -206,7 +228,8 @@ constexpr const char* kTrialColumns =
     "t.id, t.session_id, t.trial_index, t.bearing_rad, t.start_distance_m, t.speed_mps, "
     "t.stop_distance_m, t.stop_source, t.scenario_json, t.features_json, t.answer, "
     "t.started_at_ns, t.stopped_at_ns, t.recorded_at_ns, t.predicted_comfort_m, t.model_version, "
-    "t.condition";
+    "t.condition, t.press_distance_m, t.trigger_distance_m, t.press_speed_mps, t.link_latency_s, "
+    "t.stop_sender, t.censoring";
 
 TrialRecord read_trial(const Statement& s) {
   TrialRecord t;
@@ -227,6 +250,12 @@ TrialRecord read_trial(const Statement& s) {
   if (!s.is_null(14)) t.predicted_comfort_m = s.f64(14);
   if (!s.is_null(15)) t.model_version = static_cast<std::uint32_t>(s.i64(15));
   t.condition = condition_from_string(s.text(16));
+  if (!s.is_null(17)) t.press_distance_m = s.f64(17);
+  if (!s.is_null(18)) t.trigger_distance_m = s.f64(18);
+  if (!s.is_null(19)) t.press_speed_mps = s.f64(19);
+  if (!s.is_null(20)) t.link_latency_s = s.f64(20);
+  t.stop_sender = s.text(21);
+  t.censoring = censoring_from_string(s.text(22));
   return t;
 }
 
@@ -314,7 +343,10 @@ PreferenceStore::~PreferenceStore() { sqlite3_close(db_); }
 
 void PreferenceStore::exec(const char* sql) { exec_sql(db_, sql); }
 
-void PreferenceStore::migrate() { schema::migrate_to(db_, kSchemaVersion); }
+void PreferenceStore::migrate() {
+  opened_at_version_ = read_user_version(db_);
+  schema::migrate_to(db_, kSchemaVersion);
+}
 
 int PreferenceStore::schema_version() const { return read_user_version(db_); }
 
@@ -420,6 +452,81 @@ Condition condition_from_string(const std::string& text) {
   throw StoreError("unknown trial condition '" + text + "' (physical | virtual)");
 }
 
+const char* to_string(Censoring c) noexcept {
+  switch (c) {
+    case Censoring::kNone: return "none";
+    case Censoring::kCloserThan: return "closer_than";
+    case Censoring::kFartherThan: return "farther_than";
+  }
+  return "none";
+}
+
+Censoring censoring_from_string(const std::string& text) {
+  if (text == "none") return Censoring::kNone;
+  if (text == "closer_than") return Censoring::kCloserThan;
+  if (text == "farther_than") return Censoring::kFartherThan;
+  throw StoreError("unknown trial censoring '" + text + "' (none | closer_than | farther_than)");
+}
+
+std::int64_t PreferenceStore::record_reaction_test(std::int64_t person_id,
+                                                   const std::vector<double>& taps_s,
+                                                   const std::vector<bool>& kept,
+                                                   double reaction_time_s) {
+  if (taps_s.size() != kept.size()) throw StoreError("reaction test: one kept flag per tap");
+  if (!std::isfinite(reaction_time_s) || reaction_time_s <= 0 || reaction_time_s >= 5) {
+    throw StoreError("reaction test: reaction_time_s must be in (0, 5) s");
+  }
+  nlohmann::json taps = nlohmann::json::array(), flags = nlohmann::json::array();
+  for (std::size_t i = 0; i < taps_s.size(); ++i) {
+    if (!std::isfinite(taps_s[i])) throw StoreError("reaction test: a tap is not a number");
+    taps.push_back(taps_s[i]);
+    flags.push_back(static_cast<bool>(kept[i]));
+  }
+  Statement s(db_,
+              "INSERT INTO reaction_tests (person_id, taps_json, kept_json, reaction_time_s, "
+              "recorded_at_ns) VALUES (?, ?, ?, ?, ?)");
+  s.bind(1, person_id).bind(2, taps.dump()).bind(3, flags.dump()).bind(4, reaction_time_s);
+  s.bind(5, wall_clock_ns()).run();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+std::vector<ReactionTestRecord> PreferenceStore::reaction_tests_for_person(
+    std::int64_t person_id) const {
+  Statement s(db_,
+              "SELECT id, person_id, taps_json, kept_json, reaction_time_s, recorded_at_ns FROM "
+              "reaction_tests WHERE person_id = ? ORDER BY recorded_at_ns, id");
+  s.bind(1, person_id);
+  std::vector<ReactionTestRecord> out;
+  while (s.step()) {
+    ReactionTestRecord r;
+    r.id = s.i64(0);
+    r.person_id = s.i64(1);
+    const auto taps = nlohmann::json::parse(s.text(2), nullptr, false);
+    const auto kept = nlohmann::json::parse(s.text(3), nullptr, false);
+    if (!taps.is_array() || !kept.is_array() || taps.size() != kept.size()) {
+      throw StoreError("reaction test " + std::to_string(r.id) + ": taps_json/kept_json damaged");
+    }
+    for (std::size_t i = 0; i < taps.size(); ++i) {
+      if (!taps[i].is_number() || !kept[i].is_boolean()) {
+        throw StoreError("reaction test " + std::to_string(r.id) + ": taps_json/kept_json damaged");
+      }
+      r.taps_s.push_back(taps[i].get<double>());
+      r.kept.push_back(kept[i].get<bool>());
+    }
+    r.reaction_time_s = s.f64(4);
+    r.recorded_at_ns = s.i64(5);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::optional<ReactionTestRecord> PreferenceStore::latest_reaction_test(
+    std::int64_t person_id) const {
+  auto all = reaction_tests_for_person(person_id);
+  if (all.empty()) return std::nullopt;
+  return all.back();
+}
+
 PersonRecord PreferenceStore::ensure_person(const std::string& external_id,
                                             const std::string& display_name) {
   if (auto found = find_person(external_id)) return *found;
@@ -473,7 +580,9 @@ std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
               "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, "
               "speed_mps, stop_distance_m, stop_source, scenario_json, features_json, answer, "
               "started_at_ns, stopped_at_ns, recorded_at_ns, predicted_comfort_m, model_version, "
-              "condition) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+              "condition, press_distance_m, trigger_distance_m, press_speed_mps, link_latency_s, "
+              "stop_sender, censoring) "
+              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   s.bind(1, t.session_id).bind(2, t.trial_index).bind(3, t.bearing_rad);
   s.bind(4, t.start_distance_m).bind(5, t.speed_mps).bind(6, t.stop_distance_m);
   s.bind(7, std::string(to_string(t.stop_source))).bind(8, t.scenario_json);
@@ -486,6 +595,9 @@ std::int64_t PreferenceStore::record_trial(const TrialRecord& t) {
     s.bind_null(15);
   }
   s.bind(16, std::string(to_string(t.condition)));
+  s.bind(17, t.press_distance_m).bind(18, t.trigger_distance_m).bind(19, t.press_speed_mps);
+  s.bind(20, t.link_latency_s).bind(21, t.stop_sender);
+  s.bind(22, std::string(to_string(t.censoring)));
   s.run();  // autocommit: durable (synchronous=FULL) once sqlite3_step returns DONE
   return sqlite3_last_insert_rowid(db_);
 }
@@ -608,6 +720,7 @@ PreferenceStore::ForgetReport PreferenceStore::forget_person(std::int64_t person
     run("UPDATE model_versions SET parent_id = NULL WHERE person_id = ?1");
     r.model_versions = run("DELETE FROM model_versions WHERE person_id = ?1");
     r.sus_responses = run("DELETE FROM sus_responses WHERE person_id = ?1");
+    r.reaction_tests = run("DELETE FROM reaction_tests WHERE person_id = ?1");
     r.trials = run("DELETE FROM trials WHERE session_id IN "
                    "(SELECT id FROM sessions WHERE person_id = ?1)");
     r.sessions = run("DELETE FROM sessions WHERE person_id = ?1");

@@ -1,5 +1,6 @@
 #include "proxbase/personalize/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -14,6 +15,35 @@ proxemics::Scene scene_on_ray(const proxemics::Scene& base, double bearing_rad,
   s.robot = {base.person.x + distance_m * std::sin(a), base.person.y - distance_m * std::cos(a)};
   s.robot_orientation = wrap_angle(a + std::numbers::pi);
   return s;
+}
+
+namespace {
+double segment_distance(proxemics::Vec2 p, proxemics::Vec2 a, proxemics::Vec2 b) noexcept {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? ((p.x - a.x) * dx + (p.y - a.y) * dy) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return std::hypot(p.x - (a.x + t * dx), p.y - (a.y + t * dy));
+}
+bool disc_inside(const proxemics::RoomPolygon& room, proxemics::Vec2 p, double r) noexcept {
+  bool inside = false;
+  for (int i = 0, j = room.count - 1; i < room.count; j = i++) {
+    const auto& a = room.vertices[static_cast<std::size_t>(i)];
+    const auto& b = room.vertices[static_cast<std::size_t>(j)];
+    if (((a.y > p.y) != (b.y > p.y)) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x) inside = !inside;
+    if (segment_distance(p, a, b) < r) return false;
+  }
+  return inside;
+}
+}  // namespace
+
+double start_distance_in_room(const proxemics::Scene& base, double bearing_rad, double max_m,
+                              double min_m, double clearance_m) noexcept {
+  if (base.room.count < 3) return min_m;
+  for (double d = max_m; d > min_m; d -= 0.01) {
+    if (disc_inside(base.room, scene_on_ray(base, bearing_rad, d).robot, clearance_m)) return d;
+  }
+  return min_m;
 }
 
 proxemics::Scene rectangular_room_scene(double x0, double y0, double x1, double y1,

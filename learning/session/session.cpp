@@ -9,6 +9,8 @@
 #include <thread>
 
 #include "proxbase/comms/endpoint.hpp"
+#include "proxbase/personalize/personalize.hpp"
+#include "proxbase/personalize/reaction_time.hpp"
 #include "proxbase/personalize/scenario.hpp"
 #include "proxbase/proxemics/world_frame.hpp"
 
@@ -90,12 +92,13 @@ class SessionLink {
     }
   }
 
-  std::uint32_t approach(double idl_bearing, std::uint32_t trial_id, msg::HaltPolicy policy) {
+  std::uint32_t approach(double idl_bearing, std::uint32_t trial_id, msg::HaltPolicy policy,
+                         double start_m) {
     msg::ApproachCommand c{};
     c.stamp = comms::now_stamp();
     comms::set_string(c.person_id, options_.person);
     c.bearing = static_cast<float>(idl_bearing);
-    c.start_distance = static_cast<float>(options_.start_distance_m);
+    c.start_distance = static_cast<float>(start_m);
     c.speed_limit = static_cast<float>(options_.speed_mps);
     c.min_distance = static_cast<float>(options_.min_distance_m);
     c.halt_policy = static_cast<std::uint8_t>(policy);
@@ -225,7 +228,9 @@ std::optional<TrialStart> begin_trial(int i, BearingSampler& sampler, std::vecto
   s.bearing = bearings.front();
   bearings.erase(bearings.begin());
   s.begin = Clock::now();
-  if (o.before_approach && !o.before_approach(i, s.bearing)) return std::nullopt;
+  const double start_m =
+      o.room ? start_distance_in_room(*o.room, s.bearing, o.max_start_distance_m) : o.start_distance_m;
+  if (o.before_approach && !o.before_approach(i, s.bearing, start_m)) return std::nullopt;
   if (o.object_fetched) o.object_fetched(i, picker.peek());
   s.report.index = i;
   s.report.planned = o.trials;
@@ -233,9 +238,36 @@ std::optional<TrialStart> begin_trial(int i, BearingSampler& sampler, std::vecto
   s.record.session_id = session_id;
   s.record.trial_index = i;
   s.record.bearing_rad = s.bearing;
-  s.record.start_distance_m = o.start_distance_m;
+  s.record.start_distance_m = s.report.start_distance_m = start_m;
   s.record.speed_mps = o.speed_mps;
   return s;
+}
+
+// What the StopEvent says about the press (TrialRecord's v6 fields; see the header, step 3).
+void record_press(const msg::StopEvent& e, StopSource source, const SessionOptions& o,
+                  TrialRecord& t) {
+  t.stop_sender = comms::get_string(e.stop_source);
+  const auto reason = static_cast<msg::StopReason>(e.reason);
+  if (reason == msg::StopReason::kMinDistance || reason == msg::StopReason::kSafetyFloor) {
+    t.censoring = Censoring::kCloserThan;  // halted at the floor before the person pressed
+    return;
+  }
+  if (source != StopSource::kPerson) return;
+  if (!std::isfinite(e.trigger_distance) || e.trigger_distance <= 0) return;
+  t.trigger_distance_m = e.trigger_distance;
+  const double v = std::isfinite(e.trigger_speed) ? std::max(0.0f, e.trigger_speed) : 0.0;
+  t.press_speed_mps = v;
+  double press = e.trigger_distance;
+  const std::int64_t tapped = comms::to_nanoseconds(e.stop_stamp);
+  const std::int64_t triggered = comms::to_nanoseconds(e.trigger_stamp);
+  // Both stamps are the robot's wall clock when the companion runs on it. A sender on another
+  // machine (or none) gives a latency outside 0..1 s: unknown, and the press is the trigger.
+  if (tapped > 0 && triggered >= tapped && triggered - tapped <= 1'000'000'000) {
+    t.link_latency_s = 1e-9 * static_cast<double>(triggered - tapped);
+    press += v * *t.link_latency_s;
+  }
+  t.press_distance_m = press;
+  t.censoring = press_censoring(t.start_distance_m, press, o.speed_mps);
 }
 
 bool is_base_fault(std::uint8_t reason) {
@@ -249,7 +281,8 @@ StopSource stop_source_for_reason(std::uint8_t reason) noexcept {
   switch (static_cast<msg::StopReason>(reason)) {
     case msg::StopReason::kUserStop: return StopSource::kPerson;
     case msg::StopReason::kComfortDistance:
-    case msg::StopReason::kMinDistance: return StopSource::kComfortHalt;
+    case msg::StopReason::kMinDistance:
+    case msg::StopReason::kSafetyFloor: return StopSource::kComfortHalt;
     case msg::StopReason::kCancelled: return StopSource::kOperator;
     default: return StopSource::kAborted;
   }
@@ -274,8 +307,12 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
   DialoguePicker picker(questions, o.seed);
 
   const auto person = store.ensure_person(o.person);
+  const auto measured = store.latest_reaction_test(person.id);
+  const double reaction_s =
+      reaction_time_or_prior(measured ? std::optional<double>(measured->reaction_time_s) : std::nullopt);
   SessionResult result;
-  result.session_id = store.begin_session(person.id, sampler.name(), o.trials);
+  result.session_id = store.begin_session(person.id, sampler.name(), o.trials,
+                                          o.room ? scene_to_json(*o.room) : std::string("{}"));
   result.end_reason = "completed";
   std::vector<double> bearings;
   for (int i = 0; i < o.trials; ++i) {
@@ -294,14 +331,15 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       result.end_reason = "base_fault";  // latched and a Reset does not release it
       break;
     }
-    const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop);
+    const double start_m = t.start_distance_m;
+    const auto seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kHaltOnUserStop, start_m);
     const std::int64_t sent_ns = wall_clock_ns();
     if (o.approach_sent) o.approach_sent(i);
     bool interrupted = false, stopped_by_other = false;
     auto event = link.wait_event(seq, o.stop_timeout, true, &interrupted);
     if (!event) {
       // Timed out or interrupted: halt the base before anything else.
-      const auto cancel_seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kCancel);
+      const auto cancel_seq = link.approach(-bearing, trial_id, msg::HaltPolicy::kCancel, start_m);
       event = link.wait_event(cancel_seq, 2s, false, nullptr);
       r.source = interrupted ? StopSource::kAborted : StopSource::kTimeout;
     } else {
@@ -331,6 +369,7 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
         t.predicted_comfort_m = r.predicted_comfort_m = event->predicted_comfort_distance;
       }
       if (event->model_version != 0) t.model_version = r.model_version = event->model_version;
+      record_press(*event, r.source, o, t);
       if (std::isfinite(event->bearing) && r.source == StopSource::kPerson) {
         t.bearing_rad = r.bearing_rad = wrap_angle(-static_cast<double>(event->bearing));
       }
@@ -338,11 +377,14 @@ SessionResult run_session(comms::Participant& participant, PreferenceStore& stor
       t.scenario_json = "{}";
     }
     t.stop_distance_m = r.stop_distance_m;
+    r.press_distance_m = t.press_distance_m;
+    r.press_speed_mps = t.press_speed_mps;
+    r.censoring = t.censoring;
     r.trial_row = store.record_trial(t);
     if (r.source == StopSource::kPerson) {
       ++result.person_stops;
-      if (r.stop_distance_m) {
-        sampler.observe({LabelledTrial{t.bearing_rad, *r.stop_distance_m, t.features}});
+      if (const auto wanted = trial_preference_m(t, reaction_s)) {
+        sampler.observe({LabelledTrial{t.bearing_rad, *wanted, t.features}});
       }
     }
     if (r.source == StopSource::kPerson || r.source == StopSource::kComfortHalt) {

@@ -1,5 +1,6 @@
 #include "proxbase/proxemics/comfort_predictor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -303,6 +304,16 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
   result.flag = ComfortFlag::kOk;  // an invalid output nearer in only ends the walk early
   result.distance_m = candidate_distance(index_[static_cast<std::size_t>(comfortable)]);
   result.reached_near_limit = index_[static_cast<std::size_t>(comfortable)] == count_ - 1;
+  // A personal model's bearing correction moves the answer along the ray, never beyond the run
+  // of in-room candidates (the base cannot stop behind a wall or nearer than near_m).
+  if (engine.has_bearing_correction()) {
+    const double nearest = candidate_distance(index_[static_cast<std::size_t>(rows_ - 1)]);
+    const double farthest = candidate_distance(index_[0]);
+    const double d = std::clamp(result.distance_m + engine.bearing_correction_m(bearing_rad),
+                                nearest, farthest);
+    result.distance_m = d;
+    result.reached_near_limit = d <= candidate_distance(count_ - 1) + 1e-9;
+  }
   return result;
 }
 

@@ -56,6 +56,17 @@ bool Engine<Dims...>::load(const ModelData& model, std::string* error) {
   if (model.score_mode != ScoreMode::kExpectation && model.score_mode != ScoreMode::kArgmax) {
     return fail("unknown score mode");
   }
+  if (!model.bearing_correction_m.empty()) {
+    if (model.bearing_correction_m.size() != static_cast<std::size_t>(kBearingCorrectionKnots)) {
+      return fail("bearing correction has " + std::to_string(model.bearing_correction_m.size()) +
+                  " values, expected " + std::to_string(kBearingCorrectionKnots));
+    }
+    for (float v : model.bearing_correction_m) {
+      if (!std::isfinite(v) || std::fabs(v) > kMaxBearingCorrectionM) {
+        return fail("bearing correction value outside +-1 m or not finite");
+      }
+    }
+  }
   SavitzkyGolay sg;
   std::string sg_error;
   if (!sg.configure(model.sg_window, model.sg_order, &sg_error)) return fail(sg_error);
@@ -106,6 +117,11 @@ bool Engine<Dims...>::load(const ModelData& model, std::string* error) {
     sg_center_[static_cast<std::size_t>(j)] = sg.coefficient((sg.window() - 1) / 2, j);
   }
   model_version_id_ = model.model_version_id;
+  correction_.fill(0.0f);
+  has_correction_ = !model.bearing_correction_m.empty();
+  for (std::size_t k = 0; k < model.bearing_correction_m.size() && k < correction_.size(); ++k) {
+    correction_[k] = model.bearing_correction_m[k];
+  }
   score_mode_ = model.score_mode;
   tau_default_ = model.tau_default;
   isa_ = best_supported_isa();

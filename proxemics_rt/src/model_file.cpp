@@ -85,7 +85,8 @@ std::string hex(std::uint32_t v) {
 }
 
 // Walks the layer headers and throws when the file is shorter or longer than they declare.
-void check_declared_size(std::span<const std::uint8_t> bytes, std::size_t fixed_header) {
+void check_declared_size(std::span<const std::uint8_t> bytes, std::size_t fixed_header,
+                         std::uint32_t version) {
   std::uint32_t layer_count;
   std::memcpy(&layer_count, bytes.data() + 8, 4);
   if (layer_count == 0 || layer_count > kMaxLayers) {
@@ -104,6 +105,18 @@ void check_declared_size(std::span<const std::uint8_t> bytes, std::size_t fixed_
                            std::to_string(out) + "x" + std::to_string(in));
     }
     pos += 12 + 4 * (static_cast<std::size_t>(in) * out + out);
+  }
+  if (version >= 2) {
+    if (bytes.size() < pos + 4) {
+      throw ModelFileError("model file truncated before the bearing correction");
+    }
+    std::uint32_t count;
+    std::memcpy(&count, bytes.data() + pos, 4);
+    if (count != 0 && count != static_cast<std::uint32_t>(kBearingCorrectionKnots)) {
+      throw ModelFileError("model has a bearing correction of " + std::to_string(count) +
+                           " values, expected 0 or " + std::to_string(kBearingCorrectionKnots));
+    }
+    pos += 4 + 4 * static_cast<std::size_t>(count);
   }
   if (bytes.size() < pos + 4) {
     throw ModelFileError("model file truncated: " + std::to_string(bytes.size()) +
@@ -169,6 +182,19 @@ void validate_shape(const ModelData& m) {
     throw ModelFileError("model has unknown score mode");
   }
   if (!std::isfinite(m.tau_default)) throw ModelFileError("model has non-finite tau_default");
+  if (!m.bearing_correction_m.empty()) {
+    if (m.bearing_correction_m.size() != static_cast<std::size_t>(kBearingCorrectionKnots)) {
+      throw ModelFileError("model has a bearing correction of " +
+                           std::to_string(m.bearing_correction_m.size()) + " values, expected " +
+                           std::to_string(kBearingCorrectionKnots));
+    }
+    for (float v : m.bearing_correction_m) {
+      if (!std::isfinite(v) || std::fabs(v) > kMaxBearingCorrectionM) {
+        throw ModelFileError("model has a bearing correction value outside +-" +
+                             std::to_string(kMaxBearingCorrectionM) + " m (or not finite)");
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -184,7 +210,8 @@ std::vector<std::uint8_t> serialize_model(const ModelData& model) {
   validate_shape(model);
   Writer w;
   w.raw(kMagic.data(), kMagic.size());
-  w.u32(kModelFileVersion);
+  const bool corrected = !model.bearing_correction_m.empty();
+  w.u32(corrected ? 2u : 1u);
   w.u32(static_cast<std::uint32_t>(model.layers.size()));
   w.u32(model.model_version_id);
   for (float v : model.feature_mean) w.f32(v);
@@ -199,6 +226,10 @@ std::vector<std::uint8_t> serialize_model(const ModelData& model) {
     w.u32(static_cast<std::uint32_t>(l.activation));
     for (float v : l.weight) w.f32(v);
     for (float v : l.bias) w.f32(v);
+  }
+  if (corrected) {
+    w.u32(static_cast<std::uint32_t>(model.bearing_correction_m.size()));
+    for (float v : model.bearing_correction_m) w.f32(v);
   }
   const std::uint32_t crc = crc32(w.bytes().data(), w.bytes().size());
   w.u32(crc);
@@ -217,9 +248,10 @@ ModelData parse_model_bytes(std::span<const std::uint8_t> bytes) {
   }
   std::uint32_t version;
   std::memcpy(&version, bytes.data() + 4, 4);
-  if (version != kModelFileVersion) {
+  if (version < kOldestModelFileVersion || version > kModelFileVersion) {
     throw ModelFileError("unsupported model file version " + std::to_string(version) +
-                         " (this build reads version " + std::to_string(kModelFileVersion) + ")");
+                         " (this build reads versions " + std::to_string(kOldestModelFileVersion) +
+                         " to " + std::to_string(kModelFileVersion) + ")");
   }
   constexpr std::size_t kFixedHeader = 4 + 4 * 3 + 4 * kFeatureCount * 2 + 4 * 4;
   if (bytes.size() < kFixedHeader + 4) {
@@ -233,11 +265,11 @@ ModelData parse_model_bytes(std::span<const std::uint8_t> bytes) {
   std::memcpy(&stored, bytes.data() + body, 4);
   const std::uint32_t computed = crc32(bytes.data(), body);
   if (stored != computed) {
-    check_declared_size(bytes, kFixedHeader);
+    check_declared_size(bytes, kFixedHeader, version);
     throw ModelFileError("model file CRC mismatch (corrupted): stored 0x" + hex(stored) +
                          ", computed 0x" + hex(computed));
   }
-  check_declared_size(bytes, kFixedHeader);
+  check_declared_size(bytes, kFixedHeader, version);
   Reader r(bytes, body);
   std::uint8_t magic[4];
   r.raw(magic, 4, "magic");
@@ -260,6 +292,11 @@ ModelData parse_model_bytes(std::span<const std::uint8_t> bytes) {
     r.raw(l.weight.data(), l.weight.size() * 4, "weights");
     l.bias.resize(static_cast<std::size_t>(l.out));
     r.raw(l.bias.data(), l.bias.size() * 4, "biases");
+  }
+  if (version >= 2) {
+    const std::uint32_t count = r.u32("bearing correction count");
+    m.bearing_correction_m.resize(count);
+    r.raw(m.bearing_correction_m.data(), m.bearing_correction_m.size() * 4, "bearing correction");
   }
   validate_shape(m);
   return m;

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <future>
 #include <string>
@@ -120,10 +121,43 @@ TEST(ModelFile, bad_magic_is_refused) {
 
 TEST(ModelFile, wrong_version_is_refused_even_with_a_valid_crc) {
   auto b = pp::serialize_model(small_model());
-  const std::uint32_t v = 2;
+  const std::uint32_t v = 3;
   std::memcpy(b.data() + 4, &v, 4);
   fix_crc(b);
-  EXPECT_NE(error_of(b).find("unsupported model file version 2"), std::string::npos) << error_of(b);
+  EXPECT_NE(error_of(b).find("unsupported model file version 3"), std::string::npos) << error_of(b);
+  EXPECT_NE(error_of(b).find("versions 1 to 2"), std::string::npos) << error_of(b);
+}
+
+TEST(ModelFile, a_model_without_a_bearing_correction_is_written_as_version_1) {
+  const auto b = pp::serialize_model(small_model());
+  std::uint32_t v = 0;
+  std::memcpy(&v, b.data() + 4, 4);
+  EXPECT_EQ(v, 1u);  // a general model's file is what it was before v2
+}
+
+TEST(ModelFile, a_bearing_correction_round_trips_as_version_2) {
+  pp::ModelData m = small_model();
+  for (int k = 0; k < pp::kBearingCorrectionKnots; ++k) m.bearing_correction_m.push_back(0.01f * static_cast<float>(k % 7) - 0.03f);
+  const auto b = pp::serialize_model(m);
+  std::uint32_t v = 0;
+  std::memcpy(&v, b.data() + 4, 4);
+  EXPECT_EQ(v, 2u);
+  const auto back = pp::parse_model_bytes(b);
+  EXPECT_EQ(back.bearing_correction_m, m.bearing_correction_m);
+  auto cut = b;
+  cut.resize(cut.size() - 12);
+  EXPECT_NE(error_of(cut).find("truncated"), std::string::npos) << error_of(cut);
+}
+
+TEST(ModelFile, a_bearing_correction_of_the_wrong_size_or_beyond_a_metre_is_refused) {
+  pp::ModelData m = small_model();
+  m.bearing_correction_m.assign(10, 0.0f);
+  EXPECT_THROW(pp::serialize_model(m), pp::ModelFileError);
+  m.bearing_correction_m.assign(pp::kBearingCorrectionKnots, 0.0f);
+  m.bearing_correction_m[3] = 1.5f;
+  EXPECT_THROW(pp::serialize_model(m), pp::ModelFileError);
+  m.bearing_correction_m[3] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(pp::serialize_model(m), pp::ModelFileError);
 }
 
 TEST(ModelFile, wrong_shape_is_refused_even_with_a_valid_crc) {

@@ -230,6 +230,7 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
     std::memcpy(record_.person_id, person_.person_id, sizeof record_.person_id);
     if (out_.stop_event.reason == control::StopReason::kStopSignal) {
       std::memcpy(record_.stop_source, stop_.source, sizeof record_.stop_source);
+      record_.stop_sender_stamp_ns = stop_.sender_stamp_ns;
     }
     pending_record_ = true;
   }

@@ -91,6 +91,7 @@ void take_stop(const msg::Stop& stop, control::TimeNs received, StopSample& samp
   ++sample.stop_sequence;
   sample.stop_received = received;
   comms::set_string(sample.source, comms::get_string(stop.source));
+  sample.sender_stamp_ns = comms::to_nanoseconds(stop.stamp);
 }
 
 void take_reset(const msg::Reset& /*reset*/, StopSample& sample) noexcept { ++sample.reset_sequence; }
@@ -203,6 +204,7 @@ msg::StopEvent stop_event_message(const StopRecord& r, const RoomSample& room,
   m.approach_sequence = r.approach_sender_sequence;
   m.reason = to_idl_reason(e.reason);
   comms::set_string(m.stop_source, comms::get_string(r.stop_source));
+  m.stop_stamp = comms::to_time(r.stop_sender_stamp_ns);
   m.stop_distance = static_cast<float>(e.stop_distance);
   m.trigger_distance = static_cast<float>(e.distance_at_trigger);
   m.trigger_speed = r.trigger_speed;

@@ -110,7 +110,7 @@ class HilStudySource final : public StudyTrialSource {
     so.answer_timeout = h_.answer_timeout;
     so.source = "study";
     so.seed = o_.seed;
-    so.before_approach = [&](int i, double bearing) {
+    so.before_approach = [&](int i, double bearing, double start_m) {
       DaemonLink& link = rig_.link();
       link.discard_events();  // run_session has its own StopEvent reader
       rig_.release_late_stop(true);
@@ -128,11 +128,11 @@ class HilStudySource final : public StudyTrialSource {
       user_->begin_trial(bearing);
       planted[offset_ + static_cast<std::size_t>(i)] = user_->outlier_trial();
       // Scene bearings are the IDL's negated (session.hpp).
-      if (!rig_.place_person_ahead(-bearing, h_.start_distance_m, room_)) {
+      if (!rig_.place_person_ahead(-bearing, start_m, room_)) {
         std::fprintf(stderr, "study: no base pose from the simulator\n");
         return false;
       }
-      if (!link.wait_person_at(h_.start_distance_m, 0.05, h_.ready_timeout)) {
+      if (!link.wait_person_at(start_m, 0.05, h_.ready_timeout)) {
         std::fprintf(stderr,
                      "study: the base is not ready for the next trial (mode %d, latched %d, "
                      "person distance %.3f m, stop reason %s)\n",
@@ -204,11 +204,18 @@ class HilStudySource final : public StudyTrialSource {
         stats_.travel_s.push_back(r.travel_s);
         stats_.trial_overhead_s.push_back(r.trial_s - r.travel_s);
       }
-      if (r.source != pp::StopSource::kPerson || !r.stop_distance_m) continue;
-      ++stats_.person_stops;
+      const bool floor_halt = r.censoring == pp::Censoring::kCloserThan;
+      if ((r.source != pp::StopSource::kPerson && !floor_halt) || !r.stop_distance_m) continue;
+      if (!floor_halt) ++stats_.person_stops;
       SimTrial t;
       t.bearing_rad = r.bearing_rad;
       t.stop_distance_m = *r.stop_distance_m;
+      t.start_m = r.start_distance_m;
+      t.speed_mps = h_.speed_mps;
+      t.press_distance_m = r.press_distance_m;
+      t.press_speed_mps = r.press_speed_mps.value_or(h_.speed_mps);
+      t.censoring = r.censoring;
+      t.preference_m = user_->profile().preferred_distance_m(r.bearing_rad);
       t.planted_outlier = trial_planted[k];
       t.trial_row = r.trial_row;
       t.scene = pp::scene_from_json(r.scenario_json);
@@ -220,7 +227,8 @@ class HilStudySource final : public StudyTrialSource {
   void flag_outliers(PersonResult& r) override {
     const auto record = store_.find_person(person_);
     if (!record) return;
-    const auto ids = pp::outlier_stop_ids(pp::person_stops(store_, record->id), options_for(r));
+    const auto ids = pp::outlier_stop_ids(pp::person_stops(store_, record->id), options_for(r),
+                                          r.reaction_time_s);
     for (auto* set : {&r.atl_train, &r.rs_train, &r.validation, &r.test}) {
       for (auto& t : *set) {
         t.outlier = std::find(ids.begin(), ids.end(), t.trial_row) != ids.end();
@@ -298,6 +306,9 @@ class HilStudySource final : public StudyTrialSource {
     po.labels = o_.labels;
     po.fine_tune = o_.fine_tune;
     po.learning_rates = o_.learning_rates;
+    po.label_model.reaction_time_s = r.reaction_time_s;  // the study's task measured it
+    po.reaction_time_from_store = false;
+    po.correction = o_.correction;
     return po;
   }
   // Distinct per person and condition, never the general model's: the swap is visible.

@@ -107,6 +107,20 @@ class Engine {
   std::uint32_t model_version_id() const noexcept { return model_version_id_; }
   ScoreMode score_mode() const noexcept { return score_mode_; }
   float tau_default() const noexcept { return tau_default_; }
+  // RT. The model's bearing correction at this bearing (model_file.hpp), m; 0 without one.
+  double bearing_correction_m(double bearing_rad) const noexcept {
+    if (!has_correction_ || !std::isfinite(bearing_rad)) return 0.0;
+    constexpr double kStep = 6.283185307179586 / kBearingCorrectionKnots;
+    double u = std::fmod(bearing_rad, 6.283185307179586);
+    if (u < 0) u += 6.283185307179586;
+    const double x = u / kStep;
+    const int k = static_cast<int>(x) % kBearingCorrectionKnots;
+    const double f = x - std::floor(x);
+    const double a = correction_[static_cast<std::size_t>(k)];
+    const double b = correction_[static_cast<std::size_t>((k + 1) % kBearingCorrectionKnots)];
+    return a + f * (b - a);
+  }
+  bool has_bearing_correction() const noexcept { return has_correction_; }
   const SavitzkyGolay& smoother() const noexcept { return sg_; }
   EngineIsa isa() const noexcept { return isa_; }
   // Selects a kernel set; false (and no change) when the CPU lacks it.
@@ -211,6 +225,8 @@ class Engine {
   std::uint32_t model_version_id_ = 0;
   ScoreMode score_mode_ = ScoreMode::kExpectation;
   float tau_default_ = 50.0f;
+  std::array<float, kBearingCorrectionKnots> correction_{};
+  bool has_correction_ = false;
   std::array<float, kSgMaxWindow> sg_center_{};  // the SG centre row (int8 argmax)
   float argmax_tol_ = 0.0f;  // near-tie margin of argmax_score, 8 x 2^-24 (w + 3) max_i sum_j |c_ij|
   EngineIsa isa_ = EngineIsa::kPortable;

@@ -7,6 +7,10 @@
 //   f32 mean[14] | f32 std[14] | u32 sg_window | u32 sg_order | u32 score_mode | f32 tau_default
 //   per layer: u32 in | u32 out | u32 activation | f32 weight[out*in] (row-major) | f32 bias[out]
 //   u32 crc32 of every byte before it
+// v2 (a personal model with a bearing correction): v1's bytes up to the last layer, then
+//   u32 correction_count (kBearingCorrectionKnots) | f32 correction_m[count] | u32 crc32
+// serialize_model() writes v1 when the model has no correction (a general model's file is the
+// same bytes as before v2) and v2 when it has one; both versions load.
 #pragma once
 
 #include <cstddef>
@@ -21,7 +25,15 @@
 
 namespace proxbase::proxemics {
 
-inline constexpr std::uint32_t kModelFileVersion = 1;
+inline constexpr std::uint32_t kModelFileVersion = 2;  // the newest this build reads and writes
+inline constexpr std::uint32_t kOldestModelFileVersion = 1;
+// The bearing correction (docs/personalization.md, "The personal model"): metres added to the
+// network's comfort distance, at bearings k * 5 degrees (k = 0..71, the predictor's convention),
+// linearly interpolated in between and around the circle. A person's preference can change
+// within 10-20 degrees (a bad ear, a favourite side), faster than the network's response to
+// bearing; the correction is fitted to the person's own stops after fine-tuning.
+inline constexpr int kBearingCorrectionKnots = 72;
+inline constexpr float kMaxBearingCorrectionM = 1.0f;  // a larger |value| is refused
 inline constexpr int kScoreClasses = 101;  // scores 0..100
 // The largest model file load_model_file() reads. The engine's network is 14-64-64-64-101
 // (about 60 KB); 16 MiB leaves room for much wider models while a wrong path (a disk image, a log,
@@ -48,6 +60,7 @@ struct ModelData {
   ScoreMode score_mode = ScoreMode::kExpectation;
   float tau_default = 50.0f;
   std::vector<LayerData> layers;  // output layer last; logits over kScoreClasses (softmax applied)
+  std::vector<float> bearing_correction_m;  // empty, or kBearingCorrectionKnots values (v2)
 };
 
 class ModelFileError : public std::runtime_error {

@@ -36,6 +36,7 @@ struct StopSample {
   std::uint32_t reset_sequence = 0;  // Reset samples received
   control::TimeNs stop_received = 0; // own monotonic receive time of the latest Stop (0 = none)
   char source[kIdLength] = {};       // source of the latest Stop
+  std::int64_t sender_stamp_ns = 0;  // its Stop_.stamp (sender's wall clock), echoed in StopEvent
 };
 
 struct ApproachSample {
@@ -99,6 +100,7 @@ struct StopRecord {
   double person_yaw = 0.0;       // rad, world
   char person_id[kIdLength] = {};
   char stop_source[kIdLength] = {};
+  std::int64_t stop_sender_stamp_ns = 0;  // the Stop's own stamp (user stops only)
 };
 
 struct Ports {

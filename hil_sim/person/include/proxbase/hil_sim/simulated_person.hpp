@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace proxbase::hil_sim {
@@ -41,6 +42,15 @@ struct PersonProfile {
   double max_m = 1.5;
   double virtual_scale = 1.0;     // virtual-condition preference = scale * d(theta) + offset
   double virtual_offset_m = 0.0;
+  // The extended population (draw_extended_population; all 0 in the family above):
+  std::string kind = "family";
+  double bump_m = 0.0;            // + bump * exp(-((theta - c) / w)^2 / 2): > 0 a bump (a bad
+  double bump_center_rad = 0.0;   // ear: more room on a narrow range), < 0 a dip (a favourite
+  double bump_width_rad = 0.2;    // side)
+  double step_m = 0.0;            // + step * tanh(theta / 5 deg): a strong left/right step
+  // Presses this much sooner than their reaction time says (they see the robot coming and
+  // anticipate its arrival): the trial's delay is the reaction delay minus this, >= 0.05 s.
+  double anticipation_s = 0.0;
 
   double preferred_distance_m(double bearing_rad) const noexcept;
   // In the virtual condition; at least kMinVirtualPreferenceM.
@@ -71,6 +81,21 @@ struct PopulationOptions {
 std::vector<PersonProfile> draw_population(int people, std::uint64_t seed,
                                            const PopulationOptions& options = {});
 
+// People unlike the family above (issue 26's population), in equal numbers of each kind, in
+// this order (person i is of kind i % 8):
+//   family      draw_population's person, but reacting in 0.5-0.9 s
+//   bump        a narrow bump: +0.2..0.45 m over 8-15 deg somewhere in -75..75 deg
+//   dip         a narrow dip: -0.15..0.35 m over 8-15 deg
+//   step        a strong left/right step: +-0.15..0.35 m across straight ahead
+//   roomy       front 1.6-2.2 m (more than a 2 m start gives)
+//   close       front 0.4-0.6 m (some stops would be nearer than the 0.35 m floor)
+//   anticipator presses 0.2-0.45 s sooner than their measured reaction time says
+//   noisy       stop noise 8-15 cm and 10-20 % outlier presses
+// Every kind: reaction delay mean 0.5-0.9 s (sd 0.05-0.15 s), the preference clamped to
+// 0.25-2.4 m. The virtual-condition traits are drawn as in draw_population.
+const std::vector<std::string>& extended_population_kinds();
+std::vector<PersonProfile> draw_extended_population(int people, std::uint64_t seed);
+
 // Decides when a person presses Stop while the robot approaches. Feed it the robot's distance
 // over time (any rate); it answers "send Stop now" once, after the reaction delay.
 class VirtualUser {
@@ -84,6 +109,11 @@ class VirtualUser {
   // at the first update at or after (time the robot crossed the intended distance + delay).
   bool update(double t_s, double distance_m);
 
+  // The companion's reaction-time task as this person does it: `taps` reaction times (s), from
+  // their reaction delay (no anticipation: the target's moment cannot be foreseen), with an
+  // occasional anticipation (a tap before the target, 8 %) or lapse (looked away, 5 %). A
+  // stream of its own: the trials are the same whether or not the task is done.
+  std::vector<double> reaction_task(int taps);
   const PersonProfile& profile() const noexcept { return profile_; }
   double intended_stop_m() const noexcept { return intended_m_; }
   double reaction_delay_s() const noexcept { return delay_s_; }
@@ -93,6 +123,7 @@ class VirtualUser {
  private:
   PersonProfile profile_;
   std::mt19937_64 rng_;
+  std::mt19937_64 task_rng_;
   double intended_m_ = 0;
   double delay_s_ = 0;
   bool outlier_ = false;
@@ -113,7 +144,8 @@ struct ApproachOptions {
 };
 struct ApproachOutcome {
   double stop_distance_m = 0;   // where the robot came to rest
-  double stop_command_m = 0;    // distance when the Stop arrived
+  double stop_command_m = 0;    // distance when the Stop arrived (= pressed: no link in-process)
+  double press_speed_mps = 0;   // the robot's speed then
   double duration_s = 0;
   bool stopped_by_person = false;
 };

@@ -15,10 +15,12 @@
 #include <vector>
 
 #include "proxbase/hil_sim/simulated_person.hpp"
+#include "proxbase/personalize/bearing_correction.hpp"
 #include "proxbase/personalize/fine_tune.hpp"
 #include "proxbase/personalize/isolation_forest.hpp"
 #include "proxbase/personalize/labels.hpp"
 #include "proxbase/personalize/offline_model.hpp"
+#include "proxbase/personalize/personalize.hpp"
 #include "proxbase/personalize/preference_store.hpp"
 #include "proxbase/personalize/samplers.hpp"
 #include "proxbase/personalize/stats.hpp"
@@ -27,6 +29,8 @@ namespace proxbase::hil_sim {
 
 // A 7 m x 5 m conference room, the person seated in the middle facing the long side.
 proxemics::Scene default_study_room();
+// The study's approach: 0.3 m/s, the drives' quick stop after a Stop, the robot's 0.35 m floor.
+ApproachOptions study_approach();
 
 struct StudyOptions {
   int people = 24;
@@ -49,7 +53,24 @@ struct StudyOptions {
   personalize::LabelOptions labels;
   personalize::ComfortOptions comfort;
   PopulationOptions population;
-  ApproachOptions approach;
+  // "family" (draw_population, the project's own people) or "extended" (people unlike them,
+  // draw_extended_population).
+  std::string population_kind = "family";
+  ApproachOptions approach = study_approach();
+  // Each approach starts as far as the room allows along its bearing (up to 3 m,
+  // personalize::start_distance_in_room), as the companion's sessions do; false: approach.start_m.
+  bool start_from_room = true;
+  // The label (docs/personalization.md): true, press distance + speed x the person's reaction
+  // time (measured by the companion's task, reaction_task), censored trials as one-sided
+  // constraints; false, the distance at rest (the old label, for comparison).
+  bool corrected_labels = true;
+  bool reaction_task = true;       // false: every person gets kReactionTimePriorS
+  personalize::BearingCorrectionOptions correction;  // the personal model's
+  bool fine_tune_network = true;
+  // The bearing correction also fits the validation stops (fine-tuning only chose its epoch and
+  // rate on them): every stop the person made counts.
+  bool correction_uses_validation = true;   // false: the personal model = the general network + correction
+  double smoother_width_deg = 20;  // the kernel-smoother baseline's Gaussian sd
   personalize::BearingRange range;
   personalize::AtlSampler::Options atl;
   proxemics::Scene room = default_study_room();  // room and person pose (robot pose ignored)
@@ -57,12 +78,24 @@ struct StudyOptions {
 
 struct SimTrial {
   double bearing_rad = 0;
-  double stop_distance_m = 0;
+  double stop_distance_m = 0;      // at rest
+  double start_m = 0;              // where the approach started
+  double speed_mps = 0;            // commanded
+  std::optional<double> press_distance_m;  // the person's press (empty: halted at the floor)
+  double press_speed_mps = 0;
+  personalize::Censoring censoring = personalize::Censoring::kNone;
+  double preference_m = 0;         // the simulated truth at this bearing (evaluation only)
   bool outlier = false;        // flagged by the Isolation Forest
   bool planted_outlier = false;  // the simulated person's distracted press (ground truth)
   std::int64_t trial_row = 0;    // preference-store id (HIL study); 0 in-process
   std::optional<proxemics::Scene> scene;  // the recorded scene (HIL); in-process: options.room
 };
+
+// What a trial says about the preference, by the store's label model
+// (personalize::trial_observation); corrected = false: the old at-rest label, censored trials
+// dropped.
+std::optional<personalize::TrialObservation> sim_observation(const SimTrial& trial,
+                                                             double reaction_time_s, bool corrected);
 
 // What a HIL study measured for one person (absent in-process).
 struct HilPersonStats {
@@ -80,10 +113,11 @@ struct HilPersonStats {
 
 struct ConditionResult {
   double mae = 0;            // score MAE on the test labels
-  double comfort_cm = 0;     // mean |comfort distance - stop distance| over the test trials
-  // mean |comfort distance - the person's expected stop| at the test bearings (the simulated
-  // ground truth: preferred distance minus mean reaction travel and braking; no trial noise)
-  double comfort_truth_cm = 0;
+  // mean |comfort distance - where the test trials came to rest| (the at-rest figure)
+  double comfort_cm = 0;
+  // mean |comfort distance - the person's preference| at the test bearings (the headline: the
+  // simulated truth, where the person wants the robot; no trial noise)
+  double comfort_pref_cm = 0;
   double bearing_sd_deg = 0; // spread of the training bearings (0 for the general model)
   double learning_rate = 0;
   personalize::FineTuneReport report;
@@ -91,7 +125,13 @@ struct ConditionResult {
 
 struct PersonResult {
   PersonProfile profile;
-  ConditionResult general, atl, rs;
+  // atl, rs: the personal models (fine-tuned + bearing correction); rs_network: FT-RS alone;
+  // smoother, own_median: baselines over the person's RS training preferences (no model).
+  ConditionResult general, atl, rs, rs_network, smoother, own_median;
+  double reaction_time_s = 0;      // what the labels used (measured, or the prior)
+  bool reaction_measured = false;
+  int censored_trials = 0;         // all sets
+  personalize::BearingCorrectionReport rs_correction;
   double ks_atl_vs_rs = 0;   // KS statistic between the ATL and RS training bearings
   int outliers_removed = 0;
   int planted_outliers = 0;
@@ -122,7 +162,18 @@ struct StudySummary {
   double mean_mae_rs = 0, sd_mae_rs = 0;
   double improvement_atl = 0, improvement_rs = 0;  // relative to general, fraction
   double median_cm_general = 0, median_cm_atl = 0, median_cm_rs = 0;
-  double median_truth_cm_general = 0, median_truth_cm_atl = 0, median_truth_cm_rs = 0;
+  // The headline: vs the person's preference; and the baselines.
+  double median_pref_cm_general = 0, median_pref_cm_atl = 0, median_pref_cm_rs = 0;
+  double median_pref_cm_rs_network = 0, median_pref_cm_smoother = 0, median_pref_cm_own_median = 0;
+  personalize::PairedTTest rs_vs_smoother_pref, rs_vs_general_pref;  // lower-tailed, cm
+  struct Kind {
+    std::string kind;
+    int people = 0;
+    double general = 0, rs = 0, rs_network = 0, smoother = 0, own_median = 0, atl = 0;  // median cm
+    personalize::PairedTTest rs_vs_smoother, rs_vs_general;
+  };
+  std::vector<Kind> kinds;         // per person kind, in population order
+  int censored_trials = 0;
   personalize::PairedTTest rs_vs_atl, rs_vs_general, atl_vs_general, atl_vs_rs;  // Table I rows (lower-tailed)
   personalize::Correlation spread_vs_mae;   // bearing sd vs MAE, ATL and RS models pooled
   personalize::Correlation ks_vs_atl_mae;   // KS(ATL, RS) vs FT-ATL MAE
@@ -190,6 +241,8 @@ std::uint64_t person_seed(std::uint64_t study_seed, int person_id) noexcept;
 // Where this person, on average, stops the robot approaching at that bearing.
 double expected_stop_distance_m(const PersonProfile& person, double bearing_rad,
                                 const ApproachOptions& approach);
+// The population a study of these options draws.
+std::vector<PersonProfile> study_population(const StudyOptions& options);
 
 // Records every person's stops (the four physical sets and the virtual trials, each a session
 // with its Condition; person "sim-<id>") in a preference store, in-process results only (a HIL

@@ -10,12 +10,35 @@
 #include <string>
 #include <vector>
 
+#include "proxbase/personalize/bearing_correction.hpp"
 #include "proxbase/personalize/fine_tune.hpp"
 #include "proxbase/personalize/isolation_forest.hpp"
 #include "proxbase/personalize/labels.hpp"
 #include "proxbase/personalize/preference_store.hpp"
+#include "proxbase/personalize/reaction_time.hpp"
 
 namespace proxbase::personalize {
+
+// What one stored trial says about the person's preference (docs/personalization.md, "The
+// label"): a distance and on which side of it the preference lies (kNone: at it). Empty for a
+// trial that says nothing (a timeout, someone else's Stop, a fault, the virtual condition, a
+// comfort-distance halt the person let happen).
+struct TrialObservation {
+  double distance_m = 0;
+  Censoring censoring = Censoring::kNone;
+};
+struct LabelModel {
+  double reaction_time_s = 0.5;  // the person's (reaction_time_or_prior)
+  // Rows recorded before v6 have no press distance: the press is reconstructed from the at-rest
+  // distance as at rest + commanded speed^2 / (2 x this) (a user Stop is the drives' quick stop,
+  // robot config limits.quick_stop_decel).
+  double legacy_brake_decel_mps2 = 1.5;
+};
+std::optional<TrialObservation> trial_observation(const TrialRecord& trial, const LabelModel& model);
+// The uncensored preference of a person's stop (trial_observation's distance when kNone).
+std::optional<double> trial_preference_m(const TrialRecord& trial, double reaction_time_s);
+// The person's reaction time for labels: their latest valid test, else kReactionTimePriorS.
+double person_reaction_time_s(const PreferenceStore& store, std::int64_t person_row);
 
 struct PersonalizeOptions {
   // The last validation_fraction of the person's RS-session trials (at least
@@ -33,6 +56,13 @@ struct PersonalizeOptions {
   // looks at ALL the person's stops (a stop is judged against everything the person did).
   std::vector<std::int64_t> training_sessions;
   std::vector<std::int64_t> validation_sessions;
+  // The label model; its reaction time is the person's (person_reaction_time_s) unless set.
+  LabelModel label_model;
+  bool reaction_time_from_store = true;
+  // The personal model = the fine-tuned network + this bearing correction (bearing_correction.hpp)
+  // of the training trials' exact preferences, found through `comfort` (the robot's search).
+  BearingCorrectionOptions correction;
+  ComfortOptions comfort;
 };
 
 struct PersonalizeResult {
@@ -40,15 +70,19 @@ struct PersonalizeResult {
   FineTuneReport report;
   std::int64_t model_version_row = 0;  // id in model_versions
   std::vector<std::int64_t> training_trial_ids, validation_trial_ids, outlier_trial_ids;
+  double reaction_time_s = 0;  // what the labels used
+  BearingCorrectionReport correction;
+  int censored_training_trials = 0;
 };
 
-// The person's stops (stop source "person", with a distance, the physical condition: what the
-// base itself should keep) in store order, and the ids of
-// those the Isolation Forest flags as outliers (empty when options.remove_outliers is false).
-// personalize_person() removes exactly these.
+// The person's physical trials that say something about their preference (trial_observation:
+// their own stops, and halts at the floor) in store order, and the ids of the uncensored ones
+// the Isolation Forest flags as outliers, judged on their corrected preference (empty when
+// options.remove_outliers is false). personalize_person() removes exactly these.
 std::vector<TrialRecord> person_stops(const PreferenceStore& store, std::int64_t person_row);
 std::vector<std::int64_t> outlier_stop_ids(const std::vector<TrialRecord>& stops,
-                                           const PersonalizeOptions& options);
+                                           const PersonalizeOptions& options,
+                                           double reaction_time_s = kReactionTimePriorS);
 
 // Throws StoreError naming the store and SQLite's findings when store.integrity_problems() is
 // not empty: a damaged store can still return rows, and a model must not be fine-tuned on them.

@@ -22,13 +22,14 @@
 #include <string>
 #include <vector>
 
+#include "proxbase/personalize/labels.hpp"
 #include "proxbase/proxemics/features.hpp"
 
 struct sqlite3;
 
 namespace proxbase::personalize {
 
-inline constexpr int kSchemaVersion = 5;
+inline constexpr int kSchemaVersion = 6;
 
 class StoreError : public std::runtime_error {
  public:
@@ -46,6 +47,18 @@ StopSource stop_source_from_string(const std::string& text);  // throws StoreErr
 enum class Condition { kPhysical, kVirtual };
 const char* to_string(Condition condition) noexcept;
 Condition condition_from_string(const std::string& text);  // throws StoreError
+
+// One reaction-time test of a person (the companion's task): every tap's reaction time, which
+// of them were kept (reaction_time.hpp drops anticipations, lapses and outliers), and the
+// person's reaction time from the kept ones.
+struct ReactionTestRecord {
+  std::int64_t id = 0;
+  std::int64_t person_id = 0;
+  std::vector<double> taps_s;
+  std::vector<bool> kept;
+  double reaction_time_s = 0;
+  std::int64_t recorded_at_ns = 0;
+};
 
 // The System Usability Scale: ten statements answered 1 (strongly disagree) .. 5 (strongly
 // agree), in Brooke's order (odd items positive, even items negative).
@@ -100,6 +113,14 @@ struct TrialRecord {
   std::optional<double> predicted_comfort_m;
   std::optional<std::uint32_t> model_version;
   Condition condition = Condition::kPhysical;
+  // What happened at the person's press (v6; empty for older rows and for halts):
+  std::optional<double> press_distance_m;    // when the Stop was pressed on the tablet: the
+                                             // trigger distance + speed x link latency
+  std::optional<double> trigger_distance_m;  // when the daemon took the Stop (StopEvent)
+  std::optional<double> press_speed_mps;     // the base's speed then
+  std::optional<double> link_latency_s;      // tap stamped by the companion -> daemon trigger
+  std::string stop_sender;                   // the Stop message's source ("tablet", ...)
+  Censoring censoring = Censoring::kNone;
 };
 
 struct ModelVersionRecord {
@@ -127,6 +148,9 @@ class PreferenceStore {
   PreferenceStore& operator=(const PreferenceStore&) = delete;
 
   int schema_version() const;
+  // user_version as found on open, before the migrations ran (== schema_version(): nothing
+  // migrated; 0: a new store).
+  int opened_at_version() const noexcept { return opened_at_version_; }
   std::filesystem::path path() const;  // the database file, as SQLite resolved it
 
   // SQLite's PRAGMA integrity_check on the open file: empty when it answers "ok", else its
@@ -146,6 +170,12 @@ class PreferenceStore {
   std::int64_t record_sus(std::int64_t person_id, std::optional<std::int64_t> session_id,
                           const SusAnswers& answers);
   std::vector<SusRecord> sus_for_person(std::int64_t person_id) const;
+
+  // Commits one reaction-time test; throws StoreError on a NaN tap or a time outside (0, 5) s.
+  std::int64_t record_reaction_test(std::int64_t person_id, const std::vector<double>& taps_s,
+                                    const std::vector<bool>& kept, double reaction_time_s);
+  std::vector<ReactionTestRecord> reaction_tests_for_person(std::int64_t person_id) const;
+  std::optional<ReactionTestRecord> latest_reaction_test(std::int64_t person_id) const;
 
   std::int64_t begin_session(std::int64_t person_id, const std::string& sampler,
                              int planned_trials, const std::string& room_json = "{}");
@@ -168,7 +198,8 @@ class PreferenceStore {
   // keeps their rows. Model versions of others derived from theirs lose only the parent link.
   // The model files named by the removed versions are the caller's to delete (file_paths).
   struct ForgetReport {
-    std::int64_t sessions = 0, trials = 0, sus_responses = 0, model_versions = 0;
+    std::int64_t sessions = 0, trials = 0, sus_responses = 0, model_versions = 0,
+                 reaction_tests = 0;
     std::vector<std::string> model_files;
   };
   ForgetReport forget_person(std::int64_t person_id);
@@ -181,6 +212,7 @@ class PreferenceStore {
   void migrate();
   std::vector<TrialRecord> query_trials(const char* where_sql, std::int64_t key) const;
   sqlite3* db_ = nullptr;
+  int opened_at_version_ = 0;
 };
 
 // SHA-256 of a file's bytes, lower-case hex (the model file hash kept with each version).

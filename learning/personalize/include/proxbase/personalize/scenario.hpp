@@ -21,6 +21,17 @@ namespace proxbase::personalize {
 proxemics::Scene scene_on_ray(const proxemics::Scene& base, double bearing_rad,
                               double distance_m) noexcept;
 
+// Where an approach at this bearing starts: the farthest distance <= max_m (1 cm steps) at which
+// the robot, a disc of clearance_m, stands wholly inside base's room; never below min_m (a room
+// too small for min_m gives min_m, and the approach is the caller's to refuse). Rooms allow
+// more room than a constant 2 m along most bearings, and a person who wants more than the start
+// distance can only press at once (a censored trial).
+inline constexpr double kMaxStartDistanceM = 3.0;
+inline constexpr double kStartClearanceM = 0.35;
+double start_distance_in_room(const proxemics::Scene& base, double bearing_rad,
+                              double max_m = kMaxStartDistanceM, double min_m = 1.0,
+                              double clearance_m = kStartClearanceM) noexcept;
+
 // A rectangular room [x0, x1] x [y0, y1] (m, scene frame) with the person at `person` facing
 // orientation_rad: the usual set-up of a preference session.
 proxemics::Scene rectangular_room_scene(double x0, double y0, double x1, double y1,

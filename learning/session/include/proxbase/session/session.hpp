@@ -2,11 +2,17 @@
 // logic behind `proxbase session`. Per trial:
 //   1. the sampler's bearing -> ApproachCommand (HALT_ON_USER_STOP, trial id, sequence number);
 //   2. wait for the StopEvent echoing that sequence. USER_STOP is the person's preference;
-//      COMFORT_DISTANCE / MIN_DISTANCE are the base's own halts (personalize::StopSource::kComfortHalt), a
+//      COMFORT_DISTANCE / MIN_DISTANCE / SAFETY_FLOOR are the base's own halts
+//      (personalize::StopSource::kComfortHalt; MIN_DISTANCE and SAFETY_FLOOR are censored
+//      trials, "wants it closer than where it halted", and the session goes on), a
 //      CANCELLED one is kOperator, no event within stop_timeout is kTimeout (a CANCEL is then
 //      sent so the base does not keep going), anything else (watchdogs, faults) kAborted and the
 //      session ends: a fault needs an operator, not an automatic Reset;
-//   3. record the trial with the full scenario (committed before the next step);
+//   3. record the trial with the full scenario and what happened at the press (committed before
+//      the next step): the daemon's trigger distance and speed, the link latency from the Stop's
+//      own stamp (the companion stamps the tablet's tap) to the trigger, the press distance =
+//      trigger distance + speed x latency, the Stop's sender, and a press before the base had
+//      travelled kEarlyPressWindowS censored as "wants more room than this" (labels.hpp);
 //   4. publish a SessionPrompt from the question set, wait for the SessionAnswer (or the timeout)
 //      and store the answer text ("" = none) on the recorded trial;
 //   5. after a USER_STOP publish Reset: the user's stop is latched and would block the next
@@ -31,13 +37,19 @@
 #include "proxbase/personalize/preference_store.hpp"
 #include "proxbase/personalize/questions.hpp"
 #include "proxbase/personalize/samplers.hpp"
+#include "proxbase/personalize/scenario.hpp"
 
 namespace proxbase::session {
 
 struct SessionOptions {
   std::string person;               // external id (store) and ApproachCommand.person_id
   int trials = 10;
-  double start_distance_m = 2.0;    // m, where each approach starts (docs/design.md §6: ~2 m)
+  double start_distance_m = 2.0;    // m, where each approach starts without a room
+  // The room the approaches run in (scene frame, the person's pose): when set, each trial starts
+  // as far out as the room allows along its bearing, up to max_start_distance_m
+  // (personalize::start_distance_in_room), so a person who wants much room can show it.
+  std::optional<proxemics::Scene> room;
+  double max_start_distance_m = personalize::kMaxStartDistanceM;
   double speed_mps = 0.33;          // m/s, the study's approach speed
   double min_distance_m = 0.3;      // m, safety floor: the base halts here (MIN_DISTANCE)
   std::chrono::milliseconds connect_timeout{10'000};  // wait for the daemon's readers
@@ -61,7 +73,7 @@ struct SessionOptions {
   // Virtual condition: the robot shown on the tablet halts with this deceleration after the
   // press, as the base would (limits.decel).
   double virtual_decel_mps2 = 0.5;
-  std::function<bool(int index, double bearing_rad)> before_approach;
+  std::function<bool(int index, double bearing_rad, double start_m)> before_approach;
   std::function<void(int index)> approach_sent;
   // The household object the robot fetches for trial `index` (the study's activity), told
   // before the approach: the object whose question follows the stop (the dialogue's next item).
@@ -75,6 +87,10 @@ struct SessionTrialReport {
   double bearing_rad = 0;           // scene convention, as stored
   personalize::StopSource source = personalize::StopSource::kTimeout;
   std::optional<double> stop_distance_m;
+  double start_distance_m = 0;      // where this approach started
+  std::optional<double> press_distance_m;  // TrialRecord's (person stops)
+  std::optional<double> press_speed_mps;
+  personalize::Censoring censoring = personalize::Censoring::kNone;
   std::uint8_t stop_reason = 0;     // StopEvent.reason (0 on timeout)
   std::optional<double> predicted_comfort_m;  // the robot's model along this bearing, m
   std::optional<std::uint32_t> model_version; // ... and its version

@@ -1,0 +1,89 @@
+#include "proxbase/personalize/bearing_correction.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "proxbase/mapping/gp.hpp"
+
+namespace proxbase::personalize {
+
+std::vector<float> fit_bearing_correction(const std::vector<double>& bearings,
+                                          const std::vector<double>& residuals,
+                                          const BearingCorrectionOptions& o,
+                                          BearingCorrectionReport* report) {
+  BearingCorrectionReport r;
+  r.points = static_cast<int>(bearings.size());
+  std::vector<float> knots;
+  if (!o.enabled || static_cast<int>(bearings.size()) < o.min_points ||
+      bearings.size() != residuals.size()) {
+    if (report) *report = r;
+    return knots;
+  }
+  std::vector<double> x;
+  for (double b : bearings) x.push_back(std::remainder(b, 2.0 * std::numbers::pi));
+  mapping::GpGrid grid;
+  grid.length_scales = o.length_scales;
+  grid.alphas = o.alphas;
+  grid.noise_ratios = o.noise_ratios;
+  const auto fit = mapping::fit_gp_marginal_likelihood(x, residuals, grid);
+  const mapping::GaussianProcess gp(x, residuals, fit.hyper);
+  r.length_scale_rad = fit.hyper.kernel.length_scale;
+  r.noise_ratio = fit.hyper.noise_variance / fit.hyper.kernel.signal_variance;
+  r.mean_residual_m = gp.prior_mean();
+  for (int k = 0; k < proxemics::kBearingCorrectionKnots; ++k) {
+    // Knot k is at k * 5 degrees; the GP's inputs are in (-pi, pi].
+    const double b = std::remainder(k * 2.0 * std::numbers::pi / proxemics::kBearingCorrectionKnots,
+                                    2.0 * std::numbers::pi);
+    const double v = std::clamp(gp.predict(b), -o.max_abs_m, o.max_abs_m);
+    r.max_abs_m = std::max(r.max_abs_m, std::abs(v));
+    knots.push_back(static_cast<float>(v));
+  }
+  r.applied = true;
+  if (report) *report = r;
+  return knots;
+}
+
+proxemics::ModelData with_bearing_correction(
+    const proxemics::ModelData& model, const std::vector<BearingObservation>& observations,
+    const ComfortOptions& comfort, const BearingCorrectionOptions& o,
+    const std::function<std::string(const proxemics::ModelData&)>& gate,
+    BearingCorrectionReport* report) {
+  proxemics::ModelData base = model;
+  base.bearing_correction_m.clear();
+  BearingCorrectionReport r;
+  if (!o.enabled || static_cast<int>(observations.size()) < o.min_points) {
+    r.points = static_cast<int>(observations.size());
+    if (report) *report = r;
+    return base;
+  }
+  const OfflineModel network(base);
+  std::vector<double> b, res;
+  for (const auto& obs : observations) {
+    const double c = comfort_distance(network, obs.scene, obs.bearing_rad, comfort);
+    b.push_back(obs.bearing_rad);
+    res.push_back(obs.preference_m - c);
+  }
+  auto knots = fit_bearing_correction(b, res, o, &r);
+  if (knots.empty()) {
+    if (report) *report = r;
+    return base;
+  }
+  proxemics::ModelData out = base;
+  for (int attempt = 0; attempt <= 4; ++attempt) {
+    out.bearing_correction_m = knots;
+    const std::string refusal = gate ? gate(out) : std::string();
+    if (refusal.empty()) {
+      if (report) *report = r;
+      return out;
+    }
+    r.gate_refusal = refusal;
+    ++r.gate_shrinks;
+    for (float& v : knots) v *= 0.5f;
+  }
+  r.applied = false;
+  if (report) *report = r;
+  return base;
+}
+
+}  // namespace proxbase::personalize
