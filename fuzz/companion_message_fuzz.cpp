@@ -2,9 +2,11 @@
 // WebSocket text message from the app goes through, on arbitrary text.
 // Oracles: a returned message's spec is one of message_specs() and names the message's type and
 // the input's "type"; its body holds exactly the spec's fields (none for stop), each of its
-// declared kind and within its length or range; the body dumps (valid UTF-8). A refusal has a
-// reason, and the reason dumps too (the companion sends it back in an `error` message).
+// declared kind and within its length or range (a number array's elements finite); the body
+// dumps (valid UTF-8). A refusal has a reason, and the reason dumps too (the companion sends it
+// back in an `error` message).
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -99,6 +101,16 @@ void check_field(const pc::FieldSpec& f, const json& v) {
       FUZZ_CHECK(v.is_array() && v.size() == f.count, ("not `count` elements: " + name).c_str());
       for (const json& e : v)
         FUZZ_CHECK(in_range(e, f.min, f.max), ("an element outside min..max: " + name).c_str());
+      return;
+    case pc::FieldKind::kNumberArray:
+      FUZZ_CHECK(v.is_array() && v.size() >= f.min_count && v.size() <= f.count,
+                 ("not min_count..count elements: " + name).c_str());
+      for (const json& e : v) {
+        FUZZ_CHECK(e.is_number(), ("an element not a number: " + name).c_str());
+        const double x = e.get<double>();
+        FUZZ_CHECK(std::isfinite(x) && x >= static_cast<double>(f.min) && x <= static_cast<double>(f.max),
+                   ("an element not finite in min..max: " + name).c_str());
+      }
       return;
   }
   FUZZ_CHECK(false, "a field kind the harness does not know");

@@ -42,6 +42,7 @@
 #include "proxbase/personalize/personalize.hpp"
 #include "proxbase/personalize/preference_store.hpp"
 #include "proxbase/personalize/questions.hpp"
+#include "proxbase/personalize/reaction_time.hpp"
 #include "proxbase/personalize/samplers.hpp"
 #include "proxbase/personalize/scenario.hpp"
 #include "proxbase/pki/pki.hpp"
@@ -479,6 +480,7 @@ class Companion::Impl : public session::VirtualPerson {
         break;
       }
       case MessageType::kPersonalize: start_personalize(c, b.at("person").get<std::string>()); break;
+      case MessageType::kReactionTest: reaction_test(c, b); break;
       case MessageType::kStop:
       case MessageType::kPing:
       case MessageType::kCancelSession: break;  // the I/O thread's
@@ -564,9 +566,13 @@ class Companion::Impl : public session::VirtualPerson {
     pp::PreferenceStore store(o_.store_path);
     json list = json::array();
     for (const auto& p : store.persons()) {
+      // The latest valid reaction-time test is the one the labels use; null: not measured yet
+      // (the app names the prior, welcome's reaction_time_prior_s).
+      const auto reaction = store.latest_reaction_test(p.id);
       list.push_back({{"id", p.external_id},
                       {"name", p.display_name.empty() ? p.external_id : p.display_name},
-                      {"trials", store.trials_for_person(p.id).size()}});
+                      {"trials", store.trials_for_person(p.id).size()},
+                      {"reaction_time_s", reaction ? json(reaction->reaction_time_s) : json(nullptr)}});
     }
     return list;
   }
@@ -586,7 +592,10 @@ class Companion::Impl : public session::VirtualPerson {
             {"people", list},
             {"session_running", session_running_.load()},
             {"link_notice", link_notice_},
-            {"link_timeout_s", o_.link_timeout_s}};
+            {"link_timeout_s", o_.link_timeout_s},
+            {"reaction_taps", pp::kReactionTaps},
+            {"reaction_max_taps", kMaxReactionTaps},
+            {"reaction_time_prior_s", pp::kReactionTimePriorS}};
   }
 
   void add_person(ClientId c, const std::string& name) {  // name: validated (1 to 31 code points)
@@ -743,6 +752,50 @@ class Companion::Impl : public session::VirtualPerson {
     if (!sessions.empty()) session = sessions.back().id;
     store.record_sus(who->id, session, answers);
     reply(c, {{"type", "sus_recorded"}, {"score", pp::sus_score(answers)}});
+  }
+
+  // The reaction-time task's taps (s, measured on the tablet; validated: 1 to kMaxReactionTaps
+  // finite numbers): summarised (anticipations, lapses and outliers dropped), stored when valid,
+  // and shown back tap by tap. An invalid test stores nothing: the person's last valid one (or
+  // the prior) stands.
+  static_assert(2 * pp::kReactionTaps <= static_cast<int>(kMaxReactionTaps),
+                "the schema must let the task ask every tap again once");
+  void reaction_test(ClientId c, const json& m) {
+    const std::string person = m.at("person").get<std::string>();
+    std::vector<double> taps;
+    for (const auto& t : m.at("taps_s")) taps.push_back(t.get<double>());
+    pp::PreferenceStore store(o_.store_path);
+    const auto who = store.find_person(person);
+    if (!who) throw std::invalid_argument("unknown person '" + person + "'");
+    const auto summary = pp::summarise_reaction_taps(taps);
+    // Why each tap counted or not, for the person's list of their taps.
+    json kept = json::array(), why = json::array();
+    for (std::size_t i = 0; i < taps.size(); ++i) {
+      kept.push_back(static_cast<bool>(summary.kept[i]));
+      if (summary.kept[i]) why.push_back("counted");
+      else if (!std::isfinite(taps[i]) || taps[i] > pp::kMaxPlausibleReactionS) why.push_back("too_late");
+      else if (taps[i] < pp::kMinPlausibleReactionS) why.push_back("too_early");
+      else why.push_back(summary.reaction_time_s ? "unlike_the_others" : "too_few_counted");
+    }
+    json out = {{"type", "reaction_recorded"},
+                {"person", person},
+                {"taps_s", taps},
+                {"kept", kept},
+                {"why", why},
+                {"valid", summary.reaction_time_s.has_value()},
+                {"reaction_time_s", nullptr}};
+    if (summary.reaction_time_s) {
+      store.record_reaction_test(who->id, taps, summary.kept, *summary.reaction_time_s);
+      out["reaction_time_s"] = *summary.reaction_time_s;
+      std::fprintf(stderr, "proxbase-companion: reaction test for '%s': %.3f s from %zu taps\n", person.c_str(),
+                   *summary.reaction_time_s, taps.size());
+    } else {
+      out["message"] = "Some taps were too early or too late; let's try again";
+      std::fprintf(stderr, "proxbase-companion: reaction test for '%s': not valid (%zu taps)\n", person.c_str(),
+                   taps.size());
+    }
+    reply(c, out);
+    if (summary.reaction_time_s) reply(c, {{"type", "people"}, {"people", people()}});
   }
 
   // Where this person's fine-tuned model goes: their own file among the per-person models the

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace proxbase::companion {
 namespace {
@@ -29,6 +30,13 @@ constexpr FieldSpec kAnswer[] = {
 };
 constexpr FieldSpec kSus[] = {{"person", K::kId, true, 1, 32}, {"answers", K::kIntArray, true, 1, 5, {}, 10}};
 constexpr FieldSpec kPerson[] = {{"person", K::kId, true, 1, 32}};
+// Reaction times in seconds as the tablet measured them: a tap before the target was on is
+// negative (at most the task's 4 s wait), a person who looked away may take long; the server
+// drops both (personalize::summarise_reaction_taps). The bounds only keep out the absurd.
+constexpr FieldSpec kReactionTest[] = {
+    {"person", K::kId, true, 1, 32},
+    {"taps_s", K::kNumberArray, true, -60, 3600, {}, kMaxReactionTaps, 0, 1},
+};
 
 constexpr MessageSpec kSpecs[] = {
     {"stop", MessageType::kStop, false, {}},
@@ -44,6 +52,7 @@ constexpr MessageSpec kSpecs[] = {
     {"comfort", MessageType::kComfort, true, kPerson},
     {"personalize", MessageType::kPersonalize, true, kPerson},
     {"ack_notice", MessageType::kAckNotice, true, {}},
+    {"reaction_test", MessageType::kReactionTest, true, kReactionTest},
 };
 
 bool all_of_chars(std::string_view s, bool (*ok)(char)) {
@@ -113,6 +122,18 @@ std::string check_field(const FieldSpec& f, const json& v) {
           return name + ": " + std::to_string(f.count) + " integers from " + std::to_string(f.min) + " to " +
                  std::to_string(f.max);
         }
+      }
+      return {};
+    }
+    case K::kNumberArray: {
+      const std::string what = name + ": " + std::to_string(f.min_count) + " to " + std::to_string(f.count) +
+                               " numbers from " + std::to_string(f.min) + " to " + std::to_string(f.max);
+      if (!v.is_array() || v.size() < f.min_count || v.size() > f.count) return what;
+      for (const auto& e : v) {
+        // A number too large for a double (1e400) parses as infinity: out of range too.
+        if (!e.is_number()) return what;
+        const double x = e.get<double>();
+        if (!std::isfinite(x) || x < static_cast<double>(f.min) || x > static_cast<double>(f.max)) return what;
       }
       return {};
     }

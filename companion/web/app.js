@@ -23,11 +23,14 @@ const state = {
   ws: null, token: localStorage.getItem('proxbase.token') || '', paired: false,
   people: [], person: null, screen: null, prompt: null, sessionRunning: false,
   lastTap: new Map(), condition: 'physical', lastState: null, arSupported: false,
+  // The reaction-time task's settings, from the companion's welcome (personalize's constants).
+  reactionTaps: 5, reactionMaxTaps: 10, reactionPrior: 0.5,
 };
 
 function show(name) {
   for (const s of document.querySelectorAll('.screen')) s.hidden = s.id !== 'screen-' + name;
   state.screen = name;
+  if (name !== 'reaction') reactionCancel();
 }
 
 function send(message) {
@@ -100,6 +103,10 @@ function handle(m) {
       state.welcomed = true;
       state.paired = m.paired;
       state.people = m.people || [];
+      if (m.reaction_taps) state.reactionTaps = m.reaction_taps;
+      if (m.reaction_max_taps) state.reactionMaxTaps = m.reaction_max_taps;
+      if (m.reaction_time_prior_s) state.reactionPrior = m.reaction_time_prior_s;
+      syncPerson();
       showNotice(m.link_notice);
       if (!m.paired) {
         show('pair');
@@ -107,7 +114,14 @@ function handle(m) {
         if (code) $('pair-code').value = code;
       } else if (!m.session_running || !['activity', 'question'].includes(state.screen)) {
         renderPeople();
-        show(state.person ? 'setup' : 'people');
+        // A reconnect during the reaction-time task keeps it: its taps are timed on this tablet.
+        // Taps sent but not answered before the connection went: the person is asked again.
+        if (!(state.screen === 'reaction' && state.person)) show(state.person ? 'setup' : 'people');
+        else if (reaction.phase === 'sending') {
+          reaction.phase = 'done';
+          $('reaction-text').textContent = 'The connection to the robot was lost before it answered. Please measure again.';
+          $('reaction-again').hidden = false;
+        }
       }
       break;
     case 'paired':
@@ -120,6 +134,7 @@ function handle(m) {
       break;
     case 'people':
       state.people = m.people;
+      syncPerson();
       renderPeople();
       break;
     case 'state':
@@ -185,6 +200,9 @@ function handle(m) {
     case 'comfort':
       drawComfort(m);
       break;
+    case 'reaction_recorded':
+      showReactionResult(m);
+      break;
     case 'sus_recorded':
       $('sus-result').textContent = `Thank you. Your score: ${m.score.toFixed(1)} of 100.`;
       break;
@@ -201,6 +219,11 @@ function handle(m) {
     case 'error':
       $('activity-text').textContent = m.message;
       $('pair-message').textContent = m.message;
+      if (state.screen === 'reaction' && reaction.phase === 'sending') {
+        reaction.phase = 'done';
+        $('reaction-text').textContent = `The robot could not take your taps (${m.message}).`;
+        $('reaction-again').hidden = false;
+      }
       break;
   }
 }
@@ -220,9 +243,176 @@ function renderPeople() {
     b.className = 'primary';
     b.textContent = p.name;
     b.dataset.person = p.id;
-    onTap(b, () => { state.person = p; $('setup-name').textContent = p.name; show('setup'); });
+    onTap(b, () => { state.person = p; $('setup-name').textContent = p.name; renderReactionTime(); show('setup'); });
     li.append(b);
     list.append(li);
+  }
+}
+
+// The chosen person as the companion last listed them (their reaction time may have changed).
+function syncPerson() {
+  if (!state.person) return;
+  const p = state.people.find((q) => q.id === state.person.id);
+  if (p) state.person = p;
+  renderReactionTime();
+}
+
+function seconds(t) { return `${t.toFixed(2)} s`; }
+
+function renderReactionTime() {
+  const p = state.person;
+  if (!p) return;
+  $('setup-reaction-time').textContent = p.reaction_time_s != null
+    ? `Your reaction time: ${seconds(p.reaction_time_s)}. The robot uses it to learn from your stops.`
+    : `Your reaction time: not measured yet — the robot assumes ${Number(state.reactionPrior.toFixed(2))} s.`;
+}
+
+// The reaction-time task. The robot learns where you want it to stop from where you press Stop,
+// corrected by how long a press takes you. Each of state.reactionTaps repetitions waits a
+// random 1.5 to 4 s, then turns the target green; the time is measured here, on the page's
+// monotonic clock (no network in it): from the requestAnimationFrame timestamp of the frame that
+// first paints the target green to the pointerdown's timeStamp. A tap before green is too early:
+// said kindly and that repetition asked again (it is sent too, negative: the companion drops
+// anticipations, and lapses). No time limit on a tap. Stop stays on screen and works throughout.
+const reaction = { phase: 'idle', taps: [], done: 0, timer: 0, generation: 0, onset: 0, plannedAt: 0, lastTap: -1e9 };
+const REACTION_WAIT_MS = [1500, 4000];
+
+function reactionCancel() {
+  clearTimeout(reaction.timer);
+  ++reaction.generation;  // a frame already asked for does not turn the target on
+  reaction.phase = 'idle';
+}
+
+function setTarget(cls, text) {
+  const t = $('reaction-target');
+  t.className = 'reaction-target' + (cls ? ' ' + cls : '');
+  t.textContent = text;
+}
+
+// The target wholly above Stop (Stop covers the bottom of the screen), with as much of the
+// words above it in view as there is room for: scrolled only as far as that needs.
+function reactionInView() {
+  const t = $('reaction-target').getBoundingClientRect(), stop = $('stop').getBoundingClientRect();
+  if (t.height === 0) return;
+  if (t.bottom > stop.top - 8) window.scrollBy(0, Math.min(t.bottom - stop.top + 16, t.top - 8));
+  else if (t.top < 0) window.scrollBy(0, t.top - 8);
+}
+
+function reactionOpen() {
+  reactionCancel();
+  reaction.taps = [];
+  reaction.done = 0;
+  $('reaction-result').hidden = true;
+  $('reaction-again').hidden = true;
+  $('reaction-target').hidden = false;
+  $('reaction-title').textContent = 'Tap the circle as soon as it turns green';
+  setTarget('idle', 'Tap here to begin');
+  $('reaction-text').textContent = `We do this ${state.reactionTaps} times. Each time, wait until the circle ` +
+    'turns green, then tap it. There is no hurry before you begin.';
+  show('reaction');
+  window.scrollTo(0, 0);
+  reactionInView();
+}
+
+// One repetition: the target dark, then green after a random wait.
+function reactionArm() {
+  reaction.phase = 'waiting';
+  setTarget('', 'Wait…');
+  const generation = ++reaction.generation;
+  const wait = REACTION_WAIT_MS[0] + Math.random() * (REACTION_WAIT_MS[1] - REACTION_WAIT_MS[0]);
+  reaction.plannedAt = performance.now() + wait;
+  reaction.timer = setTimeout(() => requestAnimationFrame((frame) => {
+    if (generation !== reaction.generation || reaction.phase !== 'waiting') return;
+    setTarget('on', 'Tap now!');  // painted in this frame
+    reaction.onset = frame;
+    reaction.phase = 'on';
+  }), wait);
+  reactionInView();
+}
+
+function reactionTap(event) {
+  event.preventDefault();
+  const at = event.timeStamp;
+  if (at - reaction.lastTap < TAP_DEBOUNCE_MS) return;  // a shaky or double touch counts once
+  const n = state.reactionTaps;
+  const record = (s) => reaction.taps.push(Math.round(Math.min(3600, Math.max(-60, s)) * 1e4) / 1e4);
+  switch (reaction.phase) {
+    case 'idle':
+      reaction.lastTap = at;
+      reaction.taps = [];
+      reaction.done = 0;
+      $('reaction-text').textContent = `1 of ${n}: wait for green…`;
+      reactionArm();
+      return;
+    case 'waiting':
+      reaction.lastTap = at;
+      clearTimeout(reaction.timer);
+      record((at - reaction.plannedAt) / 1000);  // before the target was on: negative
+      $('reaction-text').textContent = 'That was a little early — no problem. Wait until the circle is ' +
+        `green, then tap. Let's do number ${reaction.done + 1} again.`;
+      if (reaction.taps.length >= state.reactionMaxTaps) reactionFinish(); else reactionArm();
+      return;
+    case 'on':
+      reaction.lastTap = at;
+      record((at - reaction.onset) / 1000);
+      ++reaction.done;
+      if (reaction.done >= n || reaction.taps.length >= state.reactionMaxTaps) {
+        reactionFinish();
+      } else {
+        $('reaction-text').textContent = `Good. ${reaction.done + 1} of ${n}: wait for green…`;
+        reactionArm();
+      }
+      return;
+    default:  // sending, done
+  }
+}
+
+function reactionFinish() {
+  reactionCancel();
+  reaction.phase = 'sending';
+  setTarget('', 'Done');
+  $('reaction-target').hidden = true;
+  if (send({ type: 'reaction_test', person: state.person.id, taps_s: reaction.taps })) {
+    $('reaction-text').textContent = 'Thank you. One moment…';
+  } else {
+    reaction.phase = 'done';
+    $('reaction-text').textContent = 'Not connected to the robot — your taps were not sent. Try again in a moment.';
+    $('reaction-again').hidden = false;
+  }
+}
+
+const REACTION_WHY = {
+  counted: 'counted',
+  too_early: 'too early, not counted',
+  too_late: 'too late, not counted',
+  unlike_the_others: 'far from your other taps, not counted',
+  too_few_counted: 'not counted (too few good taps)',
+};
+
+function showReactionResult(m) {
+  if (!state.person || m.person !== state.person.id || state.screen !== 'reaction') return;
+  reaction.phase = 'done';
+  $('reaction-target').hidden = true;
+  const counted = m.kept.filter(Boolean).length;
+  $('reaction-title').textContent = 'What we measured';
+  $('reaction-text').textContent = m.valid ? 'Thank you — that is all.' : '';
+  $('reaction-summary').textContent = m.valid
+    ? `Your reaction time: ${seconds(m.reaction_time_s)} (${counted} of ${m.taps_s.length} taps counted)`
+    : m.message;
+  const list = $('reaction-taps');
+  list.replaceChildren();
+  m.taps_s.forEach((t, i) => {
+    const li = document.createElement('li');
+    const what = REACTION_WHY[m.why[i]] || (m.kept[i] ? 'counted' : 'not counted');
+    li.textContent = t < 0 ? `before green: ${what}` : `${seconds(t)}: ${what}`;
+    if (!m.kept[i]) li.className = 'dropped';
+    list.append(li);
+  });
+  $('reaction-result').hidden = false;
+  $('reaction-again').hidden = false;
+  if (m.valid) {
+    state.person.reaction_time_s = m.reaction_time_s;
+    renderReactionTime();
   }
 }
 
@@ -405,6 +595,14 @@ function init() {
   onTap($('setup-comfort'), () => send({ type: 'comfort', person: state.person.id }));
   onTap($('release'), () => send({ type: 'reset' }));
   onTap($('setup-sus'), () => { $('sus-result').textContent = ''; show('sus'); });
+  onTap($('setup-reaction'), reactionOpen);
+  onTap($('reaction-again'), reactionOpen);
+  onTap($('reaction-back'), () => { show('setup'); window.scrollTo(0, 0); });
+  // The target: its own handler, for the pointerdown's timeStamp (and Enter or Space).
+  const target = $('reaction-target');
+  target.addEventListener('pointerdown', reactionTap);
+  target.addEventListener('keydown', (e) => { if ((e.key === 'Enter' || e.key === ' ') && !e.repeat) reactionTap(e); });
+  target.addEventListener('click', (e) => e.preventDefault());
   onTap($('activity-cancel'), () => send({ type: 'cancel_session' }));
   // The view of the approach: from above, or in perspective from the person's chair.
   onTap($('activity-view'), () => {

@@ -586,3 +586,159 @@ test('the companion app pairs, runs both conditions, records everything and halt
     if (daemon.exitCode === null) await waitFor(() => daemon.exitCode !== null, 10000, 'the daemon to stop').catch(() => daemon.kill('SIGKILL'));
   }
 });
+
+// The reaction-time task (issue 26): timed on the tablet, sent once, summarised and stored by the
+// companion, shown back tap by tap; Stop stays on screen and works during it.
+test('a_reaction_test_from_a_paired_tablet_is_timed_on_the_tablet_stored_and_shown', { timeout: 240000 }, async () => {
+  const work = mkdtempSync(join(tmpdir(), 'proxbase_companion_reaction_'));
+  const pki = join(work, 'pki');
+  const proxbase = join(build, 'app', 'proxbase');
+  execFileSync(proxbase, ['security', 'init', pki], { stdio: 'ignore' });
+  execFileSync(proxbase, ['security', 'add', 'robot', '--pki', pki, '--role', 'daemon,tracker,simulator'], { stdio: 'ignore' });
+  const domain = String(210 + (process.pid % 20));
+  const common = ['--set', `dds.security.pki=${pki}`, '--set', `dds.domain=${domain}`];
+  const daemon = start('daemon', join(build, 'tests', 'companion', 'inproc_daemon'),
+    [...common, '--set', 'dds.security.identity=robot', '--set', 'loop.fifo_priority=0',
+     '--set', 'loop.lock_memory=false'], echo);
+  const store = join(work, 'store.db');
+  const state = join(work, 'state');
+  let companion;
+  let browser;
+  const violations = [];
+  try {
+    await waitFor(() => daemon.output.includes('inproc_daemon: active') || daemon.exitCode !== null, 60000, 'the daemon');
+    assert.match(daemon.output, /inproc_daemon: active/, daemon.output);
+    companion = start('companion', join(build, 'app', 'proxbase-companion'),
+      ['serve', ...common, '--plain-http', '--listen', '127.0.0.1', '--port', '0', '--state', state,
+       '--store', store, '--link-timeout', '1.0'], echo);
+    const serving = await waitFor(() => /serving http:\/\/127\.0\.0\.1:(\d+)\//.exec(companion.output) || (companion.exitCode !== null && 'dead'), 30000, 'the companion');
+    assert.notEqual(serving, 'dead', companion.output);
+    const url = `http://127.0.0.1:${serving[1]}/`;
+    const code = /pairing code: (\d{6})/.exec(execFileSync(join(build, 'app', 'proxbase-companion'), ['pair', '--state', state], { encoding: 'utf8' }))[1];
+
+    browser = await chromium.launch({ executablePath: chromiumPath, args: ['--no-sandbox'] });
+    const context = await browser.newContext({ viewport: { width: 1024, height: 1366 }, hasTouch: true });
+    const page = await context.newPage();
+    const sent = [];
+    page.on('websocket', (ws) => ws.on('framesent', (f) => sent.push(JSON.parse(f.payload))));
+    await page.goto(url);
+    await page.fill('#pair-code', code);
+    await page.click('#pair-form button[type=submit]');
+    await page.locator('#screen-people').waitFor({ state: 'visible' });
+    await page.fill('#person-name', 'Bea');
+    await page.click('#person-form button[type=submit]');
+    await page.locator('#people-list button', { hasText: 'Bea' }).waitFor();
+    await tap(page, '#people-list button');
+    await page.locator('#screen-setup').waitFor({ state: 'visible' });
+    // Not measured yet: the robot's prior (personalize::kReactionTimePriorS) is named.
+    await page.locator('#setup-reaction-time', { hasText: 'not measured yet — the robot assumes 0.5 s' }).waitFor();
+
+    await tap(page, '#setup-reaction');
+    await page.locator('#screen-reaction').waitFor({ state: 'visible' });
+    assert.equal(await page.textContent('#reaction-title'), 'Tap the circle as soon as it turns green');
+    await shot(page, 'reaction_start');
+    await axe(page, 'reaction_start', violations);
+    // One target of at least 40 % of the screen's short side, wholly above Stop, which stays the
+    // largest thing on screen: tablets and phones, upright and sideways.
+    const targetFits = async (label) => {
+      const g = await page.evaluate(() => {
+        const t = document.getElementById('reaction-target').getBoundingClientRect();
+        const s = document.getElementById('stop').getBoundingClientRect();
+        return { w: t.width, h: t.height, bottom: t.bottom, top: t.top, stopTop: s.top, short: Math.min(innerWidth, innerHeight) };
+      });
+      assert.ok(Math.min(g.w, g.h) >= 0.4 * g.short, `${label}: the target is ${g.w}x${g.h} px, under 40 % of ${g.short} px`);
+      assert.ok(g.top >= 0 && g.bottom <= g.stopTop, `${label}: the target is not wholly above Stop: ${JSON.stringify(g)}`);
+    };
+    for (const [width, height] of [[1024, 1366], [768, 1024], [1280, 800], [800, 1280], [390, 844]]) {
+      await page.setViewportSize({ width, height });
+      await tap(page, '#reaction-back');
+      await sleep(750);  // a second tap on the same button within 700 ms is a double tap
+      await tap(page, '#setup-reaction');  // opened again at this size (scrolled as it needs)
+      await stopIsLargest(page, `reaction at ${width}x${height}`);
+      await targetFits(`reaction at ${width}x${height}`);
+    }
+    await page.setViewportSize({ width: 1024, height: 1366 });
+    await tap(page, '#reaction-back');
+    await sleep(750);
+    await tap(page, '#setup-reaction');
+
+    // Five taps after the target turns green, each a scripted while after the test sees it (so
+    // the tablet's time must be at least that); one tap too early, before the second; Stop tapped
+    // during the fourth wait.
+    const delays = [0.45, 0.55, 0.5, 0.6, 0.5];
+    await tap(page, '#reaction-target');  // "Tap here to begin"
+    for (let k = 0; k < delays.length; ++k) {
+      if (k === 1) {
+        await sleep(800);  // past the double-touch window (700 ms), before the shortest wait (1.5 s)
+        assert.equal(await page.evaluate(() => document.getElementById('reaction-target').classList.contains('on')), false);
+        await tap(page, '#reaction-target');
+        await page.locator('#reaction-text', { hasText: 'a little early' }).waitFor({ timeout: 2000 });
+        await shot(page, 'reaction_too_early');
+      }
+      if (k === 3) {
+        await tap(page, '#stop');
+        await page.locator('#link', { hasText: 'Stop sent to the robot' }).waitFor({ timeout: 5000 });
+        assert.equal(await page.locator('#screen-reaction').isVisible(), true, 'the Stop ended the task');
+      }
+      await page.locator('#reaction-target.on').waitFor({ timeout: 10000 });
+      if (k === 0) await shot(page, 'reaction_green');
+      await sleep(delays[k] * 1000);
+      await tap(page, '#reaction-target');
+      if (k === 0) await axe(page, 'reaction_waiting', violations);  // the dark target (a wait after the tap)
+    }
+    await page.locator('#reaction-summary', { hasText: 'Your reaction time:' }).waitFor({ timeout: 10000 });
+    await shot(page, 'reaction_result');
+    await axe(page, 'reaction_result', violations);
+
+    // What the tablet sent: one reaction_test, the early tap negative among them.
+    const tests = sent.filter((m) => m.type === 'reaction_test');
+    assert.equal(tests.length, 1, JSON.stringify(tests));
+    const taps = tests[0].taps_s;
+    assert.equal(tests[0].person, 'bea');
+    assert.equal(taps.length, 6, JSON.stringify(taps));
+    assert.ok(taps[1] < 0, `the early tap: ${JSON.stringify(taps)}`);
+    const onTarget = [taps[0], ...taps.slice(2)];
+    onTarget.forEach((t, k) => assert.ok(t >= delays[k] - 0.02 && t < delays[k] + 1.5,
+      `tap ${k + 1}: ${t} s measured, tapped ${delays[k]} s after the test saw green: ${JSON.stringify(taps)}`));
+    // The store: one test, every tap with whether it counted, the kept ones plausible.
+    const rows = JSON.parse(sql(store, "SELECT r.taps_json, r.kept_json, r.reaction_time_s FROM reaction_tests r JOIN persons p ON p.id = r.person_id WHERE p.external_id = 'bea'"));
+    assert.equal(rows.length, 1, JSON.stringify(rows));
+    const storedTaps = JSON.parse(rows[0].taps_json), kept = JSON.parse(rows[0].kept_json);
+    assert.deepEqual(storedTaps, taps);
+    assert.equal(kept[1], false, 'the early tap counted');
+    const keptTaps = storedTaps.filter((_, i) => kept[i]);
+    assert.ok(keptTaps.length >= 3 && keptTaps.length <= 5, JSON.stringify(rows));
+    for (const t of keptTaps) assert.ok(t >= 0.15 && t <= 2, `a kept tap of ${t} s`);
+    // Shown as measured: the median of the kept taps, how many counted, each tap's fate.
+    const summary = await page.textContent('#reaction-summary');
+    assert.equal(summary, `Your reaction time: ${rows[0].reaction_time_s.toFixed(2)} s (${keptTaps.length} of 6 taps counted)`);
+    const items = await page.locator('#reaction-taps li').allTextContents();
+    assert.equal(items.length, 6, JSON.stringify(items));
+    assert.equal(items[1], 'before green: too early, not counted');
+    items.forEach((text, i) => { if (i !== 1) assert.match(text, kept[i] ? /^\d\.\d\d s: counted$/ : /not counted/, text); });
+    assert.equal(await page.locator('#reaction-again').isVisible(), true);
+    await stopIsLargest(page, 'reaction result');
+
+    // Measure again starts afresh; back on the setup screen the time is the person's, and a
+    // reloaded page has it from the companion's people list.
+    await tap(page, '#reaction-again');
+    await page.locator('#reaction-target', { hasText: 'Tap here to begin' }).waitFor({ state: 'visible' });
+    await tap(page, '#reaction-back');
+    const shown = `Your reaction time: ${rows[0].reaction_time_s.toFixed(2)} s.`;
+    await page.locator('#setup-reaction-time', { hasText: shown }).waitFor();
+    await page.reload();
+    await page.locator('#people-list button', { hasText: 'Bea' }).waitFor();
+    await tap(page, '#people-list button');
+    await page.locator('#setup-reaction-time', { hasText: shown }).waitFor();
+    assert.deepEqual(violations, [], violations.join('\n'));
+  } catch (e) {
+    console.error(`--- companion output:\n${companion ? companion.output.slice(-4000) : '(not started)'}`);
+    console.error(`--- daemon output:\n${daemon.output.slice(-4000)}`);
+    throw e;
+  } finally {
+    if (browser) await browser.close();
+    for (const c of [companion, daemon]) if (c && c.exitCode === null) c.kill('SIGTERM');
+    await sleep(500);
+    if (daemon.exitCode === null) await waitFor(() => daemon.exitCode !== null, 10000, 'the daemon to stop').catch(() => daemon.kill('SIGKILL'));
+  }
+});

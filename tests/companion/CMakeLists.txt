@@ -3,7 +3,9 @@
 # node's test runner) against the real daemon over the in-process CAN bus (inproc_daemon), the
 # companion and the app — label `browser`, part of the README's test command.
 proxbase_add_unit_test(companion_test SOURCES companion_test.cpp
-  LIBS proxbase_companion proxbase_test_pki)
+  LIBS proxbase_companion proxbase_hil_sim proxbase_test_pki)
+# CompanionReactionTest runs the real companion and daemon (companion_rig.hpp).
+target_include_directories(companion_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/daemon)
 
 # The Stop as a safety function under attack (companion_attack_test.cpp): raw clients against
 # the real companion and daemon (companion_rig.hpp). SERIAL: its Stop-ack bounds are timing, and

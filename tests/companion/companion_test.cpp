@@ -1,6 +1,7 @@
 // The companion's parts: pairing (one-time codes, tokens, restarts, a corrupt file), the TLS
 // certificate, and the web server: static files with their headers over HTTP, a path outside the
-// web root refused, WebSocket messages both ways, plain HTTP refused off loopback.
+// web root refused, WebSocket messages both ways, plain HTTP refused off loopback; and the
+// reaction-time task's message against the real companion (companion_rig.hpp).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -25,11 +26,14 @@
 #include <openssl/x509v3.h>
 #include <thread>
 
+#include "companion_rig.hpp"
 #include "proxbase/companion/companion.hpp"
 #include "proxbase/companion/http_policy.hpp"
 #include "proxbase/companion/messages.hpp"
 #include "proxbase/companion/pairing.hpp"
 #include "proxbase/companion/web_server.hpp"
+#include "proxbase/personalize/preference_store.hpp"
+#include "proxbase/personalize/reaction_time.hpp"
 
 namespace fs = std::filesystem;
 namespace pc = proxbase::companion;
@@ -312,6 +316,7 @@ TEST(Messages, every_message_of_the_app_passes_with_its_defaults_filled_in) {
       R"({"type":"comfort","person":"ada"})",
       R"({"type":"personalize","person":"ada_2-b"})",
       R"({"type":"ack_notice"})",
+      R"({"type":"reaction_test","person":"ada","taps_s":[0.42,-1.5,3,0.5,0.47,0.61]})",
   };
   for (const auto& text : good) {
     const auto r = pc::parse_message(text);
@@ -339,6 +344,7 @@ TEST(Messages, a_wrong_type_length_enum_or_id_is_an_error_naming_the_field) {
       {R"({"type":"add_person","name":"a\u0007b"})", "name"},
       {R"({"type":"add_person","name":"ok","admin":true})", "admin"},
       {R"({"type":["stop"]})", "type"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":[0.4,"0.5"]})", "taps_s"},
   };
   for (const auto& [text, field] : bad) {
     const auto r = pc::parse_message(text);
@@ -354,6 +360,35 @@ TEST(Messages, lengths_are_counted_in_code_points_not_bytes) {
   name += "\xc3\xa9";
   EXPECT_FALSE(pc::parse_message(nlohmann::json{{"type", "add_person"}, {"name", name}}.dump()).message);
   EXPECT_EQ(pc::utf8_code_points("a\xc3\xa9\xf0\x9f\x98\x81"), 3u);
+}
+
+TEST(Messages, a_reaction_tests_taps_are_one_to_ten_finite_numbers_in_range) {
+  const auto parse = [](const std::string& taps) {
+    return pc::parse_message(R"({"type":"reaction_test","person":"ada","taps_s":)" + taps + "}");
+  };
+  for (const std::string ok : {"[0.5]", "[1,2,3,4,5,6,7,8,9,10]", "[-60,3600,0]", "[0.123456789]"}) {
+    const auto r = parse(ok);
+    EXPECT_TRUE(r.message) << ok << ": " << r.error;
+  }
+  for (const std::string bad : {"[]", "[1,2,3,4,5,6,7,8,9,10,11]", R"(["0.5"])", R"([{"t":0.5}])", "[[0.5]]",
+                                "[null]", "[true]", "0.5", R"("0.5")", "[3600.5]", "[-61]",
+                                "[18446744073709551615]"}) {
+    const auto r = parse(bad);
+    EXPECT_FALSE(r.message) << bad;
+    EXPECT_NE(r.error.find("taps_s"), std::string::npos) << bad << ": " << r.error;
+  }
+  // A number beyond a double is not JSON to the parser: no infinity reaches the check (which
+  // would refuse it too). JSON has no NaN.
+  for (const std::string inf : {"[1e400]", "[-1e400]", "[NaN]"}) EXPECT_FALSE(parse(inf).message) << inf;
+  const auto missing = pc::parse_message(R"({"type":"reaction_test","person":"ada"})");
+  EXPECT_FALSE(missing.message);
+  EXPECT_NE(missing.error.find("taps_s is missing"), std::string::npos) << missing.error;
+  const auto extra = pc::parse_message(R"({"type":"reaction_test","person":"ada","taps_s":[0.5],"kept":[true]})");
+  EXPECT_FALSE(extra.message);
+  EXPECT_NE(extra.error.find("kept"), std::string::npos) << extra.error;
+  const auto who = pc::parse_message(R"({"type":"reaction_test","person":"../ada","taps_s":[0.5]})");
+  EXPECT_FALSE(who.message);
+  EXPECT_NE(who.error.find("person"), std::string::npos) << who.error;
 }
 
 // Found by companion_message_fuzz: an unknown type's name in the error was cut in bytes, inside a
@@ -414,4 +449,144 @@ TEST(WebServer, tls_is_1_2_with_aead_suites_or_1_3_and_cbc_is_refused) {
   const auto& hosts = server.hosts();
   EXPECT_NE(std::find(hosts.begin(), hosts.end(), "localhost"), hosts.end());
   EXPECT_NE(std::find(hosts.begin(), hosts.end(), "127.0.0.1"), hosts.end());
+}
+
+namespace {
+
+namespace pct = proxbase::companion::testing;
+namespace pp = proxbase::personalize;
+using json = nlohmann::json;
+using namespace std::chrono_literals;
+
+std::vector<pp::ReactionTestRecord> reaction_tests_of(const fs::path& store, const std::string& person) {
+  pp::PreferenceStore s(store);
+  const auto who = s.find_person(person);
+  if (!who) return {};
+  return s.reaction_tests_for_person(who->id);
+}
+
+// A paired tablet with one person, Ada ("ada"), added from it; the people list it was sent.
+std::unique_ptr<pct::RawClient> tablet_with_ada(pct::CompanionRig& rig, json* people = nullptr) {
+  auto tablet = rig.paired_client("kitchen tablet");
+  tablet->send({{"type", "add_person"}, {"name", "Ada"}});
+  const auto list = tablet->wait_for("people");
+  if (!list || (*list)["added"] != "ada") throw std::runtime_error("Ada was not added");
+  if (people) *people = (*list)["people"];
+  return tablet;
+}
+
+}  // namespace
+
+TEST(CompanionReactionTest, a_reaction_test_from_a_paired_tablet_is_stored_and_answered_tap_by_tap) {
+  pct::CompanionRig rig;
+  json people_before;
+  auto tablet = tablet_with_ada(rig, &people_before);
+  ASSERT_EQ(people_before.size(), 1u);
+  EXPECT_TRUE(people_before[0]["reaction_time_s"].is_null()) << "not measured yet: " << people_before.dump();
+
+  // One too early (negative), one lapse, four plausible: the median of the four.
+  const std::vector<double> taps = {0.42, 0.5, -1.2, 0.47, 2.6, 0.55};
+  tablet->send({{"type", "reaction_test"}, {"person", "ada"}, {"taps_s", taps}});
+  const auto r = tablet->wait_for("reaction_recorded", 5000ms);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["person"], "ada");
+  EXPECT_TRUE((*r)["valid"].get<bool>()) << r->dump();
+  EXPECT_NEAR((*r)["reaction_time_s"].get<double>(), 0.485, 1e-9);
+  EXPECT_EQ((*r)["taps_s"].get<std::vector<double>>(), taps);
+  EXPECT_EQ((*r)["kept"].get<std::vector<bool>>(), (std::vector<bool>{true, true, false, true, false, true}));
+  EXPECT_EQ((*r)["why"].get<std::vector<std::string>>(),
+            (std::vector<std::string>{"counted", "counted", "too_early", "counted", "too_late", "counted"}));
+  const auto people = tablet->wait_for("people");
+  ASSERT_TRUE(people) << "the people list is sent again with the new reaction time";
+  EXPECT_NEAR((*people)["people"][0]["reaction_time_s"].get<double>(), 0.485, 1e-9);
+
+  auto stored = reaction_tests_of(rig.store_file(), "ada");
+  ASSERT_EQ(stored.size(), 1u);
+  EXPECT_EQ(stored[0].taps_s, taps);
+  EXPECT_EQ(stored[0].kept, (std::vector<bool>{true, true, false, true, false, true}));
+  EXPECT_NEAR(stored[0].reaction_time_s, 0.485, 1e-9);
+
+  // Two anticipations and a lapse: not valid, nothing stored, the person asked to try again.
+  tablet->send({{"type", "reaction_test"}, {"person", "ada"}, {"taps_s", {0.05, 3.0, 0.1}}});
+  const auto bad = tablet->wait_for("reaction_recorded", 5000ms);
+  ASSERT_TRUE(bad);
+  EXPECT_FALSE((*bad)["valid"].get<bool>());
+  EXPECT_TRUE((*bad)["reaction_time_s"].is_null());
+  EXPECT_EQ((*bad)["kept"].get<std::vector<bool>>(), (std::vector<bool>{false, false, false}));
+  EXPECT_EQ((*bad)["why"].get<std::vector<std::string>>(),
+            (std::vector<std::string>{"too_early", "too_late", "too_early"}));
+  EXPECT_NE((*bad)["message"].get<std::string>().find("try again"), std::string::npos) << bad->dump();
+  EXPECT_EQ(reaction_tests_of(rig.store_file(), "ada").size(), 1u) << "an invalid test was stored";
+
+  // A second valid test: the latest is the person's reaction time, in the welcome's list too.
+  tablet->send({{"type", "reaction_test"}, {"person", "ada"}, {"taps_s", {0.61, 0.66, 0.58, 0.63, 0.6}}});
+  const auto again = tablet->wait_for("reaction_recorded", 5000ms);
+  ASSERT_TRUE(again);
+  EXPECT_NEAR((*again)["reaction_time_s"].get<double>(), 0.61, 1e-9);
+  EXPECT_EQ(reaction_tests_of(rig.store_file(), "ada").size(), 2u);
+  std::string token;
+  auto later = rig.paired_client("third tablet", &token);
+  later->send({{"type", "hello"}, {"token", token}});
+  const auto w = later->wait_for("welcome");
+  ASSERT_TRUE(w);
+  ASSERT_EQ((*w)["people"].size(), 1u);
+  EXPECT_NEAR((*w)["people"][0]["reaction_time_s"].get<double>(), 0.61, 1e-9);
+  EXPECT_EQ((*w)["reaction_time_prior_s"].get<double>(), pp::kReactionTimePriorS);
+  EXPECT_EQ((*w)["reaction_taps"].get<int>(), pp::kReactionTaps);
+
+  // A person who does not exist: refused, nothing stored.
+  tablet->send({{"type", "reaction_test"}, {"person", "nobody"}, {"taps_s", {0.5, 0.5, 0.5}}});
+  const auto unknown = tablet->wait_for("error", 5000ms);
+  ASSERT_TRUE(unknown);
+  EXPECT_NE((*unknown)["message"].get<std::string>().find("unknown person"), std::string::npos) << unknown->dump();
+  EXPECT_TRUE(reaction_tests_of(rig.store_file(), "nobody").empty());
+}
+
+TEST(CompanionReactionTest, a_strangers_or_a_malformed_reaction_test_is_refused_naming_the_field_and_stores_nothing) {
+  pct::CompanionRig rig;
+  auto tablet = tablet_with_ada(rig);
+  const json good = {{"type", "reaction_test"}, {"person", "ada"}, {"taps_s", {0.5, 0.52, 0.48}}};
+
+  // An unpaired browser: refused, and told nothing of the fields.
+  auto stranger = rig.client(pct::at("127.0.0.66"));
+  for (const json& m : {good, json{{"type", "reaction_test"}, {"person", "ada"}, {"taps_s", "x"}}}) {
+    stranger->send(m);
+    const auto e = stranger->wait_for("error", 3000ms);
+    ASSERT_TRUE(e) << m.dump();
+    EXPECT_NE((*e)["message"].get<std::string>().find("only a paired tablet"), std::string::npos) << e->dump();
+  }
+  EXPECT_FALSE(stranger->wait_for("reaction_recorded", 300ms));
+
+  // The paired tablet's malformed ones: an error naming the field.
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {R"({"type":"reaction_test","person":"ada","taps_s":["0.5","0.5","0.5"]})", "taps_s"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":[{"t":0.5},0.5,0.5]})", "taps_s"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":[0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5,0.5]})", "taps_s"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":[]})", "taps_s"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":0.5})", "taps_s"},
+      {R"({"type":"reaction_test","person":"ada"})", "taps_s"},
+      {R"({"type":"reaction_test","taps_s":[0.5,0.5,0.5]})", "person"},
+      {R"({"type":"reaction_test","person":"ada","taps_s":[0.5,0.5,0.5],"reaction_time_s":0.5})",
+       "unknown field 'reaction_time_s'"},
+  };
+  for (const auto& [text, field] : bad) {
+    ASSERT_TRUE(tablet->send_text(text)) << text;
+    const auto e = tablet->wait_for("error", 3000ms);
+    ASSERT_TRUE(e) << "no error for " << text;
+    const auto message = (*e)["message"].get<std::string>();
+    EXPECT_NE(message.find("reaction_test: " + field), std::string::npos) << text << ": " << message;
+    std::this_thread::sleep_for(30ms);  // within the per-connection budget
+  }
+  EXPECT_FALSE(tablet->wait_for("reaction_recorded", 300ms));
+  EXPECT_TRUE(reaction_tests_of(rig.store_file(), "ada").empty()) << "a refused reaction test was stored";
+
+  // The tablet is still the person's: a good one is stored, and the Stop still lands.
+  tablet->send(good);
+  const auto r = tablet->wait_for("reaction_recorded", 5000ms);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE((*r)["valid"].get<bool>());
+  EXPECT_EQ(reaction_tests_of(rig.store_file(), "ada").size(), 1u);
+  const auto t = rig.stop_from(*tablet);
+  EXPECT_TRUE(t.acked);
+  EXPECT_TRUE(t.landed);
 }

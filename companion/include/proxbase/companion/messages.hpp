@@ -32,6 +32,7 @@ enum class MessageType : std::uint8_t {
   kComfort,
   kPersonalize,
   kAckNotice,
+  kReactionTest,
 };
 
 enum class FieldKind : std::uint8_t {
@@ -42,6 +43,7 @@ enum class FieldKind : std::uint8_t {
   kInt,       // an integer in min..max
   kEnum,      // one of `values` ('|'-separated)
   kIntArray,  // exactly `count` integers, each in min..max
+  kNumberArray,  // min_count..count numbers (integer or not), each in min..max (so finite)
 };
 
 struct FieldSpec {
@@ -50,9 +52,14 @@ struct FieldSpec {
   bool required;
   std::int64_t min = 0, max = 0;
   std::string_view values = {};  // kEnum: "a|b"; the first is the default when not required
-  std::size_t count = 0;         // kIntArray
+  std::size_t count = 0;         // kIntArray: exactly; kNumberArray: at most
   std::int64_t default_int = 0;  // kInt when not required
+  std::size_t min_count = 0;     // kNumberArray: at least
 };
+
+// The reaction-time task (reaction_test): at most this many taps in one message: the task's
+// personalize::kReactionTaps and the too-early ones it asked again.
+inline constexpr std::size_t kMaxReactionTaps = 10;
 
 struct MessageSpec {
   std::string_view type;
