@@ -670,9 +670,10 @@ class Companion::Impl : public session::VirtualPerson {
       so.link_loss_source = kLinkLostSource;
       so.cancel = &cancel_;
       so.virtual_decel_mps2 = config_.decel;
-      so.before_approach = [&](int i, double bearing) {
+      if (condition != "virtual") so.room = room_scene();  // each approach starts as far as it allows
+      so.before_approach = [&](int i, double bearing, double start_m) {
         send_to_paired(json{{"type", "trial"}, {"k", i + 1}, {"n", trials}, {"condition", condition},
-                            {"bearing_deg", rad_to_deg(-bearing)}});
+                            {"bearing_deg", rad_to_deg(-bearing)}, {"start_m", start_m}});
         return true;
       };
       so.object_fetched = [&](int i, const pp::DialogueItem& item) {
