@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
+
+#include "proxbase/proxemics/engine.hpp"
 
 #include "proxbase/mapping/gp.hpp"
 
@@ -56,6 +59,17 @@ proxemics::ModelData with_bearing_correction(
     r.points = static_cast<int>(observations.size());
     if (report) *report = r;
     return base;
+  }
+  {
+    // Only the deployed shape has an engine, and so a comfort distance (small test networks do not).
+    auto engine = std::make_unique<proxemics::DefaultEngine>();
+    std::string why;
+    if (!engine->load(base, &why)) {
+      r.points = static_cast<int>(observations.size());
+      r.gate_refusal = "no correction: " + why;
+      if (report) *report = r;
+      return base;
+    }
   }
   const OfflineModel network(base);
   std::vector<double> b, res;

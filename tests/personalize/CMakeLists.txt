@@ -15,3 +15,7 @@ target_link_libraries(personalize_comfort_experiment PRIVATE proxbase_personaliz
   proxbase_sim_person proxbase_sim_study proxbase_learn)
 target_compile_definitions(personalize_comfort_experiment PRIVATE
   PROXBASE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The store's migration test also runs `proxbase person check` on a migrated store.
+target_compile_definitions(preference_store_test PRIVATE PROXBASE_CLI="$<TARGET_FILE:proxbase>")
+add_dependencies(preference_store_test proxbase)

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include <thread>
 
 #include "damaged_store.hpp"
+#include "proxbase/personalize/personalize.hpp"
 
 namespace pp = proxbase::personalize;
 namespace fs = std::filesystem;
@@ -164,6 +166,123 @@ TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
   EXPECT_EQ(trials[0].condition, pp::Condition::kPhysical);  // migration 5: the default
   EXPECT_FALSE(trials[0].model_version);
   EXPECT_FALSE(store.latest_model_version(person->id));  // table added by migration 2
+}
+
+namespace {
+// A store as a v5 build left it: one person, one session, one stop.
+void make_v5_store(const fs::path& path) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  pp::schema::migrate_to(db, 5);
+  const char* seed =
+      "INSERT INTO persons (external_id, created_at_ns) VALUES ('old', 1);"
+      "INSERT INTO sessions (person_id, sampler, planned_trials, started_at_ns) "
+      "VALUES (1, 'rs', 1, 1);"
+      "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps,"
+      " stop_distance_m, stop_source, scenario_json, features_json, started_at_ns,"
+      " stopped_at_ns, recorded_at_ns, condition) VALUES (1, 0, 0.5, 2, 0.3, 0.9, 'person', '{}',"
+      " '[0,0,0,0,0,0,0,0,0,0,0,0,0,0]', 1, 2, 3, 'physical');";
+  ASSERT_EQ(sqlite3_exec(db, seed, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+}
+}  // namespace
+
+TEST(PreferenceStore, migrates_a_version_5_store_keeping_its_stops_and_learns_them_by_the_legacy_label) {
+  const auto path = fresh_db("v5.sqlite");
+  make_v5_store(path);
+  pp::PreferenceStore store(path);
+  EXPECT_EQ(store.opened_at_version(), 5);
+  EXPECT_EQ(store.schema_version(), 6);
+  const auto person = store.find_person("old");
+  ASSERT_TRUE(person);
+  const auto trials = store.trials_for_person(person->id);
+  ASSERT_EQ(trials.size(), 1u);
+  const auto& t = trials[0];
+  EXPECT_DOUBLE_EQ(*t.stop_distance_m, 0.9);
+  EXPECT_FALSE(t.press_distance_m || t.trigger_distance_m || t.press_speed_mps || t.link_latency_s);
+  EXPECT_EQ(t.stop_sender, "");
+  EXPECT_EQ(t.censoring, pp::Censoring::kNone);
+  // A v5 row has only the distance at rest: the press is rebuilt from the quick stop's braking.
+  pp::LabelModel m;
+  m.reaction_time_s = 0.6;
+  const auto obs = pp::trial_observation(t, m);
+  ASSERT_TRUE(obs);
+  EXPECT_NEAR(obs->distance_m, 0.9 + 0.3 * 0.3 / (2 * 1.5) + 0.3 * 0.6, 1e-9);
+  EXPECT_TRUE(store.reaction_tests_for_person(person->id).empty());
+  EXPECT_DOUBLE_EQ(pp::person_reaction_time_s(store, person->id), pp::kReactionTimePriorS);
+}
+
+TEST(PreferenceStore, person_check_migrates_a_version_5_store_and_says_so) {
+  const auto path = fresh_db("v5_cli.sqlite");
+  make_v5_store(path);
+  const std::string command = std::string(PROXBASE_CLI) + " person check --store " + path.string() + " 2>&1";
+  FILE* p = ::popen(command.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  EXPECT_EQ(::pclose(p), 0) << out;
+  EXPECT_NE(out.find("migrated schema v5 -> v6"), std::string::npos) << out;
+  EXPECT_NE(out.find("schema v6, integrity ok, 1 people"), std::string::npos) << out;
+  // Once migrated, the check says nothing more about it.
+  FILE* again = ::popen(command.c_str(), "r");
+  ASSERT_NE(again, nullptr);
+  std::string second;
+  while (std::fgets(buf, sizeof buf, again) != nullptr) second += buf;
+  EXPECT_EQ(::pclose(again), 0) << second;
+  EXPECT_EQ(second.find("migrated"), std::string::npos) << second;
+}
+
+TEST(PreferenceStore, keeps_each_reaction_test_refuses_a_bad_one_and_forgets_them_with_the_person) {
+  const auto path = fresh_db("reaction.sqlite");
+  pp::PreferenceStore store(path);
+  const auto person = store.ensure_person("rt");
+  store.record_reaction_test(person.id, {0.45, 0.05, 0.52, 0.48}, {true, false, true, true}, 0.48);
+  store.record_reaction_test(person.id, {0.61, 0.66, 0.58}, {true, true, true}, 0.61);
+  const auto tests = store.reaction_tests_for_person(person.id);
+  ASSERT_EQ(tests.size(), 2u);
+  EXPECT_EQ(tests[0].taps_s, (std::vector<double>{0.45, 0.05, 0.52, 0.48}));
+  EXPECT_EQ(tests[0].kept, (std::vector<bool>{true, false, true, true}));
+  EXPECT_DOUBLE_EQ(pp::person_reaction_time_s(store, person.id), 0.61);  // the latest counts
+  EXPECT_THROW(store.record_reaction_test(person.id, {0.5}, {true, true}, 0.5), pp::StoreError);
+  EXPECT_THROW(store.record_reaction_test(person.id, {0.5}, {true}, 0.0), pp::StoreError);
+  EXPECT_THROW(store.record_reaction_test(person.id, {std::nan("")}, {true}, 0.5), pp::StoreError);
+  EXPECT_EQ(store.reaction_tests_for_person(person.id).size(), 2u);
+  const auto report = store.forget_person(person.id);
+  EXPECT_EQ(report.reaction_tests, 2);
+  EXPECT_TRUE(store.reaction_tests_for_person(person.id).empty());
+}
+
+TEST(PreferenceStore, keeps_what_happened_at_the_press_and_the_censoring) {
+  const auto path = fresh_db("press.sqlite");
+  pp::PreferenceStore store(path);
+  const auto person = store.ensure_person("p");
+  const auto session = store.begin_session(person.id, "rs", 1);
+  pp::TrialRecord t;
+  t.session_id = session;
+  t.start_distance_m = 2.8;
+  t.speed_mps = 0.3;
+  t.stop_distance_m = 0.95;
+  t.press_distance_m = 1.051;
+  t.trigger_distance_m = 1.04;
+  t.press_speed_mps = 0.29;
+  t.link_latency_s = 0.038;
+  t.stop_sender = "tablet";
+  t.censoring = pp::Censoring::kFartherThan;
+  t.scenario_json = "{}";
+  store.record_trial(t);
+  const auto back = store.trials_for_session(session).at(0);
+  EXPECT_DOUBLE_EQ(*back.press_distance_m, 1.051);
+  EXPECT_DOUBLE_EQ(*back.trigger_distance_m, 1.04);
+  EXPECT_DOUBLE_EQ(*back.press_speed_mps, 0.29);
+  EXPECT_DOUBLE_EQ(*back.link_latency_s, 0.038);
+  EXPECT_EQ(back.stop_sender, "tablet");
+  EXPECT_EQ(back.censoring, pp::Censoring::kFartherThan);
+  // The censoring CHECK holds against a direct write too.
+  char* err = nullptr;
+  EXPECT_NE(sqlite3_exec(store.handle(), "UPDATE trials SET censoring = 'maybe'", nullptr, nullptr, &err),
+            SQLITE_OK);
+  sqlite3_free(err);
 }
 
 TEST(PreferenceStore, refuses_a_database_from_a_newer_build) {

@@ -54,7 +54,12 @@ class FakeDaemon {
     std::set<std::uint32_t> comfort_halt_trials, unanswered_trials, silent_trials;
     std::set<std::uint32_t> link_lost_trials = {};
     std::set<std::uint32_t> other_stop_trials = {};  // a USER_STOP from someone else (source browser)
+    std::set<std::uint32_t> floor_trials = {};  // the base halts at the safety floor (SAFETY_FLOOR)
+    std::set<std::uint32_t> early_trials = {};  // the person presses just after the start
   };
+  // Every USER_STOP: the tap was stamped kLatency before the trigger, at kPressSpeed; the base
+  // then travels kBrakeM before it rests.
+  static constexpr double kLatencyS = 0.04, kPressSpeed = 0.3, kBrakeM = 0.03;
   FakeDaemon(std::uint32_t domain, Plan plan)
       : participant_(domain, pc::insecure()), plan_(std::move(plan)), commands_(participant_), resets_(participant_),
         prompts_(participant_), events_(participant_), answers_(participant_) {
@@ -102,6 +107,10 @@ class FakeDaemon {
     }
     if (plan_.comfort_halt_trials.count(c.trial_id) != 0) {
       publish(c, msg::StopReason::kComfortDistance, 0.8f);
+    } else if (plan_.floor_trials.count(c.trial_id) != 0) {
+      publish(c, msg::StopReason::kSafetyFloor, 0.35f);
+    } else if (plan_.early_trials.count(c.trial_id) != 0) {
+      publish(c, msg::StopReason::kUserStop, c.start_distance - 0.1f);
     } else {
       publish(c, msg::StopReason::kUserStop, static_cast<float>(planted_stop_m(c.trial_id)));
     }
@@ -121,6 +130,11 @@ class FakeDaemon {
                                     : plan_.other_stop_trials.count(c.trial_id) != 0 ? "browser"
                                                                                       : "tablet");
     e.stop_distance = e.trigger_distance = distance;
+    if (reason == msg::StopReason::kUserStop) {
+      e.trigger_speed = static_cast<float>(kPressSpeed);
+      e.stop_stamp = pc::to_time(pc::to_nanoseconds(e.trigger_stamp) - static_cast<std::int64_t>(kLatencyS * 1e9));
+      e.trigger_distance = distance + static_cast<float>(kBrakeM);
+    }
     e.bearing = e.commanded_bearing = c.bearing;
     e.predicted_comfort_distance = 0.8f;
     e.model_version = 1;
@@ -325,4 +339,52 @@ TEST_F(SessionTest, personalize_on_a_session_with_a_planted_preference_writes_a_
   const auto loaded = pr::load_model_file(out);
   EXPECT_EQ(loaded.model_version_id, r.model.model_version_id);
   EXPECT_GT(loaded.model_version_id, general.model_version_id);
+}
+
+TEST_F(SessionTest, a_press_is_recorded_with_its_distance_speed_latency_and_sender_and_halts_at_the_floor_are_censored_not_faults) {
+  FakeDaemon daemon(domain_, {.comfort_halt_trials = {}, .unanswered_trials = {}, .silent_trials = {},
+                              .floor_trials = {2, 3}, .early_trials = {4}});
+  pc::Participant participant(domain_, pc::insecure());
+  pp::PreferenceStore store(dir_ / "prefs.sqlite");
+  pp::RandomSampler sampler({}, 7);
+  auto o = options(5);
+  // The 6 x 6 m room of the fake daemon, the person at its centre: starts come from the room.
+  o.room = pp::rectangular_room_scene(-3, -3, 3, 3, {0, 0}, 0);
+  const auto result = proxbase::session::run_session(participant, store, sampler, questions(), o);
+
+  // Two floor halts in a row (a person who wants the robot nearer than the floor) do not end it.
+  EXPECT_EQ(result.end_reason, "completed");
+  const auto trials = store.trials_for_session(result.session_id);
+  ASSERT_EQ(trials.size(), 5u);
+  for (const auto& t : trials) {
+    SCOPED_TRACE("trial " + std::to_string(t.trial_index));
+    EXPECT_GT(t.start_distance_m, 2.2);  // as far as the room allows, not a constant 2 m
+    EXPECT_LE(t.start_distance_m, pp::kMaxStartDistanceM);
+    const int id = t.trial_index + 1;
+    if (id == 2 || id == 3) {
+      EXPECT_EQ(t.stop_source, pp::StopSource::kComfortHalt);
+      EXPECT_EQ(t.censoring, pp::Censoring::kCloserThan);
+      EXPECT_FALSE(t.press_distance_m.has_value());
+      // What it says: the person wants less than the floor + speed x reaction time.
+      const auto obs = pp::trial_observation(t, pp::LabelModel{});
+      ASSERT_TRUE(obs.has_value());
+      EXPECT_EQ(obs->censoring, pp::Censoring::kCloserThan);
+      EXPECT_NEAR(obs->distance_m, 0.35 + t.speed_mps * pp::kReactionTimePriorS, 1e-6);
+      continue;
+    }
+    EXPECT_EQ(t.stop_source, pp::StopSource::kPerson);
+    EXPECT_EQ(t.stop_sender, "tablet");
+    ASSERT_TRUE(t.link_latency_s && t.press_distance_m && t.trigger_distance_m && t.press_speed_mps);
+    EXPECT_NEAR(*t.link_latency_s, FakeDaemon::kLatencyS, 1e-3);
+    EXPECT_NEAR(*t.press_speed_mps, FakeDaemon::kPressSpeed, 1e-6);
+    EXPECT_NEAR(*t.trigger_distance_m, *t.stop_distance_m + FakeDaemon::kBrakeM, 1e-5);
+    EXPECT_NEAR(*t.press_distance_m, *t.trigger_distance_m + FakeDaemon::kPressSpeed * FakeDaemon::kLatencyS, 1e-4);
+    EXPECT_EQ(t.censoring, id == 4 ? pp::Censoring::kFartherThan : pp::Censoring::kNone);
+    // The label: the press distance + speed x reaction time, not the distance at rest.
+    const auto obs = pp::trial_observation(t, pp::LabelModel{});
+    ASSERT_TRUE(obs.has_value());
+    EXPECT_NEAR(obs->distance_m, *t.press_distance_m + FakeDaemon::kPressSpeed * pp::kReactionTimePriorS, 1e-6);
+    EXPECT_GT(obs->distance_m, *t.stop_distance_m + 0.15);
+  }
+  EXPECT_EQ(result.person_stops, 3);
 }

@@ -91,9 +91,12 @@ TEST(Study, virtual_condition_adds_its_trials_and_changes_no_physical_figure) {
   for (std::size_t i = 0; i < with.people.size(); ++i) {
     const auto& p = with.people[i];
     EXPECT_TRUE(without.people[i].virtual_trials.empty());
-    const std::size_t physical =
-        p.validation.size() + p.test.size() + p.rs_train.size() + p.atl_train.size();
-    EXPECT_GE(p.virtual_trials.size(), physical - 3);  // a few may halt at the floor instead
+    std::size_t physical = 0;  // the physical trials the person stopped (not floor halts)
+    for (const auto* set : {&p.validation, &p.test, &p.rs_train, &p.atl_train})
+      for (const auto& t : *set) physical += t.press_distance_m ? 1 : 0;
+    // People let the virtual robot 15-40 cm nearer, so it halts at the robot's 0.35 m floor more
+    // often than the base does; those are not stops.
+    EXPECT_GE(p.virtual_trials.size(), physical / 2);
     EXPECT_LE(p.virtual_trials.size(), physical);
     const auto c = proxbase::hil_sim::compare_conditions(p);
     std::printf("[figures] person %d: scale %.2f offset %+.3f m; |mean virtual - mean physical| "
@@ -148,4 +151,35 @@ TEST(Study, records_both_conditions_in_a_preference_store) {
   }
   EXPECT_EQ(total, recorded);
   for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + s);
+}
+
+TEST(Study, people_who_want_the_robot_nearer_than_the_floor_or_farther_than_the_start_are_data_not_faults) {
+  auto o = small_study();
+  o.people = 8;  // one of each kind of the extended population
+  o.population_kind = "extended";
+  o.virtual_condition = false;
+  o.start_from_room = false;  // the old constant 2 m start: the roomy person wants more
+  o.approach.start_m = 2.0;
+  const auto result = proxbase::hil_sim::run_study(pt::default_shape_model(5), front_training_domain(), o);
+  ASSERT_EQ(result.people.size(), 8u);
+  int floor_halts = 0, early_presses = 0;
+  for (const auto& p : result.people) {
+    // Every planned approach is a trial: none dropped, none ends the person's sessions.
+    EXPECT_EQ(p.validation.size(), static_cast<std::size_t>(o.validation_trials)) << p.profile.kind;
+    EXPECT_EQ(p.test.size(), static_cast<std::size_t>(o.test_trials)) << p.profile.kind;
+    EXPECT_EQ(p.rs_train.size(), static_cast<std::size_t>(o.training_trials)) << p.profile.kind;
+    for (const auto* set : {&p.validation, &p.test, &p.rs_train, &p.atl_train})
+      for (const auto& t : *set) {
+        floor_halts += t.censoring == pp::Censoring::kCloserThan;
+        early_presses += t.censoring == pp::Censoring::kFartherThan;
+        if (t.censoring == pp::Censoring::kCloserThan) {
+          EXPECT_FALSE(t.press_distance_m);
+        }
+      }
+    EXPECT_TRUE(p.reaction_measured || p.reaction_time_s == pp::kReactionTimePriorS);
+  }
+  EXPECT_GT(floor_halts, 0);     // the close person
+  EXPECT_GT(early_presses, 0);   // the roomy person
+  EXPECT_EQ(result.summary.kinds.size(), 8u);
+  EXPECT_EQ(result.summary.censored_trials, floor_halts + early_presses);
 }

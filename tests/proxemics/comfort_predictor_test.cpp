@@ -373,5 +373,28 @@ TEST(ComfortConfig, refuses_inverted_or_oversized_rays) {
   EXPECT_EQ(p.candidate_count(), 226);
 }
 
+TEST_F(ComfortPredictorTest, a_personal_bearing_correction_moves_the_answer_along_the_ray_within_the_room) {
+  ModelData m = distance_only_model(1.0);
+  m.bearing_correction_m.assign(kBearingCorrectionKnots, 0.0f);
+  m.bearing_correction_m[0] = 0.2f;                                // straight ahead: +20 cm
+  m.bearing_correction_m[kBearingCorrectionKnots / 4] = -0.3f;     // 90 deg: -30 cm
+  ASSERT_TRUE(engine_->load(m));
+  ASSERT_TRUE(engine_->has_bearing_correction());
+  const auto ahead = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+  EXPECT_NEAR(ahead.distance_m, 1.2, 0.015);
+  const auto side = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, M_PI / 2);
+  EXPECT_NEAR(side.distance_m, 0.7, 0.015);
+  // Half way between two knots: half of each.
+  const auto between = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, M_PI / 72);
+  EXPECT_NEAR(between.distance_m, 1.1, 0.015);
+  // Never behind a wall: a room whose wall is 1.1 m ahead keeps the answer in the room.
+  const auto walled = predictor_->comfort_distance(*engine_, {0, 0}, 0.0, square_room(-5, -1.1, 5, 5), 0.0);
+  EXPECT_LE(walled.distance_m, 1.1);
+  // Without a correction the same engine answers the network's distance.
+  ASSERT_TRUE(engine_->load(distance_only_model(1.0)));
+  EXPECT_FALSE(engine_->has_bearing_correction());
+  EXPECT_NEAR(predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0).distance_m, 1.0, 0.015);
+}
+
 }  // namespace
 }  // namespace proxbase::proxemics
