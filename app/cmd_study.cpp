@@ -182,6 +182,11 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
                 "the personal model = the general network + the bearing correction (no fine-tuning)");
   cmd->add_flag("--correction-train-only", [flags](std::int64_t) { flags->options.correction_uses_validation = false; },
                 "the bearing correction fits the training stops only (not the validation stops)");
+  cmd->add_option("--slow-zone", flags->options.slow_zone_m,
+                  "in-process: drive the last stretch, from this far (m) beyond the general model's "
+                  "comfort distance, at --slow-speed (0 = off)")->capture_default_str();
+  cmd->add_option("--slow-speed", flags->options.slow_speed_mps, "in-process: the slow stretch's speed, m/s")
+      ->capture_default_str();
   cmd->add_flag("--no-reaction-task", [flags](std::int64_t) { flags->options.reaction_task = false; },
                 "every person gets the reaction-time prior (0.5 s) instead of their measured time");
   cmd->add_flag("--fixed-start", [flags](std::int64_t) { flags->options.start_from_room = false; },

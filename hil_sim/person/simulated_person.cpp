@@ -169,7 +169,11 @@ ApproachOutcome approach(VirtualUser& user, const ApproachOptions& o) {
       out.stop_command_m = d;
       out.press_speed_mps = v;
     }
-    if (braking) v = std::max(0.0, v - o.decel_mps2 * o.dt_s);
+    if (braking) {
+      v = std::max(0.0, v - o.decel_mps2 * o.dt_s);
+    } else if (o.slow_speed_mps > 0 && d <= o.slow_from_m) {
+      v = std::min(v, o.slow_speed_mps);
+    }
     d -= v * o.dt_s;
     t += o.dt_s;
     if (d <= o.min_m) {  // the robot's own halt: the person never pressed (or too late)

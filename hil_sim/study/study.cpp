@@ -221,7 +221,7 @@ void flag_exact_outliers(PersonResult& r, const StudyOptions& o) {
 // hil_sim's simulated approach, in-process: no daemon, no DDS, no vcan.
 class InProcessSource final : public StudyTrialSource {
  public:
-  explicit InProcessSource(const StudyOptions& o) : o_(o) {}
+  InProcessSource(const StudyOptions& o, const pr::ModelData& general) : o_(o), general_(general) {}
   std::string mode() const override { return "in-process"; }
   void begin_person(const hs::PersonProfile& profile, std::uint64_t seed) override {
     user_.emplace(profile, seed);
@@ -231,6 +231,10 @@ class InProcessSource final : public StudyTrialSource {
     for (double b : bearings) {
       hs::ApproachOptions a = o_.approach;
       if (o_.start_from_room) a.start_m = start_distance_in_room(o_.room, b);
+      if (o_.slow_zone_m > 0) {
+        a.slow_from_m = comfort_distance(general_, o_.room, b, o_.comfort) + o_.slow_zone_m;
+        a.slow_speed_mps = o_.slow_speed_mps;
+      }
       const auto outcome = hs::simulate_approach(*user_, b, a);
       SimTrial t;
       t.bearing_rad = b;
@@ -263,6 +267,7 @@ class InProcessSource final : public StudyTrialSource {
 
  private:
   const StudyOptions& o_;
+  OfflineModel general_;
   std::optional<hs::VirtualUser> user_;
 };
 
@@ -622,7 +627,7 @@ StudyResult run_study(const pr::ModelData& general,
 StudyResult run_study(const pr::ModelData& general,
                       const std::vector<pr::FeatureVector>& training_domain,
                       const StudyOptions& options) {
-  InProcessSource source(options);
+  InProcessSource source(options, general);
   return run_study(general, training_domain, options, source);
 }
 

@@ -141,6 +141,10 @@ struct ApproachOptions {
   double decel_mps2 = 1.0;
   double min_m = 0.25;
   double dt_s = 0.005;
+  // The last stretch at a lower speed: below slow_from_m the robot drives at slow_speed_mps
+  // (0 = no slow stretch). A press there is less far from where the person wanted the robot.
+  double slow_from_m = 0;
+  double slow_speed_mps = 0;
 };
 struct ApproachOutcome {
   double stop_distance_m = 0;   // where the robot came to rest

@@ -71,6 +71,10 @@ struct StudyOptions {
   // rate on them): every stop the person made counts.
   bool correction_uses_validation = true;   // false: the personal model = the general network + correction
   double smoother_width_deg = 20;  // the kernel-smoother baseline's Gaussian sd
+  // In-process only: drive the last stretch slowly, from slow_zone_m beyond the general model's
+  // comfort distance along the bearing, at slow_speed_mps (0 = off; measured, not the default).
+  double slow_zone_m = 0;
+  double slow_speed_mps = 0.15;
   personalize::BearingRange range;
   personalize::AtlSampler::Options atl;
   proxemics::Scene room = default_study_room();  // room and person pose (robot pose ignored)
