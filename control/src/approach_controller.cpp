@@ -37,6 +37,8 @@ void ApproachController::fill_geometry(const ControllerInputs& in,
   const double target = std::max(wanted, params_.min_person_distance);
   out.distance_error = !in.person.valid || (at_comfort && !in.comfort.valid) ? 0.0
                                                                               : distance_ - target;
+  slow_now_ = approach_active_ && !halt_at_comfort_ && slow_zone_ > 0.0 && slow_speed_ > 0.0 &&
+              in.person.valid && in.comfort.valid && distance_ <= in.comfort.distance + slow_zone_;
 }
 
 double ApproachController::floor_speed_cap(double lead_s) const noexcept {
@@ -131,7 +133,8 @@ void ApproachController::run_approach(double period_s, double ahead,
 
   double v_des = 0.0;
   if (!turning_) {
-    v_des = std::min({speed_limit_, allowed, speed_cap_}) * std::max(0.0, std::cos(bearing_error_));
+    const double limit = slow_now_ ? slow_speed_ : speed_limit_;
+    v_des = std::min({limit, allowed, speed_cap_}) * std::max(0.0, std::cos(bearing_error_));
     if (v_des < params_.creep_speed && ahead > params_.arrive_tolerance) {
       v_des = std::min(params_.creep_speed, speed_limit_);
     }
@@ -163,6 +166,8 @@ void ApproachController::update(TimeNs now, double period_s, const ControllerInp
       speed_limit_ = std::clamp(in.approach.speed_limit, 0.0, params_.max_speed);
       halt_at_comfort_ = in.approach.halt_at_comfort;
       min_distance_ = std::max(0.0, in.approach.min_distance);
+      slow_zone_ = std::max(0.0, in.approach.slow_zone);
+      slow_speed_ = std::clamp(in.approach.slow_speed, 0.0, speed_limit_);
       last_halt_ = {};
       fill_geometry(in, out);  // the error now refers to this approach's target
     } else if (!in.approach.active && approach_active_) {

@@ -101,6 +101,8 @@ class SessionLink {
     c.start_distance = static_cast<float>(start_m);
     c.speed_limit = static_cast<float>(options_.speed_mps);
     c.min_distance = static_cast<float>(options_.min_distance_m);
+    c.slow_zone = static_cast<float>(options_.slow_zone_m);
+    c.slow_speed = static_cast<float>(options_.slow_speed_mps);
     c.halt_policy = static_cast<std::uint8_t>(policy);
     c.trial_id = trial_id;
     c.sequence_number = ++command_sequence_;

@@ -210,6 +210,40 @@ TEST(ApproachController, halt_on_user_stop_drives_past_comfort_until_stopped) {
   EXPECT_LT(std::abs(g.distance() - 0.45), 0.02);
 }
 
+TEST(ApproachController, a_preference_trial_drives_its_last_stretch_slowly_and_only_that) {
+  // Comfort is 0.8 m; the slow stretch starts 0.4 m beyond it, at 1.2 m.
+  Harness h = make_harness(0.0, 0.0, 2.5);
+  h.in.approach.halt_at_comfort = false;
+  h.in.approach.min_distance = 0.3;
+  h.in.approach.slow_zone = 0.4;
+  h.in.approach.slow_speed = 0.12;
+  h.approach(0.3);
+  double peak_outside = 0.0, peak_inside = 0.0;
+  for (int i = 0; i < 6000 && h.events == 0 && h.distance() > 0.5; ++i) {
+    h.cycle();
+    const double v = 0.5 * (h.out.left_velocity + h.out.right_velocity);
+    // The command slews down at the drive's decel once the stretch begins: judge it after 0.1 m.
+    if (h.distance() > 1.25) peak_outside = std::max(peak_outside, v);
+    if (h.distance() < 1.1) peak_inside = std::max(peak_inside, v);
+  }
+  EXPECT_GT(peak_outside, 0.29);
+  EXPECT_LE(peak_inside, 0.12 + 1e-9);
+  EXPECT_EQ(h.events, 0);
+  // The comfort halt (the daemon's own approach) never slows: the stretch is for presses only.
+  Harness g = make_harness(0.0, 0.0, 2.5);
+  g.in.approach.slow_zone = 0.4;
+  g.in.approach.slow_speed = 0.12;
+  g.approach(0.3);
+  double peak = 0.0;
+  for (int i = 0; i < 6000 && g.events == 0; ++i) {
+    g.cycle();
+    if (g.distance() < 1.1 && g.distance() > 1.0) {
+      peak = std::max(peak, 0.5 * (g.out.left_velocity + g.out.right_velocity));
+    }
+  }
+  EXPECT_GT(peak, 0.2);
+}
+
 TEST(ApproachController, no_command_or_margin_brings_the_base_inside_the_distance_floor) {
   // An ApproachCommand asking for 0.01 m (the case that once got through): the floor (0.35 m) holds.
   Harness g = make_harness(0.0, 0.0);

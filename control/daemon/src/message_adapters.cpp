@@ -132,6 +132,12 @@ bool approach_sample(const msg::ApproachCommand& cmd, double max_speed, std::uin
       cmd.halt_policy == static_cast<std::uint8_t>(msg::HaltPolicy::kHaltAtComfortDistance);
   a.request.min_distance =
       std::isfinite(cmd.min_distance) && cmd.min_distance > 0.0f ? cmd.min_distance : 0.25;
+  // A slow stretch that is not a finite, non-negative number is none (the approach is not refused:
+  // it only ever lowers the speed).
+  const bool slow_ok = std::isfinite(cmd.slow_zone) && std::isfinite(cmd.slow_speed) &&
+                       cmd.slow_zone > 0.0f && cmd.slow_speed > 0.0f;
+  a.request.slow_zone = slow_ok ? static_cast<double>(cmd.slow_zone) : 0.0;
+  a.request.slow_speed = slow_ok ? std::min<double>(cmd.slow_speed, a.request.speed_limit) : 0.0;
   a.bearing = cmd.bearing;
   a.trial_id = cmd.trial_id;
   a.sender_sequence = cmd.sequence_number;

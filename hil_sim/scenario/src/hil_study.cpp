@@ -106,6 +106,8 @@ class HilStudySource final : public StudyTrialSource {
     so.start_distance_m = h_.start_distance_m;
     so.speed_mps = h_.speed_mps;
     so.min_distance_m = h_.min_distance_m;
+    so.slow_zone_m = o_.slow_zone_m;
+    so.slow_speed_mps = o_.slow_speed_mps;
     so.stop_timeout = h_.stop_timeout;
     so.answer_timeout = h_.answer_timeout;
     so.source = "study";

@@ -78,6 +78,10 @@ struct ApproachRequest {
   // distance and halts by itself only at min_distance (cat 2, kMinDistanceReached).
   bool halt_at_comfort = true;
   double min_distance = 0.25;  // m, centre to centre
+  // Preference trials (halt_at_comfort false): within slow_zone of the comfort distance, at
+  // most slow_speed (0 = none); never faster than speed_limit.
+  double slow_zone = 0.0;   // m
+  double slow_speed = 0.0;  // m/s
 };
 
 struct ControllerInputs {
@@ -173,6 +177,9 @@ class ApproachController {
   double speed_limit_ = 0.0;        // m/s, of the current approach
   bool halt_at_comfort_ = true;
   double min_distance_ = 0.25;      // m
+  double slow_zone_ = 0.0;          // m, of the current approach
+  double slow_speed_ = 0.0;         // m/s
+  bool slow_now_ = false;           // this cycle: inside the slow stretch
   double v_cmd_ = 0.0;              // m/s, slew-limited linear command
   double w_cmd_ = 0.0;              // rad/s, slew-limited angular command
   double distance_ = 0.0;

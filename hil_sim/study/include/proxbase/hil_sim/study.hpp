@@ -71,9 +71,10 @@ struct StudyOptions {
   // rate on them): every stop the person made counts.
   bool correction_uses_validation = true;   // false: the personal model = the general network + correction
   double smoother_width_deg = 20;  // the kernel-smoother baseline's Gaussian sd
-  // In-process only: drive the last stretch slowly, from slow_zone_m beyond the general model's
-  // comfort distance along the bearing, at slow_speed_mps (0 = off; measured, not the default).
-  double slow_zone_m = 0;
+  // The slow last stretch, as the daemon drives it for a session (session::SessionOptions):
+  // from slow_zone_m beyond the running (general) model's comfort distance along the bearing, at
+  // slow_speed_mps; 0 = off. In-process here; the HIL study's sessions ask the daemon for it.
+  double slow_zone_m = 0.4;
   double slow_speed_mps = 0.15;
   personalize::BearingRange range;
   personalize::AtlSampler::Options atl;
