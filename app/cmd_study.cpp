@@ -30,6 +30,7 @@ namespace pp = personalize;
 
 struct StudyFlags {
   bool in_process = false;
+  std::vector<std::uint64_t> seeds;  // in-process: several populations, pooled
   bool json = false;
   std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed model
   std::string socnav1;
@@ -84,7 +85,18 @@ int run_study_command(const StudyFlags& f) {
   const auto started = std::chrono::steady_clock::now();
   proxbase::hil_sim::StudyResult result;
   if (f.in_process) {
-    result = proxbase::hil_sim::run_study(general, dev, options);
+    if (f.seeds.empty()) {
+      result = proxbase::hil_sim::run_study(general, dev, options);
+    } else {
+      // Several populations pooled: the same protocol per seed, one report over all the people.
+      std::vector<proxbase::hil_sim::StudyResult> runs;
+      for (const std::uint64_t seed : f.seeds) {
+        auto o = options;
+        o.seed = seed;
+        runs.push_back(proxbase::hil_sim::run_study(general, dev, o));
+      }
+      result = proxbase::hil_sim::pool_studies(runs);
+    }
   } else {
     hil_sim::HilStudyOptions h;
     h.rig.iface = f.iface;
@@ -191,6 +203,10 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
                 "every person gets the reaction-time prior (0.5 s) instead of their measured time");
   cmd->add_flag("--fixed-start", [flags](std::int64_t) { flags->options.start_from_room = false; },
                 "start every approach at 2 m instead of as far as the room allows");
+  cmd->add_option("--seeds", flags->seeds,
+                  "in-process: run these seeds' populations and report them pooled (e.g. the held-out "
+                  "9001,9002: docs/personalization.md)")
+      ->delimiter(',');
   cmd->add_flag("-v,--verbose", flags->verbose, "HIL: echo the simulator's and daemon's output");
   cmd->add_flag("--json", flags->json, "print the summary as JSON");
   cmd->callback([flags] { exit_code() = run_study_command(*flags); });

@@ -300,7 +300,7 @@ std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, 
     exact.insert(exact.end(), more.begin(), more.end());
   }
   ft.model = with_bearing_correction(ft.model, exact, o.comfort, o.correction, o.fine_tune.gate,
-                                     &correction);
+                                     &correction, &general);
   if (set == StudySet::kRsTraining) r.rs_correction = correction;
   condition = evaluate(ft.model, r.test, r.reaction_time_s, o);
   condition.report = ft.report;
@@ -624,6 +624,23 @@ StudyResult run_study(const pr::ModelData& general,
   return result;
 }
 
+StudyResult pool_studies(const std::vector<StudyResult>& studies) {
+  if (studies.empty()) throw std::invalid_argument("pool_studies: no study");
+  StudyResult pooled;
+  pooled.options = studies.front().options;
+  pooled.mode = studies.front().mode;
+  for (const auto& s : studies) {
+    pooled.seeds.push_back(s.options.seed);
+    for (const auto& p : s.people) {
+      pooled.people.push_back(p);
+      pooled.people.back().profile.id = static_cast<int>(pooled.people.size()) - 1;
+    }
+  }
+  pooled.options.people = static_cast<int>(pooled.people.size());
+  pooled.summary = summarise(pooled.people);
+  return pooled;
+}
+
 StudyResult run_study(const pr::ModelData& general,
                       const std::vector<pr::FeatureVector>& training_domain,
                       const StudyOptions& options) {
@@ -655,6 +672,7 @@ std::string summary_json(const StudyResult& r) {
   nlohmann::json j;
   j["people"] = r.people.size();
   j["seed"] = r.options.seed;
+  if (!r.seeds.empty()) j["seeds_pooled"] = r.seeds;
   j["training_trials"] = r.options.training_trials;
   j["mae"] = {{"general", {{"mean", s.mean_mae_general}, {"sd", s.sd_mae_general}}},
               {"atl", {{"mean", s.mean_mae_atl}, {"sd", s.sd_mae_atl}}},
@@ -765,7 +783,11 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
   const auto& s = r.summary;
   std::ofstream md(dir / "report.md");
   md << "# Personalisation study (simulated people, " << (r.mode == "hil" ? "HIL: daemon + drive simulator on vcan, DDS sessions" : "in-process") << ")\n\n"
-     << r.people.size() << " people, seed " << r.options.seed << ", " << r.options.training_trials
+     << r.people.size() << " people, seed" << (r.seeds.empty() ? " " + std::to_string(r.options.seed) : [&] {
+          std::string list = "s";
+          for (const auto seed : r.seeds) list += " " + std::to_string(seed);
+          return list + " pooled";
+        }()) << ", " << r.options.training_trials
      << " training trials per condition (ATL batches of " << r.options.atl_batch << "), "
      << r.options.validation_trials << " RS validation and " << r.options.test_trials
      << " RS test trials per person; population " << r.options.population_kind << "; label "
@@ -787,7 +809,10 @@ void write_study_report(const StudyResult& r, const std::filesystem::path& dir) 
      << "| baseline: " << fmt(r.options.smoother_width_deg, 0) << " deg kernel smoother | | | "
      << fmt(s.median_pref_cm_smoother, 1) << " cm | |\n"
      << "| baseline: own median | | | " << fmt(s.median_pref_cm_own_median, 1) << " cm | |\n\n"
-     << "Personal RS < smoother: " << ttest_row("personal RS", "smoother", s.rs_vs_smoother_pref)
+     << "Lower-tailed paired t-tests of the error vs the preference (cm):\n\n"
+     << "| A | B | mean (sd) A | mean (sd) B | p | df | t |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+     << ttest_row("personal RS", "smoother", s.rs_vs_smoother_pref)
+     << ttest_row("personal RS", "general", s.rs_vs_general_pref)
      << "\nBy kind of person (median cm vs preference):\n\n"
         "| kind | people | general | smoother | own median | FT-RS network | personal RS | "
         "p (RS < smoother) | p (RS < general) |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";

@@ -51,7 +51,7 @@ proxemics::ModelData with_bearing_correction(
     const proxemics::ModelData& model, const std::vector<BearingObservation>& observations,
     const ComfortOptions& comfort, const BearingCorrectionOptions& o,
     const std::function<std::string(const proxemics::ModelData&)>& gate,
-    BearingCorrectionReport* report) {
+    BearingCorrectionReport* report, const proxemics::ModelData* fallback) {
   proxemics::ModelData base = model;
   base.bearing_correction_m.clear();
   BearingCorrectionReport r;
@@ -71,14 +71,36 @@ proxemics::ModelData with_bearing_correction(
       return base;
     }
   }
-  const OfflineModel network(base);
-  std::vector<double> b, res;
-  for (const auto& obs : observations) {
-    const double c = comfort_distance(network, obs.scene, obs.bearing_rad, comfort);
-    b.push_back(obs.bearing_rad);
-    res.push_back(obs.preference_m - c);
+  const auto residuals_of = [&](const proxemics::ModelData& m, double* mean_abs) {
+    const OfflineModel network(m);
+    std::vector<double> out;
+    double sum = 0;
+    for (const auto& obs : observations) {
+      out.push_back(obs.preference_m - comfort_distance(network, obs.scene, obs.bearing_rad, comfort));
+      sum += std::abs(out.back());
+    }
+    *mean_abs = sum / static_cast<double>(std::max<std::size_t>(out.size(), 1));
+    return out;
+  };
+  double base_error = 0;
+  std::vector<double> res = residuals_of(base, &base_error);
+  if (fallback != nullptr) {
+    proxemics::ModelData other = *fallback;
+    other.bearing_correction_m.clear();
+    other.model_version_id = base.model_version_id;
+    double other_error = 0;
+    auto other_res = residuals_of(other, &other_error);
+    if (other_error < base_error) {
+      base = std::move(other);
+      res = std::move(other_res);
+      r.on_fallback = true;
+    }
   }
+  std::vector<double> b;
+  for (const auto& obs : observations) b.push_back(obs.bearing_rad);
+  const bool on_fallback = r.on_fallback;
   auto knots = fit_bearing_correction(b, res, o, &r);
+  r.on_fallback = on_fallback;
   if (knots.empty()) {
     if (report) *report = r;
     return base;

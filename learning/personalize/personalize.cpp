@@ -175,7 +175,7 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
 
   auto ft = fine_tune_selecting_learning_rate(base, train, validation, o.fine_tune, o.learning_rates);
   ft.model = with_bearing_correction(ft.model, exact, o.comfort, o.correction, o.fine_tune.gate,
-                                     &result.correction);
+                                     &result.correction, &base);
   proxemics::save_model_file(ft.model, model_file);
   result.model = std::move(ft.model);
   result.report = ft.report;
@@ -194,7 +194,8 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
                                    {"length_scale_rad", result.correction.length_scale_rad},
                                    {"mean_residual_m", result.correction.mean_residual_m},
                                    {"max_abs_m", result.correction.max_abs_m},
-                                   {"gate_shrinks", result.correction.gate_shrinks}};
+                                   {"gate_shrinks", result.correction.gate_shrinks},
+                                   {"on_the_base_model", result.correction.on_fallback}};
   version.metrics_json = metrics.dump();
   version.training_trial_ids = result.training_trial_ids;
   version.validation_trial_ids = result.validation_trial_ids;

@@ -74,7 +74,7 @@ struct StudyOptions {
   // The slow last stretch, as the daemon drives it for a session (session::SessionOptions):
   // from slow_zone_m beyond the running (general) model's comfort distance along the bearing, at
   // slow_speed_mps; 0 = off. In-process here; the HIL study's sessions ask the daemon for it.
-  double slow_zone_m = 0.4;
+  double slow_zone_m = 0.6;
   double slow_speed_mps = 0.15;
   personalize::BearingRange range;
   personalize::AtlSampler::Options atl;
@@ -198,6 +198,7 @@ struct StudySummary {
 struct StudyResult {
   StudyOptions options;
   std::string mode = "in-process";    // or "hil"
+  std::vector<std::uint64_t> seeds;   // pool_studies: the seeds pooled (else empty)
   std::vector<PersonResult> people;
   StudySummary summary;
 };
@@ -236,6 +237,10 @@ StudyResult run_study(const proxemics::ModelData& general,
 StudyResult run_study(const proxemics::ModelData& general,
                       const std::vector<proxemics::FeatureVector>& training_domain,
                       const StudyOptions& options, StudyTrialSource& source);
+
+// Several studies of the same options but their seeds, as one: every person (ids renumbered
+// in order), the summary over all of them; options.seed is the first study's.
+StudyResult pool_studies(const std::vector<StudyResult>& studies);
 
 // The outlier options run_person uses for this person (the forest's seed varies per person).
 personalize::StopOutlierOptions person_outlier_options(const StudyOptions& options, int person_id);

@@ -43,6 +43,7 @@ struct BearingCorrectionReport {
   double max_abs_m = 0;
   int gate_shrinks = 0;           // times the correction was halved for the gate
   bool applied = false;
+  bool on_fallback = false;       // fitted on the fallback network (see with_bearing_correction)
   std::string gate_refusal;       // when even the halved corrections were refused
 };
 
@@ -56,10 +57,14 @@ std::vector<float> fit_bearing_correction(const std::vector<double>& bearings_ra
 // `model` (its own correction ignored) plus the correction fitted to these observations
 // through the robot's comfort search. gate (FineTuneOptions::gate): a corrected model the gate
 // refuses gets its correction halved, up to 4 times, then none (the fine-tuned model alone).
+// fallback (the model fine-tuning started from): when the fine-tuned network's comfort distances
+// are farther from the person's own stops than the fallback's (mean |residual|, in-sample, so
+// this favours the fine-tuned one: it happens only when fine-tuning broke the crossing, e.g. a
+// ray that is never comfortable), the correction is fitted on the fallback instead.
 proxemics::ModelData with_bearing_correction(
     const proxemics::ModelData& model, const std::vector<BearingObservation>& observations,
     const ComfortOptions& comfort, const BearingCorrectionOptions& options,
     const std::function<std::string(const proxemics::ModelData&)>& gate,
-    BearingCorrectionReport* report = nullptr);
+    BearingCorrectionReport* report = nullptr, const proxemics::ModelData* fallback = nullptr);
 
 }  // namespace proxbase::personalize

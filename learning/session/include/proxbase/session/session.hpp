@@ -54,7 +54,7 @@ struct SessionOptions {
   double min_distance_m = 0.3;      // m, safety floor: the base halts here (MIN_DISTANCE)
   // The slow last stretch (ApproachCommand.slow_zone/slow_speed; docs/personalization.md):
   // from this far beyond the running model's comfort distance, at most this speed. 0 = none.
-  double slow_zone_m = 0.4;
+  double slow_zone_m = 0.6;
   double slow_speed_mps = 0.15;
   std::chrono::milliseconds connect_timeout{10'000};  // wait for the daemon's readers
   std::chrono::milliseconds stop_timeout{60'000};     // approach -> StopEvent
