@@ -410,8 +410,36 @@ PersonResult run_person(const pr::ModelData& general,
   return r;
 }
 
+// The errors vs the preference of one kind of person ("" = everyone): medians and paired tests.
+StudySummary::Kind preference_figures(const std::vector<PersonResult>& people, const std::string& kind) {
+  StudySummary::Kind k;
+  k.kind = kind;
+  std::vector<double> kg, ka, kr, kn, ksm, km;
+  for (const auto& p : people) {
+    if (!kind.empty() && p.profile.kind != kind) continue;
+    ++k.people;
+    kg.push_back(p.general.comfort_pref_cm);
+    ka.push_back(p.atl.comfort_pref_cm);
+    kr.push_back(p.rs.comfort_pref_cm);
+    kn.push_back(p.rs_network.comfort_pref_cm);
+    ksm.push_back(p.smoother.comfort_pref_cm);
+    km.push_back(p.own_median.comfort_pref_cm);
+  }
+  k.general = median_of(kg);
+  k.atl = median_of(ka);
+  k.rs = median_of(kr);
+  k.rs_network = median_of(kn);
+  k.smoother = median_of(ksm);
+  k.own_median = median_of(km);
+  if (kr.size() >= 2) {
+    k.rs_vs_smoother = paired_t_test_lower(kr, ksm);
+    k.rs_vs_general = paired_t_test_lower(kr, kg);
+  }
+  return k;
+}
+
 StudySummary summarise(const std::vector<PersonResult>& people) {
-  std::vector<double> g, a, rs, cg, ca, cr, tg, ta, tr, tn, tsm, tmed, spread, spread_mae, ks;
+  std::vector<double> g, a, rs, cg, ca, cr, spread, spread_mae, ks;
   StudySummary s;
   for (const auto& p : people) {
     g.push_back(p.general.mae);
@@ -420,12 +448,6 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
     cg.push_back(p.general.comfort_cm);
     ca.push_back(p.atl.comfort_cm);
     cr.push_back(p.rs.comfort_cm);
-    tg.push_back(p.general.comfort_pref_cm);
-    ta.push_back(p.atl.comfort_pref_cm);
-    tr.push_back(p.rs.comfort_pref_cm);
-    tn.push_back(p.rs_network.comfort_pref_cm);
-    tsm.push_back(p.smoother.comfort_pref_cm);
-    tmed.push_back(p.own_median.comfort_pref_cm);
     s.censored_trials += p.censored_trials;
     spread.push_back(p.atl.bearing_sd_deg);
     spread_mae.push_back(p.atl.mae);
@@ -448,47 +470,19 @@ StudySummary summarise(const std::vector<PersonResult>& people) {
   s.median_cm_general = median(cg);
   s.median_cm_atl = median(ca);
   s.median_cm_rs = median(cr);
-  s.median_pref_cm_general = median_of(tg);
-  s.median_pref_cm_atl = median_of(ta);
-  s.median_pref_cm_rs = median_of(tr);
-  s.median_pref_cm_rs_network = median_of(tn);
-  s.median_pref_cm_smoother = median_of(tsm);
-  s.median_pref_cm_own_median = median_of(tmed);
-  if (people.size() >= 2) {
-    s.rs_vs_smoother_pref = paired_t_test_lower(tr, tsm);
-    s.rs_vs_general_pref = paired_t_test_lower(tr, tg);
-  }
+  const auto all = preference_figures(people, "");
+  s.median_pref_cm_general = all.general;
+  s.median_pref_cm_atl = all.atl;
+  s.median_pref_cm_rs = all.rs;
+  s.median_pref_cm_rs_network = all.rs_network;
+  s.median_pref_cm_smoother = all.smoother;
+  s.median_pref_cm_own_median = all.own_median;
+  s.rs_vs_smoother_pref = all.rs_vs_smoother;
+  s.rs_vs_general_pref = all.rs_vs_general;
   for (const auto& p : people) {
-    auto it = std::find_if(s.kinds.begin(), s.kinds.end(),
-                           [&](const StudySummary::Kind& k) { return k.kind == p.profile.kind; });
-    if (it == s.kinds.end()) {
-      s.kinds.push_back({});
-      s.kinds.back().kind = p.profile.kind;
-      it = s.kinds.end() - 1;
-    }
-    ++it->people;
-  }
-  for (auto& k : s.kinds) {
-    std::vector<double> kg, ka, kr, kn, ks2, km;
-    for (const auto& p : people) {
-      if (p.profile.kind != k.kind) continue;
-      kg.push_back(p.general.comfort_pref_cm);
-      ka.push_back(p.atl.comfort_pref_cm);
-      kr.push_back(p.rs.comfort_pref_cm);
-      kn.push_back(p.rs_network.comfort_pref_cm);
-      ks2.push_back(p.smoother.comfort_pref_cm);
-      km.push_back(p.own_median.comfort_pref_cm);
-    }
-    k.general = median_of(kg);
-    k.atl = median_of(ka);
-    k.rs = median_of(kr);
-    k.rs_network = median_of(kn);
-    k.smoother = median_of(ks2);
-    k.own_median = median_of(km);
-    if (kr.size() >= 2) {
-      k.rs_vs_smoother = paired_t_test_lower(kr, ks2);
-      k.rs_vs_general = paired_t_test_lower(kr, kg);
-    }
+    const bool seen = std::any_of(s.kinds.begin(), s.kinds.end(),
+                                  [&](const StudySummary::Kind& k) { return k.kind == p.profile.kind; });
+    if (!seen) s.kinds.push_back(preference_figures(people, p.profile.kind));
   }
   if (people.size() >= 2) {
     s.rs_vs_atl = paired_t_test_lower(rs, a);

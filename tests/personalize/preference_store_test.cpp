@@ -61,6 +61,26 @@ std::string run_cli(const std::string& command) {
 
 }  // namespace
 
+namespace {
+// A store as a build of `version` left it: one person, one session, one stop at 0.9 m (v1's
+// columns only; later ones take their defaults).
+void make_old_store(const fs::path& path, int version) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  pp::schema::migrate_to(db, version);
+  const char* seed =
+      "INSERT INTO persons (external_id, created_at_ns) VALUES ('old', 1);"
+      "INSERT INTO sessions (person_id, sampler, planned_trials, started_at_ns) "
+      "VALUES (1, 'rs', 1, 1);"
+      "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps,"
+      " stop_distance_m, stop_source, scenario_json, features_json, started_at_ns,"
+      " stopped_at_ns, recorded_at_ns) VALUES (1, 0, 0.5, 2, 0.3, 0.9, 'person', '{}',"
+      " '[0,0,0,0,0,0,0,0,0,0,0,0,0,0]', 1, 2, 3);";
+  ASSERT_EQ(sqlite3_exec(db, seed, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+}
+}  // namespace
+
 TEST(PreferenceStore, round_trips_persons_sessions_trials_and_models) {
   const auto path = fresh_db("roundtrip.sqlite");
   pp::PreferenceStore store(path);
@@ -139,21 +159,7 @@ TEST(PreferenceStore, rejects_a_stop_source_outside_the_schema) {
 
 TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
   const auto path = fresh_db("migrate.sqlite");
-  {
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-    pp::schema::migrate_to(db, 1);
-    const char* seed =
-        "INSERT INTO persons (external_id, created_at_ns) VALUES ('old', 1);"
-        "INSERT INTO sessions (person_id, sampler, planned_trials, started_at_ns) "
-        "VALUES (1, 'rs', 1, 1);"
-        "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps,"
-        " stop_distance_m, stop_source, scenario_json, features_json, started_at_ns,"
-        " stopped_at_ns, recorded_at_ns) VALUES (1, 0, 0.5, 2, 0.3, 0.9, 'person', '{}',"
-        " '[0,0,0,0,0,0,0,0,0,0,0,0,0,0]', 1, 2, 3);";
-    ASSERT_EQ(sqlite3_exec(db, seed, nullptr, nullptr, nullptr), SQLITE_OK);
-    sqlite3_close(db);
-  }
+  make_old_store(path, 1);
   pp::PreferenceStore store(path);
   EXPECT_EQ(store.schema_version(), pp::kSchemaVersion);
   const auto person = store.find_person("old");
@@ -168,28 +174,10 @@ TEST(PreferenceStore, migrates_a_version_1_database_keeping_its_trials) {
   EXPECT_FALSE(store.latest_model_version(person->id));  // table added by migration 2
 }
 
-namespace {
-// A store as a v5 build left it: one person, one session, one stop.
-void make_v5_store(const fs::path& path) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  pp::schema::migrate_to(db, 5);
-  const char* seed =
-      "INSERT INTO persons (external_id, created_at_ns) VALUES ('old', 1);"
-      "INSERT INTO sessions (person_id, sampler, planned_trials, started_at_ns) "
-      "VALUES (1, 'rs', 1, 1);"
-      "INSERT INTO trials (session_id, trial_index, bearing_rad, start_distance_m, speed_mps,"
-      " stop_distance_m, stop_source, scenario_json, features_json, started_at_ns,"
-      " stopped_at_ns, recorded_at_ns, condition) VALUES (1, 0, 0.5, 2, 0.3, 0.9, 'person', '{}',"
-      " '[0,0,0,0,0,0,0,0,0,0,0,0,0,0]', 1, 2, 3, 'physical');";
-  ASSERT_EQ(sqlite3_exec(db, seed, nullptr, nullptr, nullptr), SQLITE_OK);
-  sqlite3_close(db);
-}
-}  // namespace
 
 TEST(PreferenceStore, migrates_a_version_5_store_keeping_its_stops_and_learns_them_by_the_legacy_label) {
   const auto path = fresh_db("v5.sqlite");
-  make_v5_store(path);
+  make_old_store(path, 5);
   pp::PreferenceStore store(path);
   EXPECT_EQ(store.opened_at_version(), 5);
   EXPECT_EQ(store.schema_version(), 6);
@@ -214,7 +202,7 @@ TEST(PreferenceStore, migrates_a_version_5_store_keeping_its_stops_and_learns_th
 
 TEST(PreferenceStore, person_check_migrates_a_version_5_store_and_says_so) {
   const auto path = fresh_db("v5_cli.sqlite");
-  make_v5_store(path);
+  make_old_store(path, 5);
   const std::string command = std::string(PROXBASE_CLI) + " person check --store " + path.string() + " 2>&1";
   FILE* p = ::popen(command.c_str(), "r");
   ASSERT_NE(p, nullptr);
