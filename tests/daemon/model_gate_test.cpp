@@ -81,6 +81,33 @@ TEST(ModelWatcher, a_harmful_hot_swap_is_refused_and_the_running_model_kept) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(ModelWatcher, a_personal_model_file_v2_hot_swaps_and_its_bearing_correction_is_gated_too) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("proxbase_model_gate_v2_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "model.pxbm";
+  daemon::testing::write_test_model(path, 7);
+  proxemics::ModelSwap<> models;
+  daemon::ModelWatcher watcher(path, "", models, {}, kGate);
+  ASSERT_EQ(watcher.reload(), "");
+  // A personal model: the same network with a small bearing correction (format v2) swaps in.
+  auto personal = comfort_test_model(9);
+  personal.bearing_correction_m.assign(proxemics::kBearingCorrectionKnots, 0.05f);
+  proxemics::save_model_file(personal, path);
+  ASSERT_EQ(watcher.reload(), "");
+  EXPECT_EQ(models.version(), 9u);
+  EXPECT_TRUE(models.acquire()->has_bearing_correction());
+  // A correction that brings the robot nearer than the plausible minimum is refused like any
+  // harmful model, and the running one stays.
+  auto harmful = comfort_test_model(10);
+  harmful.bearing_correction_m.assign(proxemics::kBearingCorrectionKnots, -0.9f);
+  proxemics::save_model_file(harmful, path);
+  const std::string err = watcher.reload();
+  EXPECT_NE(err.find("refused as implausible"), std::string::npos) << err;
+  EXPECT_EQ(models.version(), 9u) << "the personal model keeps running";
+  std::filesystem::remove_all(dir);
+}
+
 // ---- per-person models ---------------------------------------------------------------------
 
 struct PeopleModels : ::testing::Test {
