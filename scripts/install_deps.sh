@@ -1,7 +1,16 @@
 #!/usr/bin/env bash
 # Installs every Debian package proxbase needs to build, test and run its HIL demo.
 # Idempotent: packages already present are skipped by apt. Run as root on Debian 12.
+# --arm64 (or PROXBASE_ARM64=1): also the arm64 cross build's packages (install_deps_arm64.sh:
+# Debian's cross compiler, qemu-user-static, every dependency as :arm64).
 set -euo pipefail
+arm64=${PROXBASE_ARM64:-0}
+for arg in "$@"; do
+  case $arg in
+    --arm64) arm64=1 ;;
+    *) echo "install_deps: unknown argument $arg (usage: install_deps.sh [--arm64])" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake ninja-build pkg-config git
@@ -57,4 +66,8 @@ done
 if [[ -n $missing_module ]]; then
   echo "install_deps: npm ci in companion/web_test"
   (cd "$web_test" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
+fi
+
+if [[ $arm64 == 1 ]]; then
+  bash "$(dirname "$0")/install_deps_arm64.sh"
 fi
