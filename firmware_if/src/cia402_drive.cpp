@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <array>
 #include <cinttypes>
 #include <cstdio>
@@ -32,7 +33,13 @@ std::string object_text(std::uint16_t index, std::uint8_t sub) {
 
 }  // namespace
 
-Cia402Drive::Cia402Drive(const Cia402DriveConfig& config) noexcept : config_(config) {}
+const char* to_string(PdoMappingMode m) noexcept {
+  return m == PdoMappingMode::kVerify ? "verify" : "write";
+}
+
+Cia402Drive::Cia402Drive(const Cia402DriveConfig& config) noexcept : config_(config) {
+  if (config_.clock == nullptr) config_.clock = &monotonic_now;
+}
 
 std::string Cia402Drive::validate_config() const {
   if (!is_valid_node_id(config_.node_id)) return "node id must be 1..127, got " + std::to_string(config_.node_id);
@@ -63,6 +70,7 @@ std::string Cia402Drive::validate_config() const {
       config_.startup_cycle.count() <= 0) {
     return "SDO timeout, state transition timeout and start-up cycle must be > 0";
   }
+  if (config_.sdo_retries < 0 || config_.sdo_retries > 10) return "SDO retries must be 0..10";
   return {};
 }
 
@@ -245,16 +253,23 @@ std::int64_t Cia402Drive::feedback_age_ns(TimeNs now_ns) const noexcept {
 namespace {
 
 // Reads everything pending and feeds the drive; returns when `done()` or the deadline passes.
+// With `keepalive`, the master heartbeat is sent whenever due meanwhile (waits are cut to 5 ms).
 template <class Done>
-bool pump_until(CanBus& bus, Cia402Drive& drive, TimeNs deadline_ns, Done done) {
+bool pump_until(CanBus& bus, Cia402Drive& drive, TimeNs deadline_ns, CanopenMaster* keepalive, Done done) {
   std::array<CanFrame, 64> buf;
+  const auto clock = drive.config().clock;
   while (!done()) {
-    const TimeNs now = monotonic_now();
+    const TimeNs now = clock();
     if (now >= deadline_ns) return false;
-    bus.wait_readable(std::chrono::nanoseconds(deadline_ns - now));
+    TimeNs wait = deadline_ns - now;
+    if (keepalive != nullptr) {
+      keepalive->send_heartbeat_if_due(bus, now);
+      wait = std::min<TimeNs>(wait, 5'000'000);
+    }
+    bus.wait_readable(std::chrono::nanoseconds(wait));
     Cia402Drive* const one[] = {&drive};
     drain_bus(bus, buf, [&](std::span<const CanFrame> frames, int) {
-      feed_drives(frames, one, monotonic_now());
+      feed_drives(frames, one, clock());
     });
   }
   return true;
@@ -263,13 +278,8 @@ bool pump_until(CanBus& bus, Cia402Drive& drive, TimeNs deadline_ns, Done done) 
 }  // namespace
 
 std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
-                                      std::uint8_t sub, SdoValue* upload_value, const std::string& what) {
-  sdo_response_pending_ = false;
-  if (!bus.send(request)) {
-    return describe(("SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
-                     std::to_string(bus.status().last_errno) + ")").c_str());
-  }
-  const std::int64_t deadline = monotonic_now() + to_ns(config_.sdo_timeout);
+                                      std::uint8_t sub, SdoValue* upload_value, const std::string& what,
+                                      CanopenMaster* keepalive) {
   const auto matches = [&] {
     return sdo_response_pending_ && sdo_response_.index == index && sdo_response_.subindex == sub;
   };
@@ -277,9 +287,27 @@ std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std:
     if (sdo_response_pending_ && !matches()) sdo_response_pending_ = false;  // stale answer
     return matches();
   };
-  if (!pump_until(bus, *this, deadline, done)) {
+  sdo_response_pending_ = false;
+  const int attempts = 1 + std::max(0, config_.sdo_retries);
+  bool answered = false;
+  for (int attempt = 0; attempt < attempts && !answered; ++attempt) {
+    if (attempt > 0) {
+      // CiA 301: the client aborts a transfer it gave up on; then the request goes again. An
+      // answer to the earlier attempt arriving now is taken (same object: the drive did it).
+      bus.send(encode_sdo_abort(config_.node_id, index, sub, sdo_abort::kTimeout, /*from_server=*/false));
+    }
+    if (!bus.send(request)) {
+      return describe(("SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
+                       std::to_string(bus.status().last_errno) + ")").c_str());
+    }
+    const std::int64_t deadline = config_.clock() + to_ns(config_.sdo_timeout);
+    answered = pump_until(bus, *this, deadline, keepalive, done);
+  }
+  if (!answered) {
     return describe(("SDO " + what + ": no response within " + std::to_string(config_.sdo_timeout.count()) +
-                     " ms (is the drive powered, on the bus, node id right?)").c_str());
+                     " ms (" + std::to_string(attempts) + (attempts == 1 ? " attempt" : " attempts") +
+                     "; is the drive powered, on the bus, node id right? a slow drive needs a longer "
+                     "SDO timeout)").c_str());
   }
   sdo_response_pending_ = false;
   if (sdo_response_.command == SdoCommand::kAbort) {
@@ -294,20 +322,90 @@ std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std:
   return {};
 }
 
-std::string Cia402Drive::sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value) {
+std::string Cia402Drive::sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value,
+                                   CanopenMaster* keepalive) {
   const std::string what = "write " + object_text(index, sub) + " = " + hex(value.raw(), 2 * value.size());
   return sdo_transfer(bus, encode_sdo_download_request(config_.node_id, index, sub, value), index, sub,
-                      nullptr, what);
+                      nullptr, what, keepalive);
 }
 
-std::string Cia402Drive::sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value) {
+std::string Cia402Drive::sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value,
+                                  CanopenMaster* keepalive) {
   return sdo_transfer(bus, encode_sdo_upload_request(config_.node_id, index, sub), index, sub, &value,
-                      "read " + object_text(index, sub));
+                      "read " + object_text(index, sub), keepalive);
+}
+
+std::string Cia402Drive::check_identity(CanBus& bus) {
+  const DriveIdentity& want = config_.expected_identity;
+  found_identity_ = {0, 0, 0, 0, 0};
+  struct Item {
+    const char* name;
+    std::uint16_t index;
+    std::uint8_t sub;
+    std::uint32_t expected;
+    std::uint32_t* found;
+  };
+  const Item items[] = {
+      {"device type", od::kDeviceType, 0, want.device_type, &found_identity_.device_type},
+      {"vendor id", od::kIdentity, od::kIdentityVendorIdSub, want.vendor_id, &found_identity_.vendor_id},
+      {"product code", od::kIdentity, od::kIdentityProductCodeSub, want.product_code, &found_identity_.product_code},
+      {"revision", od::kIdentity, od::kIdentityRevisionSub, want.revision, &found_identity_.revision},
+      {"serial number", od::kIdentity, od::kIdentitySerialSub, want.serial, &found_identity_.serial},
+  };
+  std::string found, expected;
+  bool mismatch = false;
+  for (const Item& it : items) {
+    if (it.expected == 0) continue;  // not checked
+    SdoValue v;
+    if (std::string e = sdo_read(bus, it.index, it.sub, v); !e.empty()) {
+      return e + " (identity check: is this the expected drive?)";
+    }
+    *it.found = v.raw();
+    const std::string sep = found.empty() ? "" : ", ";
+    found += sep + it.name + " " + hex(*it.found, 8);
+    expected += sep + it.name + " " + hex(it.expected, 8);
+    if (*it.found != it.expected) mismatch = true;
+  }
+  if (mismatch) {
+    return describe(("identity mismatch (0x1000 / 0x1018): found " + found + "; expected " + expected +
+                     "; nothing was written to it").c_str());
+  }
+  return {};
+}
+
+std::string Cia402Drive::verify_pdo_mapping(CanBus& bus, std::uint16_t index,
+                                            std::span<const std::uint32_t> entries) {
+  SdoValue count;
+  if (std::string e = sdo_read(bus, index, 0, count); !e.empty()) return e;
+  std::string why;
+  if (count.raw() != entries.size()) {
+    why = "maps " + std::to_string(count.raw()) + " objects, the layout " + std::to_string(entries.size());
+  }
+  for (std::size_t i = 0; why.empty() && i < entries.size(); ++i) {
+    SdoValue v;
+    const auto sub = static_cast<std::uint8_t>(i + 1);
+    if (std::string e = sdo_read(bus, index, sub, v); !e.empty()) return e;
+    if (v.raw() != entries[i]) {
+      why = "entry " + std::to_string(sub) + " is " + hex(v.raw(), 8) + ", the layout " + hex(entries[i], 8);
+    }
+  }
+  if (why.empty()) return {};
+  return describe(("PDO mapping " + hex(index, 4) + " (" + od::object_name(index) + "): " + why +
+                   " (pdo_mapping verify: the drive's fixed mapping must be canopen_codec.hpp's layout)").c_str());
+}
+
+std::string Cia402Drive::release(CanBus& bus, CanopenMaster& master) {
+  // Consumer off first, while the heartbeat still runs: once 0x1016:1 is 0 the drive watches
+  // nothing, and the master's heartbeat may end (CiA 301: an entry with time 0 is unused).
+  std::string err = sdo_write(bus, od::kConsumerHeartbeatTime, 1, SdoValue::u32(0), &master);
+  bus.send(encode_nmt({NmtCommand::kEnterPreOperational, config_.node_id}));
+  return err;
 }
 
 std::string Cia402Drive::configure(CanBus& bus) {
   if (std::string e = validate_config(); !e.empty()) return describe(("bad configuration: " + e).c_str());
   const std::uint8_t n = config_.node_id;
+  if (std::string e = check_identity(bus); !e.empty()) return e;
   bus.send(encode_nmt({NmtCommand::kEnterPreOperational, n}));
   const WheelGeometry& g = config_.wheel;
   struct Write {
@@ -353,8 +451,17 @@ std::string Cia402Drive::configure(CanBus& bus) {
       {od::kProducerHeartbeatTime, 0, SdoValue::u16(static_cast<std::uint16_t>(config_.drive_heartbeat_period.count()))},
       {od::kConsumerHeartbeatTime, 1, u32(consumer)},
   };
+  const bool write_mapping = config_.pdo_mapping == PdoMappingMode::kWrite;
   for (const Write& w : writes) {
+    const bool mapping_object = w.index == od::kRpdo1Mapping || w.index == od::kTpdo1Mapping ||
+                                w.index == od::kTpdo2Mapping;
+    if (mapping_object && !write_mapping) continue;
     if (std::string e = sdo_write(bus, w.index, w.sub, w.value); !e.empty()) return e;
+  }
+  if (!write_mapping) {
+    if (std::string e = verify_pdo_mapping(bus, od::kRpdo1Mapping, od::kRpdo1MappingEntries); !e.empty()) return e;
+    if (std::string e = verify_pdo_mapping(bus, od::kTpdo1Mapping, od::kTpdo1MappingEntries); !e.empty()) return e;
+    if (std::string e = verify_pdo_mapping(bus, od::kTpdo2Mapping, od::kTpdo2MappingEntries); !e.empty()) return e;
   }
   SdoValue mode;
   if (std::string e = sdo_read(bus, od::kModesOfOperation, 0, mode); !e.empty()) return e;
@@ -398,7 +505,8 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
     if (d->nmt_state_ != NmtState::kOperational) bus.send(encode_nmt({NmtCommand::kStart, d->config_.node_id}));
     d->request_enable();
   }
-  const std::int64_t start = monotonic_now();
+  const auto clock = drives.empty() ? &monotonic_now : drives[0]->config_.clock;
+  const std::int64_t start = clock();
   const std::int64_t deadline = start + to_ns(timeout);
   std::vector<std::int64_t> state_since(drives.size(), start);
   std::vector<Cia402State> last_state(drives.size());
@@ -406,7 +514,7 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
   std::int64_t cycle = to_ns(drives.empty() ? std::chrono::milliseconds(10) : drives[0]->config_.startup_cycle);
   std::array<CanFrame, 64> buf;
   while (true) {
-    const TimeNs now = monotonic_now();
+    const TimeNs now = clock();
     bool all_enabled = true;
     for (std::size_t i = 0; i < drives.size(); ++i) {
       Cia402Drive& d = *drives[i];
@@ -435,11 +543,11 @@ std::string Cia402Drive::enable_all(CanBus& bus, std::span<Cia402Drive* const> d
     if (all_enabled) return {};
     send_rpdos(bus, drives);
     send_sync(bus, master, now);
-    const TimeNs cycle_end = monotonic_now() + cycle;
-    for (TimeNs t = monotonic_now(); t < cycle_end; t = monotonic_now()) {
+    const TimeNs cycle_end = clock() + cycle;
+    for (TimeNs t = clock(); t < cycle_end; t = clock()) {
       bus.wait_readable(std::chrono::nanoseconds(cycle_end - t));
       drain_bus(bus, buf, [&](std::span<const CanFrame> frames, int) {
-        feed_drives(frames, drives, monotonic_now());
+        feed_drives(frames, drives, clock());
       });
     }
   }

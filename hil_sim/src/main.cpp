@@ -131,6 +131,15 @@ int main(int argc, char** argv) {
                  "power-on value of 0x6007 (0 none, 1 fault, 2 disable voltage, 3 quick stop); the "
                  "master overwrites it at start")
       ->check(CLI::Range(0, 3))->capture_default_str();
+  double sdo_delay_ms = 0.0;
+  app.add_option("--sdo-delay", sdo_delay_ms,
+                 "every SDO answer leaves this many ms after its request (a slow drive)")
+      ->check(CLI::Range(0.0, 10000.0))->capture_default_str();
+  app.add_flag("--abort-on-pre-operational", config.drive.abort_on_pre_operational,
+               "non-standard drive: the 0x6007 reaction also on NMT pre-operational (CiA 402: not an event)");
+  app.add_option("--device-type", config.drive.device_type, "0x1000 device type answered")->capture_default_str();
+  app.add_option("--vendor-id", config.drive.vendor_id, "0x1018 sub 1 vendor id answered")->capture_default_str();
+  app.add_option("--product-code", config.drive.product_code, "0x1018 sub 2 product code answered")->capture_default_str();
   app.add_option("--gear-ratio", gear, "motor revs per wheel rev")->capture_default_str();
   app.add_option("--encoder-cpr", cpr, "encoder counts per motor rev")->capture_default_str();
   app.add_option("--wheel-radius", radius, "wheel radius, m")->capture_default_str();
@@ -140,6 +149,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", config.seed, "random seed for frame drops")->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = run until signalled)");
   CLI11_PARSE(app, argc, argv);
+  config.drive.sdo_response_delay_s = sdo_delay_ms * 1e-3;
 
   config.nodes.clear();
   for (int n : nodes) {

@@ -77,7 +77,11 @@ std::int64_t to_ns(double t_s) { return static_cast<std::int64_t>(std::llround(t
 
 SimulatedDrive::SimulatedDrive(const DriveConfig& config) : config_(config) {
   const std::uint32_t n = config_.node_id;
-  od_.set_default(od::kDeviceType, 0, 0x00020192u);  // CiA 402 servo drive
+  od_.set_default(od::kDeviceType, 0, config_.device_type);  // default: CiA 402 servo drive
+  od_.set_default(od::kIdentity, od::kIdentityVendorIdSub, config_.vendor_id);
+  od_.set_default(od::kIdentity, od::kIdentityProductCodeSub, config_.product_code);
+  od_.set_default(od::kIdentity, od::kIdentityRevisionSub, config_.revision);
+  od_.set_default(od::kIdentity, od::kIdentitySerialSub, config_.serial != 0 ? config_.serial : n);
   od_.set_default(od::kProducerHeartbeatTime, 0, 0);
   od_.set_default(od::kConsumerHeartbeatTime, 1, 0);
   od_.set_default(od::kRpdo1Communication, od::kPdoCobIdSub, fw::kCobRpdo1Base + n);
@@ -127,6 +131,7 @@ void SimulatedDrive::reset_application() {
 
 void SimulatedDrive::enter_nmt(fw::NmtState s) {
   const bool was_operational = nmt_ == fw::NmtState::kOperational;
+  const fw::NmtState requested = s;
   if (s == fw::NmtState::kBootUp) {
     // Initialisation ends with the boot-up message and the automatic move to Pre-operational.
     nmt_ = fw::NmtState::kBootUp;
@@ -135,13 +140,18 @@ void SimulatedDrive::enter_nmt(fw::NmtState s) {
     hb_consumer_armed_ = false;
     hb_consumer_timed_out_ = false;
     rpdo_pending_ = false;
+    pending_sdo_.clear();  // a reset drops the transfers in progress
     sync_count_[0] = sync_count_[1] = 0;
     const std::uint16_t period_ms = od_.get_u16(od::kProducerHeartbeatTime);
     next_heartbeat_t_ = t_ + period_ms * 1e-3;
   }
+  // CiA 402 0x6007 events: NMT Stopped, reset node / reset communication (the boot-up path);
+  // pre-operational only for a drive modelled as non-standard.
+  const bool abort_event = s == fw::NmtState::kStopped || requested == fw::NmtState::kBootUp ||
+                           (s == fw::NmtState::kPreOperational && config_.abort_on_pre_operational);
   const bool left_operational = was_operational && s != fw::NmtState::kOperational;
   nmt_ = s;
-  if (left_operational) abort_connection();  // the PDO connection to the master is gone
+  if (left_operational && abort_event) abort_connection();
 }
 
 void SimulatedDrive::abort_connection() {
@@ -221,6 +231,21 @@ void SimulatedDrive::send(const fw::CanFrame& f) {
 void SimulatedDrive::take_outbox(std::vector<fw::CanFrame>& out) {
   out.insert(out.end(), outbox_.begin(), outbox_.end());
   outbox_.clear();
+}
+
+void SimulatedDrive::send_sdo(const fw::CanFrame& f) {
+  if (config_.sdo_response_delay_s <= 0.0) {
+    send(f);
+    return;
+  }
+  pending_sdo_.push_back({t_ + config_.sdo_response_delay_s, f});
+}
+
+void SimulatedDrive::release_sdo_responses() {
+  std::size_t due = 0;
+  while (due < pending_sdo_.size() && pending_sdo_[due].due_s <= t_ + 1e-12) ++due;
+  for (std::size_t i = 0; i < due; ++i) send(pending_sdo_[i].frame);
+  pending_sdo_.erase(pending_sdo_.begin(), pending_sdo_.begin() + static_cast<std::ptrdiff_t>(due));
 }
 
 void SimulatedDrive::send_emcy(std::uint16_t code) {
@@ -342,7 +367,7 @@ void SimulatedDrive::on_sdo(const fw::CanFrame& f) {
     // Answer with the index/sub-index the client sent, as far as the frame carries them.
     const auto index = static_cast<std::uint16_t>(f.dlc >= 3 ? (f.data[1] | (f.data[2] << 8)) : 0);
     const std::uint8_t sub = f.dlc >= 4 ? f.data[3] : 0;
-    send(fw::encode_sdo_abort(node, index, sub, fw::sdo_abort_code_for(req.error().code)));
+    send_sdo(fw::encode_sdo_abort(node, index, sub, fw::sdo_abort_code_for(req.error().code)));
     return;
   }
   const fw::SdoMessage& m = *req;
@@ -350,20 +375,20 @@ void SimulatedDrive::on_sdo(const fw::CanFrame& f) {
     case fw::SdoCommand::kUploadRequest: {
       update_process_objects();
       const SdoReadResult r = od_.read(m.index, m.subindex);
-      send(r.abort_code != 0 ? fw::encode_sdo_abort(node, m.index, m.subindex, r.abort_code)
+      send_sdo(r.abort_code != 0 ? fw::encode_sdo_abort(node, m.index, m.subindex, r.abort_code)
                              : fw::encode_sdo_upload_response(node, m.index, m.subindex, r.value));
       return;
     }
     case fw::SdoCommand::kDownloadRequest: {
       const std::uint32_t abort = sdo_download(m.index, m.subindex, m.value);
-      send(abort != 0 ? fw::encode_sdo_abort(node, m.index, m.subindex, abort)
+      send_sdo(abort != 0 ? fw::encode_sdo_abort(node, m.index, m.subindex, abort)
                       : fw::encode_sdo_download_response(node, m.index, m.subindex));
       return;
     }
     case fw::SdoCommand::kAbort:
       return;  // the client gave up; nothing is in progress for expedited transfers
     default:
-      send(fw::encode_sdo_abort(node, m.index, m.subindex, sdo_abort::kBadCommandSpecifier));
+      send_sdo(fw::encode_sdo_abort(node, m.index, m.subindex, sdo_abort::kBadCommandSpecifier));
       return;
   }
 }
@@ -537,6 +562,7 @@ void SimulatedDrive::advance_to(double t_s) {
       abort_connection();
     }
   }
+  release_sdo_responses();
   update_process_objects();
 }
 

@@ -25,6 +25,8 @@ Cia402DriveConfig test_config() {
   c.node_id = 1;
   c.wheel = {10.0, 4000.0, 0.1, false};
   c.sdo_timeout = 50ms;
+  c.sdo_retries = 0;
+  c.expected_identity = {0, 0, 0, 0, 0};  // the scripted peer has no identity (not checked)
   c.state_transition_timeout = 150ms;
   c.startup_cycle = 5ms;
   return c;

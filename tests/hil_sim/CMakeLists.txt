@@ -1,3 +1,4 @@
 proxbase_add_unit_test(hil_sim_drive_test SOURCES simulated_drive_test.cpp LIBS proxbase_hil_sim)
 proxbase_add_unit_test(hil_sim_base_test SOURCES diff_drive_base_test.cpp LIBS proxbase_hil_sim)
 proxbase_add_unit_test(hil_sim_bus_test SOURCES sim_bus_test.cpp LIBS proxbase_hil_sim)
+proxbase_add_unit_test(hil_sim_startup_test SOURCES drive_startup_test.cpp LIBS proxbase_hil_sim)

@@ -362,8 +362,8 @@ TEST_F(DriveTest, master_heartbeat_timeout_quick_stops_and_sends_emcy_8130) {
   EXPECT_EQ(cleared[0].error_code, 0x0000);
 }
 
-// 0x6007 on leaving NMT Operational while enabled: 0 drives on, 1 faults, 2 disables, 3 quick-stops.
-TEST_F(DriveTest, leaving_nmt_operational_reacts_per_abort_connection_option_code) {
+// 0x6007 (CiA 402) on NMT Stopped while enabled: 0 drives on, 1 faults, 2 disables, 3 quick-stops.
+TEST_F(DriveTest, nmt_stopped_reacts_per_abort_connection_option_code) {
   struct Case {
     std::int16_t option;
     State expected;
@@ -382,13 +382,96 @@ TEST_F(DriveTest, leaving_nmt_operational_reacts_per_abort_connection_option_cod
     run_for(0.3, 0.001);
     ASSERT_EQ(drive_.nmt_state(), fw::NmtState::kOperational);
     ASSERT_EQ(drive_.power_state(), State::kOperationEnabled);
-    feed(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 0}));
-    EXPECT_EQ(drive_.nmt_state(), fw::NmtState::kPreOperational);
+    feed(fw::encode_nmt({fw::NmtCommand::kStop, 0}));
+    EXPECT_EQ(drive_.nmt_state(), fw::NmtState::kStopped);
     EXPECT_EQ(drive_.power_state(), c.expected);
     if (c.option == 0) {
       EXPECT_GT(drive_.commanded_velocity(), 0.0) << "no reaction: it drives on";
     }
   }
+}
+
+// CiA 402 lists bus-off, heartbeat/guarding loss, NMT Stopped and the resets as 0x6007's events,
+// not pre-operational: a standard drive keeps its target there (only its PDOs stop), so the
+// master's supervision must stop it (the daemon's SDO quick stop).
+TEST_F(DriveTest, nmt_pre_operational_is_no_abort_connection_event_the_drive_keeps_its_target) {
+  configure_pv(10000, 10000, 50000);
+  ASSERT_EQ(sdo_write(od::kAbortConnectionOptionCode, 0, fw::SdoValue::i16(3)).command,
+            fw::SdoCommand::kDownloadResponse);
+  enable();
+  set_target(3000);
+  start_nmt();
+  run_for(0.3, 0.001);
+  ASSERT_EQ(drive_.power_state(), State::kOperationEnabled);
+  feed(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 0}));
+  EXPECT_EQ(drive_.nmt_state(), fw::NmtState::kPreOperational);
+  EXPECT_EQ(drive_.power_state(), State::kOperationEnabled);
+  run_for(0.2, 0.001);
+  EXPECT_GT(drive_.commanded_velocity(), 2900.0) << "keeps its last target";
+  // The master's SDO quick stop (controlword 0x0002; SDO is served in pre-operational) stops it.
+  ASSERT_EQ(sdo_write(od::kControlword, 0, fw::SdoValue::u16(0x0002)).command, fw::SdoCommand::kDownloadResponse);
+  EXPECT_EQ(drive_.power_state(), State::kQuickStopActive);
+}
+
+TEST(SimulatedDriveModel, a_drive_modelled_as_non_standard_also_reacts_on_pre_operational) {
+  DriveConfig c;
+  c.abort_on_pre_operational = true;
+  SimulatedDrive d(c);
+  d.power_on(0.0);
+  auto sdo = [&](std::uint16_t i, std::uint8_t sub, fw::SdoValue v) {
+    d.handle_frame(fw::encode_sdo_download_request(1, i, sub, v), d.time());
+  };
+  sdo(od::kModesOfOperation, 0, fw::SdoValue::i8(3));
+  sdo(od::kAbortConnectionOptionCode, 0, fw::SdoValue::i16(3));
+  d.handle_frame(fw::encode_nmt({fw::NmtCommand::kStart, 1}), 0.0);
+  for (int cw : {0x06, 0x07, 0x0F}) sdo(od::kControlword, 0, fw::SdoValue::u16(static_cast<std::uint16_t>(cw)));
+  ASSERT_EQ(d.power_state(), State::kOperationEnabled);
+  d.handle_frame(fw::encode_nmt({fw::NmtCommand::kEnterPreOperational, 1}), 0.01);
+  EXPECT_EQ(d.power_state(), State::kQuickStopActive);
+}
+
+TEST(SimulatedDriveModel, answers_device_type_and_identity_with_the_default_expected_values) {
+  SimulatedDrive d(DriveConfig{});
+  d.power_on(0.0);
+  std::vector<fw::CanFrame> out;
+  d.take_outbox(out);
+  auto read = [&](std::uint16_t i, std::uint8_t sub) {
+    out.clear();
+    d.handle_frame(fw::encode_sdo_upload_request(1, i, sub), d.time());
+    d.take_outbox(out);
+    EXPECT_EQ(out.size(), 1u);
+    return out.empty() ? 0u : fw::decode_sdo_response(out[0])->value.raw();
+  };
+  EXPECT_EQ(read(od::kDeviceType, 0), od::kDefaultDeviceType);
+  EXPECT_EQ(read(od::kIdentity, od::kIdentityVendorIdSub), od::kDefaultVendorId);
+  EXPECT_EQ(read(od::kIdentity, od::kIdentityProductCodeSub), od::kDefaultProductCode);
+  EXPECT_EQ(read(od::kIdentity, 0), 4u);
+}
+
+TEST(SimulatedDriveModel, a_slow_drive_answers_sdos_after_the_configured_delay_in_order) {
+  DriveConfig c;
+  c.sdo_response_delay_s = 0.4;
+  SimulatedDrive d(c);
+  d.power_on(0.0);
+  std::vector<fw::CanFrame> out;
+  d.take_outbox(out);
+  out.clear();
+  d.handle_frame(fw::encode_sdo_upload_request(1, od::kDeviceType, 0), 0.0);
+  d.handle_frame(fw::encode_sdo_download_request(1, od::kProfileAcceleration, 0, fw::SdoValue::u32(5)), 0.1);
+  d.advance_to(0.399);
+  d.take_outbox(out);
+  for (const auto& f : out) EXPECT_FALSE(fw::decode_sdo_response(f).ok()) << "answered early";
+  out.clear();
+  d.advance_to(0.4);
+  d.take_outbox(out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(fw::decode_sdo_response(out[0])->index, od::kDeviceType);
+  out.clear();
+  d.advance_to(0.5);
+  d.take_outbox(out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(fw::decode_sdo_response(out[0])->command, fw::SdoCommand::kDownloadResponse);
+  EXPECT_EQ(d.object_dictionary().get_u32(od::kProfileAcceleration), 5u) << "written when received";
 }
 
 TEST_F(DriveTest, injected_fault_latches_until_fault_reset_rising_edge) {

@@ -38,9 +38,31 @@
 #include "proxbase/firmware_if/can_bus.hpp"
 #include "proxbase/firmware_if/canopen_codec.hpp"
 #include "proxbase/firmware_if/canopen_master.hpp"
+#include "proxbase/firmware_if/object_dictionary.hpp"
 #include "proxbase/firmware_if/wheel_units.hpp"
 
 namespace proxbase::firmware_if {
+
+// What configure() expects the node to be (CiA 302-style identity check, read by SDO before
+// anything is written): 0x1000 device type, 0x1018 sub 1 vendor id, sub 2 product code, and
+// optionally sub 3 revision / sub 4 serial number. 0 = not checked (as CiA 302's 0x1F84..0x1F88).
+struct DriveIdentity {
+  std::uint32_t device_type = od::kDefaultDeviceType;    // 0x1000
+  std::uint32_t vendor_id = od::kDefaultVendorId;         // 0x1018:01
+  std::uint32_t product_code = od::kDefaultProductCode;   // 0x1018:02
+  std::uint32_t revision = 0;                             // 0x1018:03 (0: any)
+  std::uint32_t serial = 0;                               // 0x1018:04 (0: any)
+};
+
+// How configure() sets up the PDO layout of canopen_codec.hpp (the layout itself is the codec's
+// one wire definition, shared with the simulator):
+//  kWrite:  the CiA 301 mapping procedure (disable, clear, map, count, enable) - drives with
+//           re-mappable PDOs;
+//  kVerify: the drive's mapping is fixed (read-only mapping objects): read it back and refuse
+//           start unless it is exactly the layout; the communication parameters are still
+//           written (COB-ID, transmission type 1).
+enum class PdoMappingMode : std::uint8_t { kWrite, kVerify };
+const char* to_string(PdoMappingMode m) noexcept;
 
 struct Cia402DriveConfig {
   std::uint8_t node_id = 1;                      // CANopen node of the drive, 1..127
@@ -55,9 +77,20 @@ struct Cia402DriveConfig {
   std::chrono::milliseconds drive_heartbeat_timeout{200};  // master: drive heartbeat lost after this
   std::uint8_t master_node_id = 0x7F;            // whose heartbeat the drive consumes (0x1016)
   std::chrono::milliseconds master_heartbeat_timeout{250}; // -> 0x1016 sub 1 consumer timeout
-  std::chrono::milliseconds sdo_timeout{100};    // per expedited SDO transfer
+  // Start-up SDO client: each expedited transfer waits sdo_timeout for its answer; on a
+  // timeout it sends the CiA 301 abort (0x05040000) and tries again, sdo_retries more times.
+  // CiA 301 sets no answer time; drives answering in 100..400 ms exist (issue 28). A late answer
+  // to an earlier attempt of the same transfer is accepted (the drive did it; every start-up
+  // write is idempotent and no two consecutive transfers address the same object).
+  std::chrono::milliseconds sdo_timeout{1000};
+  int sdo_retries = 2;
+  DriveIdentity expected_identity{};             // checked first by configure()
+  PdoMappingMode pdo_mapping = PdoMappingMode::kWrite;
   std::chrono::milliseconds state_transition_timeout{500}; // max time in one state during enable()
   std::chrono::milliseconds startup_cycle{10};   // RPDO/SYNC period used by enable()
+  // The start-up half's clock (CLOCK_MONOTONIC; a test may run the start-up against a simulated
+  // bus in simulated time). The RT half takes its time as arguments.
+  TimeNs (*clock)() noexcept = &monotonic_now;
 };
 
 class Cia402Drive {
@@ -70,16 +103,31 @@ class Cia402Drive {
   std::string validate_config() const;
 
   // ---- Start-up (not RT) ------------------------------------------------------------------------
-  // Sends NMT pre-operational to the node, then writes 0x6060 = 3, 0x6083/0x6084/0x6085,
+  // First the identity check (CiA 302 style): reads 0x1000 and 0x1018 sub 1/2 (sub 3/4 when
+  // expected) and refuses, before anything is written, a node that is not the expected drive:
+  // "node 1: identity mismatch: found device type 0x..., vendor id 0x..., product code 0x...;
+  // expected ...". Then sends NMT pre-operational to the node, and writes 0x6060 = 3, 0x6083/0x6084/0x6085,
   // 0x605A, 0x6007 (read back: a drive that keeps 0 would drive on without its master), 0x1017,
   // 0x1016 sub 1 and the PDO mapping of canopen_codec.hpp (RPDO1, TPDO1, TPDO2,
   // transmission type 1), and reads 0x6060 back. Frames of other kinds seen meanwhile go
   // through handle_frame(). Returns "" or e.g. "node 1: SDO write 0x6083:00 (profile
   // acceleration) = 0x00000fa0: aborted 0x06020000 (object does not exist ...)".
   [[nodiscard]] std::string configure(CanBus& bus);
-  // Expedited SDO transfers (blocking, bounded by config.sdo_timeout). "" or a diagnostic.
-  [[nodiscard]] std::string sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value);
-  [[nodiscard]] std::string sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value);
+  // Expedited SDO transfers (blocking, bounded by config.sdo_timeout x (1 + sdo_retries)). ""
+  // or a diagnostic. With `keepalive`, the master heartbeat goes on while waiting (drives whose
+  // heartbeat consumer runs).
+  [[nodiscard]] std::string sdo_write(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue value,
+                                      CanopenMaster* keepalive = nullptr);
+  [[nodiscard]] std::string sdo_read(CanBus& bus, std::uint16_t index, std::uint8_t sub, SdoValue& value,
+                                     CanopenMaster* keepalive = nullptr);
+  // The identity read by the last configure() (0 where not read).
+  const DriveIdentity& found_identity() const noexcept { return found_identity_; }
+  // Orderly end (not RT, after the RT loop stopped; the drive disabled): disables the drive's
+  // heartbeat consumer (0x1016 sub 1 = 0) while `master` keeps producing the heartbeat, then NMT
+  // enter pre-operational (its PDOs stop). The master's heartbeat may then end without the drive
+  // raising EMCY 0x8130 or its 0x6007 reaction. "" or a diagnostic. A drive that is not told
+  // (daemon killed) keeps its consumer armed and stops by itself, as intended.
+  [[nodiscard]] std::string release(CanBus& bus, CanopenMaster& master);
   // Sends NMT start (if the drive is not operational) and cycles RPDO1 + SYNC every
   // config.startup_cycle until the drive reports Operation Enabled. Returns "" or e.g.
   // "node 1: stuck in Switch On Disabled (statusword 0x0040) for 500 ms". Refuses a faulted
@@ -152,7 +200,10 @@ class Cia402Drive {
   std::string describe(const char* what) const;
   std::string enable_failure(TimeNs now, std::int64_t start, std::int64_t state_since) const;
   std::string sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
-                           std::uint8_t sub, SdoValue* upload_value, const std::string& what);
+                           std::uint8_t sub, SdoValue* upload_value, const std::string& what,
+                           CanopenMaster* keepalive);
+  std::string check_identity(CanBus& bus);
+  std::string verify_pdo_mapping(CanBus& bus, std::uint16_t index, std::span<const std::uint32_t> entries);
 
   Cia402DriveConfig config_;
   // Commands
@@ -182,6 +233,7 @@ class Cia402Drive {
   std::uint8_t last_emcy_register_ = 0;
   std::uint32_t emcy_count_ = 0;
   std::uint32_t malformed_frames_ = 0;
+  DriveIdentity found_identity_{0, 0, 0, 0, 0};
   // The latest SDO response, for the blocking SDO client of the start-up half.
   bool sdo_response_pending_ = false;
   SdoMessage sdo_response_{};

@@ -13,6 +13,11 @@ inline constexpr std::uint16_t kDeviceType = 0x1000;           // u32, ro
 inline constexpr std::uint16_t kErrorRegister = 0x1001;        // u8, ro
 inline constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;  // u32 per sub: (node << 16) | ms
 inline constexpr std::uint16_t kProducerHeartbeatTime = 0x1017;  // u16, ms (0 = off)
+inline constexpr std::uint16_t kIdentity = 0x1018;             // record of u32, ro
+inline constexpr std::uint8_t kIdentityVendorIdSub = 1;
+inline constexpr std::uint8_t kIdentityProductCodeSub = 2;
+inline constexpr std::uint8_t kIdentityRevisionSub = 3;
+inline constexpr std::uint8_t kIdentitySerialSub = 4;
 inline constexpr std::uint16_t kRpdoCommunicationBase = 0x1400;  // + n-1: RPDOn communication
 inline constexpr std::uint16_t kRpdoMappingBase = 0x1600;        // + n-1: RPDOn mapping
 inline constexpr std::uint16_t kTpdoCommunicationBase = 0x1800;  // + n-1: TPDOn communication
@@ -30,10 +35,23 @@ inline constexpr std::uint8_t kPdoTransmissionTypeSub = 2; // u8; 1 = synchronou
 inline constexpr std::uint32_t kPdoCobIdDisabled = 0x80000000u;
 inline constexpr std::uint8_t kPdoTransmissionSyncEvery = 1;
 
+// The identity the configuration expects by default (robot_config.cpp, drives.*.device_type /
+// vendor_id / product_code) and hil_sim's simulated drive answers with. 0x1000 = 0x00020192:
+// CiA 402 (low word 0x0192 = 402) servo drive (bits 16..23 = 0x02). Vendor 0x00505842 ("PXB")
+// and product 0x00000402 are the simulator's own, not a CiA-assigned vendor: a real drive
+// answers with its maker's values (its EDS: [1000] and [1018sub1]/[1018sub2] DefaultValue), and
+// a mismatch refuses start (Cia402Drive::configure, CiA 302-style identity check).
+inline constexpr std::uint32_t kDefaultDeviceType = 0x00020192u;
+inline constexpr std::uint32_t kDefaultVendorId = 0x00505842u;
+inline constexpr std::uint32_t kDefaultProductCode = 0x00000402u;
+
 // --- CiA 402 drive profile ----------------------------------------------------------------------
-// 0x6007 abort connection option code: what the drive does by itself on an "abort connection"
-// event (its heartbeat consumer timed out, or it left NMT Operational while its drive function
-// was enabled): 0 no action, 1 fault, 2 disable voltage, 3 quick stop.
+// 0x6007 abort connection option code (CiA 402-2): what the drive does by itself on an "abort
+// connection" event - bus-off, heartbeat or life-guarding loss, NMT Stopped entered, NMT reset
+// application / reset communication - while its drive function is enabled: 0 no action,
+// 1 fault, 2 disable voltage, 3 quick stop. NMT Pre-operational is NOT such an event: a standard
+// drive sent to pre-operational keeps its last target (only its PDOs stop); the master's own
+// supervision has to stop it (docs/design.md, "What the daemon does itself").
 inline constexpr std::uint16_t kAbortConnectionOptionCode = 0x6007;  // i16
 inline constexpr std::int16_t kAbortNoAction = 0;
 inline constexpr std::int16_t kAbortFault = 1;
@@ -87,6 +105,7 @@ inline constexpr ObjectInfo kObjects[] = {
     {kErrorRegister, 0, 1, Access::kReadOnly, "error register"},
     {kConsumerHeartbeatTime, 1, 4, Access::kReadWrite, "consumer heartbeat time"},
     {kProducerHeartbeatTime, 0, 2, Access::kReadWrite, "producer heartbeat time"},
+    {kIdentity, 4, 4, Access::kReadOnly, "identity object"},
     {kRpdo1Communication, 2, 4, Access::kReadWrite, "RPDO1 communication parameter"},
     {kRpdo1Mapping, 8, 4, Access::kReadWrite, "RPDO1 mapping"},
     {kTpdo1Communication, 2, 4, Access::kReadWrite, "TPDO1 communication parameter"},

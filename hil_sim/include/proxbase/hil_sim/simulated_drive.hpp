@@ -9,11 +9,18 @@
 //    the consumer arms on the first heartbeat of the watched node; when that node stays silent
 //    for the timeout, the drive sends EMCY 0x8130 and performs a quick stop. A later heartbeat
 //    re-arms it and clears the error (EMCY 0x0000).
-//  - 0x6007 abort connection option code: on an "abort connection" event - the heartbeat
-//    consumer timed out, or the node left NMT Operational (NMT stop / pre-operational / reset)
-//    while its drive function was enabled - the drive acts by itself: 0 no action (it keeps its
-//    last target and drives on), 1 fault (EMCY 0x8130, Fault Reaction Active, Fault), 2 disable
-//    voltage (Switch On Disabled, the motor coasts), 3 quick stop (0x605A / 0x6085).
+//  - 0x6007 abort connection option code (CiA 402): on an "abort connection" event - the
+//    heartbeat consumer timed out, or the node left NMT Operational for Stopped or a reset (reset
+//    node / reset communication) while its drive function was enabled - the drive acts by
+//    itself: 0 no action (it keeps its last target and drives on), 1 fault (EMCY 0x8130, Fault
+//    Reaction Active, Fault), 2 disable voltage (Switch On Disabled, the motor coasts), 3 quick
+//    stop (0x605A / 0x6085). NMT Pre-operational is not such an event (CiA 402): the drive keeps
+//    its last target (its PDOs stop), unless DriveConfig::abort_on_pre_operational models a drive
+//    that also reacts there.
+//  - Identity: 0x1000 device type and 0x1018 vendor id / product code / revision / serial from
+//    DriveConfig (defaults: the configuration's default expectation, od::kDefault*).
+//  - SDO answer time: every SDO response leaves DriveConfig::sdo_response_delay_s after its
+//    request (a slow drive; CiA 301 sets no limit), in request order.
 //  - Expedited SDO server over exactly firmware_if::od::kObjects; abort 0x06020000 for missing
 //    objects, 0x06090011 for missing sub-indices, 0x06010002 for read-only writes, 0x06070010
 //    for a size mismatch, 0x05040001 for an unknown or unsupported command specifier,
@@ -41,6 +48,7 @@
 #include <proxbase/firmware_if/can_frame.hpp>
 #include <proxbase/firmware_if/canopen_codec.hpp>
 #include <proxbase/firmware_if/cia402.hpp>
+#include <proxbase/firmware_if/object_dictionary.hpp>
 
 #include "proxbase/hil_sim/drive_object_dictionary.hpp"
 
@@ -58,6 +66,14 @@ struct DriveConfig {
   double velocity_window = 20.0;    // counts/s: |actual - target| for "target reached"
   double speed_zero_threshold = 10.0;  // counts/s: |actual| below this reports speed = 0
   double max_substep_s = 0.001;     // physics integration step bound
+  double sdo_response_delay_s = 0.0;  // s from an SDO request to its response (a slow drive)
+  bool abort_on_pre_operational = false;  // non-standard: 0x6007 reaction on NMT pre-operational too
+  // Identity (0x1000, 0x1018 sub 1..4).
+  std::uint32_t device_type = firmware_if::od::kDefaultDeviceType;
+  std::uint32_t vendor_id = firmware_if::od::kDefaultVendorId;
+  std::uint32_t product_code = firmware_if::od::kDefaultProductCode;
+  std::uint32_t revision = 0x00010000u;
+  std::uint32_t serial = 0;  // 0: the node id
 };
 
 class SimulatedDrive {
@@ -102,6 +118,8 @@ class SimulatedDrive {
   void reset_application();
   void send(const firmware_if::CanFrame& f);
   void send_emcy(std::uint16_t code);
+  void send_sdo(const firmware_if::CanFrame& f);  // after sdo_response_delay_s
+  void release_sdo_responses();
 
   void on_nmt(const firmware_if::CanFrame& f);
   void on_sync();
@@ -152,6 +170,11 @@ class SimulatedDrive {
   int sync_count_[2] = {0, 0};
 
   std::vector<firmware_if::CanFrame> outbox_;
+  struct PendingSdo {
+    double due_s;
+    firmware_if::CanFrame frame;
+  };
+  std::vector<PendingSdo> pending_sdo_;  // in request order
 };
 
 }  // namespace proxbase::hil_sim
