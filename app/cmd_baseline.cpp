@@ -45,7 +45,7 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
   auto* sfm = cmd->add_subcommand(
       "sfm", "social force model of discomfort fitted by a genetic algorithm (pagmo2), beside the network");
   struct Opts {
-    std::string data, out, load, json;
+    std::string data, out, load, json, predictions;
     std::string model = PROXBASE_SOURCE_DIR "/models/default.pxbm";  // the committed network
     pb::GaConfig ga;
     int cv_folds = 10;
@@ -60,6 +60,8 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
   sfm->add_option("--out", o->out, "write the fitted parameters (JSON, reloadable with --load)");
   sfm->add_option("--load", o->load, "evaluate saved parameters instead of fitting (CV figure: the file's)");
   sfm->add_option("--json", o->json, "write the figures of both models as JSON");
+  sfm->add_option("--predictions", o->predictions,
+                  "write the baseline's out-of-fold CV predictions (identifier,score,prediction CSV)");
   sfm->add_option("--cv-folds", o->cv_folds, "grouped CV folds for the baseline (0 = no CV)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   sfm->add_option("--model", o->model, "the network to compare with")->capture_default_str();
@@ -113,6 +115,7 @@ const CommandRegistrar baseline_cmd([](CLI::App& root) {
         });
         sfm_cv = cv.mae;
         fold_mae = cv.fold_mae;
+        if (!o->predictions.empty()) pl::write_predictions_csv(o->predictions, cv.examples, cv.predictions);
         sfm_json["cv_seconds"] = elapsed() - cv_t0;
       }
     }

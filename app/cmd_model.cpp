@@ -1,5 +1,6 @@
 // proxbase train | search | eval | model export | model inspect: the offline model side.
 // Only argument wiring here; the logic lives in learning/train.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -30,7 +31,8 @@ struct HyperFlags {
   std::string optimizer = config.optimizer == pl::OptimizerKind::kSgd ? "sgd" : "adamw";
   std::string reduction = config.reduction == pl::Reduction::kMean ? "mean" : "sum";
   std::string sord = config.sord_metric == pl::SordMetric::kSquared ? "squared" : "absolute";
-  std::string score = config.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax";
+  std::string score = proxemics::score_mode_name(config.score_mode);
+  std::string features;  // comma-separated kFeatureNames; empty = all
 };
 
 void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
@@ -70,6 +72,8 @@ void add_hyper_flags(CLI::App* cmd, HyperFlags& h) {
   cmd->add_option("--sg-order", c.sg_order, "Savitzky-Golay order")->capture_default_str();
   cmd->add_option("--score", h.score, "expectation | argmax")->capture_default_str();
   cmd->add_option("--seed", c.seed, "random seed")->capture_default_str();
+  cmd->add_option("--features", h.features,
+                  "features the network reads, comma separated (hr_dist,hr_sin,...; default: all 14)");
 }
 
 pl::TrainConfig resolve(const HyperFlags& h, bool study) {
@@ -90,6 +94,16 @@ pl::TrainConfig resolve(const HyperFlags& h, bool study) {
   if (h.score == "expectation") c.score_mode = pp::ScoreMode::kExpectation;
   else if (h.score == "argmax") c.score_mode = pp::ScoreMode::kArgmax;
   else throw std::invalid_argument("--score must be expectation or argmax");
+  c.features.clear();
+  {
+    std::stringstream fs(h.features);
+    for (std::string tok; std::getline(fs, tok, ',');) {
+      const auto& names = pp::kFeatureNames;
+      const auto it = std::find(names.begin(), names.end(), tok);
+      if (it == names.end()) throw std::invalid_argument("--features: unknown feature '" + tok + "'");
+      c.features.push_back(static_cast<int>(it - names.begin()));
+    }
+  }
   if (c.sg_window == 1) c.sg_order = 0;  // no smoothing: the order is meaningless
   if (c.prior_weight > 0.0) c.prior = proxbase::baseline::social_force_prior();
   return c;
@@ -115,7 +129,7 @@ nlohmann::json model_json(const pp::ModelData& m) {
                         {"formula", "x_normalised = (x - mean) / std"}};
   j["output"] = {{"classes", pp::kScoreClasses}, {"meaning", "softmax over scores 0..100"}};
   j["smoothing"] = {{"method", "savitzky-golay, scipy mode=interp"}, {"window", m.sg_window}, {"order", m.sg_order}};
-  j["score_mode"] = m.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax";
+  j["score_mode"] = proxemics::score_mode_name(m.score_mode);
   j["tau_default"] = m.tau_default;
   nlohmann::json layers = nlohmann::json::array();
   for (const auto& l : m.layers) {
@@ -125,15 +139,6 @@ nlohmann::json model_json(const pp::ModelData& m) {
   }
   j["layers"] = layers;
   return j;
-}
-
-void write_predictions(const std::string& path, const pl::Examples& e, const Eigen::VectorXd& pred) {
-  std::ofstream o(path);
-  if (!o) throw std::runtime_error("cannot write " + path);
-  o << "identifier,score,prediction\n";
-  for (int i = 0; i < e.size(); ++i) {
-    o << '"' << e.identifiers[static_cast<std::size_t>(i)] << "\"," << e.y(i) << ',' << pred(i) << '\n';
-  }
 }
 
 const CommandRegistrar train_cmd([](CLI::App& root) {
@@ -312,7 +317,7 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
       Eigen::VectorXd raw = pl::ensemble_scores(models, ex.x, 1, 0, pp::ScoreMode::kExpectation);
       out["mae_unsmoothed_expectation"] = pl::mean_absolute_error(raw, ex.y);
       out["smoothing"] = {{"window", m0.sg_window}, {"order", m0.sg_order},
-                          {"score_mode", m0.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax"}};
+                          {"score_mode", proxemics::score_mode_name(m0.score_mode)}};
       if (o->with_cv) {
         cv10_mae = run_cv10().mae;
         out["cv10_mae"] = *cv10_mae;
@@ -341,7 +346,7 @@ const CommandRegistrar eval_cmd([](CLI::App& root) {
       out["unseen_scene_mae"] = unseen_mae ? nlohmann::json(*unseen_mae) : nlohmann::json();
     }
     out["mae_predicting_training_mean"] = mean_baseline;
-    if (!o->predictions.empty()) write_predictions(o->predictions, ex, pred);
+    if (!o->predictions.empty()) pl::write_predictions_csv(o->predictions, ex, pred);
     if (o->json) {
       std::printf("%s\n", out.dump().c_str());
     } else {
@@ -389,7 +394,7 @@ const CommandRegistrar model_cmd([](CLI::App& root) {
                   static_cast<double>(lo), static_cast<double>(hi));
     }
     std::printf("  smoothing: Savitzky-Golay window %d order %d; score: %s; tau default %.1f\n", m.sg_window,
-                m.sg_order, m.score_mode == pp::ScoreMode::kExpectation ? "expectation" : "argmax",
+                m.sg_order, proxemics::score_mode_name(m.score_mode),
                 static_cast<double>(m.tau_default));
     std::size_t params = 0;
     for (std::size_t i = 0; i < m.layers.size(); ++i) {

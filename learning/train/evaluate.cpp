@@ -1,8 +1,11 @@
 #include "proxbase/learn/evaluate.hpp"
 
+#include "proxbase/proxemics/features.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <set>
@@ -244,7 +247,13 @@ std::string to_command_line(const TrainConfig& c) {
     << " --sfm-prior-from " << c.prior_from_epoch << (c.prior_head_only ? " --sfm-prior-head-only" : "")
     << " --sord " << (c.sord_metric == SordMetric::kSquared ? "squared" : "absolute") << " --sord-scale " << c.sord_scale
     << " --sg-window " << c.sg_window << " --sg-order " << c.sg_order
-    << " --score " << (c.score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax") << " --seed " << c.seed;
+    << " --score " << proxemics::score_mode_name(c.score_mode) << " --seed " << c.seed;
+  if (!c.features.empty()) {
+    o << " --features ";
+    for (std::size_t i = 0; i < c.features.size(); ++i) {
+      o << (i ? "," : "") << proxemics::kFeatureNames[static_cast<std::size_t>(c.features[i])];
+    }
+  }
   return o.str();
 }
 
@@ -256,6 +265,15 @@ std::vector<int> unseen_scene_columns(const Examples& examples, const SocNavData
     if (!seen.contains(examples.identifiers[static_cast<std::size_t>(i)])) out.push_back(i);
   }
   return out;
+}
+
+void write_predictions_csv(const std::string& path, const Examples& e, const Eigen::VectorXd& prediction) {
+  std::ofstream o(path);
+  if (!o) throw std::runtime_error("cannot write " + path);
+  o << "identifier,score,prediction\n";
+  for (int i = 0; i < e.size(); ++i) {
+    o << '"' << e.identifiers[static_cast<std::size_t>(i)] << "\"," << e.y(i) << ',' << prediction(i) << '\n';
+  }
 }
 
 }  // namespace proxbase::learn

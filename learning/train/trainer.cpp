@@ -4,6 +4,7 @@
 // no library RNG distributions (their output differs between standard libraries).
 #include "proxbase/learn/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <numbers>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "proxbase/proxemics/features.hpp"
 #include "proxbase/proxemics/savitzky_golay.hpp"
 
 namespace proxbase::learn {
@@ -103,6 +105,10 @@ TrainConfig TrainConfig::study() {
   return c;
 }
 
+bool TrainConfig::uses_feature(int f) const {
+  return features.empty() || std::find(features.begin(), features.end(), f) != features.end();
+}
+
 std::string TrainConfig::describe() const {
   std::ostringstream o;
   o << "hidden=";
@@ -112,6 +118,12 @@ std::string TrainConfig::describe() const {
   o << " wd=" << weight_decay << " reduction=" << (reduction == Reduction::kMean ? "mean" : "sum")
     << " batch=" << batch_size << (patience > 0 ? " epochs<=" : " epochs=") << max_epochs
     << " patience=" << patience << " noise=" << input_noise;
+  if (!features.empty()) {
+    o << " features=";
+    for (std::size_t i = 0; i < features.size(); ++i) {
+      o << (i ? "," : "") << proxemics::kFeatureNames[static_cast<std::size_t>(features[i])];
+    }
+  }
   if (average_from_epoch > 0) o << " average_from=" << average_from_epoch;
   if (teachers > 0) o << " teachers=" << teachers << ":" << teacher_weight;
   if (prior && prior_weight > 0.0) {
@@ -121,7 +133,7 @@ std::string TrainConfig::describe() const {
   o
     << " sord=" << (sord_metric == SordMetric::kSquared ? "squared" : "absolute") << ":" << sord_scale
     << " sg=" << sg_window << "/" << sg_order
-    << " score=" << (score_mode == proxemics::ScoreMode::kExpectation ? "expectation" : "argmax")
+    << " score=" << proxemics::score_mode_name(score_mode)
     << " seed=" << seed;
   return o.str();
 }
@@ -300,8 +312,19 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
     throw std::invalid_argument("train_model: prior_weight outside [0, 1]");
   const auto t0 = std::chrono::steady_clock::now();
   TrainResult r;
+  for (int f : c.features) {
+    if (f < 0 || f >= proxemics::kFeatureCount) throw std::invalid_argument("train_model: feature index out of range");
+  }
   r.standardiser = Standardiser::fit(train.x);
-  const Eigen::MatrixXd x = r.standardiser.apply(train.x);
+  std::vector<Eigen::Index> unused;
+  for (int f = 0; f < proxemics::kFeatureCount; ++f) {
+    if (!c.uses_feature(f)) unused.push_back(f);
+  }
+  const auto drop_unused = [&](Eigen::MatrixXd m) {
+    for (Eigen::Index f : unused) m.row(f).setZero();
+    return m;
+  };
+  const Eigen::MatrixXd x = drop_unused(r.standardiser.apply(train.x));
   Eigen::MatrixXd t = sord_labels(train.y, c.sord_metric, c.sord_scale);
   Eigen::MatrixXd t_prior;  // the targets from prior_from_epoch on
   // Fitting the prior costs a GA run; skip it when its phase would never start.
@@ -325,9 +348,12 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
     t = c.teacher_weight * (mean_p / c.teachers) + (1.0 - c.teacher_weight) * t;
   }
   if (with_prior && c.prior_from_epoch == 0) t = t_prior;
-  const Eigen::MatrixXd xd = dev.size() > 0 ? r.standardiser.apply(dev.x) : Eigen::MatrixXd();
+  const Eigen::MatrixXd xd = dev.size() > 0 ? drop_unused(r.standardiser.apply(dev.x)) : Eigen::MatrixXd();
 
   Mlp net(proxemics::kFeatureCount, c.hidden, proxemics::kScoreClasses, c.seed);
+  // A zero column gets no data gradient from a zero input and stays zero under either
+  // optimiser's decay, so every checkpoint (and the model file) ignores the unused features.
+  for (Eigen::Index f : unused) net.w[0].col(f).setZero();
   SplitMix64 rng(c.seed ^ 0xA5A5A5A5DEADBEEFull);
   // A stream of its own, so that input_noise = 0 leaves the shuffles (and the models of the
   // earlier recipes) bit-identical.
@@ -370,6 +396,7 @@ TrainResult train_model(const Examples& train, const Examples& dev, const TrainC
       }
       if (c.input_noise > 0.0) {
         for (Eigen::Index i = 0; i < xb.size(); ++i) xb.data()[i] += c.input_noise * noise_rng.normal();
+        for (Eigen::Index f : unused) xb.row(f).setZero();
       }
       net.loss_and_gradient(xb, tb, c.reduction, g);
       ++step;

@@ -261,3 +261,29 @@ TEST(Trainer, a_head_only_prior_leaves_the_layers_before_the_last_hidden_as_the_
   EXPECT_GT((all_layers.network.w[0] - labels_only.network.w[0]).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_NE(with_prior.model.layers.size(), 0u);
 }
+
+TEST(Trainer, a_feature_left_out_has_a_zero_first_layer_column_and_cannot_change_a_prediction) {
+  const pl::Examples train = synthetic(200, 9), dev = synthetic(40, 10);
+  pl::TrainConfig c;
+  c.hidden = {16, 16};
+  c.max_epochs = 5;
+  c.input_noise = 0.1;  // noise is drawn for every input, the left-out ones included
+  c.features = {0, 1, 2};
+  for (pl::OptimizerKind opt : {pl::OptimizerKind::kSgd, pl::OptimizerKind::kAdamW}) {
+    c.optimizer = opt;
+    const auto r = pl::train_model(train, dev, c);
+    const auto& w = r.model.layers[0];
+    for (int i = 0; i < w.out; ++i) {
+      for (int f = 3; f < pp::kFeatureCount; ++f) {
+        ASSERT_EQ(w.weight[static_cast<std::size_t>(i * w.in + f)], 0.0f) << "row " << i << " feature " << f;
+      }
+    }
+    pl::Examples moved = dev;
+    moved.x.bottomRows(pp::kFeatureCount - 3).array() += 7.5;  // the room, far away
+    EXPECT_EQ(pl::model_scores(r.model, dev.x), pl::model_scores(r.model, moved.x));
+    EXPECT_NE(r.model.layers[0].weight[0], 0.0f);  // the features it reads still count
+  }
+  EXPECT_NE(c.describe().find("features=hr_dist,hr_sin,hr_cos"), std::string::npos);
+  c.features = {pp::kFeatureCount};
+  EXPECT_THROW(pl::train_model(train, dev, c), std::invalid_argument);
+}

@@ -42,6 +42,14 @@ inline constexpr std::size_t kMaxModelFileBytes = std::size_t{16} << 20;
 
 enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1 };
 enum class ScoreMode : std::uint32_t { kExpectation = 0, kArgmax = 1 };
+// "expectation" | "argmax": the spelling of the CLI flags, JSON exports and logs.
+constexpr const char* score_mode_name(ScoreMode m) noexcept {
+  switch (m) {
+    case ScoreMode::kExpectation: return "expectation";
+    case ScoreMode::kArgmax: return "argmax";
+  }
+  return "unknown";
+}
 
 struct LayerData {
   int in = 0;

@@ -113,7 +113,11 @@ std::vector<SearchTrial> random_search(const TuningData& data, int trials, std::
                                        const std::function<void(const SearchTrial&, int)>& on_trial = {},
                                        const std::function<void(int, int, double)>& on_fold = {});
 
-std::string to_command_line(const TrainConfig& config);  // flags for `proxbase train`
+std::string to_command_line(const TrainConfig& config);
+
+// identifier,score,prediction CSV, one row per item (`eval --predictions`, `baseline sfm
+// --predictions`): what a blend or a paired comparison of two models is computed from.
+void write_predictions_csv(const std::string& path, const Examples& e, const Eigen::VectorXd& prediction);  // flags for `proxbase train`
 
 // The columns of `examples` whose scene (identifier) occurs in no training item: most dev and
 // test items share a scene, rated by another annotator, with a training item, so their MAE

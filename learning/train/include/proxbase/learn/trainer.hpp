@@ -77,6 +77,12 @@ struct TrainConfig {
   // what the labels made them.
   int prior_from_epoch = 0;
   bool prior_head_only = false;
+  // Inputs the network may read: a feature left out is zero after standardisation in training and
+  // has a zero column in the first layer's weights, so the model file (and the engine) keep the
+  // 14 inputs and simply ignore it. The room's eight wall distances and its area pin a scene down
+  // almost uniquely, which lets a network remember scenes (and their raters) rather than learn
+  // what carries over to a room it has not seen. Empty = all features.
+  std::vector<int> features;
   SordMetric sord_metric = SordMetric::kSquared;
   double sord_scale = 0.00573098;           // phi(y, k) = scale * |y - k| (or (y - k)^2)
   int sg_window = 15;                   // Savitzky-Golay smoothing written into the model
@@ -85,6 +91,7 @@ struct TrainConfig {
   std::uint64_t seed = 1;
   bool verbose = false;
 
+  bool uses_feature(int f) const;
   static TrainConfig study();  // SGD, momentum 0.6, lr 0.5e-3, wd 1e-1, SG 61/1, sum reduction
   std::string describe() const;
 };
