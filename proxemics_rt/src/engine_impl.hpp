@@ -47,10 +47,10 @@ void Engine<Dims...>::forward_one(const float* x, float* logits) const noexcept 
 }
 
 template <int... Dims>
-template <int W>
+template <int W, int Rows>
 void Engine<Dims...>::forward_tile(const float* x, float* logits) const noexcept {
-  alignas(64) float a[kTile * kMaxWidth];
-  alignas(64) float b[kTile * kMaxWidth];
+  alignas(64) float a[Rows * kMaxWidth];
+  alignas(64) float b[Rows * kMaxWidth];
   const float* in = x;
   [&]<std::size_t... L>(std::index_sequence<L...>) {
     (
@@ -61,7 +61,7 @@ void Engine<Dims...>::forward_tile(const float* x, float* logits) const noexcept
           constexpr int kOutPad = padded(l + 1);
           constexpr bool kLast = l + 1 == kLayerCount;
           float* out = kLast ? logits : (l % 2 == 0 ? a : b);
-          engine_detail::dense_tile<W, kTile, kIn, kInStride, kOutPad, !kLast>(
+          engine_detail::dense_tile<W, Rows, kIn, kInStride, kOutPad, !kLast>(
               in, params_.data() + weight_offset(l), params_.data() + bias_offset(l), out);
           in = out;
         }(),
@@ -71,52 +71,142 @@ void Engine<Dims...>::forward_tile(const float* x, float* logits) const noexcept
 
 template <int... Dims>
 template <int W>
-void Engine<Dims...>::score_one_impl(const float* x, float* e, float* mass,
-                                     float* moment) const noexcept {
+void Engine<Dims...>::score_one_impl(const float* x, float* e, float* mass, float* moment,
+                                     float* am) const noexcept {
   forward_one<W>(x, e);
   engine_detail::softmax_moments<W, kOutP>(e, mass_.data(), moment_.data(), mass, moment);
+  if (score_mode_ == ScoreMode::kArgmax) *am = argmax_fast<W>(e, *mass);
 }
 
+// Every row of a tile goes through the same operations in the same order whatever Rows is (the
+// register blocking only changes which rows share a weight load), so a row's score does not
+// depend on the tile it was batched in.
 template <int... Dims>
-template <int W>
-void Engine<Dims...>::score_tile_impl(const float* x, float* e, float* mass,
-                                      float* moment) const noexcept {
-  forward_tile<W>(x, e);
-  for (int r = 0; r < kTile; ++r) {
+template <int W, int Rows>
+void Engine<Dims...>::score_tile_impl(const float* x, float* e, float* mass, float* moment,
+                                      float* am) const noexcept {
+  forward_tile<W, Rows>(x, e);
+  for (int r = 0; r < Rows; ++r) {
     engine_detail::softmax_moments<W, kOutP>(e + r * kOutP, mass_.data(), moment_.data(),
                                              mass + r, moment + r);
+    if (score_mode_ == ScoreMode::kArgmax) am[r] = argmax_fast<W>(e + r * kOutP, mass[r]);
   }
 }
 
-// The per-ISA entry points: the same generic-vector code, compiled for each target.
+// RT. argmax_score's fast check in the ISA's own target: SG(e) over the interior with the
+// centre row (vector FMAs; the edges row by row), its first maximum, and the near-tie count
+// against argmax_tol_. FMA rounds differently from the full path's multiply-then-add, but by
+// less than the (w + 3) 2^-24 A_i that argmax_tol_ / 8 already allows, so a class clear of every
+// other by argmax_tol_ is the full path's argmax too; otherwise (a near tie or a non-finite
+// class) argmax_score redoes it with the full path's operations, compiled without FMA.
 template <int... Dims>
-void Engine<Dims...>::score_one_portable(const float* x, float* e, float* m,
-                                         float* mo) const noexcept {
-  score_one_impl<4>(x, e, m, mo);
+template <int W>
+float Engine<Dims...>::argmax_fast(const float* e, float mass) const noexcept {
+  using V = engine_detail::Vec<W>;
+  using IV = engine_detail::IVec<W>;
+  constexpr int n = kScoreClasses;
+  if (!(mass > 0.0f)) return std::numeric_limits<float>::quiet_NaN();
+  const int w = sg_.window();
+  alignas(64) float s[kOutP];
+  if (w == 1 || n < w) return argmax_score(e, mass);
+  const int half = (w - 1) / 2;
+  // e shifted by half, zero around it: the vector loop reads up to ext[kOutP + w - 2].
+  alignas(64) float ext[kOutP + kSgMaxWindow];
+  for (int k = 0; k < half; ++k) ext[k] = 0.0f;
+  std::memcpy(ext + half, e, sizeof(float) * n);
+  for (int k = half + n; k < kOutP + w - 1; ++k) ext[k] = 0.0f;
+#pragma GCC unroll 8
+  for (int v = 0; v < kOutP / W; ++v) {
+    V acc = V{};
+    for (int j = 0; j < w; ++j) acc += sg_center_[static_cast<std::size_t>(j)] *
+                                       engine_detail::load<W>(ext + v * W + j);
+    engine_detail::store<W>(s + v * W, acc);
+  }
+  for (int i = 0; i < half; ++i) {
+    float acc = 0.0f;
+    for (int j = 0; j < w; ++j) acc += sg_.coefficient(i, j) * e[j];
+    s[i] = acc;
+  }
+  for (int i = n - half; i < n; ++i) {
+    float acc = 0.0f;
+    for (int j = 0; j < w; ++j) acc += sg_.coefficient(i - (n - w), j) * e[n - w + j];
+    s[i] = acc;
+  }
+  for (int k = n; k < kOutP; ++k) s[k] = std::numeric_limits<float>::lowest();
+  V m = engine_detail::load<W>(s);
+  V total = V{};
+#pragma GCC unroll 8
+  for (int v = 0; v < kOutP / W; ++v) {
+    const V x = engine_detail::load<W>(s + v * W);
+    m = x > m ? x : m;
+    total += x - x;  // 0 for a finite lane, NaN for a non-finite one
+  }
+  float mx = m[0];
+  for (int i = 1; i < W; ++i) mx = m[i] > mx ? m[i] : mx;
+  if (!(engine_detail::hsum<W>(total) == 0.0f) || !std::isfinite(mx)) return argmax_score(e, mass);
+  const V bar = engine_detail::splat<W>(mx - argmax_tol_);
+  IV close = IV{};
+#pragma GCC unroll 8
+  for (int v = 0; v < kOutP / W; ++v) close += engine_detail::load<W>(s + v * W) >= bar;
+  int near = 0;  // comparisons give -1 per lane at or above the bar
+  for (int i = 0; i < W; ++i) near -= close[i];
+  if (near > 1) return argmax_score(e, mass);
+  int best = 0;
+  while (best < n - 1 && !(s[best] == mx)) ++best;
+  return static_cast<float>(best);
+}
+
+// The per-ISA kernel sets: the same generic-vector code, compiled for each target.
+template <int... Dims>
+void Engine<Dims...>::score_one_portable(const float* x, float* e, float* m, float* mo,
+                                         float* am) const noexcept {
+  score_one_impl<4>(x, e, m, mo, am);
 }
 template <int... Dims>
-void Engine<Dims...>::score_one_avx2(const float* x, float* e, float* m, float* mo) const noexcept {
-  score_one_impl<8>(x, e, m, mo);
+void Engine<Dims...>::score_one_avx2(const float* x, float* e, float* m, float* mo,
+                                     float* am) const noexcept {
+  score_one_impl<8>(x, e, m, mo, am);
 }
 template <int... Dims>
-void Engine<Dims...>::score_one_avx512(const float* x, float* e, float* m,
-                                       float* mo) const noexcept {
-  score_one_impl<16>(x, e, m, mo);
+void Engine<Dims...>::score_one_avx512(const float* x, float* e, float* m, float* mo,
+                                       float* am) const noexcept {
+  score_one_impl<16>(x, e, m, mo, am);
 }
 template <int... Dims>
-void Engine<Dims...>::score_tile_portable(const float* x, float* e, float* m,
-                                          float* mo) const noexcept {
-  score_tile_impl<4>(x, e, m, mo);
+template <int Rows>
+void Engine<Dims...>::score_tile_portable(const float* x, float* e, float* m, float* mo,
+                                          float* am) const noexcept {
+  score_tile_impl<4, Rows>(x, e, m, mo, am);
 }
 template <int... Dims>
-void Engine<Dims...>::score_tile_avx2(const float* x, float* e, float* m,
-                                      float* mo) const noexcept {
-  score_tile_impl<8>(x, e, m, mo);
+template <int Rows>
+void Engine<Dims...>::score_tile_avx2(const float* x, float* e, float* m, float* mo,
+                                      float* am) const noexcept {
+  score_tile_impl<8, Rows>(x, e, m, mo, am);
 }
 template <int... Dims>
-void Engine<Dims...>::score_tile_avx512(const float* x, float* e, float* m,
-                                        float* mo) const noexcept {
-  score_tile_impl<16>(x, e, m, mo);
+template <int Rows>
+void Engine<Dims...>::score_tile_avx512(const float* x, float* e, float* m, float* mo,
+                                        float* am) const noexcept {
+  score_tile_impl<16, Rows>(x, e, m, mo, am);
+}
+
+// RT. One tile of Rows rows through the selected kernel set.
+template <int... Dims>
+template <int Rows>
+void Engine<Dims...>::score_tile(const float* x, float* e, float* m, float* mo, float* am,
+                                 [[maybe_unused]] bool int8) const noexcept {
+#if PROXBASE_ENGINE_HAS_Q8
+  if (int8) {
+    score_tile_q8<Rows>(x, e, m, mo, am);
+    return;
+  }
+#endif
+  switch (isa_) {
+    case EngineIsa::kAvx512: score_tile_avx512<Rows>(x, e, m, mo, am); break;
+    case EngineIsa::kAvx2: score_tile_avx2<Rows>(x, e, m, mo, am); break;
+    default: score_tile_portable<Rows>(x, e, m, mo, am); break;
+  }
 }
 
 #if PROXBASE_ENGINE_HAS_Q8
@@ -133,14 +223,14 @@ void Engine<Dims...>::q8_layers_one(const float* in, float* a, float* b, float* 
 }
 
 template <int... Dims>
-template <int L>
+template <int L, int Rows>
 void Engine<Dims...>::q8_layers_tile(const float* in, float* a, float* b, float* e) const noexcept {
   constexpr bool kLast = L + 1 == kLayerCount;
   float* out = kLast ? e : (L % 2 == 0 ? a : b);
-  engine_detail::dense_q8_tile<kTile, padded(L), padded(L + 1), !kLast>(
+  engine_detail::dense_q8_tile<Rows, padded(L), padded(L + 1), !kLast>(
       in, q8_weights_.data() + q8_weight_offset(L), q8_scales_.data() + q8_scale_offset(L),
       params_.data() + bias_offset(L), out);
-  if constexpr (!kLast) q8_layers_tile<L + 1>(out, a, b, e);
+  if constexpr (!kLast) q8_layers_tile<L + 1, Rows>(out, a, b, e);
 }
 
 // int8 entry points: layer 0 through the fp32 kernel, the rest int8, the softmax in fp32.
@@ -164,19 +254,20 @@ void Engine<Dims...>::score_one_q8(const float* x, float* e, float* m, float* mo
 }
 
 template <int... Dims>
+template <int Rows>
 void Engine<Dims...>::score_tile_q8(const float* x, float* e, float* m, float* mo,
                                     float* am) const noexcept {
-  alignas(64) float a[kTile * kMaxWidth];
-  alignas(64) float b[kTile * kMaxWidth];
+  alignas(64) float a[Rows * kMaxWidth];
+  alignas(64) float b[Rows * kMaxWidth];
   if constexpr (kLayerCount == 1) {
-    engine_detail::dense_tile<16, kTile, kDims[0], kInP, padded(1), false>(
+    engine_detail::dense_tile<16, Rows, kDims[0], kInP, padded(1), false>(
         x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), e);
   } else {
-    engine_detail::dense_tile<16, kTile, kDims[0], kInP, padded(1), true>(
+    engine_detail::dense_tile<16, Rows, kDims[0], kInP, padded(1), true>(
         x, params_.data() + weight_offset(0), params_.data() + bias_offset(0), b);
-    q8_layers_tile<1>(b, a, b, e);
+    q8_layers_tile<1, Rows>(b, a, b, e);
   }
-  for (int r = 0; r < kTile; ++r) {
+  for (int r = 0; r < Rows; ++r) {
     engine_detail::softmax_moments<16, kOutP>(e + r * kOutP, mass_.data(), moment_.data(), m + r,
                                               mo + r);
     if (score_mode_ == ScoreMode::kArgmax) {
@@ -319,12 +410,13 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features, EnginePrecisi
 #endif
   {
     switch (isa_) {
-      case EngineIsa::kAvx512: score_one_avx512(x, e, &mass, &moment); break;
-      case EngineIsa::kAvx2: score_one_avx2(x, e, &mass, &moment); break;
-      default: score_one_portable(x, e, &mass, &moment); break;
+      case EngineIsa::kAvx512: score_one_avx512(x, e, &mass, &moment, &argmax); break;
+      case EngineIsa::kAvx2: score_one_avx2(x, e, &mass, &moment, &argmax); break;
+      default: score_one_portable(x, e, &mass, &moment, &argmax); break;
     }
   }
-  out.score = int8 && score_mode_ == ScoreMode::kArgmax && distribution == nullptr
+  // The argmax was taken in the kernel set (fp32: argmax_fast, exact; int8: its own maximum).
+  out.score = score_mode_ == ScoreMode::kArgmax && distribution == nullptr
                   ? (mass > 0.0f ? argmax : std::numeric_limits<float>::quiet_NaN())
                   : finish_score(e, mass, moment, distribution);
   out.ok = std::isfinite(out.score);
@@ -338,7 +430,8 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n,
   predict_batch(features, n, scores, precision_);
 }
 
-// RT
+// RT. Tiles of 16 rows, then of 4, then single rows (3 left: one padded tile of 4), so a
+// short batch (the coarse-to-fine search's) computes few padding rows.
 template <int... Dims>
 void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float* scores,
                                     EnginePrecision precision) const noexcept {
@@ -349,10 +442,12 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float*
   float moment[kTile];
   float argmax[kTile];
   bool finite[kTile];
-  const bool int8_argmax = int8 && score_mode_ == ScoreMode::kArgmax;
-  for (int start = 0; start < n; start += kTile) {
-    const int rows = std::min(kTile, n - start);
-    for (int r = 0; r < kTile; ++r) {
+  const bool argmax_mode = score_mode_ == ScoreMode::kArgmax;
+  for (int start = 0; start < n;) {
+    const int left = n - start;
+    const int tile = left >= kTile ? kTile : (left >= 3 ? 4 : 1);
+    const int rows = std::min(tile, left);
+    for (int r = 0; r < tile; ++r) {
       finite[r] = r < rows;
       for (int f = 0; f < kInP; ++f) {
         float v = 0.0f;
@@ -367,28 +462,24 @@ void Engine<Dims...>::predict_batch(const FeatureVector* features, int n, float*
       }
     }
     if (loaded_) {
-#if PROXBASE_ENGINE_HAS_Q8
-      if (int8) {
-        score_tile_q8(x, e, mass, moment, argmax);
-      } else
-#endif
-      {
-        switch (isa_) {
-          case EngineIsa::kAvx512: score_tile_avx512(x, e, mass, moment); break;
-          case EngineIsa::kAvx2: score_tile_avx2(x, e, mass, moment); break;
-          default: score_tile_portable(x, e, mass, moment); break;
-        }
+      if (tile == kTile) {
+        score_tile<kTile>(x, e, mass, moment, argmax, int8);
+      } else if (tile == 4) {
+        score_tile<4>(x, e, mass, moment, argmax, int8);
+      } else {
+        score_tile<1>(x, e, mass, moment, argmax, int8);
       }
     }
     for (int r = 0; r < rows; ++r) {
       float score = std::numeric_limits<float>::quiet_NaN();
       if (loaded_ && finite[r]) {
-        score = !int8_argmax ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr)
+        score = !argmax_mode ? finish_score(e + r * kOutP, mass[r], moment[r], nullptr)
                 : mass[r] > 0.0f ? argmax[r]
                                  : score;
       }
       scores[start + r] = score;
     }
+    start += rows;
   }
 }
 

@@ -141,9 +141,12 @@ PROXBASE_ENGINE_INLINE void dense_tile(const float* __restrict x, const float* _
                                        const float* __restrict b, float* __restrict y) noexcept {
   using V = Vec<W>;
   constexpr int kNv = OutP / W;
-  constexpr int kC = largest_divisor_upto(kNv, 4);
   constexpr int kBudget = W >= 16 ? 16 : 8;  // accumulators that fit the register file
-  constexpr int kR = std::min(Tile, pow2_floor(std::max(1, kBudget / kC)));
+  constexpr int kC4 = largest_divisor_upto(kNv, 4);
+  constexpr int kR = std::min(Tile, pow2_floor(std::max(1, kBudget / kC4)));
+  // A short tile (1 or 2 rows) takes more output vectors per pass, so that enough independent
+  // chains cover the FMA latency; each accumulator still sums its inputs in the same order.
+  constexpr int kC = kR * kC4 >= 8 ? kC4 : largest_divisor_upto(kNv, std::max(1, kBudget / kR));
   static_assert(Tile % kR == 0);
   for (int r0 = 0; r0 < Tile; r0 += kR) {
     for (int c0 = 0; c0 < kNv; c0 += kC) {

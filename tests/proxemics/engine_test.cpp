@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -98,6 +99,39 @@ TEST(Engine, batched_sweep_equals_one_by_one_for_any_length_and_marks_non_finite
         }
       }
       EXPECT_EQ(scores[static_cast<std::size_t>(n)], -7.0f) << "wrote past n";
+    }
+  }
+}
+
+// predict_batch runs tiles of 16, 4 and 1 rows; the coarse-to-fine search relies on a row's
+// score being the same bits whichever tile it lands in (its answers must not depend on how
+// its batches were cut).
+TEST(Engine, a_rows_batched_score_is_the_same_bits_in_a_tile_of_any_size) {
+  for (const SmoothingCase c : {SmoothingCase{5, 3, ScoreMode::kArgmax},
+                                SmoothingCase{61, 1, ScoreMode::kExpectation}}) {
+    auto engine = std::make_unique<DefaultEngine>();
+    ASSERT_TRUE(engine->load(random_model(kDefaultDims, 31, c.window, c.order, c.mode)));
+    std::mt19937 rng(8);
+    std::vector<FeatureVector> xs(40);
+    for (auto& x : xs) x = random_features(rng);
+    for (EngineIsa isa : supported_isas()) {
+      ASSERT_TRUE(engine->force_isa(isa));
+      for (EnginePrecision precision : {EnginePrecision::kFp32, EnginePrecision::kInt8}) {
+        std::vector<float> all(xs.size());
+        engine->predict_batch(xs.data(), static_cast<int>(xs.size()), all.data(), precision);
+        for (int start = 0; start < 8; ++start) {
+          for (int n = 1; start + n <= static_cast<int>(xs.size()); n += 1 + n / 3) {
+            std::vector<float> part(static_cast<std::size_t>(n));
+            engine->predict_batch(xs.data() + start, n, part.data(), precision);
+            for (int i = 0; i < n; ++i) {
+              ASSERT_EQ(std::bit_cast<std::uint32_t>(part[static_cast<std::size_t>(i)]),
+                        std::bit_cast<std::uint32_t>(all[static_cast<std::size_t>(start + i)]))
+                  << to_string(isa) << " " << to_string(precision) << " start " << start
+                  << " n " << n << " row " << i;
+            }
+          }
+        }
+      }
     }
   }
 }

@@ -176,24 +176,36 @@ class Engine {
 
   template <int W>
   PROXBASE_ENGINE_INLINE void forward_one(const float* x, float* logits) const noexcept;
-  template <int W>
+  template <int W, int Rows>
   PROXBASE_ENGINE_INLINE void forward_tile(const float* x, float* logits) const noexcept;
+  // am: the argmax score (score_mode_ kArgmax only), taken inside the ISA's target.
   template <int W>
   PROXBASE_ENGINE_INLINE void score_one_impl(const float* x, float* e, float* mass,
-                                             float* moment) const noexcept;
-  template <int W>
+                                             float* moment, float* am) const noexcept;
+  template <int W, int Rows>
   PROXBASE_ENGINE_INLINE void score_tile_impl(const float* x, float* e, float* mass,
-                                              float* moment) const noexcept;
-  void score_one_portable(const float* x, float* e, float* m, float* mo) const noexcept;
+                                              float* moment, float* am) const noexcept;
+  template <int W>
+  PROXBASE_ENGINE_INLINE float argmax_fast(const float* e, float mass) const noexcept;
+  // The per-ISA kernel sets (engine_impl.hpp): batch 1, and tiles of Rows = 16, 4 or 1 rows.
+  void score_one_portable(const float* x, float* e, float* m, float* mo,
+                          float* am) const noexcept;
   __attribute__((target("avx2,fma"))) void score_one_avx2(const float* x, float* e, float* m,
-                                                          float* mo) const noexcept;
+                                                          float* mo, float* am) const noexcept;
   __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_one_avx512(
-      const float* x, float* e, float* m, float* mo) const noexcept;
-  void score_tile_portable(const float* x, float* e, float* m, float* mo) const noexcept;
+      const float* x, float* e, float* m, float* mo, float* am) const noexcept;
+  template <int Rows>
+  void score_tile_portable(const float* x, float* e, float* m, float* mo,
+                           float* am) const noexcept;
+  template <int Rows>
   __attribute__((target("avx2,fma"))) void score_tile_avx2(const float* x, float* e, float* m,
-                                                           float* mo) const noexcept;
+                                                           float* mo, float* am) const noexcept;
+  template <int Rows>
   __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_tile_avx512(
-      const float* x, float* e, float* m, float* mo) const noexcept;
+      const float* x, float* e, float* m, float* mo, float* am) const noexcept;
+  template <int Rows>
+  void score_tile(const float* x, float* e, float* m, float* mo, float* am,
+                  bool int8) const noexcept;
   float finish_score(const float* e, float mass, float moment,
                      std::array<float, kScoreClasses>* distribution) const noexcept;
   float argmax_score(const float* e, float mass) const noexcept;
@@ -204,13 +216,14 @@ class Engine {
   template <int L>
   PROXBASE_Q8_INLINE void q8_layers_one(const float* in, float* a, float* b,
                                         float* e) const noexcept;
-  template <int L>
+  template <int L, int Rows>
   PROXBASE_Q8_INLINE void q8_layers_tile(const float* in, float* a, float* b,
                                          float* e) const noexcept;
   // am: the argmax score (score_mode_ kArgmax only), taken in the same target.
   __attribute__((target(PROXBASE_Q8_TARGET))) void score_one_q8(const float* x, float* e,
                                                                 float* m, float* mo,
                                                                 float* am) const noexcept;
+  template <int Rows>
   __attribute__((target(PROXBASE_Q8_TARGET))) void score_tile_q8(const float* x, float* e,
                                                                  float* m, float* mo,
                                                                  float* am) const noexcept;
