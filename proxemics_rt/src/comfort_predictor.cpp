@@ -8,8 +8,6 @@
 namespace proxbase::proxemics {
 namespace {
 
-using ray_detail::RayGeometry;
-
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 ComfortFlag flag_from(FeatureStatus status) noexcept {
@@ -19,17 +17,6 @@ ComfortFlag flag_from(FeatureStatus status) noexcept {
     case FeatureStatus::kPersonOutsideRoom: return ComfortFlag::kPersonOutsideRoom;
     default: return ComfortFlag::kOk;
   }
-}
-
-int open_count(const RoomPolygon& room) noexcept {
-  int n = room.count;
-  if (n < 0) return 0;
-  if (n > kMaxRoomVertices) n = kMaxRoomVertices;
-  if (n >= 2 && room.vertices[0].x == room.vertices[static_cast<std::size_t>(n - 1)].x &&
-      room.vertices[0].y == room.vertices[static_cast<std::size_t>(n - 1)].y) {
-    --n;
-  }
-  return n;
 }
 
 }  // namespace
@@ -101,65 +88,23 @@ Scene ComfortPredictor::scene_on_ray(Vec2 person, double person_orientation_rad,
   return s;
 }
 
-// RT. The contiguous in-room run, far to near (index_, frame_position_, base_); false (with
-// result.flag set) when there is nothing to score.
-bool ComfortPredictor::build_run(Vec2 person, double person_orientation_rad,
-                                 const RoomPolygon& room, double bearing_rad,
-                                 ComfortResult& result) noexcept {
-  // The farthest candidate goes through compute_features (scene-wide checks and the ray-constant
-  // features); the rest reuse them.
-  const double a = person_orientation_rad + bearing_rad;
-  const double ux = std::sin(a), uy = -std::cos(a);
-  const Scene far_scene = scene_on_ray(person, person_orientation_rad, room, bearing_rad,
-                                       candidate_distance(0));
-  FeatureVector base{};
-  const FeatureStatus far_status = compute_features(far_scene, base);
-  if (far_status != FeatureStatus::kOk && far_status != FeatureStatus::kRobotOutsideRoom) {
-    result.flag = flag_from(far_status);
+// RT. The contiguous in-room run, far to near (index_); false (with result.flag set) when there
+// is nothing to score.
+bool ComfortPredictor::build_run(double bearing_rad, ComfortResult& result) noexcept {
+  const FeatureStatus status = ray_.begin(walls_, bearing_rad);
+  if (status != FeatureStatus::kOk) {
+    result.flag = flag_from(status);
     return false;
   }
-  if (far_status != FeatureStatus::kOk) {  // constants from the person alone: any in-room d
-    FeatureVector probe{};
-    Scene s = far_scene;
-    bool found = false;
-    for (int i = 1; i < count_ && !found; ++i) {
-      s.robot = {person.x + candidate_distance(i) * ux, person.y + candidate_distance(i) * uy};
-      found = compute_features(s, probe) == FeatureStatus::kOk;
-    }
-    if (!found) {
-      result.flag = ComfortFlag::kNoCandidateInRoom;
-      result.candidates_skipped = count_;
-      return false;
-    }
-    base = probe;
-  }
-  // The robot-centred frame of the farthest candidate (features.cpp: R(-phi) (v - robot_0)).
-  const double phi = far_scene.robot_orientation;
-  const double c = std::cos(phi), sn = std::sin(phi);
-  auto to_frame = [&](Vec2 v) noexcept {
-    const Vec2 w{v.x - far_scene.robot.x, v.y - far_scene.robot.y};
-    return Vec2{c * w.x + sn * w.y, -sn * w.x + c * w.y};
-  };
-  const int n_vertices = open_count(room);
-  RoomPolygon rotated;
-  rotated.count = n_vertices;
-  for (int i = 0; i < n_vertices; ++i) {
-    rotated.vertices[static_cast<std::size_t>(i)] = to_frame(room.vertices[static_cast<std::size_t>(i)]);
-  }
-  RayGeometry& geometry = geometry_;
-  geometry.init(rotated, n_vertices);
-  base_ = base;
+  ray_.inside_along(config_.far_m, config_.step_m, count_, inside_.data());
   int rows = 0;
   bool run_ended = false;
   for (int i = 0; i < count_; ++i) {
-    const double d = candidate_distance(i);
-    const Vec2 q = to_frame({person.x + d * ux, person.y + d * uy});
-    if (run_ended || !geometry.inside(q)) {
+    if (run_ended || !inside_[static_cast<std::size_t>(i)]) {
       ++result.candidates_skipped;
       if (rows > 0) run_ended = true;  // a wall between this candidate and the person
       continue;
     }
-    frame_position_[static_cast<std::size_t>(rows)] = q;
     index_[static_cast<std::size_t>(rows++)] = i;
   }
   rows_ = rows;
@@ -173,28 +118,19 @@ bool ComfortPredictor::build_run(Vec2 person, double person_orientation_rad,
 
 // RT. Features of run row r: the ray constants, the distance and the 4 wall casts.
 void ComfortPredictor::row_features(int r, FeatureVector& f) const noexcept {
-  const Vec2 q = frame_position_[static_cast<std::size_t>(r)];
-  f = base_;
-  f[static_cast<int>(Feature::kHrDist)] =
-      static_cast<float>(candidate_distance(index_[static_cast<std::size_t>(r)]));
-  f[static_cast<int>(Feature::kRN)] = static_cast<float>(geometry_.cast(q, 0.0, 1.0));
-  f[static_cast<int>(Feature::kRS)] = static_cast<float>(geometry_.cast(q, 0.0, -1.0));
-  f[static_cast<int>(Feature::kRW)] = static_cast<float>(geometry_.cast(q, -1.0, 0.0));
-  f[static_cast<int>(Feature::kRE)] = static_cast<float>(geometry_.cast(q, 1.0, 0.0));
+  ray_.features_at(candidate_distance(index_[static_cast<std::size_t>(r)]), f);
 }
 
-// RT. Scores rows lo, lo + stride, ... and hi (those not scored yet) in one engine call;
+// RT. Scores rows lo, lo + stride, ... up to hi (those not scored yet) in one engine call;
 // returns how many it scored.
 int ComfortPredictor::score_rows(const DefaultEngine& engine, int lo, int hi, int stride) noexcept {
   int n = 0;
-  auto take = [&](int r) noexcept {
-    if (scored_[static_cast<std::size_t>(r)]) return;
+  for (int r = lo; r <= hi; r += stride) {
+    if (scored_[static_cast<std::size_t>(r)]) continue;
     row_features(r, gather_[static_cast<std::size_t>(n)]);
     gather_row_[static_cast<std::size_t>(n++)] = r;
     scored_[static_cast<std::size_t>(r)] = true;
-  };
-  for (int r = lo; r < hi; r += stride) take(r);
-  take(hi);
+  }
   if (n == 0) return 0;
   engine.predict_batch(gather_.data(), n, gather_scores_.data(), config_.precision);
   for (int k = 0; k < n; ++k) {
@@ -204,6 +140,18 @@ int ComfortPredictor::score_rows(const DefaultEngine& engine, int lo, int hi, in
         gather_scores_[static_cast<std::size_t>(k)];
   }
   return n;
+}
+
+// RT. Makes rows lo..hi scored: when one is not, scores every unscored row from lo to
+// kFineAhead rows past hi (the walk will read them next), but not past cap, in one call.
+int ComfortPredictor::score_window(const DefaultEngine& engine, int lo, int hi, int cap) noexcept {
+  for (int r = lo; r <= hi; ++r) {
+    if (!scored_[static_cast<std::size_t>(r)]) {
+      const int end = std::max(hi, std::min(hi + kFineAhead, cap));
+      return score_rows(engine, r, end, 1);
+    }
+  }
+  return 0;
 }
 
 // RT. Centred moving average along d over the run, truncated at its ends; NaN scores poison
@@ -227,6 +175,23 @@ int ComfortPredictor::first_crossing(int lo, int hi) noexcept {
   return hi + 1;
 }
 
+// RT. first_crossing, scoring each row's smoothing window as the walk reaches it, never past the
+// widened bracket (so it scores a subset of what scoring the bracket at once would).
+int ComfortPredictor::first_crossing_scoring(const DefaultEngine& engine, int lo, int hi,
+                                             ComfortResult& result) noexcept {
+  const int h = config_.smooth_half_window;
+  const int last = rows_ - 1;
+  const int cap = hi + h > last ? last : hi + h;
+  for (int r = lo; r <= hi; ++r) {
+    result.evaluations +=
+        score_window(engine, r - h < 0 ? 0 : r - h, r + h > last ? last : r + h, cap);
+    const float s = smoothed_row(r);
+    smoothed_[static_cast<std::size_t>(index_[static_cast<std::size_t>(r)])] = s;
+    if (!std::isfinite(s) || s < config_.tau) return r;
+  }
+  return hi + 1;
+}
+
 // RT
 int ComfortPredictor::search_exhaustive(const DefaultEngine& engine,
                                         ComfortResult& result) noexcept {
@@ -234,28 +199,30 @@ int ComfortPredictor::search_exhaustive(const DefaultEngine& engine,
   return first_crossing(0, rows_ - 1);
 }
 
-// RT. See the header: coarse samples, then the 1 cm grid around the first coarse crossing.
+// RT. See the header: coarse samples far to near until one is below tau, then the 1 cm grid
+// around it, scored as the walk goes.
 int ComfortPredictor::search_coarse_to_fine(const DefaultEngine& engine,
                                             ComfortResult& result) noexcept {
   const int k = config_.coarse_stride;
-  const int h = config_.smooth_half_window;
   const int last = rows_ - 1;
-  result.evaluations += score_rows(engine, 0, last, k);
+  // The coarse samples are rows 0, k, 2k, ... before the last row.
   int hi = last;
-  for (int r = 0; r < last; r += k) {
-    if (!(batch_scores_[static_cast<std::size_t>(r)] >= config_.tau)) {
-      hi = r;
-      break;
+  for (int r0 = 0; r0 < last && hi == last; r0 += k * kCoarseBatch) {
+    const int r1 = std::min(r0 + k * (kCoarseBatch - 1), last - 1);
+    result.evaluations += score_rows(engine, r0, r1, k);
+    for (int r = r0; r <= r1; r += k) {
+      if (!(batch_scores_[static_cast<std::size_t>(r)] >= config_.tau)) {
+        hi = r;
+        break;
+      }
     }
   }
-  // The coarse sample before row r (rows 0, k, 2k, ... are coarse samples).
+  // The coarse sample before row r.
   auto coarse_before = [k](int r) noexcept { return r <= 0 ? 0 : (r - 1) / k * k; };
   int lo = coarse_before(hi);
   for (;;) {
-    const int start = lo - h < 0 ? 0 : lo - h;
-    result.evaluations +=
-        score_rows(engine, start - h < 0 ? 0 : start - h, hi + h > last ? last : hi + h, 1);
-    const int cross = first_crossing(start, hi);
+    const int start = lo - config_.smooth_half_window < 0 ? 0 : lo - config_.smooth_half_window;
+    const int cross = first_crossing_scoring(engine, start, hi, result);
     if (cross == start && start > 0) {  // crossed before this bracket: look farther out
       hi = start;
       lo = coarse_before(start);
@@ -272,6 +239,12 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
                                                  double person_orientation_rad,
                                                  const RoomPolygon& room,
                                                  double bearing_rad) noexcept {
+  (void)walls_.prepare(person, person_orientation_rad, room);
+  return ray(engine, bearing_rad);
+}
+
+// RT. One ray in the scene walls_ holds.
+ComfortResult ComfortPredictor::ray(const DefaultEngine& engine, double bearing_rad) noexcept {
   ComfortResult result;
   result.distance_m = config_.far_m;
   result.bearing_rad = bearing_rad;
@@ -284,12 +257,13 @@ ComfortResult ComfortPredictor::comfort_distance(const DefaultEngine& engine, Ve
     result.flag = ComfortFlag::kNoModel;
     return result;
   }
+  const Vec2 person = walls_.person();
   if (!std::isfinite(bearing_rad) || !std::isfinite(person.x) || !std::isfinite(person.y) ||
-      !std::isfinite(person_orientation_rad)) {
+      !std::isfinite(walls_.person_orientation())) {
     result.flag = ComfortFlag::kNonFinite;
     return result;
   }
-  if (!build_run(person, person_orientation_rad, room, bearing_rad, result)) return result;
+  if (!build_run(bearing_rad, result)) return result;
   const int cross = config_.search == ComfortSearch::kExhaustive
                         ? search_exhaustive(engine, result)
                         : search_coarse_to_fine(engine, result);
@@ -327,14 +301,14 @@ bool ComfortPredictor::candidate_features(int i, FeatureVector& out) const noexc
   return false;
 }
 
-// RT
+// RT. The 36 rays share the scene's prepared walls.
 void ComfortPredictor::profile(const DefaultEngine& engine, Vec2 person,
                                double person_orientation_rad, const RoomPolygon& room,
                                ComfortProfile& out) noexcept {
+  (void)walls_.prepare(person, person_orientation_rad, room);
   for (int k = 0; k < kProfileBearings; ++k) {
     const double bearing = k * (2.0 * std::numbers::pi / kProfileBearings);
-    out.rays[static_cast<std::size_t>(k)] =
-        comfort_distance(engine, person, person_orientation_rad, room, bearing);
+    out.rays[static_cast<std::size_t>(k)] = ray(engine, bearing);
   }
 }
 

@@ -20,6 +20,7 @@
 #include "proxbase/proxemics/engine.hpp"
 #include "engine_kernels.hpp"  // the vector helpers, for the peak-FLOP/s probe
 #include "proxbase/proxemics/model_file.hpp"
+#include "proxbase/proxemics/ray_features.hpp"
 #include "random_model.hpp"
 
 namespace pr = proxbase::proxemics;
@@ -215,6 +216,27 @@ void BM_Features226(benchmark::State& state) {
 }
 BENCHMARK(BM_Features226);
 
+// The same 226 candidates incrementally (ray_features.hpp): the walls prepared once per scene,
+// the ray once, then per candidate its in-room test and features (what BM_Features226 gives).
+void BM_RayFeatures226(benchmark::State& state) {
+  const pr::RoomPolygon r = room();
+  pr::FeatureVector f{};
+  pr::SceneWalls walls;
+  pr::RayFeatures ray;
+  bool inside[kRay];
+  for (auto _ : state) {
+    walls.prepare({0.2, 0.5}, 0.3, r);
+    ray.begin(walls, 0.7);
+    ray.inside_along(2.5, 0.01, kRay, inside);
+    for (int i = 0; i < kRay; ++i) {
+      if (inside[i]) ray.features_at(2.5 - 0.01 * i, f);
+      benchmark::DoNotOptimize(f);
+    }
+  }
+  state.counters["FLOP"] = 0;
+}
+BENCHMARK(BM_RayFeatures226);
+
 // Ray and profile rows: arg 0 = search (0 exhaustive, 1 coarse-to-fine, stride 8), arg 1 =
 // precision (0 fp32, 1 int8). FLOP counts the network evaluations the predictor actually made.
 std::unique_ptr<pr::ComfortPredictor> predictor_for(const benchmark::State& state) {
@@ -295,8 +317,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::Finalize();
     std::printf("\nSummary (medians when repeated). Peak: %.1f GFLOP/s single core; floor = the "
                 "row's network FLOPs / peak.\n", peak_ / 1e9);
-    std::printf("%-26s %-28s %12s %12s %8s  %s\n", "row", "kernels / mode", "time", "floor",
-                "x floor", "goal");
+    std::printf("%-26s %-28s %12s %12s %8s %8s  %s\n", "row", "kernels / mode", "time", "floor",
+                "x floor", "x Eigen", "goal");
     const double eigen = rows_.count("BM_EigenPlain_Batch1") ? rows_["BM_EigenPlain_Batch1"].seconds : 0;
     for (const std::string& name : order_) {
       const Row& r = rows_[name];
@@ -304,15 +326,28 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       const double floor = peak_ > 0 && r.flop > 0 ? r.flop / peak_ : 0.0;
       char goal[96] = "";
       auto verdict = [](bool met) { return met ? "met" : "NOT met"; };
+      // Goals of issue 27 (fp32 rows; int8 rows are shown against the same figures).
+      const bool fp32 = r.label.find("int8") == std::string::npos;
       if ((name.rfind("BM_Engine_Batch1", 0) == 0 || name == "BM_EngineInt8_Batch1") && eigen > 0) {
         const double ratio = r.seconds / eigen;
-        std::snprintf(goal, sizeof goal, "%.2fx Eigen, <= 0.6x: %s", ratio, verdict(ratio <= 0.6));
-      } else if (name.rfind("BM_ComfortRay", 0) == 0) {
-        std::snprintf(goal, sizeof goal, "<= 50 us: %s", verdict(r.seconds <= 50e-6));
-      } else if (name.rfind("BM_ComfortProfile36", 0) == 0) {
-        std::snprintf(goal, sizeof goal, "<= 2 ms: %s", verdict(r.seconds <= 2e-3));
+        std::snprintf(goal, sizeof goal, "<= 0.5x Eigen: %s", verdict(ratio <= 0.5));
+      } else if (name.rfind("BM_ComfortRay/1", 0) == 0) {
+        std::snprintf(goal, sizeof goal, "<= 12 us%s: %s", fp32 ? "" : " (fp32 goal)",
+                      verdict(r.seconds <= 12e-6));
+      } else if (name.rfind("BM_ComfortProfile36/1", 0) == 0) {
+        std::snprintf(goal, sizeof goal, "<= 0.4 ms%s: %s", fp32 ? "" : " (fp32 goal)",
+                      verdict(r.seconds <= 0.4e-3));
+      } else if (name == "BM_RayFeatures226") {
+        std::snprintf(goal, sizeof goal, "<= 40 us: %s; %.1fx faster than compute_features",
+                      verdict(r.seconds <= 40e-6),
+                      rows_.count("BM_Features226") ? rows_["BM_Features226"].seconds / r.seconds : 0.0);
       } else if (name == "BM_EigenPlain_Batch1") {
         std::snprintf(goal, sizeof goal, "baseline");
+      }
+      // x Eigen: against the plain Eigen network run once per evaluation the row made.
+      char eigen_text[32] = "-";
+      if (eigen > 0 && r.flop > 0) {
+        std::snprintf(eigen_text, sizeof eigen_text, "%.2f", r.seconds / (eigen * r.flop / kNetFlops));
       }
       char floor_text[32] = "-";
       char ratio_text[32] = "-";
@@ -320,8 +355,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
         std::snprintf(floor_text, sizeof floor_text, "%.3f us", floor * 1e6);
         std::snprintf(ratio_text, sizeof ratio_text, "%.2f", r.seconds / floor);
       }
-      std::printf("%-26s %-28s %9.3f us %12s %8s  %s\n", name.c_str(), r.label.c_str(),
-                  r.seconds * 1e6, floor_text, ratio_text, goal);
+      std::printf("%-26s %-28s %9.3f us %12s %8s %8s  %s\n", name.c_str(), r.label.c_str(),
+                  r.seconds * 1e6, floor_text, ratio_text, eigen_text, goal);
     }
   }
 

@@ -320,6 +320,109 @@ TEST_F(ComfortPredictorTest, coarse_to_fine_always_answers_a_true_crossing_of_th
   EXPECT_GE(identical, kScenes * 9 / 10);  // measured with the committed model: README
 }
 
+// The coarse-to-fine search as it was before it scored in batches (2026-12-22): every coarse
+// sample scored first, then the whole widened bracket; from the run's raw scores (every row
+// scored by an exhaustive predictor, the same bits as any batch gives them: engine_test), the
+// row the walk crosses at (0: never comfortable).
+int reference_coarse_to_fine(const std::vector<float>& raw, int k, int h, float tau) {
+  const int rows = static_cast<int>(raw.size());
+  const int last = rows - 1;
+  auto smoothed = [&](int r) {
+    const int lo = r - h < 0 ? 0 : r - h;
+    const int hi = r + h >= rows ? rows - 1 : r + h;
+    float sum = 0.0f;
+    for (int j = lo; j <= hi; ++j) sum += raw[static_cast<std::size_t>(j)];
+    return sum / static_cast<float>(hi - lo + 1);
+  };
+  auto first_crossing = [&](int lo, int hi) {
+    for (int r = lo; r <= hi; ++r) {
+      const float s = smoothed(r);
+      if (!std::isfinite(s) || s < tau) return r;
+    }
+    return hi + 1;
+  };
+  int hi = last;
+  for (int r = 0; r < last; r += k) {
+    if (!(raw[static_cast<std::size_t>(r)] >= tau)) {
+      hi = r;
+      break;
+    }
+  }
+  auto coarse_before = [k](int r) { return r <= 0 ? 0 : (r - 1) / k * k; };
+  int lo = coarse_before(hi);
+  for (;;) {
+    const int start = lo - h < 0 ? 0 : lo - h;
+    const int cross = first_crossing(start, hi);
+    if (cross == start && start > 0) {
+      hi = start;
+      lo = coarse_before(start);
+      continue;
+    }
+    if (cross <= hi || hi == last) return cross;
+    lo = hi;
+    hi = hi + k > last ? last : hi + k;
+  }
+}
+
+// The batched search answers what the search scoring every coarse sample and the whole bracket
+// answered, on random networks (scores not monotone along the ray) and rooms that cut the rays.
+TEST_F(ComfortPredictorTest, batched_coarse_to_fine_gives_the_unbatched_searchs_answer) {
+  RoomPolygon u;
+  const Vec2 pts[] = {{-3, -3}, {3.2, -2.7}, {3, 3}, {1, 3.3}, {0.8, -1}, {-1, -1.2}, {-1, 3}, {-3.1, 2.9}};
+  for (int i = 0; i < 8; ++i) u.vertices[static_cast<std::size_t>(i)] = pts[i];
+  u.count = 8;
+  const RoomPolygon* rooms[] = {&big_room_, &u};
+  auto reader = std::make_unique<ComfortPredictor>();
+  std::mt19937 rng(44);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  int compared = 0, fewer = 0;
+  for (unsigned seed : {3u, 4u, 5u}) {
+    ASSERT_TRUE(engine_->load(testing::random_model({14, 64, 64, 64, 101}, seed, 5, 3, ScoreMode::kArgmax)));
+    for (int stride : {1, 4, 8, 16}) {
+      for (float tau : {30.0f, 50.0f, 70.0f}) {
+        ComfortConfig fast = with_search(ComfortSearch::kCoarseToFine, EnginePrecision::kFp32, stride);
+        fast.tau = tau;
+        ASSERT_TRUE(predictor_->configure(fast));
+        ComfortConfig all = with_search(ComfortSearch::kExhaustive, EnginePrecision::kFp32);
+        all.tau = -1e9f;  // never crosses: every row of the run is scored
+        ASSERT_TRUE(reader->configure(all));
+        for (int scene = 0; scene < 12; ++scene) {
+          const RoomPolygon& room = *rooms[scene % 2];
+          const Vec2 person = scene % 2 == 0 ? Vec2{1.5 * uni(rng), 1.5 * uni(rng)}
+                                             : Vec2{2.0 + 0.3 * uni(rng), 0.7 + 0.5 * uni(rng)};
+          const double orientation = 3.0 * uni(rng), bearing = 3.0 * uni(rng);
+          const ComfortResult got = predictor_->comfort_distance(*engine_, person, orientation, room, bearing);
+          const ComfortResult full = reader->comfort_distance(*engine_, person, orientation, room, bearing);
+          ASSERT_EQ(got.candidates_in_room, full.candidates_in_room);
+          if (full.flag == ComfortFlag::kNoCandidateInRoom) continue;
+          std::vector<float> raw;
+          std::vector<int> index;
+          FeatureVector f{};
+          for (int i = 0; i < reader->candidate_count(); ++i) {
+            if (!reader->candidate_features(i, f)) continue;
+            raw.push_back(reader->raw_score(i));
+            index.push_back(i);
+          }
+          ASSERT_EQ(static_cast<int>(raw.size()), full.candidates_in_room);
+          const int cross = reference_coarse_to_fine(raw, stride, 2, tau);
+          if (cross == 0) {
+            EXPECT_NE(got.flag, ComfortFlag::kOk) << "scene " << scene;
+            EXPECT_EQ(got.distance_m, 2.5);
+          } else {
+            EXPECT_EQ(got.flag, ComfortFlag::kOk) << "scene " << scene;
+            EXPECT_EQ(got.distance_m, reader->candidate_distance(index[static_cast<std::size_t>(cross - 1)]))
+                << "seed " << seed << " stride " << stride << " tau " << tau << " scene " << scene;
+          }
+          fewer += got.evaluations < full.evaluations;
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(fewer, compared / 2);
+}
+
 TEST_F(ComfortPredictorTest, every_search_and_precision_makes_no_heap_allocation) {
   load(1.0);
   ComfortProfile profile;

@@ -1,12 +1,14 @@
 // Feature values for hand-computed scenes (conventions in features.hpp).
 #include "proxbase/proxemics/features.hpp"
+#include "proxbase/proxemics/ray_features.hpp"
 #include "proxbase/proxemics/world_frame.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <vector>
 #include <limits>
+#include <random>
+#include <vector>
 
 namespace pp = proxbase::proxemics;
 using pp::Feature;
@@ -213,4 +215,162 @@ TEST(WorldFrame, a_room_with_more_vertices_than_the_polygon_holds_is_clipped_not
   EXPECT_EQ(room.count, pp::kMaxRoomVertices);
   EXPECT_DOUBLE_EQ(room.vertices[0].y, -1.0);
   EXPECT_EQ(pp::scene_room_from_world(world.data(), -3).count, 0);
+}
+
+// ---- Incremental features along approach rays (ray_features.hpp) -----------------------------
+
+namespace {
+
+// compute_features at candidate d of a ray, the robot placed as ComfortPredictor::scene_on_ray
+// places it (kept here so that this test does not depend on the predictor).
+pp::FeatureStatus reference_on_ray(pp::Vec2 person, double orientation, const pp::RoomPolygon& room,
+                                   double bearing, double d, pp::FeatureVector& out) {
+  pp::Scene s;
+  s.person = person;
+  s.person_orientation = orientation;
+  s.room = room;
+  const double a = orientation + bearing;
+  s.robot = {person.x + d * std::sin(a), person.y - d * std::cos(a)};
+  s.robot_orientation = std::remainder(a + M_PI, 2.0 * M_PI);
+  return pp::compute_features(s, out);
+}
+
+struct RayCase {
+  const char* name;
+  pp::RoomPolygon room;
+  pp::Vec2 person;
+  double orientation;
+};
+
+std::vector<RayCase> ray_cases() {
+  return {
+      {"square", square(), {0.3, -0.4}, 0.2},
+      {"square, axis-aligned person", square(), {0.0, 0.0}, 0.0},
+      // The bench's L-shaped room (concave).
+      {"L", make_room({{-3, -2.5}, {3.5, -2.5}, {3.5, 3}, {0.5, 3}, {0.5, 4}, {-3, 4}}), {0.2, 0.5}, 0.3},
+      // U-shaped with slanted walls: rays leave the room through the notch and come back.
+      {"U slanted",
+       make_room({{-3, -3}, {3.2, -2.7}, {3, 3}, {1, 3.3}, {0.8, -1}, {-1, -1.2}, {-1, 3}, {-3.1, 2.9}}),
+       {2.0, 0.7},
+       1.1},
+      // Axis-aligned U in whole centimetres (SocNav1 style), the person in one arm level with a
+      // vertex: rays along walls and through vertices.
+      {"U axis-aligned",
+       make_room({{-3, -3}, {3, -3}, {3, 3}, {1, 3}, {1, -1}, {-1, -1}, {-1, 3}, {-3, 3}}),
+       {2.0, 1.0},
+       M_PI / 2},
+      {"U axis-aligned, on a vertex line",
+       make_room({{-3, -3}, {3, -3}, {3, 3}, {1, 3}, {1, -1}, {-1, -1}, {-1, 3}, {-3, 3}}),
+       {1.0, 1.5},
+       0.0},
+      // A narrow corridor that the rays cross.
+      {"corridor", make_room({{-4, -0.6}, {4, -0.6}, {4, 0.6}, {-4, 0.6}}), {0.1, 0.0}, 0.4},
+  };
+}
+
+}  // namespace
+
+// Every candidate of every ray (1 cm from 2.5 m to 0.25 m) at 72 bearings, including exact
+// multiples of 90 degrees, in convex and concave rooms and rays that leave the room: the same
+// status as compute_features, and features within 1e-5 (relative above 1 m).
+TEST(RayFeatures, equal_compute_features_at_every_candidate_of_every_ray) {
+  int compared = 0, outside = 0;
+  for (const RayCase& c : ray_cases()) {
+    pp::SceneWalls walls;
+    ASSERT_EQ(walls.prepare(c.person, c.orientation, c.room), pp::FeatureStatus::kOk) << c.name;
+    pp::RayFeatures ray;
+    for (int b = 0; b < 72; ++b) {
+      const double bearing = b * (2.0 * M_PI / 72);
+      ASSERT_EQ(ray.begin(walls, bearing), pp::FeatureStatus::kOk);
+      bool inside[226];
+      ray.inside_along(2.5, 0.01, 226, inside);
+      for (int i = 0; i < 226; ++i) {
+        const double d = 2.5 - i * 0.01;
+        pp::FeatureVector ref{}, got{};
+        const pp::FeatureStatus want = reference_on_ray(c.person, c.orientation, c.room, bearing, d, ref);
+        const pp::FeatureStatus have = ray.at(d, got);
+        ASSERT_EQ(have, want) << c.name << " bearing " << b * 5 << " deg, d " << d;
+        ASSERT_EQ(inside[i], want == pp::FeatureStatus::kOk)
+            << c.name << " bearing " << b * 5 << " deg, d " << d;
+        if (want != pp::FeatureStatus::kOk) {
+          ++outside;
+          continue;
+        }
+        for (int k = 0; k < pp::kFeatureCount; ++k) {
+          ASSERT_NEAR(got[k], ref[k], 1e-5 * (1 + std::abs(ref[k])))
+              << c.name << " bearing " << b * 5 << " deg, d " << d << " " << pp::kFeatureNames[k];
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 50000);
+  EXPECT_GT(outside, 10000);  // the rays do leave the rooms
+}
+
+// Random scenes in random concave polygons (star-shaped around the person, 5 to 12 vertices).
+TEST(RayFeatures, equal_compute_features_on_random_concave_rooms) {
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int compared = 0;
+  for (int scene = 0; scene < 60; ++scene) {
+    const int n = 5 + static_cast<int>(u(rng) * 8);
+    pp::RoomPolygon room;
+    for (int i = 0; i < n; ++i) {
+      const double angle = (i + 0.8 * u(rng)) * 2.0 * M_PI / n;
+      const double radius = 0.8 + 3.0 * u(rng);
+      room.vertices[room.count++] = {radius * std::cos(angle), radius * std::sin(angle)};
+    }
+    const pp::Vec2 person{0.3 * (u(rng) - 0.5), 0.3 * (u(rng) - 0.5)};
+    const double orientation = 2.0 * M_PI * u(rng);
+    pp::SceneWalls walls;
+    ASSERT_EQ(walls.prepare(person, orientation, room), pp::FeatureStatus::kOk);
+    pp::RayFeatures ray;
+    for (int b = 0; b < 12; ++b) {
+      const double bearing = 2.0 * M_PI * u(rng);
+      ASSERT_EQ(ray.begin(walls, bearing), pp::FeatureStatus::kOk);
+      bool inside[226];
+      ray.inside_along(2.5, 0.01, 226, inside);
+      for (int i = 0; i < 226; ++i) {
+        const double d = 2.5 - i * 0.01;
+        pp::FeatureVector ref{}, got{};
+        const pp::FeatureStatus want = reference_on_ray(person, orientation, room, bearing, d, ref);
+        ASSERT_EQ(ray.at(d, got), want) << "scene " << scene << " d " << d;
+        ASSERT_EQ(inside[i], want == pp::FeatureStatus::kOk) << "scene " << scene << " d " << d;
+        if (want != pp::FeatureStatus::kOk) continue;
+        for (int k = 0; k < pp::kFeatureCount; ++k) {
+          ASSERT_NEAR(got[k], ref[k], 1e-5 * (1 + std::abs(ref[k])))
+              << "scene " << scene << " d " << d << " " << pp::kFeatureNames[k];
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 20000);
+}
+
+TEST(RayFeatures, scene_statuses_are_compute_features_statuses) {
+  pp::SceneWalls walls;
+  const double nan = std::nan("");
+  EXPECT_EQ(walls.prepare({nan, 0}, 0.0, square()), pp::FeatureStatus::kNonFinite);
+  EXPECT_EQ(walls.prepare({0, 0}, nan, square()), pp::FeatureStatus::kNonFinite);
+  pp::RoomPolygon bad = square();
+  bad.vertices[1].y = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(walls.prepare({0, 0}, 0.0, bad), pp::FeatureStatus::kNonFinite);
+  EXPECT_EQ(walls.prepare({0, 0}, 0.0, make_room({{0, 0}, {1, 0}, {2, 0}})),
+            pp::FeatureStatus::kDegenerateRoom);
+  EXPECT_EQ(walls.prepare({5, 0}, 0.0, square()), pp::FeatureStatus::kPersonOutsideRoom);
+  pp::RayFeatures ray;
+  pp::FeatureVector f{};
+  EXPECT_EQ(ray.begin(walls, 0.0), pp::FeatureStatus::kPersonOutsideRoom);
+  EXPECT_EQ(ray.at(1.0, f), pp::FeatureStatus::kPersonOutsideRoom);
+  ASSERT_EQ(walls.prepare({0, 0}, 0.0, square()), pp::FeatureStatus::kOk);
+  EXPECT_EQ(ray.begin(walls, nan), pp::FeatureStatus::kNonFinite);
+  ASSERT_EQ(ray.begin(walls, 0.0), pp::FeatureStatus::kOk);
+  EXPECT_EQ(ray.at(1.0, f), pp::FeatureStatus::kOk);
+  EXPECT_EQ(ray.at(2.5, f), pp::FeatureStatus::kRobotOutsideRoom);  // 2 m to the wall
+  // Features beyond float range are not ok (as compute_features).
+  const pp::RoomPolygon huge = make_room({{-1e82, -1e82}, {1e82, -1e82}, {1e82, 1e82}, {-1e82, 1e82}});
+  ASSERT_EQ(walls.prepare({0, 0}, 0.0, huge), pp::FeatureStatus::kOk);
+  EXPECT_EQ(ray.begin(walls, 0.0), pp::FeatureStatus::kNonFinite);
 }

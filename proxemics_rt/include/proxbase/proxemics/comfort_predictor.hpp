@@ -7,13 +7,12 @@
 // it). The features then have hr_sin = sin theta, hr_cos = cos theta.
 //
 // Algorithm, per ray: candidates d = far, far - step, ... down to near (default 2.5 m to 0.25 m at
-// 1 cm: 226 points), scores by ONE batched engine call. Features: along a ray the robot faces
-// the person from a fixed bearing, so its orientation, and with it the robot-centred frame's
-// rotation, is constant: only hr_dist and r_n/r_s/r_w/r_e change. The farthest candidate goes
-// through compute_features (the one implementation); the others reuse its constant features and
-// cast the 4 robot rays in the once-rotated room with features.cpp's formulas and tolerances
-// (tested equal to compute_features; ~15x cheaper than calling it per candidate), and only for
-// the candidates the search scores (every candidate is point-in-polygon tested). Candidates whose robot position is outside the room are skipped; the scan starts
+// 1 cm: 226 points), scored by the engine's batched kernel. Features: ray_features.hpp (the
+// scene's walls prepared once per call, or once for the 36 rays of a profile; per ray the
+// constants; per scored candidate only hr_dist and the robot's 4 wall distances; tested equal
+// to compute_features), only for the candidates the search scores; whether each candidate is in
+// the room is decided in one pass along the ray. Candidates whose robot position is outside the
+// room are skipped; the scan starts
 // at the farthest in-room candidate and ends at the first out-of-room candidate after it (the base
 // cannot drive through a wall). The scores of that contiguous run are smoothed along d by a
 // centred moving average of 2 * smooth_half_window + 1 candidates (default 5 = 5 cm), truncated at
@@ -22,10 +21,14 @@
 // score is still >= tau", reached without crossing an uncomfortable zone).
 //
 // Search (ComfortConfig::search): kExhaustive scores every candidate of the run, as above.
-// kCoarseToFine scores every coarse_stride-th candidate of the run (and its last), takes the
-// first coarse sample whose raw score is below tau (or the last bracket when none is), scores the
-// 1 cm grid only from the coarse sample before it to it, widened by the smoothing window on both
-// sides, and walks the smoothed scores there exactly as above (same sums, same order). If the
+// kCoarseToFine looks at every coarse_stride-th candidate of the run, takes the first coarse
+// sample whose raw score is below tau (or the last bracket when none is), and walks the smoothed
+// scores of the 1 cm grid from the coarse sample before it (widened by the smoothing window)
+// exactly as above (same sums, same order). It scores in batches, and only what that answer
+// reads: the coarse samples far to near, kCoarseBatch at a time, until one is below tau; on the
+// fine grid, the window of the row the walk is at, a few rows ahead. A row's score does not
+// depend on the batch it is in (engine_test), so the answer is the one of scoring every coarse
+// sample and the whole widened bracket at once (as before 2026-12-22), with fewer evaluations. If the
 // walk crosses already at the bracket's first candidate it moves a bracket farther out; if it
 // does not cross it moves a bracket nearer in; so the answer is always a true crossing of the
 // smoothed 1 cm curve. It equals the exhaustive answer whenever no dip below tau lies entirely
@@ -45,7 +48,7 @@
 
 #include "proxbase/proxemics/engine.hpp"
 #include "proxbase/proxemics/features.hpp"
-#include "proxbase/proxemics/ray_geometry.hpp"
+#include "proxbase/proxemics/ray_features.hpp"
 
 namespace proxbase::proxemics {
 
@@ -127,24 +130,32 @@ class ComfortPredictor {
                             double bearing_rad, double distance_m) noexcept;
 
  private:
+  // Coarse samples per engine call while looking for the first one below tau, and fine rows
+  // scored ahead of the walk: a tile of 4 each (engine.hpp), measured in proxemics_bench.
+  static constexpr int kCoarseBatch = 4;
+  static constexpr int kFineAhead = 3;
+
   // RT helpers of comfort_distance (rows: the in-room run, far to near).
-  bool build_run(Vec2 person, double person_orientation_rad, const RoomPolygon& room,
-                 double bearing_rad, ComfortResult& result) noexcept;
+  ComfortResult ray(const DefaultEngine& engine, double bearing_rad) noexcept;
+  bool build_run(double bearing_rad, ComfortResult& result) noexcept;
   int score_rows(const DefaultEngine& engine, int lo, int hi, int stride) noexcept;
+  int score_window(const DefaultEngine& engine, int lo, int hi, int cap) noexcept;
   float smoothed_row(int r) const noexcept;
   void row_features(int r, FeatureVector& out) const noexcept;
   int first_crossing(int lo, int hi) noexcept;
+  int first_crossing_scoring(const DefaultEngine& engine, int lo, int hi,
+                             ComfortResult& result) noexcept;
   int search_exhaustive(const DefaultEngine& engine, ComfortResult& result) noexcept;
   int search_coarse_to_fine(const DefaultEngine& engine, ComfortResult& result) noexcept;
 
   ComfortConfig config_{};
   int count_ = 226;
   int rows_ = 0;
-  // The run's geometry: its rows' positions in the rotated frame; the 4 wall casts of a row
-  // are made only when it is scored (or asked for), the rest of its features are base_.
-  ray_detail::RayGeometry geometry_{};
-  FeatureVector base_{};
-  std::array<Vec2, kMaxRayCandidates> frame_position_{};
+  // The scene's walls (prepared per comfort_distance, once per profile) and the current ray;
+  // a row's features are computed only when it is scored (or asked for).
+  SceneWalls walls_{};
+  RayFeatures ray_{};
+  std::array<bool, kMaxRayCandidates> inside_{};
   std::array<int, kMaxRayCandidates> index_{};  // candidate index of each evaluated row
   std::array<float, kMaxRayCandidates> batch_scores_{};  // raw score of each row
   std::array<bool, kMaxRayCandidates> scored_{};
