@@ -22,15 +22,28 @@ constexpr ParamSpec kTable[] = {
   {"drives.left.inverted", ParamType::kBool, "true", "", 0, 0, "", "left motor mounted mirrored: + motor velocity drives the wheel backward"},
   {"drives.right.node_id", ParamType::kInt, "2", "", 1, 127, "", "CANopen node id of the right wheel drive"},
   {"drives.right.inverted", ParamType::kBool, "false", "", 0, 0, "", "right motor mounted mirrored"},
+  // The drive data (issue 28): per drive, what configure() expects and how long it waits.
+  {"drives.left.sdo_timeout_s", ParamType::kDouble, "1.0", "s", 0.01, 10.0, "", "start-up SDO: time the left drive has to answer each expedited transfer before it is aborted (0x05040000) and tried again (CiA 301 sets no limit; drives answering in 0.1..0.4 s exist)"},
+  {"drives.left.sdo_retries", ParamType::kInt, "2", "", 0, 10, "", "start-up SDO: further attempts after a timeout (a late answer to an earlier attempt counts)"},
+  {"drives.left.device_type", ParamType::kInt, "0x00020192", "", 0, 4294967295.0, "", "expected 0x1000 device type of the left drive (EDS [1000] DefaultValue; 0x00020192 = CiA 402 servo drive); a mismatch refuses start; 0 = not checked"},
+  {"drives.left.vendor_id", ParamType::kInt, "0x00505842", "", 0, 4294967295.0, "", "expected 0x1018 sub 1 vendor id (EDS [1018sub1]); the default is hil_sim's simulated drive: set your drive's (proxbase drives import FILE.eds); 0 = not checked"},
+  {"drives.left.product_code", ParamType::kInt, "0x00000402", "", 0, 4294967295.0, "", "expected 0x1018 sub 2 product code (EDS [1018sub2]); the default is hil_sim's simulated drive; 0 = not checked"},
+  {"drives.left.pdo_mapping", ParamType::kString, "write", "", 0, 0, "write|verify", "PDO layout of canopen_codec.hpp (RPDO1 controlword + target velocity, TPDO1 statusword + velocity actual, TPDO2 position actual): write it by the CiA 301 mapping procedure, or verify a drive's fixed (read-only) mapping is exactly it"},
+  {"drives.right.sdo_timeout_s", ParamType::kDouble, "1.0", "s", 0.01, 10.0, "", "as drives.left.sdo_timeout_s, for the right drive"},
+  {"drives.right.sdo_retries", ParamType::kInt, "2", "", 0, 10, "", "as drives.left.sdo_retries"},
+  {"drives.right.device_type", ParamType::kInt, "0x00020192", "", 0, 4294967295.0, "", "as drives.left.device_type"},
+  {"drives.right.vendor_id", ParamType::kInt, "0x00505842", "", 0, 4294967295.0, "", "as drives.left.vendor_id"},
+  {"drives.right.product_code", ParamType::kInt, "0x00000402", "", 0, 4294967295.0, "", "as drives.left.product_code"},
+  {"drives.right.pdo_mapping", ParamType::kString, "write", "", 0, 0, "write|verify", "as drives.left.pdo_mapping"},
   {"drives.gear_ratio", ParamType::kDouble, "10.0", "motor rev / wheel rev", 0.01, 1000.0, "", "gearbox reduction between motor and wheel"},
   {"drives.encoder_counts_per_rev", ParamType::kInt, "4096", "counts / motor rev", 1, 1e9, "", "position actual (0x6064) counts per motor turn"},
   {"drives.velocity_unit", ParamType::kString, "counts_per_s", "", 0, 0, "counts_per_s|rpm", "unit of target velocity 0x60FF and velocity actual 0x606C (motor side)"},
   {"drives.heartbeat_period_s", ParamType::kDouble, "0.05", "s", 0.005, 1.0, "", "drives' heartbeat producer period (0x1017)"},
   {"drives.heartbeat_timeout_s", ParamType::kDouble, "0.2", "s", 0.01, 5.0, "", "heartbeat consumer timeout, master on drives and drives on master (0x1016)"},
-  {"drives.abort_connection_option", ParamType::kInt, "3", "", 1, 3, "", "0x6007 abort connection option code written to both drives: what a drive does by itself when it loses the master's heartbeat or leaves NMT Operational (1 fault, 2 disable voltage, 3 quick stop; 0 = no action is refused)"},
+  {"drives.abort_connection_option", ParamType::kInt, "3", "", 1, 3, "", "0x6007 abort connection option code written to both drives: what a drive does by itself on CiA 402's abort-connection events - master heartbeat lost, NMT Stopped, NMT reset, bus-off; not NMT pre-operational, where the daemon's SDO quick stop stops it (1 fault, 2 disable voltage, 3 quick stop; 0 = no action is refused)"},
   {"limits.max_speed", ParamType::kDouble, "0.33", "m/s", 0.01, 1.0, "", "linear speed limit (approach commands may ask less)"},
   {"limits.max_wheel_speed", ParamType::kDouble, "0.5", "m/s", 0.01, 2.0, "", "per-wheel rim speed limit"},
-  {"limits.accel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "speed-up limit (drives' 0x6083 gets max(accel, max_decel))"},
+  {"limits.accel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "speed-up limit; also each drive's profile acceleration 0x6083 (accel alone: a drive never speeds a wheel up faster than the daemon plans; slowing down is 0x6084's)"},
   {"limits.decel", ParamType::kDouble, "0.5", "m/s^2", 0.05, 5.0, "", "deceleration the approach profile plans with"},
   {"limits.max_decel", ParamType::kDouble, "0.8", "m/s^2", 0.05, 10.0, "", "hard deceleration bound; drives' profile deceleration 0x6084 (Halt bit ramp)"},
   {"limits.quick_stop_decel", ParamType::kDouble, "1.5", "m/s^2", 0.1, 10.0, "", "category 1 quick-stop ramp (0x6085)"},
@@ -116,8 +129,13 @@ std::string describe(const YAML::Node& node) {
 
 std::string range_text(const ParamSpec& spec) {
   std::ostringstream s;
-  s << "[" << spec.min << ", " << spec.max << "]" << (spec.unit.empty() ? "" : " ")
-    << spec.unit;
+  s << "[" << spec.min << ", ";
+  if (spec.max == 4294967295.0) {
+    s << "0xffffffff";
+  } else {
+    s << spec.max;
+  }
+  s << "]" << (spec.unit.empty() ? "" : " ") << spec.unit;
   return s.str();
 }
 
@@ -152,7 +170,14 @@ std::string convert(const ParamSpec& spec, const YAML::Node& node, Value& out) {
     case ParamType::kDouble:
     case ParamType::kInt: {
       double d = 0.0;
-      if (!YAML::convert<double>::decode(node, d) || !std::isfinite(d)) {
+      // Integers may be written in hex (0x...), as EDS files and data sheets give identities.
+      const bool hex = spec.type == ParamType::kInt && text.size() > 2 && text[0] == '0' &&
+                       (text[1] == 'x' || text[1] == 'X') &&
+                       text.find_first_not_of("0123456789abcdefABCDEF", 2) == std::string::npos &&
+                       text.size() <= 18;
+      if (hex) {
+        d = static_cast<double>(std::stoull(text.substr(2), nullptr, 16));
+      } else if (!YAML::convert<double>::decode(node, d) || !std::isfinite(d)) {
         return key_error(spec.key, std::string("expected ") + to_string(spec.type) + " (" +
                                        std::string(spec.unit) + "), got '" + text + "'");
       }
@@ -219,6 +244,9 @@ double num(const Values& v, std::string_view key) { return v.find(key)->second.n
 int integer(const Values& v, std::string_view key) {
   return static_cast<int>(v.find(key)->second.number);
 }
+std::uint32_t u32(const Values& v, std::string_view key) {
+  return static_cast<std::uint32_t>(v.find(key)->second.number);
+}
 bool flag(const Values& v, std::string_view key) { return v.find(key)->second.flag; }
 const std::string& text(const Values& v, std::string_view key) {
   return v.find(key)->second.text;
@@ -228,8 +256,18 @@ RobotConfig build(const Values& v) {
   RobotConfig c;
   c.wheel_radius = num(v, "geometry.wheel_radius");
   c.track_width = num(v, "geometry.track_width");
-  c.left = {integer(v, "drives.left.node_id"), flag(v, "drives.left.inverted")};
-  c.right = {integer(v, "drives.right.node_id"), flag(v, "drives.right.inverted")};
+  for (const char* side : {"left", "right"}) {
+    WheelDriveConfig& w = std::string_view(side) == "left" ? c.left : c.right;
+    const std::string k = std::string("drives.") + side + ".";
+    w.node_id = integer(v, k + "node_id");
+    w.inverted = flag(v, k + "inverted");
+    w.sdo_timeout_s = num(v, k + "sdo_timeout_s");
+    w.sdo_retries = integer(v, k + "sdo_retries");
+    w.device_type = u32(v, k + "device_type");
+    w.vendor_id = u32(v, k + "vendor_id");
+    w.product_code = u32(v, k + "product_code");
+    w.pdo_mapping = text(v, k + "pdo_mapping");
+  }
   c.gear_ratio = num(v, "drives.gear_ratio");
   c.encoder_counts_per_rev = integer(v, "drives.encoder_counts_per_rev");
   c.velocity_unit = text(v, "drives.velocity_unit");
@@ -410,7 +448,11 @@ std::string parameter_table_markdown() {
     std::string range;
     if (p.type == ParamType::kDouble || p.type == ParamType::kInt) {
       std::ostringstream r;
-      r << p.min << " .. " << p.max;
+      if (p.max == 4294967295.0) {
+        r << p.min << " .. 0xffffffff";
+      } else {
+        r << p.min << " .. " << p.max;
+      }
       range = r.str();
     } else if (!p.choices.empty()) {
       range = std::string(p.choices);

@@ -92,6 +92,39 @@ TEST(RobotConfig, bad_choice_is_named) {
   expect_error("model:\n  search: binary\n", "model.search", "not one of");
 }
 
+TEST(RobotConfig, the_drive_data_defaults_are_todays_drive_and_the_simulators_identity) {
+  const RobotConfig c = parse_robot_config("");
+  for (const WheelDriveConfig* w : {&c.left, &c.right}) {
+    EXPECT_DOUBLE_EQ(w->sdo_timeout_s, 1.0);
+    EXPECT_EQ(w->sdo_retries, 2);
+    EXPECT_EQ(w->device_type, 0x00020192u) << "CiA 402 servo drive";
+    EXPECT_EQ(w->vendor_id, 0x00505842u);
+    EXPECT_EQ(w->product_code, 0x00000402u);
+    EXPECT_EQ(w->pdo_mapping, "write");
+  }
+}
+
+TEST(RobotConfig, a_drive_identity_is_read_in_hex_or_decimal_per_drive) {
+  const RobotConfig c = parse_robot_config(
+      "drives:\n  left:\n    vendor_id: 0x000000AB\n    product_code: 4660\n    sdo_timeout_s: 0.5\n"
+      "  right:\n    vendor_id: 0xFFFFFFFF\n    device_type: 0\n    pdo_mapping: verify\n");
+  EXPECT_EQ(c.left.vendor_id, 0xABu);
+  EXPECT_EQ(c.left.product_code, 4660u);
+  EXPECT_DOUBLE_EQ(c.left.sdo_timeout_s, 0.5);
+  EXPECT_EQ(c.right.vendor_id, 0xFFFFFFFFu);
+  EXPECT_EQ(c.right.device_type, 0u) << "0 = not checked";
+  EXPECT_EQ(c.right.pdo_mapping, "verify");
+  EXPECT_EQ(c.right.product_code, 0x402u) << "the other keys keep their defaults";
+}
+
+TEST(RobotConfig, bad_drive_data_is_named) {
+  expect_error("drives:\n  left:\n    vendor_id: 0x1FFFFFFFF\n", "drives.left.vendor_id", "out of range");
+  expect_error("drives:\n  right:\n    product_code: 0xZZ\n", "drives.right.product_code", "expected an integer");
+  expect_error("drives:\n  left:\n    sdo_retries: 11\n", "drives.left.sdo_retries", "out of range");
+  expect_error("drives:\n  right:\n    sdo_timeout_s: 0\n", "drives.right.sdo_timeout_s", "out of range");
+  expect_error("drives:\n  left:\n    pdo_mapping: guess\n", "drives.left.pdo_mapping", "not one of");
+}
+
 TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {
   expect_error("drives:\n  right:\n    node_id: 1\n", "drives.right.node_id", "must differ");
   expect_error("limits:\n  decel: 2.0\n", "limits.decel", "limits.max_decel");

@@ -4,6 +4,10 @@
 proxbase_add_unit_test(daemon_loop_test SERIAL SOURCES daemon_loop_test.cpp
   LIBS proxbase_daemon proxbase_hil_sim proxbase_limit_malloc)
 
+# A clean shutdown seen on the bus (no EMCY): the real Daemon over InProcessBus + simulated drives.
+proxbase_add_unit_test(daemon_shutdown_test SERIAL SOURCES daemon_shutdown_test.cpp
+  LIBS proxbase_daemon proxbase_hil_sim)
+
 proxbase_add_unit_test(daemon_config_test SOURCES daemon_config_test.cpp LIBS proxbase_daemon proxbase_test_pki)
 proxbase_add_unit_test(model_gate_test SOURCES model_gate_test.cpp LIBS proxbase_daemon)
 

@@ -54,6 +54,34 @@ TEST(DaemonConfig, overrides_apply_and_are_validated_like_the_file) {
   EXPECT_TRUE(c.watchdog.dead_man);
 }
 
+// The ramps each drive gets (config/README.md, "Drive ramps"): 0x6083 = limits.accel alone (the
+// drive never speeds a wheel up faster than the daemon plans to), 0x6084 = limits.max_decel (the
+// Halt ramp never binds before the plan), 0x6085 = limits.quick_stop_decel.
+TEST(DaemonConfig, drive_ramps_are_accel_max_decel_and_quick_stop_decel) {
+  const auto c = daemon::load_config(kConfig, {"limits.accel=0.4", "limits.max_decel=0.9"});
+  for (bool left : {true, false}) {
+    const auto d = daemon::drive_config(c, left);
+    EXPECT_DOUBLE_EQ(d.profile_acceleration_mps2, 0.4) << "0x6083: accel alone, not max(accel, max_decel)";
+    EXPECT_DOUBLE_EQ(d.profile_deceleration_mps2, 0.9);
+    EXPECT_DOUBLE_EQ(d.quick_stop_deceleration_mps2, c.quick_stop_decel);
+  }
+}
+
+TEST(DaemonConfig, the_drive_data_reaches_each_drive) {
+  const auto c = daemon::load_config(kConfig, {"drives.right.vendor_id=0xAB", "drives.right.sdo_timeout_s=0.25",
+                                               "drives.right.sdo_retries=5", "drives.right.pdo_mapping=verify"});
+  const auto r = daemon::drive_config(c, false);
+  EXPECT_EQ(r.expected_identity.vendor_id, 0xABu);
+  EXPECT_EQ(r.expected_identity.device_type, 0x00020192u);
+  EXPECT_EQ(r.sdo_timeout.count(), 250);
+  EXPECT_EQ(r.sdo_retries, 5);
+  EXPECT_EQ(r.pdo_mapping, firmware_if::PdoMappingMode::kVerify);
+  const auto l = daemon::drive_config(c, true);
+  EXPECT_EQ(l.expected_identity.vendor_id, 0x00505842u) << "per drive";
+  EXPECT_EQ(l.sdo_timeout.count(), 1000);
+  EXPECT_EQ(l.pdo_mapping, firmware_if::PdoMappingMode::kWrite);
+}
+
 TEST(DaemonConfig, missing_model_file_refuses_configure_naming_the_file) {
   auto c = daemon::load_config(kConfig, {"model.path=/nonexistent/model.pxbm"});
   daemon::Daemon d(c);

@@ -44,6 +44,11 @@ fw::Cia402DriveConfig drive_config(const control::RobotConfig& c, bool left) {
   d.drive_heartbeat_period = ms(c.heartbeat_period_s);
   d.drive_heartbeat_timeout = ms(c.heartbeat_timeout_s);
   d.master_heartbeat_timeout = ms(c.heartbeat_timeout_s);
+  // The drive data (drives.<side>.*): SDO timing, the identity checked at start, the PDO set-up.
+  d.sdo_timeout = ms(w.sdo_timeout_s);
+  d.sdo_retries = w.sdo_retries;
+  d.expected_identity = {w.device_type, w.vendor_id, w.product_code, 0, 0};
+  d.pdo_mapping = w.pdo_mapping == "verify" ? fw::PdoMappingMode::kVerify : fw::PdoMappingMode::kWrite;
   return d;
 }
 
@@ -239,7 +244,19 @@ std::string Daemon::configure() {
   master_ = std::make_unique<fw::CanopenMaster>(mc);
 
   for (auto* d : {left_.get(), right_.get()}) {
-    if (std::string err = d->configure(*bus_); !err.empty()) return "drive configure: " + err;
+    if (std::string err = d->configure(*bus_); !err.empty()) {
+      // Name the keys that hold what the drive was checked against or waited for.
+      const std::string side = d == left_.get() ? "drives.left." : "drives.right.";
+      if (err.find("identity mismatch") != std::string::npos) {
+        err += " (keys '" + side + "device_type', '" + side + "vendor_id', '" + side +
+               "product_code': your drive's values, e.g. from its EDS by `proxbase drives import`; 0 = not checked)";
+      } else if (err.find("no response within") != std::string::npos) {
+        err += " (keys '" + side + "sdo_timeout_s', '" + side + "sdo_retries')";
+      } else if (err.find("PDO mapping") != std::string::npos) {
+        err += " (key '" + side + "pdo_mapping')";
+      }
+      return "drive configure: " + err;
+    }
   }
 
   {
@@ -330,6 +347,21 @@ void Daemon::shutdown() {
     shutdown_report_ = unconfirmed.empty()
                            ? "drives halted and disabled (seen in fresh feedback)"
                            : "drives NOT confirmed halted and disabled: " + unconfirmed;
+    // Then the orderly end of the connection: each drive's heartbeat consumer off (0x1016:1 = 0)
+    // while this thread keeps the master heartbeat going, then NMT pre-operational; only then
+    // does the master heartbeat end, and no drive raises EMCY 0x8130 or its 0x6007 reaction.
+    // (The RT thread has stopped: this thread is now the bus's one user.)
+    std::string release_errors;
+    const control::TimeNs release_start = control::monotonic_now();
+    for (auto* d : {left_.get(), right_.get()}) {
+      if (d->heartbeat_lost(release_start)) continue;  // gone: nothing to tell (reported above)
+      if (std::string e = d->release(*bus_, *master_); !e.empty()) {
+        release_errors += (release_errors.empty() ? "" : "; ") + e;
+      }
+    }
+    if (!release_errors.empty()) {
+      shutdown_report_ += "; heartbeat consumer NOT disabled (the drive will raise EMCY 0x8130): " + release_errors;
+    }
     active_ = false;
   }
   if (comms_) comms_->stop();

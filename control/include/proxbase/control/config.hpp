@@ -4,6 +4,7 @@
 // Non-RT (yaml-cpp, exceptions); the RT side only sees the plain parameter structs it produces.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <span>
 #include <stdexcept>
@@ -52,6 +53,13 @@ class ConfigError : public std::runtime_error {
 struct WheelDriveConfig {
   int node_id = 1;        // CANopen node id 1..127
   bool inverted = false;  // true: positive motor velocity drives the wheel backward
+  // The drive data (drives.<side>.*; the table in robot_config.cpp holds the defaults).
+  double sdo_timeout_s = 0.0;       // s, per start-up SDO attempt
+  int sdo_retries = 0;              // further attempts after a timeout
+  std::uint32_t device_type = 0;    // expected 0x1000 (0 = not checked)
+  std::uint32_t vendor_id = 0;      // expected 0x1018:01 (0 = not checked)
+  std::uint32_t product_code = 0;   // expected 0x1018:02 (0 = not checked)
+  std::string pdo_mapping;          // write | verify
 };
 
 // The hard physical envelope (safety.*): what no model, command or margin can lower.

@@ -71,7 +71,7 @@ struct Cia402DriveConfig {
   double profile_deceleration_mps2 = 0.5;        // -> 0x6084 (also the Halt ramp), m/s^2
   double quick_stop_deceleration_mps2 = 1.5;     // -> 0x6085, m/s^2
   std::int16_t quick_stop_option_code = 2;       // -> 0x605A; 2 = ramp on 0x6085 then Switch On Disabled
-  std::int16_t abort_connection_option = 3;      // -> 0x6007; 3 = quick stop on master loss / NMT exit
+  std::int16_t abort_connection_option = 3;      // -> 0x6007; 3 = quick stop on heartbeat loss, NMT Stopped, reset, bus-off
   double max_velocity_mps = 1.0;                 // set_target_velocity() clamps to +-this, m/s
   std::chrono::milliseconds drive_heartbeat_period{50};    // -> 0x1017, drive's producer period
   std::chrono::milliseconds drive_heartbeat_timeout{200};  // master: drive heartbeat lost after this
@@ -106,10 +106,11 @@ class Cia402Drive {
   // First the identity check (CiA 302 style): reads 0x1000 and 0x1018 sub 1/2 (sub 3/4 when
   // expected) and refuses, before anything is written, a node that is not the expected drive:
   // "node 1: identity mismatch: found device type 0x..., vendor id 0x..., product code 0x...;
-  // expected ...". Then sends NMT pre-operational to the node, and writes 0x6060 = 3, 0x6083/0x6084/0x6085,
-  // 0x605A, 0x6007 (read back: a drive that keeps 0 would drive on without its master), 0x1017,
-  // 0x1016 sub 1 and the PDO mapping of canopen_codec.hpp (RPDO1, TPDO1, TPDO2,
-  // transmission type 1), and reads 0x6060 back. Frames of other kinds seen meanwhile go
+  // expected ...". Then sends NMT pre-operational to the node, and writes 0x6060 = 3,
+  // 0x6083/0x6084/0x6085, 0x605A, 0x6007 (read back: a drive that keeps 0 would drive on
+  // without its master), 0x1017, 0x1016 sub 1 and the PDO mapping of canopen_codec.hpp (RPDO1,
+  // TPDO1, TPDO2, transmission type 1; with PdoMappingMode::kVerify the mapping is read and
+  // compared instead), and reads 0x6060 back. Frames of other kinds seen meanwhile go
   // through handle_frame(). Returns "" or e.g. "node 1: SDO write 0x6083:00 (profile
   // acceleration) = 0x00000fa0: aborted 0x06020000 (object does not exist ...)".
   [[nodiscard]] std::string configure(CanBus& bus);
