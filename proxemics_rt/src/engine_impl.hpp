@@ -3,6 +3,8 @@
 #pragma once
 
 #include "engine_kernels.hpp"
+#include "engine_neon_kernels.hpp"
+#include "engine_neon_q8_kernels.hpp"
 #include "engine_q8_kernels.hpp"
 
 #pragma GCC diagnostic push
@@ -205,6 +207,7 @@ void Engine<Dims...>::score_tile(const float* x, float* e, float* m, float* mo, 
   switch (isa_) {
     case EngineIsa::kAvx512: score_tile_avx512<Rows>(x, e, m, mo, am); break;
     case EngineIsa::kAvx2: score_tile_avx2<Rows>(x, e, m, mo, am); break;
+    case EngineIsa::kNeon: score_tile_neon<Rows>(x, e, m, mo, am); break;
     default: score_tile_portable<Rows>(x, e, m, mo, am); break;
   }
 }
@@ -412,6 +415,7 @@ Prediction Engine<Dims...>::predict(const FeatureVector& features, EnginePrecisi
     switch (isa_) {
       case EngineIsa::kAvx512: score_one_avx512(x, e, &mass, &moment, &argmax); break;
       case EngineIsa::kAvx2: score_one_avx2(x, e, &mass, &moment, &argmax); break;
+      case EngineIsa::kNeon: score_one_neon(x, e, &mass, &moment, &argmax); break;
       default: score_one_portable(x, e, &mass, &moment, &argmax); break;
     }
   }

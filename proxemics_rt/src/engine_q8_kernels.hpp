@@ -22,14 +22,15 @@
 
 #include "engine_kernels.hpp"
 
-#if PROXBASE_ENGINE_HAS_Q8
+#if PROXBASE_ENGINE_HAS_Q8 && (defined(__x86_64__) || defined(__i386__))
 #include <immintrin.h>
 #endif
 
 
 namespace proxbase::proxemics::engine_detail {
 
-#if PROXBASE_ENGINE_HAS_Q8
+// x86 only; aarch64 has the same functions in engine_neon_q8_kernels.hpp.
+#if PROXBASE_ENGINE_HAS_Q8 && (defined(__x86_64__) || defined(__i386__))
 
 
 // GCC 12's unmasked AVX-512 conversion intrinsics start from _mm512_undefined_*(), which
@@ -236,6 +237,6 @@ PROXBASE_Q8_INLINE float sg_argmax(const float* __restrict e, const float* __res
   return static_cast<float>(best);
 }
 
-#endif  // PROXBASE_ENGINE_HAS_Q8
+#endif  // PROXBASE_ENGINE_HAS_Q8 on x86
 
 }  // namespace proxbase::proxemics::engine_detail

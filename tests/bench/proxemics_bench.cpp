@@ -29,6 +29,11 @@ namespace {
 
 constexpr double kNetFlops = 2.0 * (14 * 64 + 64 * 64 + 64 * 64 + 64 * 101);  // multiply-adds x2
 constexpr int kRay = 226;
+#if defined(__aarch64__)
+constexpr const char* kInt8Label = "int8 dotprod";
+#else
+constexpr const char* kInt8Label = "int8 vnni";
+#endif
 
 const pr::ModelData& model() {
   static const pr::ModelData m = [] {
@@ -68,12 +73,14 @@ template <int W>
   for (int i = 1; i < 16; ++i) s += acc[i];
   return s[0];
 }
-__attribute__((target("avx512f,avx512vl,avx2,fma"))) float peak_avx512(long n) { return fma_chains<16>(n); }
-__attribute__((target("avx2,fma"))) float peak_avx2(long n) { return fma_chains<8>(n); }
+PROXBASE_X86_TARGET("avx512f,avx512vl,avx2,fma") float peak_avx512(long n) { return fma_chains<16>(n); }
+PROXBASE_X86_TARGET("avx2,fma") float peak_avx2(long n) { return fma_chains<8>(n); }
+float peak_neon(long n) { return fma_chains<4>(n); }  // aarch64: 4-lane FMLA
 
 int peak_width() {
   if (pr::isa_supported(pr::EngineIsa::kAvx512)) return 16;
   if (pr::isa_supported(pr::EngineIsa::kAvx2)) return 8;
+  if (pr::isa_supported(pr::EngineIsa::kNeon)) return 4;
   return 0;
 }
 
@@ -81,11 +88,13 @@ void BM_PeakFlops(benchmark::State& state) {
   const int w = peak_width();
   constexpr long kIters = 1 << 16;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(w == 16 ? peak_avx512(kIters) : peak_avx2(kIters));
+    benchmark::DoNotOptimize(w == 16 ? peak_avx512(kIters)
+                             : w == 8 ? peak_avx2(kIters)
+                                      : peak_neon(kIters));
   }
   const double flops = 16.0 * w * 2.0 * kIters;
   state.counters["FLOP/s"] = benchmark::Counter(flops, benchmark::Counter::kIsIterationInvariantRate);
-  state.SetLabel(w == 16 ? "avx512 fma" : "avx2 fma");
+  state.SetLabel(w == 16 ? "avx512 fma" : w == 8 ? "avx2 fma" : "neon fma");
 }
 BENCHMARK(BM_PeakFlops);
 
@@ -145,19 +154,19 @@ void BM_Engine_Batch1(benchmark::State& state) {
   state.SetLabel(pr::to_string(isa));
   state.counters["FLOP"] = kNetFlops;
 }
-BENCHMARK(BM_Engine_Batch1)->Arg(0)->Arg(1)->Arg(2);
+BENCHMARK(BM_Engine_Batch1)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
 
 void BM_EngineInt8_Batch1(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();
   engine->load(model());
   if (!engine->force_precision(pr::EnginePrecision::kInt8)) {
-    state.SkipWithError("int8 (AVX512-VNNI) not supported on this CPU");
+    state.SkipWithError("int8 (AVX512-VNNI / dot product) not supported on this CPU");
     return;
   }
   const auto xs = inputs(64);
   std::size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(engine->predict(xs[i++ & 63]).score);
-  state.SetLabel("int8 vnni");
+  state.SetLabel(kInt8Label);
   state.counters["FLOP"] = kNetFlops;
 }
 BENCHMARK(BM_EngineInt8_Batch1);
@@ -166,7 +175,7 @@ void BM_EngineInt8_Sweep226(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();
   engine->load(model());
   if (!engine->force_precision(pr::EnginePrecision::kInt8)) {
-    state.SkipWithError("int8 (AVX512-VNNI) not supported on this CPU");
+    state.SkipWithError("int8 (AVX512-VNNI / dot product) not supported on this CPU");
     return;
   }
   const auto xs = inputs(kRay);
@@ -175,7 +184,7 @@ void BM_EngineInt8_Sweep226(benchmark::State& state) {
     engine->predict_batch(xs.data(), kRay, scores.data());
     benchmark::DoNotOptimize(scores.data());
   }
-  state.SetLabel("int8 vnni");
+  state.SetLabel(kInt8Label);
   state.counters["FLOP"] = kNetFlops * kRay;
 }
 BENCHMARK(BM_EngineInt8_Sweep226);
@@ -183,7 +192,10 @@ BENCHMARK(BM_EngineInt8_Sweep226);
 void BM_Engine_Sweep226(benchmark::State& state) {
   auto engine = std::make_unique<pr::DefaultEngine>();
   engine->load(model());
-  engine->force_isa(static_cast<pr::EngineIsa>(state.range(0)));
+  if (!engine->force_isa(static_cast<pr::EngineIsa>(state.range(0)))) {
+    state.SkipWithError("ISA not supported on this CPU");
+    return;
+  }
   const auto xs = inputs(kRay);
   std::vector<float> scores(kRay);
   for (auto _ : state) {
@@ -193,7 +205,7 @@ void BM_Engine_Sweep226(benchmark::State& state) {
   state.SetLabel(pr::to_string(engine->isa()));
   state.counters["FLOP"] = kNetFlops * kRay;
 }
-BENCHMARK(BM_Engine_Sweep226)->Arg(1)->Arg(2);
+BENCHMARK(BM_Engine_Sweep226)->Arg(1)->Arg(2)->Arg(3);
 
 pr::RoomPolygon room() {
   pr::RoomPolygon r;

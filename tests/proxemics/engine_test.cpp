@@ -27,7 +27,8 @@ const std::vector<int> kDefaultDims = {14, 64, 64, 64, 101};
 
 std::vector<EngineIsa> supported_isas() {
   std::vector<EngineIsa> out;
-  for (EngineIsa isa : {EngineIsa::kPortable, EngineIsa::kAvx2, EngineIsa::kAvx512}) {
+  for (EngineIsa isa :
+       {EngineIsa::kPortable, EngineIsa::kAvx2, EngineIsa::kAvx512, EngineIsa::kNeon}) {
     if (isa_supported(isa)) out.push_back(isa);
   }
   return out;
@@ -267,7 +268,7 @@ TEST(EnginePrecision, fp32_argmax_without_the_distribution_equals_the_full_path_
 // 0.4 % of each range); the bounds leave ~3x. The committed model's figures (SocNav1: MAE,
 // argmax flips, comfort distances) are in proxemics_rt/README.md.
 TEST(EnginePrecision, int8_tracks_the_fp32_engine_within_the_measured_tolerance) {
-  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without int8 kernels";
   double worst_score = 0.0, worst_p = 0.0, sum = 0.0;
   int count = 0;
   for (SmoothingCase c : {SmoothingCase{1, 0, ScoreMode::kExpectation},
@@ -304,7 +305,7 @@ TEST(EnginePrecision, int8_tracks_the_fp32_engine_within_the_measured_tolerance)
 // Argmax at int8 takes the first maximum of the unnormalised smoothed distribution in the
 // kernel's own target; it must name a maximum of the distribution the full path builds.
 TEST(EnginePrecision, int8_argmax_names_a_maximum_of_its_own_distribution) {
-  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without int8 kernels";
   auto engine = std::make_unique<DefaultEngine>();
   ASSERT_TRUE(engine->load(random_model(kDefaultDims, 31, 5, 3, ScoreMode::kArgmax)));
   std::mt19937 rng(4);
@@ -328,7 +329,7 @@ TEST(EnginePrecision, int8_argmax_names_a_maximum_of_its_own_distribution) {
 }
 
 TEST(EnginePrecision, int8_sweep_equals_int8_one_by_one_and_marks_non_finite_rows) {
-  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without AVX512-VNNI";
+  if (!precision_supported(EnginePrecision::kInt8)) GTEST_SKIP() << "CPU without int8 kernels";
   auto engine = std::make_unique<DefaultEngine>();
   ASSERT_TRUE(engine->load(random_model(kDefaultDims, 11, 61, 1)));
   std::mt19937 rng(5);

@@ -14,7 +14,10 @@
 //   sums folded into `moment`/`mass` at load (see savitzky_golay.hpp).
 // * Kernels: one generic-vector implementation compiled three times (portable SSE2, AVX2+FMA,
 //   AVX-512) with GCC function targets; load() picks the best the CPU supports at run time
-//   (__builtin_cpu_supports), force_isa() overrides it for tests and benchmarks.
+//   (__builtin_cpu_supports), force_isa() overrides it for tests and benchmarks. On aarch64:
+//   portable (the generic code, NEON by default there) and kNeon, written with NEON intrinsics
+//   (src/engine_neon_kernels.hpp; int8 with the dot-product instructions:
+//   src/engine_neon_q8_kernels.hpp), chosen from getauxval(AT_HWCAP).
 // * predict_batch() runs candidates in tiles of kTile rows through all layers (register-blocked
 //   GEMM: each weight vector loaded once per block of rows); scratch lives on the stack (~16 KB).
 // * The kernels, loading and quantising are private to the library (src/engine_kernels.hpp,
@@ -44,14 +47,16 @@
 
 namespace proxbase::proxemics {
 
-enum class EngineIsa : std::uint8_t { kPortable = 0, kAvx2 = 1, kAvx512 = 2 };
+// kNeon: aarch64 Advanced SIMD (src/engine_neon_kernels.hpp); the x86 sets exist on x86 only.
+enum class EngineIsa : std::uint8_t { kPortable = 0, kAvx2 = 1, kAvx512 = 2, kNeon = 3 };
 const char* to_string(EngineIsa isa) noexcept;
 bool isa_supported(EngineIsa isa) noexcept;
 EngineIsa best_supported_isa() noexcept;
 
 enum class EnginePrecision : std::uint8_t { kFp32 = 0, kInt8 = 1 };
 const char* to_string(EnginePrecision precision) noexcept;
-// kInt8 needs AVX512-F/BW/VL/DQ and AVX512-VNNI (checked with __builtin_cpu_supports).
+// kInt8 needs AVX512-F/BW/VL/DQ and AVX512-VNNI (checked with __builtin_cpu_supports); on
+// aarch64 the dot-product instructions (getauxval(AT_HWCAP) & HWCAP_ASIMDDP).
 bool precision_supported(EnginePrecision precision) noexcept;
 
 struct Prediction {
@@ -59,16 +64,26 @@ struct Prediction {
   bool ok = false;  // false: non-finite input, no model loaded, or a non-finite network output
 };
 
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__) || defined(__i386__) || defined(__aarch64__)
 #define PROXBASE_ENGINE_HAS_Q8 1
 #else
 #define PROXBASE_ENGINE_HAS_Q8 0
+#endif
+// The x86 kernel sets' function targets; elsewhere those entry points are plain (never selected).
+#if defined(__x86_64__) || defined(__i386__)
+#define PROXBASE_X86_TARGET(isa) __attribute__((target(isa)))
+#else
+#define PROXBASE_X86_TARGET(isa)
 #endif
 
 // Attributes the member kernels are declared with (defined in the private headers).
 #define PROXBASE_ENGINE_INLINE [[gnu::always_inline]] inline
 // The target the int8 entry points are compiled for (and every helper inlined into them).
+#if defined(__aarch64__)
+#define PROXBASE_Q8_TARGET "arch=armv8.2-a+dotprod"  // src/engine_neon_q8_kernels.hpp
+#else
 #define PROXBASE_Q8_TARGET "avx512f,avx512vl,avx512bw,avx512dq,avx512vnni,avx2,fma"
+#endif
 #define PROXBASE_Q8_INLINE [[gnu::always_inline]] __attribute__((target(PROXBASE_Q8_TARGET))) inline
 
 namespace engine_detail {
@@ -190,19 +205,23 @@ class Engine {
   // The per-ISA kernel sets (engine_impl.hpp): batch 1, and tiles of Rows = 16, 4 or 1 rows.
   void score_one_portable(const float* x, float* e, float* m, float* mo,
                           float* am) const noexcept;
-  __attribute__((target("avx2,fma"))) void score_one_avx2(const float* x, float* e, float* m,
-                                                          float* mo, float* am) const noexcept;
-  __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_one_avx512(
+  PROXBASE_X86_TARGET("avx2,fma") void score_one_avx2(const float* x, float* e, float* m,
+                                                      float* mo, float* am) const noexcept;
+  PROXBASE_X86_TARGET("avx512f,avx512vl,avx2,fma") void score_one_avx512(
       const float* x, float* e, float* m, float* mo, float* am) const noexcept;
   template <int Rows>
   void score_tile_portable(const float* x, float* e, float* m, float* mo,
                            float* am) const noexcept;
   template <int Rows>
-  __attribute__((target("avx2,fma"))) void score_tile_avx2(const float* x, float* e, float* m,
-                                                           float* mo, float* am) const noexcept;
+  PROXBASE_X86_TARGET("avx2,fma") void score_tile_avx2(const float* x, float* e, float* m,
+                                                       float* mo, float* am) const noexcept;
   template <int Rows>
-  __attribute__((target("avx512f,avx512vl,avx2,fma"))) void score_tile_avx512(
+  PROXBASE_X86_TARGET("avx512f,avx512vl,avx2,fma") void score_tile_avx512(
       const float* x, float* e, float* m, float* mo, float* am) const noexcept;
+  // The NEON set (aarch64; src/engine_neon_kernels.hpp; elsewhere the portable one).
+  void score_one_neon(const float* x, float* e, float* m, float* mo, float* am) const noexcept;
+  template <int Rows>
+  void score_tile_neon(const float* x, float* e, float* m, float* mo, float* am) const noexcept;
   template <int Rows>
   void score_tile(const float* x, float* e, float* m, float* mo, float* am,
                   bool int8) const noexcept;
