@@ -94,4 +94,13 @@ set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/postrm ${CMAKE_CURRENT_SOURCE_DIR}/debian/conffiles)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
 set(CPACK_STRIP_FILES TRUE)
+# The arm64 cross build (cmake/toolchains/aarch64-linux-gnu.cmake, build-arm64/) makes
+# proxbase_<version>_arm64.deb: dpkg-shlibdeps then reads the aarch64 binaries with
+# aarch64-linux-gnu-objdump and the :arm64 libraries' shlibs, which it does for DEB_HOST_ARCH
+# (set in cpack's environment by the project config file).
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpack_arm64.cmake "set(ENV{DEB_HOST_ARCH} arm64)\n")
+  set(CPACK_PROJECT_CONFIG_FILE ${CMAKE_CURRENT_BINARY_DIR}/cpack_arm64.cmake)
+endif()
 include(CPack)

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The README's test command: install deps, build, run every test (unit natively, `hil` on real
 # vcan through scripts/with_vcan.sh, which says whether it ran natively or inside User-Mode Linux),
-# then the fuzz harnesses (scripts/fuzz.sh).
+# the arm64 unit tests under qemu (scripts/test_arm64.sh: cross build into build-arm64/, ctest
+# under qemu-aarch64-static, the arm64 package), then the fuzz harnesses (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install_deps.sh
+bash scripts/install_deps.sh --arm64
 bash scripts/build.sh
 jobs=$(nproc 2>/dev/null || echo 2)
 status=0
@@ -16,6 +17,8 @@ if [[ -f $log ]]; then
   grep -E '^(Command: .*with_vcan|with_vcan: (mode|uml run finished)|SUMMARY)' "$log" |\
     sed 's/^/  /' || echo "  (no HIL test ran)"
 fi
+# arm64: the RT path's unit tests, the tools and the package, cross-built and run under qemu.
+bash scripts/test_arm64.sh || status=$?
 # The libFuzzer harnesses (fuzz/, clang, build-fuzz/): each for FUZZ_SECONDS (default 20) on a
 # copy of its seed corpus; a crash fails the test command like a failed test.
 bash scripts/fuzz.sh || status=$?

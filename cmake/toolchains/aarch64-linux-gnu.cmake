@@ -20,14 +20,14 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 # would answer with /usr/lib/x86_64-linux-gnu).
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
 
-# The arm64 .deb (packaging/): dpkg-shlibdeps reads aarch64 ELF files with the cross objdump.
-set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
-
-# qemu's default CPU model for aarch64 is cortex-a57 (ARMv8.0: NEON, no dot product);
-# PROXBASE_QEMU_CPU=max gives every extension qemu emulates (SDOT among them). The engine picks
-# its kernels at run time, so one build runs both ways (tests/proxemics runs both).
+# ctest (and gtest's test discovery) runs the aarch64 programs under qemu-aarch64-static, with
+# the arm64 loader and libraries of multiarch (/lib/ld-linux-aarch64.so.1, /usr/lib/aarch64-
+# linux-gnu: the Debian runtime a robot has). PROXBASE_EMULATOR tells the tests they run
+# emulated (tests/support/limit_malloc.cpp: page faults are then the translator's). qemu's
+# default CPU model is "max" (every extension it emulates, the dot product among them);
+# QEMU_CPU=cortex-a57 is an ARMv8.0 core without it (tests/proxemics runs both).
 find_program(PROXBASE_QEMU_AARCH64 qemu-aarch64-static)
 if(PROXBASE_QEMU_AARCH64)
-  set(CMAKE_CROSSCOMPILING_EMULATOR ${PROXBASE_QEMU_AARCH64} -L /usr/aarch64-linux-gnu
-      CACHE STRING "runs aarch64 programs (tests, gtest discovery) on the host")
+  set(CMAKE_CROSSCOMPILING_EMULATOR /usr/bin/env PROXBASE_EMULATOR=qemu-aarch64
+      ${PROXBASE_QEMU_AARCH64})
 endif()

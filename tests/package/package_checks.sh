@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # package_checks.sh PACKAGE_DIR: the robot package's files, control data, lintian's verdict
 # (no errors) and systemd-analyze verify on its units, extracted into a temporary root.
+# A cross build's package (arm64): PROXBASE_DEB_ARCH names its architecture (checked in the
+# control data and on the executables) and PROXBASE_RUN_TARGET how to run its programs here
+# (qemu-aarch64-static; tests/package/CMakeLists.txt sets both).
 set -euo pipefail
 dir=$1
-deb=$(ls "$dir"/proxbase_*.deb | head -n1)
+arch=${PROXBASE_DEB_ARCH:-$(dpkg --print-architecture)}
+read -r -a run_target <<<"${PROXBASE_RUN_TARGET:-}"
+deb=$(ls "$dir"/proxbase_*_"$arch".deb | head -n1)
 [[ -f $deb ]] || { echo "no proxbase_*.deb in $dir"; exit 1; }
 echo "package: $deb ($(stat -c %s "$deb") bytes)"
 fail=0
@@ -23,6 +28,7 @@ if grep -E 'proxbase-sim|proxbase-lab|proxbase_hil_sim|_test$|_bench$|socnav' <<
 fi
 control=$(dpkg-deb -f "$deb")
 echo "$control" | sed 's/^/  /'
+grep -qx "Architecture: $arch" <<<"$control" || { echo "FAIL: the package is not Architecture: $arch"; fail=1; }
 for dep in libddsc0debian adduser iproute2 libsqlite3 libyaml-cpp libsystemd0; do
   grep -q "^Depends:.*$dep" <<<"$control" || { echo "FAIL: Depends lacks $dep"; fail=1; }
 done
@@ -38,8 +44,19 @@ grep -q 'people_dir: /var/lib/proxbase/people' "$tmp/root/etc/proxbase/robot.yam
 if grep -q '<NetworkInterface name="lo"' "$tmp/root/etc/proxbase/cyclonedds.xml"; then
   echo "FAIL: the robot's DDS configuration binds loopback"; fail=1
 fi
+# The executables are the package architecture's.
+case $arch in
+  amd64) machine="x86-64" ;;
+  arm64) machine="ARM aarch64" ;;
+  *) machine="" ;;
+esac
+for exe in proxbased proxbase proxbase-companion; do
+  kind=$(file -b "$tmp/root/usr/bin/$exe")
+  echo "usr/bin/$exe: $kind"
+  grep -q "ELF 64-bit LSB .*$machine" <<<"$kind" || { echo "FAIL: usr/bin/$exe is not a $arch ELF executable"; fail=1; }
+done
 # The installed configuration is valid as shipped (apart from its PKI, made by postinst).
-"$tmp/root/usr/bin/proxbase" config check "$tmp/root/etc/proxbase/robot.yaml" \
+"${run_target[@]}" "$tmp/root/usr/bin/proxbase" config check "$tmp/root/etc/proxbase/robot.yaml" \
   --set dds.security=off --set "model.path=$tmp/root/usr/share/proxbase/models/default.pxbm" \
   --set "model.people_dir=$tmp/root/etc" || { echo "FAIL: the shipped robot.yaml does not pass config check"; fail=1; }
 
