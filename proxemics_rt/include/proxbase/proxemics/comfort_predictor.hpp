@@ -65,8 +65,8 @@ struct ComfortConfig {
   float tau = 50.0f;      // comfort threshold on the 0..100 score
   int smooth_half_window = 2;  // moving average over 2h+1 candidates along d; 0 = none
   // Defaults from the measurements in proxemics_rt/README.md: coarse-to-fine at stride 8 gives
-  // the exhaustive answer on 99.9 % of SocNav1 scenes with ~1/5 of the evaluations and meets
-  // the ray and profile goals at fp32; int8 is faster still but moves the answer on a quarter
+  // the exhaustive answer on 99.9 % of SocNav1 scenes with ~1/6 of the evaluations (speed:
+  // docs/proxemics.md, "The RT path: speed"); int8 is faster still but moves the answer on a quarter
   // or more of the scenes (p99 1-2 cm, ~0.2 % change flag), so it is opt-in.
   ComfortSearch search = ComfortSearch::kCoarseToFine;
   int coarse_stride = 8;  // candidates between coarse samples (kCoarseToFine), 1..64
