@@ -135,12 +135,16 @@ float Engine<Dims...>::argmax_fast(const float* e, float mass) const noexcept {
     s[i] = acc;
   }
   for (int k = n; k < kOutP; ++k) s[k] = std::numeric_limits<float>::lowest();
+  // Per lane: its maximum and the first vector that holds it (strictly greater replaces).
   V m = engine_detail::load<W>(s);
+  IV first = IV{};
   V total = V{};
 #pragma GCC unroll 8
   for (int v = 0; v < kOutP / W; ++v) {
     const V x = engine_detail::load<W>(s + v * W);
-    m = x > m ? x : m;
+    const IV greater = x > m;
+    m = greater ? x : m;
+    first = greater ? IV{} + v : first;
     total += x - x;  // 0 for a finite lane, NaN for a non-finite one
   }
   float mx = m[0];
@@ -153,8 +157,12 @@ float Engine<Dims...>::argmax_fast(const float* e, float mass) const noexcept {
   int near = 0;  // comparisons give -1 per lane at or above the bar
   for (int i = 0; i < W; ++i) near -= close[i];
   if (near > 1) return argmax_score(e, mass);
-  int best = 0;
-  while (best < n - 1 && !(s[best] == mx)) ++best;
+  // The first class at the maximum: the least first index over the lanes that reach it.
+  int best = n;
+  for (int i = 0; i < W; ++i) {
+    const int k = first[i] * W + i;
+    if (m[i] == mx && k < best) best = k;
+  }
   return static_cast<float>(best);
 }
 
