@@ -21,7 +21,7 @@ proxbase_target_warnings(proxbased)
 proxbase_product_target(proxbased)
 
 add_executable(proxbase main.cpp dds_flags.cpp daemon_main.cpp sibling_alias.cpp
-  cmd_config.cpp cmd_mapping.cpp cmd_person.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp
+  cmd_config.cpp cmd_drives.cpp cmd_mapping.cpp cmd_person.cpp cmd_personalize.cpp cmd_predict.cpp cmd_radius.cpp cmd_run.cpp
   cmd_security.cpp cmd_session.cpp)
 target_include_directories(proxbase PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(proxbase PRIVATE proxbase_daemon proxbase_learn proxbase_mapping proxbase_personalize

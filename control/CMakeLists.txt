@@ -12,10 +12,10 @@ target_compile_options(proxbase_control_rt PRIVATE -O2)
 proxbase_target_warnings(proxbase_control_rt)
 proxbase_rt_target(proxbase_control_rt)
 
-add_library(proxbase_control_config STATIC config/robot_config.cpp)
+add_library(proxbase_control_config STATIC config/robot_config.cpp config/drive_eds.cpp)
 target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt proxbase_install_paths
-  PRIVATE yaml-cpp)
+  PRIVATE yaml-cpp Boost::boost)
 proxbase_target_warnings(proxbase_control_config)
 proxbase_product_target(proxbase_control_config)
 

@@ -9,3 +9,4 @@ proxbase_add_unit_test(control_rt_loop_test SOURCES rt_loop_test.cpp LIBS proxba
 proxbase_add_unit_test(control_allocation_test
   SOURCES allocation_test.cpp LIBS proxbase_control_rt proxbase_limit_malloc)
 proxbase_add_unit_test(control_config_test SOURCES config_test.cpp LIBS proxbase_control_config)
+proxbase_add_unit_test(control_drive_eds_test SOURCES drive_eds_test.cpp LIBS proxbase_control_config)
