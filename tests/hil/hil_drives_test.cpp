@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -354,6 +355,86 @@ TEST_F(HilDrives, candump_sees_heartbeats_and_cansend_nmt_is_obeyed) {
   EXPECT_GT(lines, 100);
   EXPECT_GE(nmt_seen, 1);
   EXPECT_GT(tpdo1, 10);
+}
+
+// A drive answering every SDO in 400 ms (issue 28: 2 of 14 starts failed at 116..166 ms with the
+// old 100 ms, no retry) starts with the default SDO timing, on a real vcan0 against the
+// simulator process; its orderly end (release()) leaves no EMCY once the heartbeat ends. One
+// drive only: each start-up SDO costs 0.4 s (~15 s for one drive).
+TEST(HilDriveStartup, a_drive_answering_every_sdo_in_400_ms_starts_and_its_clean_end_raises_no_emcy) {
+  proxbase::hil_sim::ChildProcess sim;
+  ASSERT_EQ(sim.start({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1", "--rate-hz", "200",
+                       "--sdo-delay", "400"},
+                      "[slow sim] ", /*verbose=*/true),
+            "");
+  fw::SocketCanBus bus;
+  fw::SocketCanOptions o;
+  o.interface = "vcan0";
+  ASSERT_EQ(bus.open(o), "");
+  std::this_thread::sleep_for(500ms);  // the simulator's socket is up
+  fw::Cia402DriveConfig c;              // the default drive data: SDO 1 s, 2 retries, identity
+  c.node_id = 1;
+  c.wheel = {1.0, 4096.0, 0.05, false};
+  c.state_transition_timeout = 1000ms;
+  fw::Cia402Drive drive(c);
+  fw::CanopenMaster master;
+  const double t0 = mono_s();
+  ASSERT_EQ(drive.configure(bus), "");
+  const double configure_s = mono_s() - t0;
+  ASSERT_EQ(drive.enable(bus, 5000ms, &master), "");
+  std::printf("slow drive (400 ms per SDO) configured in %.1f s, enabled\n", configure_s);
+  EXPECT_GT(configure_s, 10.0) << "every SDO answer really waited 400 ms";
+  drive.request_disable();
+  std::array<fw::CanFrame, 64> buf;
+  int emcy = 0;
+  const auto drain = [&] {
+    for (int n; (n = bus.receive(buf)) > 0;) {
+      for (int i = 0; i < n; ++i) {
+        const auto& f = buf[static_cast<std::size_t>(i)];
+        if (fw::classify_cob_id(f.id).kind == fw::CobKind::kEmcy) ++emcy;
+        drive.handle_frame(f, mono_ns());
+      }
+    }
+  };
+  for (int i = 0; i < 25; ++i) {  // 0.5 s of cycles: disabled, heartbeat both ways
+    drain();
+    fw::CanFrame rpdo;
+    drive.make_rpdo(rpdo);
+    bus.send(rpdo);
+    master.cycle(bus, mono_ns());
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_EQ(drive.release(bus, master), "");
+  const double end = mono_s() + 1.0;  // the master heartbeat has ended: 5 x the consumer timeout
+  while (mono_s() < end) {
+    bus.wait_readable(50ms);
+    drain();
+  }
+  EXPECT_EQ(emcy, 0) << "an EMCY after the clean end (0x8130: consumer still armed)";
+  bus.close();
+  EXPECT_EQ(WEXITSTATUS(sim.stop()), 0);
+}
+
+TEST(HilDriveStartup, a_drive_of_another_vendor_refuses_start_naming_the_node_found_and_expected) {
+  proxbase::hil_sim::ChildProcess sim;
+  ASSERT_EQ(sim.start({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "2", "--rate-hz", "200",
+                       "--vendor-id", "0x000000AB"},
+                      "[other vendor] ", /*verbose=*/true),
+            "");
+  fw::SocketCanBus bus;
+  fw::SocketCanOptions o;
+  o.interface = "vcan0";
+  ASSERT_EQ(bus.open(o), "");
+  std::this_thread::sleep_for(500ms);
+  fw::Cia402DriveConfig c;
+  c.node_id = 2;
+  fw::Cia402Drive drive(c);
+  const std::string e = drive.configure(bus);
+  EXPECT_NE(e.find("node 2: identity mismatch"), std::string::npos) << e;
+  EXPECT_NE(e.find("vendor id 0x000000ab"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected device type 0x00020192, vendor id 0x00505842"), std::string::npos) << e;
+  bus.close();
+  EXPECT_EQ(WEXITSTATUS(sim.stop()), 0);
 }
 
 }  // namespace
