@@ -8,23 +8,38 @@ geometry:
   track_width: 0.28         # m; wheel contact points, ~30 cm wide base
 
 drives:
+  # Per drive: its node, mounting, and the drive data checked and used at start (identity from
+  # the drive's EDS: `proxbase drives import FILE.eds`; the identity below is hil_sim's
+  # simulated drive, so a real drive refuses start, naming what it found, until it is set).
   left:
     node_id: 1              # CANopen node id
     inverted: true          # mirrored motor: + motor velocity = wheel backward
+    sdo_timeout_s: 1.0      # s per start-up SDO attempt (CiA 301 sets no limit)
+    sdo_retries: 2          # further attempts after a timeout
+    device_type: 0x00020192 # expected 0x1000 (CiA 402 servo drive); 0 = not checked
+    vendor_id: 0x00505842   # expected 0x1018 sub 1
+    product_code: 0x00000402  # expected 0x1018 sub 2
+    pdo_mapping: write      # write the PDO layout | verify a fixed mapping
   right:
     node_id: 2
     inverted: false
+    sdo_timeout_s: 1.0
+    sdo_retries: 2
+    device_type: 0x00020192
+    vendor_id: 0x00505842
+    product_code: 0x00000402
+    pdo_mapping: write
   gear_ratio: 10.0          # motor rev per wheel rev
   encoder_counts_per_rev: 4096   # counts per motor rev (0x6064)
   velocity_unit: counts_per_s    # unit of 0x60FF / 0x606C: counts_per_s | rpm
   heartbeat_period_s: 0.05  # s, drives' producer period (0x1017)
   heartbeat_timeout_s: 0.2  # s, consumer timeout both ways (0x1016)
-  abort_connection_option: 3     # 0x6007: a drive that loses the master or leaves NMT Operational quick-stops by itself
+  abort_connection_option: 3     # 0x6007: quick stop on master heartbeat loss, NMT Stopped, reset, bus-off (CiA 402; not on pre-operational: the daemon stops that one by SDO)
 
 limits:
   max_speed: 0.33           # m/s, the study's approach speed
   max_wheel_speed: 0.5      # m/s per wheel
-  accel: 0.5                # m/s^2
+  accel: 0.5                # m/s^2; also the drives' profile acceleration 0x6083
   decel: 0.5                # m/s^2, planned deceleration of the approach
   max_decel: 0.8            # m/s^2, hard bound; drives' profile deceleration 0x6084 (Halt ramp)
   quick_stop_decel: 1.5     # m/s^2, category 1 ramp (0x6085)
