@@ -397,7 +397,12 @@ std::string Cia402Drive::verify_pdo_mapping(CanBus& bus, std::uint16_t index,
 std::string Cia402Drive::release(CanBus& bus, CanopenMaster& master) {
   // Consumer off first, while the heartbeat still runs: once 0x1016:1 is 0 the drive watches
   // nothing, and the master's heartbeat may end (CiA 301: an entry with time 0 is unused).
+  // One attempt only: a shutdown must stay short on a lossy link (a drive that misses it keeps
+  // its consumer armed and reports EMCY 0x8130, as before: nothing unsafe).
+  const int retries = config_.sdo_retries;
+  config_.sdo_retries = 0;
   std::string err = sdo_write(bus, od::kConsumerHeartbeatTime, 1, SdoValue::u32(0), &master);
+  config_.sdo_retries = retries;
   bus.send(encode_nmt({NmtCommand::kEnterPreOperational, config_.node_id}));
   return err;
 }

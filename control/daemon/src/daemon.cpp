@@ -360,7 +360,8 @@ void Daemon::shutdown() {
       }
     }
     if (!release_errors.empty()) {
-      shutdown_report_ += "; heartbeat consumer NOT disabled (the drive will raise EMCY 0x8130): " + release_errors;
+      // Not a reason for exit code 5 (the drives are halted and disabled either way).
+      shutdown_report_ += "; heartbeat consumer still armed (that drive raises EMCY 0x8130 now): " + release_errors;
     }
     active_ = false;
   }

@@ -126,7 +126,8 @@ class Cia402Drive {
   // Orderly end (not RT, after the RT loop stopped; the drive disabled): disables the drive's
   // heartbeat consumer (0x1016 sub 1 = 0) while `master` keeps producing the heartbeat, then NMT
   // enter pre-operational (its PDOs stop). The master's heartbeat may then end without the drive
-  // raising EMCY 0x8130 or its 0x6007 reaction. "" or a diagnostic. A drive that is not told
+  // raising EMCY 0x8130 or its 0x6007 reaction. One SDO attempt (sdo_timeout), so a shutdown
+  // stays short on a lossy link. "" or a diagnostic. A drive that is not told
   // (daemon killed) keeps its consumer armed and stops by itself, as intended.
   [[nodiscard]] std::string release(CanBus& bus, CanopenMaster& master);
   // Sends NMT start (if the drive is not operational) and cycles RPDO1 + SYNC every
