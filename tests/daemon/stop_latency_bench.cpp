@@ -9,6 +9,14 @@
 //     ComfortRadius) running.
 // Transport: --iface "" (default) = InProcessBus on the host; --iface vcan0 = SocketCAN (run it
 // under scripts/with_vcan.sh). The simulated drives run in-process in both cases.
+// Scheduling: the daemon's RT thread as on the robot (config/robot.yaml: SCHED_FIFO 80, stop
+// thread 79, mlockall); the table's header says what was granted. Without CAP_SYS_NICE and
+// CAP_IPC_LOCK (not root, no rtprio/memlock limits) they are refused, the figures are then
+// the default scheduler's; run it as root, or `setcap cap_sys_nice,cap_ipc_lock+ep` the binary,
+// or raise `ulimit -r 99 -l unlimited`.
+// Load: --load stress (default: none,stress) runs every table again beside `stress-ng --cpu N`
+// (one busy worker per core, nice 0, the process it starts and stops itself): what an RT thread
+// meets on a robot computer whose other software is busy.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -20,6 +28,13 @@
 #include <optional>
 #include <thread>
 #include <vector>
+
+#include <csignal>
+#include <pthread.h>
+#include <sched.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "proxbase/comms/config.hpp"
 #include "proxbase/comms/endpoint.hpp"
@@ -73,6 +88,41 @@ Transport make_transport(const std::string& iface) {
 
 double us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
 
+// stress-ng --cpu <cores> for as long as the object lives.
+class BackgroundLoad {
+ public:
+  BackgroundLoad() {
+    const std::string cpus = std::to_string(std::thread::hardware_concurrency());
+    std::vector<std::string> args = {"stress-ng", "--cpu", cpus, "--timeout", "3600s", "--quiet"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (posix_spawnp(&pid_, "stress-ng", nullptr, nullptr, argv.data(), environ) != 0) {
+      throw std::runtime_error("cannot start stress-ng (apt-get install stress-ng)");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its workers up
+  }
+  ~BackgroundLoad() {
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+  }
+  BackgroundLoad(const BackgroundLoad&) = delete;
+  BackgroundLoad& operator=(const BackgroundLoad&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+std::string scheduling_of(const daemon::Daemon& d) {
+  const control::RtSetupReport* r = d.rt_setup();
+  if (r == nullptr) return "RT thread not started";
+  std::string s = r->sched_fifo ? "SCHED_FIFO " + std::to_string(d.config().fifo_priority) + " granted"
+                                : "default scheduler (SCHED_FIFO off or refused)";
+  s += r->memory_locked ? ", memory locked" : ", memory NOT locked";
+  return s;
+}
+
 struct Rig {
   Rig(const std::string& iface, double rate_hz, const std::filesystem::path& model,
       bool secure = true)
@@ -116,6 +166,12 @@ int main(int argc, char** argv) {
   app.add_option("--iface", iface, "CAN interface (empty = in-process bus)");
   app.add_option("--stops", stops, "number of DDS stops per loop rate")->capture_default_str();
   app.add_option("--duration", duration_s, "seconds per loop-timing run")->capture_default_str();
+  std::vector<std::string> loads = {"none", "stress"};
+  int writer_fifo = 70;
+  app.add_option("--writer-fifo", writer_fifo, "SCHED_FIFO priority of the Stop writer (0 = default scheduler)")
+      ->capture_default_str()->check(CLI::Range(0, 99));
+  app.add_option("--load", loads, "background load per table: none | stress (stress-ng --cpu <cores>)")
+      ->capture_default_str()->delimiter(',')->check(CLI::IsMember({"none", "stress"}));
   CLI11_PARSE(app, argc, argv);
 
   const auto model = std::filesystem::temp_directory_path() / "stop_latency_bench.pxbm";
@@ -145,8 +201,26 @@ int main(int argc, char** argv) {
   std::optional<comms::Participant> participant;
   participant.emplace(0, comms::SecuritySettings{true, proxbase::testing::test_pki(), "in-process"});
 
+  // The Stop's writer stands for the companion's I/O thread on the robot computer, which
+  // publishes the tablet's Stop (companion/README.md): it runs SCHED_FIFO below the daemon's
+  // stop thread, so that a busy robot computer cannot hold a Stop back before it reaches DDS.
+  // Raised only while stops are written: every thread this thread creates (the daemon's, the
+  // simulator's, DDS's) would inherit it.
+  std::string writer_sched = writer_fifo > 0 ? "SCHED_FIFO " + std::to_string(writer_fifo) : "default scheduler";
+  const auto writer_scheduling = [&](bool fifo) {
+    if (writer_fifo <= 0) return;
+    sched_param sp{};
+    sp.sched_priority = fifo ? writer_fifo : 0;
+    if (pthread_setschedparam(pthread_self(), fifo ? SCHED_FIFO : SCHED_OTHER, &sp) != 0 && fifo) {
+      writer_sched = "default scheduler (SCHED_FIFO " + std::to_string(writer_fifo) + " refused)";
+    }
+  };
+  for (const std::string& load_mode : loads) {
+  std::optional<BackgroundLoad> load;
+  if (load_mode == "stress") load.emplace();
+  const char* load_text = load ? "beside stress-ng --cpu <cores>" : "no background load";
   // ---- stop latency at three loop rates ------------------------------------------------------
-  std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s\n", transport);
+  std::printf("\nstop latency, DDS Stop written -> quick-stop RPDO handed to %s, %s\n", transport, load_text);
   std::printf("| loop | stops | p50 (us) | p99 (us) | max (us) | period (us) | safety cycles |\n"
               "|---|---|---|---|---|---|---|\n");
   for (double rate : {100.0, 200.0, 1000.0}) {
@@ -156,6 +230,7 @@ int main(int argc, char** argv) {
     comms::Reader<msg::BaseState> states(*participant);
     PersonFeed feed(*participant);
     std::this_thread::sleep_for(500ms);
+    writer_scheduling(true);
     for (int i = 0; i < stops; ++i) {
       const auto deadline = std::chrono::steady_clock::now() + 3s;
       while (!drives_ready(states) && std::chrono::steady_clock::now() < deadline) {
@@ -174,6 +249,10 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(30ms);  // past the release debounce (0.02 s)
       stopper.reset();
     }
+    writer_scheduling(false);
+    if (rate == 100.0) {
+      std::printf("(RT thread: %s; Stop writer: %s)\n", scheduling_of(*rig.d).c_str(), writer_sched.c_str());
+    }
     std::printf("| %.0f Hz | %zu/%d | %.0f | %.0f | %.0f | %.0f | %llu |\n", rate, lat.size(), stops,
                 us(pct(lat, 0.5)), us(pct(lat, 0.99)),
                 us(lat.empty() ? 0 : *std::max_element(lat.begin(), lat.end())), 1e6 / rate,
@@ -182,8 +261,8 @@ int main(int argc, char** argv) {
   }
 
   // ---- loop timing ------------------------------------------------------------------------
-  std::printf("\nloop timing over %.0f s each (%s, predictor every cycle, DDS running)\n",
-              duration_s, transport);
+  std::printf("\nloop timing over %.0f s each (%s, predictor every cycle, DDS running, %s)\n",
+              duration_s, transport, load_text);
   std::printf("| rate | cycles | overruns | wake p50 (us) | p99 | p99.9 | max | cycle p99 (us) | "
               "cycle p99 / period |\n|---|---|---|---|---|---|---|---|---|\n");
   for (double rate : {200.0, 1000.0}) {
@@ -198,6 +277,7 @@ int main(int argc, char** argv) {
                 us(s.wake_latency.quantile(0.999)), us(s.wake_latency.max()),
                 us(s.cycle_time.quantile(0.99)),
                 100.0 * static_cast<double>(s.cycle_time.quantile(0.99)) * 1e-9 * rate);
+  }
   }
   return 0;
 }

@@ -121,6 +121,8 @@ class Daemon {
   const comms::Participant& participant() const { return *participant_; }
   const control::RobotConfig& config() const noexcept { return config_; }
   const control::LoopStats* loop_stats() const noexcept;
+  // After activate(): what the RT thread was granted (SCHED_FIFO, mlockall), for benches and logs.
+  const control::RtSetupReport* rt_setup() const noexcept { return loop_ ? &loop_->setup_report() : nullptr; }
   const proxemics::ModelSwap<>& models() const noexcept { return models_; }
   ModelWatcher* watcher() noexcept { return watcher_.get(); }
   Ports& ports() noexcept { return *ports_; }
