@@ -201,11 +201,13 @@ int main(int argc, char** argv) {
   std::optional<comms::Participant> participant;
   participant.emplace(0, comms::SecuritySettings{true, proxbase::testing::test_pki(), "in-process"});
 
-  // The Stop's writer stands for the companion's I/O thread on the robot computer, which
-  // publishes the tablet's Stop (companion/README.md): it runs SCHED_FIFO below the daemon's
-  // stop thread, so that a busy robot computer cannot hold a Stop back before it reaches DDS.
-  // Raised only while stops are written: every thread this thread creates (the daemon's, the
-  // simulator's, DDS's) would inherit it.
+  // The figure is the daemon's path, from the Stop's write on. The writer (this thread) runs
+  // SCHED_FIFO 70 (below the daemon's stop thread, 79) so that under load its own scheduling
+  // does not count; --writer-fifo 0 shows what a default-scheduled sender adds (the companion's
+  // I/O thread is one: it parses untrusted network input, which must not run at RT priority).
+  // The writer is in this process, so Cyclone delivers locally: the daemon's receive thread for
+  // a remote writer is not in the figure. Raised only while stops are written: every thread
+  // this thread creates (the daemon's, the simulator's, DDS's) would inherit it.
   std::string writer_sched = writer_fifo > 0 ? "SCHED_FIFO " + std::to_string(writer_fifo) : "default scheduler";
   const auto writer_scheduling = [&](bool fifo) {
     if (writer_fifo <= 0) return;
