@@ -114,14 +114,6 @@ class BackgroundLoad {
   pid_t pid_ = -1;
 };
 
-std::string scheduling_of(const daemon::Daemon& d) {
-  const control::RtSetupReport* r = d.rt_setup();
-  if (r == nullptr) return "RT thread not started";
-  std::string s = r->sched_fifo ? "SCHED_FIFO " + std::to_string(d.config().fifo_priority) + " granted"
-                                : "default scheduler (SCHED_FIFO off or refused)";
-  s += r->memory_locked ? ", memory locked" : ", memory NOT locked";
-  return s;
-}
 
 struct Rig {
   Rig(const std::string& iface, double rate_hz, const std::filesystem::path& model,
@@ -253,7 +245,7 @@ int main(int argc, char** argv) {
     }
     writer_scheduling(false);
     if (rate == 100.0) {
-      std::printf("(RT thread: %s; Stop writer: %s)\n", scheduling_of(*rig.d).c_str(), writer_sched.c_str());
+      std::printf("(RT thread: %s; Stop writer: %s)\n", rig.d->rt_scheduling_text().c_str(), writer_sched.c_str());
     }
     std::printf("| %.0f Hz | %zu/%d | %.0f | %.0f | %.0f | %.0f | %llu |\n", rate, lat.size(), stops,
                 us(pct(lat, 0.5)), us(pct(lat, 0.99)),

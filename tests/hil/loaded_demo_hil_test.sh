@@ -20,6 +20,11 @@ status=0
 # here (still inside the 1 s heartbeat timeout the rig uses); supervision has its own HIL tests.
 "$with_vcan" --timeout 780 -- "$exe" demo --no-user-stops --out "$out" --json "$out/demo.json" \
   --set watchdog.feedback_max_age_periods=30 || status=$?
+# The daemon's loop runs SCHED_FIFO inside the guest, as on the robot (config/robot.yaml): its
+# "active" line says what was granted. Under load that is what keeps the halts where they belong.
+rt=$(grep -o 'rt [^)]*' "$out/daemon.log" | head -1 || true)
+echo "loaded demo: daemon ${rt:-rt line missing}"
+[[ $rt == "rt SCHED_FIFO"* ]] || { echo "loaded demo: the daemon's loop did not run SCHED_FIFO"; exit 1; }
 py=0
 python3 - "$out/demo.json" <<'PY' || py=$?
 import json, sys

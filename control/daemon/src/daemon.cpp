@@ -300,15 +300,25 @@ std::string Daemon::activate() {
   return "";
 }
 
+std::string Daemon::rt_scheduling_text() const {
+  const control::RtSetupReport* r = rt_setup();
+  if (r == nullptr) return "not started";
+  std::string s = r->sched_fifo ? "SCHED_FIFO " + std::to_string(config_.fifo_priority)
+                                : std::string("default scheduler");
+  s += r->memory_locked ? " + memory locked" : " + memory not locked";
+  return s;
+}
+
 std::string Daemon::describe() const {
   char line[512];
   std::snprintf(line, sizeof line,
                 "can %s, drives %d/%d, loop %.0f Hz, dds domain %d, model %s (version %u), "
-                "dead-man %s, distance floor %.2f m, dds security %s",
+                "dead-man %s, distance floor %.2f m, dds security %s, rt %s",
                 config_.can_interface.c_str(), config_.left.node_id, config_.right.node_id,
                 config_.loop_rate_hz, config_.dds_domain, config_.model_path.c_str(),
                 models_.version(), config_.watchdog.dead_man ? "on" : "OFF (announced)",
-                config_.safety.floor(), comms::describe(dds_security(config_)).c_str());
+                config_.safety.floor(), comms::describe(dds_security(config_)).c_str(),
+                rt_scheduling_text().c_str());
   return line;
 }
 

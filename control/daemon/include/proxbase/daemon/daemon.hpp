@@ -123,6 +123,9 @@ class Daemon {
   const control::LoopStats* loop_stats() const noexcept;
   // After activate(): what the RT thread was granted (SCHED_FIFO, mlockall), for benches and logs.
   const control::RtSetupReport* rt_setup() const noexcept { return loop_ ? &loop_->setup_report() : nullptr; }
+  // "SCHED_FIFO 80 + memory locked", "default scheduler + memory not locked", ...: what the RT
+  // thread runs with, as granted (part of describe()).
+  std::string rt_scheduling_text() const;
   const proxemics::ModelSwap<>& models() const noexcept { return models_; }
   ModelWatcher* watcher() noexcept { return watcher_.get(); }
   Ports& ports() noexcept { return *ports_; }
