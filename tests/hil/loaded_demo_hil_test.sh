@@ -22,7 +22,7 @@ status=0
   --set watchdog.feedback_max_age_periods=30 || status=$?
 # The daemon's loop runs SCHED_FIFO inside the guest, as on the robot (config/robot.yaml): its
 # "active" line says what was granted. Under load that is what keeps the halts where they belong.
-rt=$(grep -o 'rt [^)]*' "$out/daemon.log" | head -1 || true)
+rt=$(grep -o ', rt [^)]*' "$out/daemon.log" | head -1 | cut -c3- || true)
 echo "loaded demo: daemon ${rt:-rt line missing}"
 [[ $rt == "rt SCHED_FIFO"* ]] || { echo "loaded demo: the daemon's loop did not run SCHED_FIFO"; exit 1; }
 py=0
