@@ -1,7 +1,5 @@
 #include "proxbase/learn/evaluate.hpp"
 
-#include "proxbase/proxemics/features.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -248,12 +246,7 @@ std::string to_command_line(const TrainConfig& c) {
     << " --sord " << (c.sord_metric == SordMetric::kSquared ? "squared" : "absolute") << " --sord-scale " << c.sord_scale
     << " --sg-window " << c.sg_window << " --sg-order " << c.sg_order
     << " --score " << proxemics::score_mode_name(c.score_mode) << " --seed " << c.seed;
-  if (!c.features.empty()) {
-    o << " --features ";
-    for (std::size_t i = 0; i < c.features.size(); ++i) {
-      o << (i ? "," : "") << proxemics::kFeatureNames[static_cast<std::size_t>(c.features[i])];
-    }
-  }
+  if (!c.features.empty()) o << " --features " << c.feature_list();
   return o.str();
 }
 

@@ -109,6 +109,15 @@ bool TrainConfig::uses_feature(int f) const {
   return features.empty() || std::find(features.begin(), features.end(), f) != features.end();
 }
 
+std::string TrainConfig::feature_list() const {
+  std::string out;
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    if (i > 0) out += ',';
+    out += proxemics::kFeatureNames[static_cast<std::size_t>(features[i])];
+  }
+  return out;
+}
+
 std::string TrainConfig::describe() const {
   std::ostringstream o;
   o << "hidden=";
@@ -118,12 +127,7 @@ std::string TrainConfig::describe() const {
   o << " wd=" << weight_decay << " reduction=" << (reduction == Reduction::kMean ? "mean" : "sum")
     << " batch=" << batch_size << (patience > 0 ? " epochs<=" : " epochs=") << max_epochs
     << " patience=" << patience << " noise=" << input_noise;
-  if (!features.empty()) {
-    o << " features=";
-    for (std::size_t i = 0; i < features.size(); ++i) {
-      o << (i ? "," : "") << proxemics::kFeatureNames[static_cast<std::size_t>(features[i])];
-    }
-  }
+  if (!features.empty()) o << " features=" << feature_list();
   if (average_from_epoch > 0) o << " average_from=" << average_from_epoch;
   if (teachers > 0) o << " teachers=" << teachers << ":" << teacher_weight;
   if (prior && prior_weight > 0.0) {

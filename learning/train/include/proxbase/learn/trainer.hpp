@@ -92,6 +92,7 @@ struct TrainConfig {
   bool verbose = false;
 
   bool uses_feature(int f) const;
+  std::string feature_list() const;  // "hr_dist,hr_sin,..." of `features` (empty = all)
   static TrainConfig study();  // SGD, momentum 0.6, lr 0.5e-3, wd 1e-1, SG 61/1, sum reduction
   std::string describe() const;
 };
