@@ -214,7 +214,10 @@ TEST_F(ComfortPredictorTest, ray_features_equal_compute_features_at_every_candid
 TEST_F(ComfortPredictorTest, rays_and_profiles_make_no_heap_allocation) {
   load(1.0);
   ComfortProfile profile;
-  predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);  // warm-up
+  // Warm-up: one pass of the same calls touches their code and stack pages (mlockall does on
+  // the robot), so the guard sees only what the steady state does.
+  (void)predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);
+  predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);
   ::proxbase::testing::AllocationGuard guard;
   for (int i = 0; i < 20; ++i) {
     (void)predictor_->comfort_distance(*engine_, {0.1 * i, 0}, 0.0, big_room_, 0.3 * i);
@@ -429,7 +432,8 @@ TEST_F(ComfortPredictorTest, every_search_and_precision_makes_no_heap_allocation
   for (ComfortSearch search : {ComfortSearch::kExhaustive, ComfortSearch::kCoarseToFine}) {
     for (EnginePrecision precision : {EnginePrecision::kFp32, EnginePrecision::kInt8}) {
       ASSERT_TRUE(predictor_->configure(with_search(search, precision)));
-      predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);  // warm-up
+      (void)predictor_->comfort_distance(*engine_, {0, 0}, 0.0, big_room_, 0.0);  // warm-up
+      predictor_->profile(*engine_, {0, 0}, 0.0, big_room_, profile);
       ::proxbase::testing::AllocationGuard guard;
       for (int i = 0; i < 10; ++i) {
         (void)predictor_->comfort_distance(*engine_, {0.1 * i, 0}, 0.0, big_room_, 0.3 * i);

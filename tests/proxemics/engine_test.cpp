@@ -137,6 +137,24 @@ TEST(Engine, a_rows_batched_score_is_the_same_bits_in_a_tile_of_any_size) {
   }
 }
 
+// The RT contract: after load() and one pass of the same calls (which touches the code and stack
+// pages the calls use; the daemon's mlockall and stack pre-fault do this on the robot), the
+// calls allocate nothing and fault no page in. Every kernel set the CPU has is checked, so that a
+// CI machine with another set than this one's cannot find what this machine did not.
+template <typename Body>
+void expect_no_allocation_after_one_pass(DefaultEngine& engine, const Body& body) {
+  for (EngineIsa isa : supported_isas()) {
+    ASSERT_TRUE(engine.force_isa(isa));
+    float sink = body(0);
+    ::proxbase::testing::AllocationGuard guard;
+    for (int i = 0; i < 1000; ++i) sink += body(i);
+    const ::proxbase::testing::AllocationCounts counts = guard.counts();
+    EXPECT_EQ(counts.allocations, 0) << to_string(isa);
+    EXPECT_EQ(counts.minor_page_faults, 0) << to_string(isa);
+    EXPECT_TRUE(std::isfinite(sink)) << to_string(isa);
+  }
+}
+
 TEST(Engine, predict_and_sweep_make_no_heap_allocation_after_load) {
   auto engine = std::make_unique<DefaultEngine>();
   ASSERT_TRUE(engine->load(random_model(kDefaultDims, 1, 61, 1)));
@@ -145,17 +163,12 @@ TEST(Engine, predict_and_sweep_make_no_heap_allocation_after_load) {
   for (auto& x : xs) x = random_features(rng);
   std::vector<float> scores(xs.size());
   std::array<float, kScoreClasses> p{};
-  engine->predict_batch(xs.data(), 226, scores.data());  // warm the stack pages
-  ::proxbase::testing::AllocationGuard guard;
-  float sink = 0.0f;
-  for (int i = 0; i < 1000; ++i) {
-    sink += engine->predict(xs[static_cast<std::size_t>(i % 226)]).score;
+  expect_no_allocation_after_one_pass(*engine, [&](int i) {
+    float sink = engine->predict(xs[static_cast<std::size_t>(i % 226)]).score;
     sink += engine->predict(xs[0], &p).score;
     if (i % 50 == 0) engine->predict_batch(xs.data(), 226, scores.data());
-  }
-  EXPECT_EQ(guard.counts().allocations, 0);
-  EXPECT_EQ(guard.counts().minor_page_faults, 0);
-  EXPECT_TRUE(std::isfinite(sink));
+    return sink;
+  });
 }
 
 TEST(Engine, non_finite_features_or_no_model_give_not_ok_and_nan) {
@@ -360,22 +373,16 @@ TEST(EnginePrecision, int8_predict_and_sweep_make_no_heap_allocation) {
   for (auto& x : xs) x = random_features(rng);
   std::vector<float> scores(xs.size());
   std::array<float, kScoreClasses> p{};
-  engine->predict_batch(xs.data(), 226, scores.data(), EnginePrecision::kInt8);  // warm-up
-  (void)engine->predict(xs[0], EnginePrecision::kInt8, &p);
-  ::proxbase::testing::AllocationGuard guard;
-  float sink = 0.0f;
-  for (int i = 0; i < 1000; ++i) {
-    sink += engine->predict(xs[static_cast<std::size_t>(i % 226)], EnginePrecision::kInt8).score;
+  expect_no_allocation_after_one_pass(*engine, [&](int i) {
+    float sink = engine->predict(xs[static_cast<std::size_t>(i % 226)], EnginePrecision::kInt8).score;
     sink += engine->predict(xs[0], EnginePrecision::kInt8, &p).score;
     sink += engine->predict(xs[1]).score;
     if (i % 50 == 0) {
       engine->predict_batch(xs.data(), 226, scores.data(), EnginePrecision::kInt8);
       engine->predict_batch(xs.data(), 226, scores.data());
     }
-  }
-  EXPECT_EQ(guard.counts().allocations, 0);
-  EXPECT_EQ(guard.counts().minor_page_faults, 0);
-  EXPECT_TRUE(std::isfinite(sink));
+    return sink;
+  });
 }
 
 TEST(EnginePrecision, a_smaller_network_runs_int8_too) {
