@@ -15,7 +15,7 @@ proxbase_rt_target(proxbase_control_rt)
 add_library(proxbase_control_config STATIC config/robot_config.cpp config/drive_eds.cpp)
 target_include_directories(proxbase_control_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(proxbase_control_config PUBLIC proxbase_control_rt proxbase_install_paths
-  PRIVATE yaml-cpp Boost::boost)
+  proxbase_firmware_if PRIVATE yaml-cpp Boost::boost)
 proxbase_target_warnings(proxbase_control_config)
 proxbase_product_target(proxbase_control_config)
 

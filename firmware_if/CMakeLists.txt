@@ -3,6 +3,7 @@
 set(firmware_if_sources
   src/cia402.cpp
   src/canopen_codec.cpp
+  src/pdo_layout.cpp
   src/in_process_bus.cpp
   src/socket_can_bus.cpp
   src/cia402_drive.cpp

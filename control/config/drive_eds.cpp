@@ -11,6 +11,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "proxbase/firmware_if/pdo_layout.hpp"
+
 namespace proxbase::control {
 namespace {
 
@@ -65,6 +67,89 @@ std::uint32_t number(const std::string& path, const std::string& where, const st
   return static_cast<std::uint32_t>(v);
 }
 
+namespace fw = firmware_if;
+
+// The mapping of PDO `base + k` as the file gives it (DCF ParameterValue first).
+fw::PdoMap read_mapping(const pt::ptree& ini, const std::string& path, unsigned index, EdsDriveData& d) {
+  char name[16];
+  const auto value = [&](unsigned sub) -> std::optional<std::uint32_t> {
+    std::snprintf(name, sizeof name, "%04Xsub%u", index, sub);
+    const pt::ptree* s = section(ini, name);
+    for (const char* key : {"ParameterValue", "DefaultValue"}) {
+      if (auto v = entry(s, key)) {
+        const std::uint32_t n = number(path, std::string("[") + name + "] " + key, *v);
+        d.read.push_back(std::string("[") + name + "] " + key + " = " + hex8(n));
+        return n;
+      }
+    }
+    return std::nullopt;
+  };
+  fw::PdoMap m;
+  const auto count = value(0);
+  const unsigned n = count ? std::min<std::uint32_t>(*count, fw::kMaxPdoEntries) : fw::kMaxPdoEntries;
+  for (unsigned sub = 1; sub <= n; ++sub) {
+    const auto v = value(sub);
+    if (!v || *v == 0) {
+      if (!count) break;  // no count given: the leading non-zero entries
+      continue;
+    }
+    m.entries[m.count++] = fw::PdoEntry::from_mapping_value(*v);
+  }
+  return m;
+}
+
+bool maps(const fw::PdoMap& m, std::uint16_t index) {
+  for (const auto& e : m.used()) {
+    if (e.index == index) return true;
+  }
+  return false;
+}
+
+// A fixed mapping: the layout keys from the file's mapping objects.
+void read_fixed_layout(const pt::ptree& ini, const std::string& path, EdsDriveData& d) {
+  fw::PdoSet from_rpdo, from_tpdo, rpdo, tpdo;
+  for (int k = 0; k < fw::kMaxPdos; ++k) {
+    from_rpdo.pdo[static_cast<std::size_t>(k)] = read_mapping(ini, path, 0x1600u + static_cast<unsigned>(k), d);
+    from_tpdo.pdo[static_cast<std::size_t>(k)] = read_mapping(ini, path, 0x1A00u + static_cast<unsigned>(k), d);
+  }
+  for (const fw::PdoMap& m : from_rpdo.pdo) {
+    if (m.count == 2 && maps(m, fw::od::kControlword) && maps(m, fw::od::kTargetVelocity)) {
+      rpdo.pdo[static_cast<std::size_t>(&m - from_rpdo.pdo.data())] = m;
+      break;
+    }
+  }
+  int feedback = -1;
+  for (int k = 0; k < fw::kMaxPdos && feedback < 0; ++k) {
+    const fw::PdoMap& m = from_tpdo.pdo[static_cast<std::size_t>(k)];
+    if (maps(m, fw::od::kStatusword) && maps(m, fw::od::kVelocityActualValue)) feedback = k;
+  }
+  if (feedback >= 0) {
+    tpdo.pdo[static_cast<std::size_t>(feedback)] = from_tpdo.pdo[static_cast<std::size_t>(feedback)];
+    if (!maps(tpdo.pdo[static_cast<std::size_t>(feedback)], fw::od::kPositionActualValue)) {
+      for (int k = 0; k < fw::kMaxPdos; ++k) {
+        if (maps(from_tpdo.pdo[static_cast<std::size_t>(k)], fw::od::kPositionActualValue)) {
+          tpdo.pdo[static_cast<std::size_t>(k)] = from_tpdo.pdo[static_cast<std::size_t>(k)];
+          break;
+        }
+      }
+    }
+  }
+  const std::string r = fw::validate_pdo_set(rpdo, fw::PdoDirection::kRpdo);
+  const std::string t = fw::validate_pdo_set(tpdo, fw::PdoDirection::kTpdo);
+  if (r.empty()) {
+    d.rpdo_layout = fw::format_pdo_set(rpdo);
+  } else {
+    d.missing.push_back("a fixed RPDO mapping (0x1600..0x1603) usable as rpdo_layout: " + r +
+                        " (rpdo_layout left at the default: set it by hand)");
+  }
+  if (t.empty()) {
+    d.tpdo_layout = fw::format_pdo_set(tpdo);
+  } else {
+    d.missing.push_back("a fixed TPDO mapping (0x1A00..0x1A03) usable as tpdo_layout: " + t +
+                        " (tpdo_layout left at the default: set it by hand)");
+  }
+}
+
 }  // namespace
 
 EdsDriveData read_drive_eds(const std::string& path) {
@@ -104,16 +189,20 @@ EdsDriveData read_drive_eds(const std::string& path) {
   value("1018sub1", "VendorNumber", d.vendor_id);
   value("1018sub2", "ProductNumber", d.product_code);
 
-  for (const char* sec : {"1600sub1", "1A00sub1", "1A01sub1"}) {
+  for (const char* sec : {"1600sub1", "1A00sub1", "1A01sub1", "1601sub1", "1602sub1", "1603sub1",
+                          "1A02sub1", "1A03sub1"}) {
+    const bool reported = std::string_view(sec) == "1600sub1" || std::string_view(sec) == "1A00sub1" ||
+                          std::string_view(sec) == "1A01sub1";
     const auto access = entry(section(ini, sec), "AccessType");
     if (!access) {
-      d.missing.push_back(std::string("[") + sec + "] AccessType");
+      if (reported) d.missing.push_back(std::string("[") + sec + "] AccessType");
       continue;
     }
     d.read.push_back(std::string("[") + sec + "] AccessType = " + *access);
     const std::string a = lower(*access);
     if (a == "ro" || a == "const") d.pdo_mapping = "verify";
   }
+  if (d.pdo_mapping == "verify") read_fixed_layout(ini, path, d);
   return d;
 }
 
@@ -128,6 +217,8 @@ std::string drive_data_yaml(const EdsDriveData& d, const std::vector<std::string
     y += "    vendor_id: " + hex8(d.vendor_id) + "\n";
     y += "    product_code: " + hex8(d.product_code) + "\n";
     y += "    pdo_mapping: " + d.pdo_mapping + "\n";
+    y += "    rpdo_layout: '" + d.rpdo_layout + "'\n";
+    y += "    tpdo_layout: '" + d.tpdo_layout + "'\n";
   }
   return y;
 }

@@ -28,13 +28,17 @@ constexpr ParamSpec kTable[] = {
   {"drives.left.device_type", ParamType::kInt, "0x00020192", "", 0, 4294967295.0, "", "expected 0x1000 device type of the left drive (EDS [1000] DefaultValue; 0x00020192 = CiA 402 servo drive); a mismatch refuses start; 0 = not checked"},
   {"drives.left.vendor_id", ParamType::kInt, "0x00505842", "", 0, 4294967295.0, "", "expected 0x1018 sub 1 vendor id (EDS [1018sub1]); the default is hil_sim's simulated drive: set your drive's (proxbase drives import FILE.eds); 0 = not checked"},
   {"drives.left.product_code", ParamType::kInt, "0x00000402", "", 0, 4294967295.0, "", "expected 0x1018 sub 2 product code (EDS [1018sub2]); the default is hil_sim's simulated drive; 0 = not checked"},
-  {"drives.left.pdo_mapping", ParamType::kString, "write", "", 0, 0, "write|verify", "PDO layout of canopen_codec.hpp (RPDO1 controlword + target velocity, TPDO1 statusword + velocity actual, TPDO2 position actual): write it by the CiA 301 mapping procedure, or verify a drive's fixed (read-only) mapping is exactly it"},
+  {"drives.left.pdo_mapping", ParamType::kString, "write", "", 0, 0, "write|verify", "how the left drive gets its PDO layout (drives.left.rpdo_layout / tpdo_layout): write it by the CiA 301 mapping procedure, or verify that a drive's fixed (read-only) mapping is exactly it (a mismatch refuses start naming node, PDO and what was found)"},
+  {"drives.left.rpdo_layout", ParamType::kString, "'1: 0x6040 0x60FF'", "", 0, 0, "", "RPDO layout of the left drive: 'N: entries' per RPDO (1..4), ';' between PDOs, an entry 0xIIII[:sub][/bits]; 0x6040 controlword and 0x60FF target velocity exactly once, on the same RPDO, nothing else (quote it in YAML)"},
+  {"drives.left.tpdo_layout", ParamType::kString, "'1: 0x6041 0x606C; 2: 0x6064'", "", 0, 0, "", "TPDO layout of the left drive: 0x6041 statusword and 0x606C velocity actual on the same TPDO (its age is the supervised feedback age, watchdog.feedback_max_age_periods), 0x6064 position actual on any; other objects allowed and skipped by their length (unknown ones need /bits, e.g. 0x2010/16); sizes as the object dictionary's, at most 64 bits per PDO"},
   {"drives.right.sdo_timeout_s", ParamType::kDouble, "1.0", "s", 0.01, 10.0, "", "as drives.left.sdo_timeout_s, for the right drive"},
   {"drives.right.sdo_retries", ParamType::kInt, "2", "", 0, 10, "", "as drives.left.sdo_retries"},
   {"drives.right.device_type", ParamType::kInt, "0x00020192", "", 0, 4294967295.0, "", "as drives.left.device_type"},
   {"drives.right.vendor_id", ParamType::kInt, "0x00505842", "", 0, 4294967295.0, "", "as drives.left.vendor_id"},
   {"drives.right.product_code", ParamType::kInt, "0x00000402", "", 0, 4294967295.0, "", "as drives.left.product_code"},
   {"drives.right.pdo_mapping", ParamType::kString, "write", "", 0, 0, "write|verify", "as drives.left.pdo_mapping"},
+  {"drives.right.rpdo_layout", ParamType::kString, "'1: 0x6040 0x60FF'", "", 0, 0, "", "as drives.left.rpdo_layout"},
+  {"drives.right.tpdo_layout", ParamType::kString, "'1: 0x6041 0x606C; 2: 0x6064'", "", 0, 0, "", "as drives.left.tpdo_layout"},
   {"drives.gear_ratio", ParamType::kDouble, "10.0", "motor rev / wheel rev", 0.01, 1000.0, "", "gearbox reduction between motor and wheel"},
   {"drives.encoder_counts_per_rev", ParamType::kInt, "4096", "counts / motor rev", 1, 1e9, "", "position actual (0x6064) counts per motor turn"},
   {"drives.velocity_unit", ParamType::kString, "counts_per_s", "", 0, 0, "counts_per_s|rpm", "unit of target velocity 0x60FF and velocity actual 0x606C (motor side)"},
@@ -142,8 +146,10 @@ std::string range_text(const ParamSpec& spec) {
 // Converts one scalar per its spec; returns an error message or "".
 std::string convert(const ParamSpec& spec, const YAML::Node& node, Value& out) {
   if (!node.IsScalar()) {
+    const bool layout = spec.key.ends_with("_layout");
     return key_error(spec.key, std::string("expected ") + to_string(spec.type) + ", got " +
-                                   describe(node));
+                                   describe(node) +
+                                   (layout && node.IsMap() ? " (quote the layout, e.g. '1: 0x6041 0x606C; 2: 0x6064')" : ""));
   }
   const std::string& text = node.Scalar();
   switch (spec.type) {
@@ -267,6 +273,8 @@ RobotConfig build(const Values& v) {
     w.vendor_id = u32(v, k + "vendor_id");
     w.product_code = u32(v, k + "product_code");
     w.pdo_mapping = text(v, k + "pdo_mapping");
+    w.rpdo_layout = text(v, k + "rpdo_layout");
+    w.tpdo_layout = text(v, k + "tpdo_layout");
   }
   c.gear_ratio = num(v, "drives.gear_ratio");
   c.encoder_counts_per_rev = integer(v, "drives.encoder_counts_per_rev");
@@ -363,6 +371,23 @@ void cross_check(const RobotConfig& c, std::vector<std::string>& errors) {
           "must cover at least two loop periods (1 / loop.rate_hz)");
 }
 
+// drives.<side>.rpdo_layout / tpdo_layout: text -> PdoLayout, each error naming its key.
+void parse_layouts(RobotConfig& c, std::vector<std::string>& errors) {
+  namespace fw = firmware_if;
+  for (const char* side : {"left", "right"}) {
+    WheelDriveConfig& w = std::string_view(side) == "left" ? c.left : c.right;
+    const std::string k = std::string("drives.") + side + ".";
+    for (const auto d : {fw::PdoDirection::kRpdo, fw::PdoDirection::kTpdo}) {
+      const bool r = d == fw::PdoDirection::kRpdo;
+      const std::string key = k + (r ? "rpdo_layout" : "tpdo_layout");
+      fw::PdoSet& set = r ? w.pdo_layout.rpdo : w.pdo_layout.tpdo;
+      std::string err = fw::parse_pdo_set(r ? w.rpdo_layout : w.tpdo_layout, set);
+      if (err.empty()) err = fw::validate_pdo_set(set, d);
+      if (!err.empty()) errors.push_back(key_error(key, "'" + (r ? w.rpdo_layout : w.tpdo_layout) + "': " + err));
+    }
+  }
+}
+
 RobotConfig parse_node(const YAML::Node& root) {
   std::vector<std::string> errors;
   Values values = defaults();
@@ -373,6 +398,7 @@ RobotConfig parse_node(const YAML::Node& root) {
   }
   if (!errors.empty()) throw ConfigError(std::move(errors));
   RobotConfig config = build(values);
+  parse_layouts(config, errors);
   cross_check(config, errors);
   if (!errors.empty()) throw ConfigError(std::move(errors));
   return config;

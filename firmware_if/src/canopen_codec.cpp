@@ -397,4 +397,135 @@ DecodeResult<Tpdo2> decode_tpdo2(const CanFrame& f) noexcept {
   return Tpdo2{cob.node_id, static_cast<std::int32_t>(get_u32_le(f.data))};
 }
 
+// --- PDOs driven by a layout ----------------------------------------------------------------------
+CanFrame encode_pdo(std::uint32_t cob_id, const PdoMap& map, std::span<const std::uint32_t> raw) noexcept {
+  CanFrame f{};
+  f.id = cob_id & kCanStandardIdMask;
+  std::size_t offset = 0;
+  for (std::uint8_t i = 0; i < map.count && i < kMaxPdoEntries; ++i) {
+    const std::size_t len = map.entries[i].bits / 8u;
+    const std::uint32_t v = i < raw.size() ? raw[i] : 0u;
+    for (std::size_t b = 0; b < len && offset < f.data.size(); ++b) {
+      f.data[offset++] = static_cast<std::uint8_t>(b < 4 ? (v >> (8 * b)) : 0u);
+    }
+  }
+  f.dlc = static_cast<std::uint8_t>(offset);
+  return f;
+}
+
+DecodeResult<PdoValues> decode_pdo(const PdoMap& map, const CanFrame& f) noexcept {
+  if (!data_frame(f)) return kNotData;
+  if (f.dlc < map.bytes() || map.bytes() > 8) {
+    return error(DecodeErrorCode::kWrongDlc, "PDO shorter than its mapping");
+  }
+  PdoValues out;
+  std::size_t offset = 0;
+  for (std::uint8_t i = 0; i < map.count && i < kMaxPdoEntries; ++i) {
+    const std::size_t len = map.entries[i].bits / 8u;
+    std::uint32_t v = 0;
+    for (std::size_t b = 0; b < len && offset < f.data.size(); ++b, ++offset) {
+      if (b < 4) v |= static_cast<std::uint32_t>(f.data[offset]) << (8 * b);
+    }
+    out.raw[i] = v;
+    out.count = static_cast<std::uint8_t>(i + 1);
+  }
+  return out;
+}
+
+namespace {
+void put_field(CanFrame& f, const PdoField& field, std::uint32_t v) noexcept {
+  for (std::size_t b = 0; b < field.bytes && field.offset + b < f.data.size(); ++b) {
+    f.data[field.offset + b] = static_cast<std::uint8_t>(v >> (8 * b));
+  }
+}
+std::uint32_t get_field(const CanFrame& f, const PdoField& field) noexcept {
+  std::uint32_t v = 0;
+  for (std::size_t b = 0; b < field.bytes && b < 4 && field.offset + b < f.data.size(); ++b) {
+    v |= static_cast<std::uint32_t>(f.data[field.offset + b]) << (8 * b);
+  }
+  return v;
+}
+// The PDO number (1..4) of a pre-defined PDO COB-ID in direction d; 0 for any other kind.
+int pdo_number(const CobId& cob, PdoDirection d) noexcept {
+  if (d == PdoDirection::kTpdo) {
+    switch (cob.kind) {
+      case CobKind::kTpdo1: return 1;
+      case CobKind::kTpdo2: return 2;
+      case CobKind::kTpdo3: return 3;
+      case CobKind::kTpdo4: return 4;
+      default: return 0;
+    }
+  }
+  switch (cob.kind) {
+    case CobKind::kRpdo1: return 1;
+    case CobKind::kRpdo2: return 2;
+    case CobKind::kRpdo3: return 3;
+    case CobKind::kRpdo4: return 4;
+    default: return 0;
+  }
+}
+}  // namespace
+
+CanFrame encode_command_rpdo(const PdoPlan& plan, const Rpdo1& m) noexcept {
+  const int n = plan.command_rpdo >= 1 && plan.command_rpdo <= kMaxPdos ? plan.command_rpdo : 1;
+  CanFrame f = frame_for(pdo_cob_id(PdoDirection::kRpdo, n, 0), m.node_id,
+                         plan.rpdo_dlc[static_cast<std::size_t>(n - 1)]);
+  put_field(f, plan.controlword, m.controlword);
+  put_field(f, plan.target_velocity, static_cast<std::uint32_t>(m.target_velocity));
+  return f;
+}
+
+DecodeResult<Rpdo1> decode_command_rpdo(const PdoPlan& plan, const CanFrame& f) noexcept {
+  if (!data_frame(f)) return kNotData;
+  const CobId cob = classify_cob_id(f.id);
+  if (pdo_number(cob, PdoDirection::kRpdo) != plan.command_rpdo || plan.command_rpdo == 0) {
+    return error(DecodeErrorCode::kWrongCobId, "not the layout's command RPDO");
+  }
+  if (f.dlc != plan.rpdo_dlc[static_cast<std::size_t>(plan.command_rpdo - 1)]) {
+    return error(DecodeErrorCode::kWrongDlc, "command RPDO length differs from the layout's");
+  }
+  return Rpdo1{cob.node_id, static_cast<std::uint16_t>(get_field(f, plan.controlword)),
+               static_cast<std::int32_t>(get_field(f, plan.target_velocity))};
+}
+
+DecodeResult<TpdoFeedback> decode_feedback_tpdo(const PdoPlan& plan, const CanFrame& f) noexcept {
+  if (!data_frame(f)) return kNotData;
+  const CobId cob = classify_cob_id(f.id);
+  const int n = pdo_number(cob, PdoDirection::kTpdo);
+  if (n == 0 || plan.tpdo_dlc[static_cast<std::size_t>(n - 1)] == 0) {
+    return error(DecodeErrorCode::kWrongCobId, "not a TPDO of the layout");
+  }
+  if (f.dlc != plan.tpdo_dlc[static_cast<std::size_t>(n - 1)]) {
+    return error(DecodeErrorCode::kWrongDlc, "TPDO length differs from the layout's");
+  }
+  TpdoFeedback t;
+  t.node_id = cob.node_id;
+  t.pdo = static_cast<std::uint8_t>(n);
+  if (plan.feedback_tpdo == n) {
+    t.has_status_velocity = true;
+    t.statusword = static_cast<std::uint16_t>(get_field(f, plan.statusword));
+    t.velocity_actual = static_cast<std::int32_t>(get_field(f, plan.velocity_actual));
+  }
+  if (plan.position_tpdo == n) {
+    t.has_position = true;
+    t.position_actual = static_cast<std::int32_t>(get_field(f, plan.position_actual));
+  }
+  return t;
+}
+
+CanFrame encode_feedback_tpdo(const PdoLayout& layout, int number, std::uint8_t node,
+                              std::uint16_t statusword, std::int32_t velocity_actual,
+                              std::int32_t position_actual) noexcept {
+  const int n = number >= 1 && number <= kMaxPdos ? number : 1;
+  const PdoMap& m = layout.tpdo.pdo[static_cast<std::size_t>(n - 1)];
+  std::array<std::uint32_t, kMaxPdoEntries> raw{};
+  for (std::uint8_t i = 0; i < m.count && i < kMaxPdoEntries; ++i) {
+    const std::uint16_t index = m.entries[i].index;
+    if (index == od::kStatusword) raw[i] = statusword;
+    else if (index == od::kVelocityActualValue) raw[i] = static_cast<std::uint32_t>(velocity_actual);
+    else if (index == od::kPositionActualValue) raw[i] = static_cast<std::uint32_t>(position_actual);
+  }
+  return encode_pdo(pdo_cob_id(PdoDirection::kTpdo, n, node), m, raw);
+}
+
 }  // namespace proxbase::firmware_if

@@ -39,6 +39,11 @@ const char* to_string(PdoMappingMode m) noexcept {
 
 Cia402Drive::Cia402Drive(const Cia402DriveConfig& config) noexcept : config_(config) {
   if (config_.clock == nullptr) config_.clock = &monotonic_now;
+  if (!resolve_pdo_plan(config_.pdo_layout, plan_)) {
+    // validate_config() names the problem and configure() refuses; until then the RT half
+    // uses the default layout rather than an unresolved one.
+    resolve_pdo_plan(PdoLayout::defaults(), plan_);
+  }
 }
 
 std::string Cia402Drive::validate_config() const {
@@ -71,6 +76,7 @@ std::string Cia402Drive::validate_config() const {
     return "SDO timeout, state transition timeout and start-up cycle must be > 0";
   }
   if (config_.sdo_retries < 0 || config_.sdo_retries > 10) return "SDO retries must be 0..10";
+  if (std::string e = validate_pdo_layout(config_.pdo_layout); !e.empty()) return "PDO layout: " + e;
   return {};
 }
 
@@ -85,29 +91,34 @@ bool Cia402Drive::handle_frame(const CanFrame& frame, TimeNs now_ns) noexcept {
   const CobId cob = classify_cob_id(frame.id);
   if (cob.node_id != config_.node_id) return false;
   switch (cob.kind) {
-    case CobKind::kTpdo1: {
-      const auto m = decode_tpdo1(frame);
-      if (!m) break;
-      velocity_counts_ = m->velocity_actual;
-      velocity_mps_ = counts_per_s_to_mps(config_.wheel, velocity_counts_);
-      ++tpdo1_count_;
-      tpdo1_rx_ns_ = now_ns;
-      on_statusword(m->statusword);
-      return true;
-    }
-    case CobKind::kTpdo2: {
-      const auto m = decode_tpdo2(frame);
-      if (!m) break;
-      if (!have_position_) {
-        position_unwrapped_ = m->position_actual;
-        have_position_ = true;
-      } else {
-        // Difference in 32-bit two's complement: correct across the i32 wrap.
-        const auto delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(m->position_actual) -
-                                                     static_cast<std::uint32_t>(position_counts_));
-        position_unwrapped_ += delta;
+    case CobKind::kTpdo1:
+    case CobKind::kTpdo2:
+    case CobKind::kTpdo3:
+    case CobKind::kTpdo4: {
+      const auto m = decode_feedback_tpdo(plan_, frame);
+      if (!m) {
+        if (m.error().code == DecodeErrorCode::kWrongCobId) return false;  // a PDO not in the layout
+        break;
       }
-      position_counts_ = m->position_actual;
+      if (m->has_position) {
+        if (!have_position_) {
+          position_unwrapped_ = m->position_actual;
+          have_position_ = true;
+        } else {
+          // Difference in 32-bit two's complement: correct across the i32 wrap.
+          const auto delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(m->position_actual) -
+                                                       static_cast<std::uint32_t>(position_counts_));
+          position_unwrapped_ += delta;
+        }
+        position_counts_ = m->position_actual;
+      }
+      if (m->has_status_velocity) {
+        velocity_counts_ = m->velocity_actual;
+        velocity_mps_ = counts_per_s_to_mps(config_.wheel, velocity_counts_);
+        ++tpdo1_count_;
+        tpdo1_rx_ns_ = now_ns;
+        on_statusword(m->statusword);
+      }
       return true;
     }
     case CobKind::kHeartbeat: {
@@ -227,7 +238,7 @@ void Cia402Drive::make_rpdo(CanFrame& out) noexcept {
   r.node_id = config_.node_id;
   r.controlword = cw;
   r.target_velocity = moving_allowed ? mps_to_counts_per_s(config_.wheel, target_mps_) : 0;
-  out = encode_rpdo1(r);
+  out = encode_command_rpdo(plan_, r);
 }
 
 double Cia402Drive::position_m() const noexcept {
@@ -373,25 +384,27 @@ std::string Cia402Drive::check_identity(CanBus& bus) {
   return {};
 }
 
-std::string Cia402Drive::verify_pdo_mapping(CanBus& bus, std::uint16_t index,
-                                            std::span<const std::uint32_t> entries) {
+std::string Cia402Drive::verify_pdo_mapping(CanBus& bus, PdoDirection d, int number, const PdoMap& want) {
+  const std::uint16_t index = pdo_mapping_index(d, number);
   SdoValue count;
   if (std::string e = sdo_read(bus, index, 0, count); !e.empty()) return e;
-  std::string why;
-  if (count.raw() != entries.size()) {
-    why = "maps " + std::to_string(count.raw()) + " objects, the layout " + std::to_string(entries.size());
-  }
-  for (std::size_t i = 0; why.empty() && i < entries.size(); ++i) {
+  PdoMap found;
+  found.count = static_cast<std::uint8_t>(std::min<std::uint32_t>(count.raw(), kMaxPdoEntries));
+  for (std::uint8_t i = 0; i < found.count; ++i) {
     SdoValue v;
-    const auto sub = static_cast<std::uint8_t>(i + 1);
-    if (std::string e = sdo_read(bus, index, sub, v); !e.empty()) return e;
-    if (v.raw() != entries[i]) {
-      why = "entry " + std::to_string(sub) + " is " + hex(v.raw(), 8) + ", the layout " + hex(entries[i], 8);
-    }
+    if (std::string e = sdo_read(bus, index, static_cast<std::uint8_t>(i + 1), v); !e.empty()) return e;
+    found.entries[i] = PdoEntry::from_mapping_value(v.raw());
   }
-  if (why.empty()) return {};
-  return describe(("PDO mapping " + hex(index, 4) + " (" + od::object_name(index) + "): " + why +
-                   " (pdo_mapping verify: the drive's fixed mapping must be canopen_codec.hpp's layout)").c_str());
+  if (found == want && count.raw() <= kMaxPdoEntries) return {};
+  PdoSet as_found;
+  as_found.pdo[static_cast<std::size_t>(number - 1)] = found;
+  return describe(("PDO mapping " + hex(index, 4) + " (" + od::object_name(index) + "): the drive maps " +
+                   std::to_string(count.raw()) + (count.raw() == 1 ? " object (" : " objects (") +
+                   describe_pdo_map(found) + "), the layout " + std::to_string(want.count) + " (" +
+                   describe_pdo_map(want) + "); pdo_mapping verify needs the drive's fixed mapping in the " +
+                   (d == PdoDirection::kRpdo ? "rpdo_layout" : "tpdo_layout") + ": as found, " +
+                   to_string(d) + std::to_string(number) +
+                   (found.count == 0 ? std::string(" maps nothing") : " is '" + format_pdo_set(as_found) + "'")).c_str());
 }
 
 std::string Cia402Drive::release(CanBus& bus, CanopenMaster& master) {
@@ -429,44 +442,57 @@ std::string Cia402Drive::configure(CanBus& bus) {
       {od::kQuickStopOptionCode, 0, SdoValue::i16(config_.quick_stop_option_code)},
       {od::kAbortConnectionOptionCode, 0, SdoValue::i16(config_.abort_connection_option)},
       {od::kTargetVelocity, 0, SdoValue::i32(0)},
-      // RPDO1: disable, clear mapping, map, count, sync, enable (CiA 301 mapping procedure).
-      {od::kRpdo1Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobRpdo1Base + n))},
-      {od::kRpdo1Mapping, 0, SdoValue::u8(0)},
-      {od::kRpdo1Mapping, 1, u32(od::kRpdo1MappingEntries[0])},
-      {od::kRpdo1Mapping, 2, u32(od::kRpdo1MappingEntries[1])},
-      {od::kRpdo1Mapping, 0, SdoValue::u8(2)},
-      {od::kRpdo1Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
-      {od::kRpdo1Communication, od::kPdoCobIdSub, u32(kCobRpdo1Base + n)},
-      // TPDO1
-      {od::kTpdo1Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobTpdo1Base + n))},
-      {od::kTpdo1Mapping, 0, SdoValue::u8(0)},
-      {od::kTpdo1Mapping, 1, u32(od::kTpdo1MappingEntries[0])},
-      {od::kTpdo1Mapping, 2, u32(od::kTpdo1MappingEntries[1])},
-      {od::kTpdo1Mapping, 0, SdoValue::u8(2)},
-      {od::kTpdo1Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
-      {od::kTpdo1Communication, od::kPdoCobIdSub, u32(kCobTpdo1Base + n)},
-      // TPDO2
-      {od::kTpdo2Communication, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | (kCobTpdo2Base + n))},
-      {od::kTpdo2Mapping, 0, SdoValue::u8(0)},
-      {od::kTpdo2Mapping, 1, u32(od::kTpdo2MappingEntries[0])},
-      {od::kTpdo2Mapping, 0, SdoValue::u8(1)},
-      {od::kTpdo2Communication, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery)},
-      {od::kTpdo2Communication, od::kPdoCobIdSub, u32(kCobTpdo2Base + n)},
-      // Heartbeats last: once the consumer runs, the master must already be producing.
+  };
+  for (const Write& w : writes) {
+    if (std::string e = sdo_write(bus, w.index, w.sub, w.value); !e.empty()) return e;
+  }
+  // The PDOs of the layout, RPDOs then TPDOs, each by the CiA 301 mapping procedure: disable,
+  // clear the mapping, map, count, synchronous transmission, enable. With kVerify the mapping
+  // objects are read and compared instead (fixed mapping), the communication still written.
+  const bool write_mapping = config_.pdo_mapping == PdoMappingMode::kWrite;
+  for (const PdoDirection d : {PdoDirection::kRpdo, PdoDirection::kTpdo}) {
+    const PdoSet& set = d == PdoDirection::kRpdo ? config_.pdo_layout.rpdo : config_.pdo_layout.tpdo;
+    for (int k = 1; k <= kMaxPdos; ++k) {
+      const PdoMap& m = set.pdo[static_cast<std::size_t>(k - 1)];
+      if (m.count == 0) continue;
+      const std::uint16_t comm = pdo_communication_index(d, k);
+      const std::uint16_t map = pdo_mapping_index(d, k);
+      const std::uint32_t cob = pdo_cob_id(d, k, n);
+      if (std::string e = sdo_write(bus, comm, od::kPdoCobIdSub, u32(od::kPdoCobIdDisabled | cob)); !e.empty()) return e;
+      if (write_mapping) {
+        if (std::string e = sdo_write(bus, map, 0, SdoValue::u8(0)); !e.empty()) return e;
+        for (std::uint8_t i = 0; i < m.count; ++i) {
+          if (std::string e = sdo_write(bus, map, static_cast<std::uint8_t>(i + 1), u32(m.entries[i].mapping_value()));
+              !e.empty()) {
+            return e;
+          }
+        }
+        if (std::string e = sdo_write(bus, map, 0, SdoValue::u8(m.count)); !e.empty()) return e;
+      }
+      if (std::string e = sdo_write(bus, comm, od::kPdoTransmissionTypeSub, SdoValue::u8(od::kPdoTransmissionSyncEvery));
+          !e.empty()) {
+        return e;
+      }
+      if (std::string e = sdo_write(bus, comm, od::kPdoCobIdSub, u32(cob)); !e.empty()) return e;
+    }
+  }
+  if (!write_mapping) {
+    for (const PdoDirection d : {PdoDirection::kRpdo, PdoDirection::kTpdo}) {
+      const PdoSet& set = d == PdoDirection::kRpdo ? config_.pdo_layout.rpdo : config_.pdo_layout.tpdo;
+      for (int k = 1; k <= kMaxPdos; ++k) {
+        const PdoMap& m = set.pdo[static_cast<std::size_t>(k - 1)];
+        if (m.count == 0) continue;
+        if (std::string e = verify_pdo_mapping(bus, d, k, m); !e.empty()) return e;
+      }
+    }
+  }
+  // Heartbeats last: once the consumer runs, the master must already be producing.
+  const Write heartbeats[] = {
       {od::kProducerHeartbeatTime, 0, SdoValue::u16(static_cast<std::uint16_t>(config_.drive_heartbeat_period.count()))},
       {od::kConsumerHeartbeatTime, 1, u32(consumer)},
   };
-  const bool write_mapping = config_.pdo_mapping == PdoMappingMode::kWrite;
-  for (const Write& w : writes) {
-    const bool mapping_object = w.index == od::kRpdo1Mapping || w.index == od::kTpdo1Mapping ||
-                                w.index == od::kTpdo2Mapping;
-    if (mapping_object && !write_mapping) continue;
+  for (const Write& w : heartbeats) {
     if (std::string e = sdo_write(bus, w.index, w.sub, w.value); !e.empty()) return e;
-  }
-  if (!write_mapping) {
-    if (std::string e = verify_pdo_mapping(bus, od::kRpdo1Mapping, od::kRpdo1MappingEntries); !e.empty()) return e;
-    if (std::string e = verify_pdo_mapping(bus, od::kTpdo1Mapping, od::kTpdo1MappingEntries); !e.empty()) return e;
-    if (std::string e = verify_pdo_mapping(bus, od::kTpdo2Mapping, od::kTpdo2MappingEntries); !e.empty()) return e;
   }
   SdoValue mode;
   if (std::string e = sdo_read(bus, od::kModesOfOperation, 0, mode); !e.empty()) return e;

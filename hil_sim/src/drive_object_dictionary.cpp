@@ -114,6 +114,10 @@ void DriveObjectDictionary::set_raw(std::uint16_t index, std::uint8_t sub, std::
   e->value = raw & mask;
 }
 
+void DriveObjectDictionary::set_writable(std::uint16_t index, std::uint8_t sub, bool writable) {
+  if (Entry* e = find(index, sub); e != nullptr) e->writable = writable;
+}
+
 void DriveObjectDictionary::set_default(std::uint16_t index, std::uint8_t sub, std::uint32_t raw) {
   Entry* e = find(index, sub);
   if (e == nullptr) return;

@@ -146,10 +146,33 @@ int main(int argc, char** argv) {
   app.add_option("--track-width", config.base.track_width_m, "wheel separation, m")->capture_default_str();
   app.add_flag("--left-inverted", left_inverted, "left motor mounted mirrored (+counts = backward)");
   app.add_flag("--right-inverted", right_inverted, "right motor mounted mirrored (+counts = backward)");
+  std::string pdo_layout_name = "default", rpdo_layout_text, tpdo_layout_text;
+  app.add_option("--pdo-layout", pdo_layout_name,
+                 "power-on PDO mapping: default (RPDO1 0x6040 0x60FF; TPDO1 0x6041 0x606C, TPDO2 0x6064) or "
+                 "other_maker (RPDO2 0x6040 0x60FF; TPDO1 0x6041 0x6061 0x606C, TPDO3 0x6064)")
+      ->check(CLI::IsMember({"default", "other_maker"}))->capture_default_str();
+  app.add_option("--rpdo-layout", rpdo_layout_text, "power-on RPDO mapping as drives.<side>.rpdo_layout, e.g. '2: 0x6040 0x60FF' (overrides --pdo-layout's)");
+  app.add_option("--tpdo-layout", tpdo_layout_text, "power-on TPDO mapping as drives.<side>.tpdo_layout, e.g. '1: 0x6041 0x6061 0x606C; 3: 0x6064'");
+  app.add_flag("--fixed-pdo-mapping", config.drive.fixed_pdo_mapping,
+               "the mapping objects 0x1600.. / 0x1A00.. are read-only (a drive whose mapping cannot be changed: the master needs pdo_mapping verify)");
   app.add_option("--seed", config.seed, "random seed for frame drops")->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = run until signalled)");
   CLI11_PARSE(app, argc, argv);
   config.drive.sdo_response_delay_s = sdo_delay_ms * 1e-3;
+  if (pdo_layout_name == "other_maker") config.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
+  for (const auto& [text, d] : {std::pair{rpdo_layout_text, firmware_if::PdoDirection::kRpdo},
+                                std::pair{tpdo_layout_text, firmware_if::PdoDirection::kTpdo}}) {
+    if (text.empty()) continue;
+    firmware_if::PdoSet& set = d == firmware_if::PdoDirection::kRpdo ? config.drive.pdo_layout.rpdo
+                                                                     : config.drive.pdo_layout.tpdo;
+    std::string err = firmware_if::parse_pdo_set(text, set);
+    if (err.empty()) err = firmware_if::validate_pdo_set(set, d);
+    if (!err.empty()) {
+      std::fprintf(stderr, "proxbase_hil_sim: --%s '%s': %s\n",
+                   d == firmware_if::PdoDirection::kRpdo ? "rpdo-layout" : "tpdo-layout", text.c_str(), err.c_str());
+      return 2;
+    }
+  }
 
   config.nodes.clear();
   for (int n : nodes) {

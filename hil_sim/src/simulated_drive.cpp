@@ -63,17 +63,34 @@ double ramp(double v, double target, double accel, double decel, double dt) {
   return v + std::copysign(step, target - v);
 }
 
+bool is_rpdo_mapping(std::uint16_t index) {
+  return index >= od::kRpdoMappingBase && index < od::kRpdoMappingBase + fw::kMaxPdos;
+}
 bool is_pdo_mapping(std::uint16_t index) {
-  return index == od::kRpdo1Mapping || index == od::kTpdo1Mapping || index == od::kTpdo2Mapping;
+  return is_rpdo_mapping(index) || (index >= od::kTpdoMappingBase && index < od::kTpdoMappingBase + fw::kMaxPdos);
 }
 bool is_pdo_communication(std::uint16_t index) {
-  return index == od::kRpdo1Communication || index == od::kTpdo1Communication ||
-         index == od::kTpdo2Communication;
+  return (index >= od::kRpdoCommunicationBase && index < od::kRpdoCommunicationBase + fw::kMaxPdos) ||
+         (index >= od::kTpdoCommunicationBase && index < od::kTpdoCommunicationBase + fw::kMaxPdos);
 }
 
 std::int64_t to_ns(double t_s) { return static_cast<std::int64_t>(std::llround(t_s * 1e9)); }
 
 }  // namespace
+
+fw::PdoLayout other_maker_pdo_layout() {
+  fw::PdoLayout l;
+  l.rpdo.pdo[1].count = 2;
+  l.rpdo.pdo[1].entries[0] = {od::kControlword, 0, 16};
+  l.rpdo.pdo[1].entries[1] = {od::kTargetVelocity, 0, 32};
+  l.tpdo.pdo[0].count = 3;
+  l.tpdo.pdo[0].entries[0] = {od::kStatusword, 0, 16};
+  l.tpdo.pdo[0].entries[1] = {od::kModesOfOperationDisplay, 0, 8};
+  l.tpdo.pdo[0].entries[2] = {od::kVelocityActualValue, 0, 32};
+  l.tpdo.pdo[2].count = 1;
+  l.tpdo.pdo[2].entries[0] = {od::kPositionActualValue, 0, 32};
+  return l;
+}
 
 SimulatedDrive::SimulatedDrive(const DriveConfig& config) : config_(config) {
   const std::uint32_t n = config_.node_id;
@@ -84,22 +101,26 @@ SimulatedDrive::SimulatedDrive(const DriveConfig& config) : config_(config) {
   od_.set_default(od::kIdentity, od::kIdentitySerialSub, config_.serial != 0 ? config_.serial : n);
   od_.set_default(od::kProducerHeartbeatTime, 0, 0);
   od_.set_default(od::kConsumerHeartbeatTime, 1, 0);
-  od_.set_default(od::kRpdo1Communication, od::kPdoCobIdSub, fw::kCobRpdo1Base + n);
-  od_.set_default(od::kRpdo1Communication, od::kPdoTransmissionTypeSub, od::kPdoTransmissionSyncEvery);
-  od_.set_default(od::kTpdo1Communication, od::kPdoCobIdSub, fw::kCobTpdo1Base + n);
-  od_.set_default(od::kTpdo1Communication, od::kPdoTransmissionTypeSub, od::kPdoTransmissionSyncEvery);
-  od_.set_default(od::kTpdo2Communication, od::kPdoCobIdSub, fw::kCobTpdo2Base + n);
-  od_.set_default(od::kTpdo2Communication, od::kPdoTransmissionTypeSub, od::kPdoTransmissionSyncEvery);
-  auto set_mapping = [this](std::uint16_t index, std::span<const std::uint32_t> entries) {
-    for (std::uint8_t s = 1; s <= 8; ++s) od_.set_default(index, s, 0);
-    for (std::size_t i = 0; i < entries.size(); ++i) {
-      od_.set_default(index, static_cast<std::uint8_t>(i + 1), entries[i]);
+  // PDOs 1..4 each way: the configured layout's mapping, predefined COB-IDs, synchronous; the
+  // PDOs it does not use disabled with an empty mapping.
+  for (const fw::PdoDirection d : {fw::PdoDirection::kRpdo, fw::PdoDirection::kTpdo}) {
+    const fw::PdoSet& set = d == fw::PdoDirection::kRpdo ? config_.pdo_layout.rpdo : config_.pdo_layout.tpdo;
+    for (int k = 1; k <= fw::kMaxPdos; ++k) {
+      const fw::PdoMap& m = set.pdo[static_cast<std::size_t>(k - 1)];
+      const std::uint16_t comm = fw::pdo_communication_index(d, k);
+      const std::uint16_t map = fw::pdo_mapping_index(d, k);
+      const std::uint32_t cob = fw::pdo_cob_id(d, k, static_cast<std::uint8_t>(n));
+      od_.set_default(comm, od::kPdoCobIdSub, m.count > 0 ? cob : (od::kPdoCobIdDisabled | cob));
+      od_.set_default(comm, od::kPdoTransmissionTypeSub, od::kPdoTransmissionSyncEvery);
+      for (std::uint8_t s = 1; s <= fw::kMaxPdoEntries; ++s) {
+        od_.set_default(map, s, s <= m.count ? m.entries[s - 1].mapping_value() : 0u);
+      }
+      od_.set_default(map, 0, m.count);
+      if (config_.fixed_pdo_mapping) {
+        for (std::uint8_t s = 0; s <= fw::kMaxPdoEntries; ++s) od_.set_writable(map, s, false);
+      }
     }
-    od_.set_default(index, 0, static_cast<std::uint32_t>(entries.size()));
-  };
-  set_mapping(od::kRpdo1Mapping, od::kRpdo1MappingEntries);
-  set_mapping(od::kTpdo1Mapping, od::kTpdo1MappingEntries);
-  set_mapping(od::kTpdo2Mapping, od::kTpdo2MappingEntries);
+  }
   od_.set_default(od::kQuickStopOptionCode, 0, static_cast<std::uint16_t>(config_.quick_stop_option));
   od_.set_default(od::kModesOfOperation, 0, 0);
   od_.set_default(od::kProfileAcceleration, 0, config_.profile_acceleration);
@@ -139,9 +160,9 @@ void SimulatedDrive::enter_nmt(fw::NmtState s) {
     s = fw::NmtState::kPreOperational;
     hb_consumer_armed_ = false;
     hb_consumer_timed_out_ = false;
-    rpdo_pending_ = false;
+    for (bool& p : rpdo_pending_) p = false;
     pending_sdo_.clear();  // a reset drops the transfers in progress
-    sync_count_[0] = sync_count_[1] = 0;
+    for (int& c : sync_count_) c = 0;
     const std::uint16_t period_ms = od_.get_u16(od::kProducerHeartbeatTime);
     next_heartbeat_t_ = t_ + period_ms * 1e-3;
   }
@@ -216,9 +237,12 @@ void SimulatedDrive::handle_frame(const fw::CanFrame& f, double t_s) {
     on_sdo(f);
     return;
   }
-  const std::uint32_t rpdo_cob = od_.get_u32(od::kRpdo1Communication, od::kPdoCobIdSub);
-  if ((rpdo_cob & od::kPdoCobIdDisabled) == 0 && f.id == (rpdo_cob & fw::kCanStandardIdMask)) {
-    on_rpdo(0, f);
+  for (int k = 0; k < fw::kMaxPdos; ++k) {
+    const std::uint32_t rpdo_cob = od_.get_u32(static_cast<std::uint16_t>(od::kRpdoCommunicationBase + k), od::kPdoCobIdSub);
+    if ((rpdo_cob & od::kPdoCobIdDisabled) == 0 && f.id == (rpdo_cob & fw::kCanStandardIdMask)) {
+      on_rpdo(k, f);
+      return;
+    }
   }
 }
 
@@ -282,11 +306,13 @@ void SimulatedDrive::on_heartbeat(const fw::CanFrame& f) {
 void SimulatedDrive::on_sync() {
   if (nmt_ != fw::NmtState::kOperational) return;
   // Synchronous RPDO data is actuated at the SYNC; TPDO inputs are sampled at the same instant.
-  if (rpdo_pending_) {
-    rpdo_pending_ = false;
-    apply_rpdo(0, rpdo_pending_frame_);
+  for (int k = 0; k < fw::kMaxPdos; ++k) {
+    if (rpdo_pending_[k]) {
+      rpdo_pending_[k] = false;
+      apply_rpdo(k, rpdo_pending_frame_[k]);
+    }
   }
-  for (int k = 0; k < 2; ++k) {
+  for (int k = 0; k < fw::kMaxPdos; ++k) {
     const auto comm = static_cast<std::uint16_t>(od::kTpdoCommunicationBase + k);
     const std::uint8_t type = od_.get_u8(comm, od::kPdoTransmissionTypeSub);
     if (type == 0) {
@@ -304,35 +330,33 @@ void SimulatedDrive::on_rpdo(int pdo, const fw::CanFrame& f) {
   if (nmt_ != fw::NmtState::kOperational) return;
   const auto comm = static_cast<std::uint16_t>(od::kRpdoCommunicationBase + pdo);
   if (od_.get_u8(comm, od::kPdoTransmissionTypeSub) <= 240) {
-    rpdo_pending_ = true;  // the latest one before the SYNC wins
-    rpdo_pending_frame_ = f;
+    rpdo_pending_[pdo] = true;  // the latest one before the SYNC wins
+    rpdo_pending_frame_[pdo] = f;
   } else {
     apply_rpdo(pdo, f);
   }
 }
 
+fw::PdoMap SimulatedDrive::mapping(std::uint16_t map_index) const {
+  fw::PdoMap m;
+  m.count = static_cast<std::uint8_t>(std::min<unsigned>(od_.get_u8(map_index, 0), fw::kMaxPdoEntries));
+  for (std::uint8_t s = 1; s <= m.count; ++s) m.entries[s - 1] = fw::PdoEntry::from_mapping_value(od_.get_u32(map_index, s));
+  return m;
+}
+
 void SimulatedDrive::apply_rpdo(int pdo, const fw::CanFrame& f) {
-  const auto map = static_cast<std::uint16_t>(od::kRpdoMappingBase + pdo);
-  const std::uint8_t n = od_.get_u8(map, 0);
-  std::size_t total = 0;
-  for (std::uint8_t s = 1; s <= n; ++s) total += (od_.get_u32(map, s) & 0xFFu) / 8u;
-  if (f.dlc < total) {
+  const fw::PdoMap m = mapping(static_cast<std::uint16_t>(od::kRpdoMappingBase + pdo));
+  const auto values = fw::decode_pdo(m, f);  // the codec's one packing
+  if (!values) {
     send_emcy(kEmcyPdoLength);
     return;
   }
-  std::size_t offset = 0;
-  for (std::uint8_t s = 1; s <= n; ++s) {
-    const std::uint32_t e = od_.get_u32(map, s);
-    const auto index = static_cast<std::uint16_t>(e >> 16);
-    const auto sub = static_cast<std::uint8_t>((e >> 8) & 0xFFu);
-    const std::size_t bytes = (e & 0xFFu) / 8u;
-    std::uint32_t raw = 0;
-    for (std::size_t b = 0; b < bytes; ++b) raw |= static_cast<std::uint32_t>(f.data[offset + b]) << (8 * b);
-    offset += bytes;
-    if (index == od::kControlword) {
-      write_controlword(static_cast<std::uint16_t>(raw));
+  for (std::uint8_t i = 0; i < m.count; ++i) {
+    const fw::PdoEntry& e = m.entries[i];
+    if (e.index == od::kControlword) {
+      write_controlword(static_cast<std::uint16_t>(values->raw[i]));
     } else {
-      od_.set_raw(index, sub, raw);
+      od_.set_raw(e.index, e.sub, values->raw[i]);
     }
   }
 }
@@ -342,20 +366,10 @@ void SimulatedDrive::send_tpdo(int pdo) {
   const std::uint32_t cob = od_.get_u32(comm, od::kPdoCobIdSub);
   if ((cob & od::kPdoCobIdDisabled) != 0) return;
   update_process_objects();
-  const auto map = static_cast<std::uint16_t>(od::kTpdoMappingBase + pdo);
-  const std::uint8_t n = od_.get_u8(map, 0);
-  std::array<std::uint8_t, 8> bytes{};
-  std::size_t offset = 0;
-  for (std::uint8_t s = 1; s <= n; ++s) {
-    const std::uint32_t e = od_.get_u32(map, s);
-    const std::size_t len = (e & 0xFFu) / 8u;
-    const std::uint32_t raw = od_.get_u32(static_cast<std::uint16_t>(e >> 16),
-                                          static_cast<std::uint8_t>((e >> 8) & 0xFFu));
-    for (std::size_t b = 0; b < len && offset < bytes.size(); ++b) {
-      bytes[offset++] = static_cast<std::uint8_t>(raw >> (8 * b));
-    }
-  }
-  send(fw::make_frame(cob & fw::kCanStandardIdMask, std::span<const std::uint8_t>(bytes.data(), offset)));
+  const fw::PdoMap m = mapping(static_cast<std::uint16_t>(od::kTpdoMappingBase + pdo));
+  std::array<std::uint32_t, fw::kMaxPdoEntries> raw{};
+  for (std::uint8_t i = 0; i < m.count; ++i) raw[i] = od_.get_u32(m.entries[i].index, m.entries[i].sub);
+  send(fw::encode_pdo(cob, m, raw));
 }
 
 // --- SDO server ----------------------------------------------------------------------------------
@@ -395,7 +409,7 @@ void SimulatedDrive::on_sdo(const fw::CanFrame& f) {
 
 std::uint32_t SimulatedDrive::check_mapping_write(std::uint16_t index, std::uint8_t sub,
                                                   std::uint32_t raw) const {
-  const bool rpdo = index == od::kRpdo1Mapping;
+  const bool rpdo = is_rpdo_mapping(index);
   auto entry_ok = [&](std::uint32_t e) {
     const auto obj = static_cast<std::uint16_t>(e >> 16);
     const auto obj_sub = static_cast<std::uint8_t>((e >> 8) & 0xFFu);

@@ -125,6 +125,37 @@ TEST(RobotConfig, bad_drive_data_is_named) {
   expect_error("drives:\n  left:\n    pdo_mapping: guess\n", "drives.left.pdo_mapping", "not one of");
 }
 
+TEST(RobotConfig, pdo_layouts_default_to_todays_layout_and_take_another_makers_per_drive) {
+  const RobotConfig d = parse_robot_config("");
+  for (const WheelDriveConfig* w : {&d.left, &d.right}) {
+    EXPECT_EQ(w->rpdo_layout, "1: 0x6040 0x60FF");
+    EXPECT_EQ(w->tpdo_layout, "1: 0x6041 0x606C; 2: 0x6064");
+    EXPECT_EQ(w->pdo_layout, firmware_if::PdoLayout::defaults());
+  }
+  const RobotConfig c = parse_robot_config(
+      "drives:\n  right:\n    pdo_mapping: verify\n    rpdo_layout: '2: 0x6040 0x60FF'\n"
+      "    tpdo_layout: \"1: 0x6041 0x6061 0x606C; 3: 0x2010:1/16 0x6064\"\n");
+  EXPECT_EQ(c.left.pdo_layout, firmware_if::PdoLayout::defaults()) << "per drive";
+  firmware_if::PdoPlan p;
+  ASSERT_TRUE(firmware_if::resolve_pdo_plan(c.right.pdo_layout, p));
+  EXPECT_EQ(p.command_rpdo, 2);
+  EXPECT_EQ(p.feedback_tpdo, 1);
+  EXPECT_EQ(p.position_tpdo, 3);
+  EXPECT_EQ(c.right.pdo_layout.tpdo.pdo[2].entries[0], (firmware_if::PdoEntry{0x2010, 1, 16}));
+}
+
+TEST(RobotConfig, a_pdo_layout_that_cannot_work_is_refused_naming_the_key) {
+  expect_error("drives:\n  left:\n    tpdo_layout: '1: 0x6041; 2: 0x606C 0x6064'\n", "drives.left.tpdo_layout",
+               "0x6041 and 0x606C must be on the same TPDO (its age is the supervised feedback age)");
+  expect_error("drives:\n  right:\n    rpdo_layout: '1: 0x6040'\n", "drives.right.rpdo_layout",
+               "0x60FF (target velocity) must be mapped exactly once");
+  expect_error("drives:\n  right:\n    tpdo_layout: '1: 0x6041 0x606C 0x2000; 2: 0x6064'\n",
+               "drives.right.tpdo_layout", "give its bit length");
+  // Given as a YAML mapping (unquoted on its own line), the message says to quote it.
+  expect_error("drives:\n  left:\n    rpdo_layout:\n      1: 0x6040 0x60FF\n", "drives.left.rpdo_layout",
+               "quote the layout");
+}
+
 TEST(RobotConfig, inconsistent_pairs_name_the_key_to_change) {
   expect_error("drives:\n  right:\n    node_id: 1\n", "drives.right.node_id", "must differ");
   expect_error("limits:\n  decel: 2.0\n", "limits.decel", "limits.max_decel");

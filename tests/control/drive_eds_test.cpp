@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -91,6 +92,68 @@ TEST(DriveEds, a_fixed_mapping_gives_pdo_mapping_verify) {
   std::string eds = kEds;
   eds.replace(eds.find("AccessType=rw\nDefaultValue=0x60410010"), 13, "AccessType=const");
   EXPECT_EQ(read_drive_eds(write_file("fixed.eds", eds)).pdo_mapping, "verify");
+}
+
+// A drive of another maker whose mapping is fixed: the layout keys come from the mapping objects.
+constexpr const char* kFixedMappingEds = R"([DeviceInfo]
+VendorNumber=0x00000077
+ProductNumber=0x00000011
+[1000]
+DefaultValue=0x00020192
+[1600sub0]
+DefaultValue=1
+[1600sub1]
+AccessType=const
+DefaultValue=0x60400010
+[1601sub0]
+DefaultValue=2
+[1601sub1]
+AccessType=const
+DefaultValue=0x60400010
+[1601sub2]
+AccessType=const
+DefaultValue=0x60FF0020
+[1A00sub0]
+DefaultValue=3
+[1A00sub1]
+AccessType=const
+DefaultValue=0x60410010
+[1A00sub2]
+DefaultValue=0x60610008
+[1A00sub3]
+DefaultValue=0x606C0020
+[1A01sub1]
+AccessType=const
+DefaultValue=0x60770010
+[1A02sub0]
+DefaultValue=0x1
+[1A02sub1]
+AccessType=const
+DefaultValue=0x60640020
+)";
+
+TEST(DriveEds, a_fixed_mapping_gives_the_layout_keys_from_the_mapping_objects) {
+  const EdsDriveData d = read_drive_eds(write_file("fixed_layout.eds", kFixedMappingEds));
+  EXPECT_EQ(d.pdo_mapping, "verify");
+  EXPECT_EQ(d.rpdo_layout, "2: 0x6040 0x60FF") << "RPDO1 maps the controlword alone";
+  EXPECT_EQ(d.tpdo_layout, "1: 0x6041 0x6061 0x606C; 3: 0x6064") << "TPDO2 (0x6077 torque) is not needed";
+  EXPECT_NE(std::find(d.read.begin(), d.read.end(), "[1A00sub2] DefaultValue = 0x60610008"), d.read.end());
+  const RobotConfig c = parse_robot_config(drive_data_yaml(d, {"left"}, "fixed_layout.eds"));
+  firmware_if::PdoPlan p;
+  ASSERT_TRUE(firmware_if::resolve_pdo_plan(c.left.pdo_layout, p));
+  EXPECT_EQ(p.command_rpdo, 2);
+  EXPECT_EQ(p.position_tpdo, 3);
+  EXPECT_EQ(c.left.pdo_mapping, "verify");
+}
+
+TEST(DriveEds, a_fixed_mapping_without_the_needed_objects_keeps_the_default_and_says_so) {
+  std::string eds = kFixedMappingEds;
+  eds.replace(eds.find("DefaultValue=0x606C0020"), 23, "DefaultValue=0x60630020");
+  const EdsDriveData d = read_drive_eds(write_file("no_velocity.eds", eds));
+  EXPECT_EQ(d.tpdo_layout, "1: 0x6041 0x606C; 2: 0x6064");
+  bool said = false;
+  for (const auto& m : d.missing) said = said || m.find("a fixed TPDO mapping (0x1A00..0x1A03) usable as tpdo_layout") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(DriveEds, a_dcf_parameter_value_wins_and_device_info_fills_a_missing_identity) {

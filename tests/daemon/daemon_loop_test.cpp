@@ -413,6 +413,47 @@ TEST(DaemonLoop, tpdo_loss_with_heartbeats_alive_is_a_feedback_stale_fault) {
   EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
 }
 
+// Drives of another maker whose fixed mapping is not the default (RPDO2 = controlword + target
+// velocity; TPDO1 = statusword + 0x6061 + velocity actual; TPDO3 = position actual), set up by
+// the configuration keys alone: the daemon verifies the mapping, approaches, halts at the
+// comfort distance, and supervises the feedback TPDO's age as with the default layout.
+const std::vector<std::string> kOtherMakerKeys = {
+    "drives.left.pdo_mapping=verify", "drives.right.pdo_mapping=verify",
+    "drives.left.rpdo_layout='2: 0x6040 0x60FF'", "drives.right.rpdo_layout='2: 0x6040 0x60FF'",
+    "drives.left.tpdo_layout='1: 0x6041 0x6061 0x606C; 3: 0x6064'",
+    "drives.right.tpdo_layout='1: 0x6041 0x6061 0x606C; 3: 0x6064'"};
+
+TEST(DaemonLoop, drives_with_another_makers_fixed_pdo_layout_approach_and_halt_at_the_comfort_distance) {
+  LoopRig r(kOtherMakerKeys);
+  EXPECT_EQ(r.left().pdo_plan().command_rpdo, 2);
+  EXPECT_EQ(r.right().pdo_plan().position_tpdo, 3);
+  r.run_for(0.3);
+  r.approach_to_comfort();
+  r.run_for(8.0);
+  EXPECT_EQ(r.body().outputs().mode, Mode::kHalted);
+  EXPECT_EQ(r.body().outputs().stop_reason, control::StopReason::kComfortDistanceReached);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kClear);
+  const double halt = 2.0 - r.x();
+  EXPECT_NEAR(halt, r.body().snapshot().comfort_distance, 0.02) << "true halt vs prediction";
+  EXPECT_NEAR(r.left().position_m(), r.x(), 0.02) << "position from TPDO3 followed the wheel";
+  EXPECT_EQ(r.left().malformed_frames(), 0u);
+}
+
+TEST(DaemonLoop, with_another_makers_layout_losing_the_feedback_tpdo_is_a_feedback_stale_fault) {
+  LoopRig r(kOtherMakerKeys);
+  r.run_for(0.3);
+  r.approach();
+  r.run_for(1.0);
+  // Statusword and velocity are on TPDO1 here too; position (TPDO3) goes on.
+  r.send_frame(fw::encode_sdo_download_request(1, fw::od::kTpdo1Communication, fw::od::kPdoCobIdSub,
+                                               fw::SdoValue::u32(fw::od::kPdoCobIdDisabled | 0x181)));
+  r.run_for(1.0);
+  EXPECT_EQ(r.body().snapshot().watchdog_reason, control::StopReason::kDriveFeedbackStale);
+  EXPECT_FALSE(r.body().snapshot().drive_feedback_fresh[0]);
+  EXPECT_TRUE(r.body().snapshot().drive_feedback_fresh[1]);
+  EXPECT_EQ(r.body().snapshot().latch, control::StopLatchState::kLatched);
+}
+
 TEST(DaemonLoop, a_300_ms_link_delay_is_caught_by_drive_supervision) {
   LoopRig r;
   r.run_for(0.3);

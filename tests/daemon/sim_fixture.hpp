@@ -27,6 +27,10 @@ inline hil_sim::SimConfig sim_config_for(const control::RobotConfig& c) {
   s.base.left_wheel = {c.gear_ratio, double(c.encoder_counts_per_rev), c.wheel_radius, c.left.inverted};
   s.base.right_wheel = {c.gear_ratio, double(c.encoder_counts_per_rev), c.wheel_radius, c.right.inverted};
   s.base.track_width_m = c.track_width;
+  // The drives have the configured PDO layout at power-on; with pdo_mapping verify it is their
+  // fixed (read-only) mapping, as on a drive of another maker whose mapping cannot be changed.
+  s.drive.pdo_layout = c.left.pdo_layout;
+  s.drive.fixed_pdo_mapping = c.left.pdo_mapping == "verify";
   return s;
 }
 

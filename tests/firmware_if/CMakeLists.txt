@@ -1,6 +1,6 @@
 # firmware_if unit tests (native) and the SocketCAN HIL test (real vcan0 via with_vcan.sh).
 proxbase_add_unit_test(firmware_if_codec_test
-  SOURCES canopen_codec_test.cpp cia402_test.cpp wheel_units_test.cpp can_log_test.cpp
+  SOURCES canopen_codec_test.cpp pdo_layout_test.cpp cia402_test.cpp wheel_units_test.cpp can_log_test.cpp
           socket_can_bus_test.cpp
   LIBS proxbase_firmware_if)
 proxbase_add_unit_test(firmware_if_drive_test

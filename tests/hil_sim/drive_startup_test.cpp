@@ -236,7 +236,89 @@ TEST(DriveStartup, a_fixed_pdo_mapping_is_verified_and_a_different_one_refuses_s
   EXPECT_EQ(d.configure(rig.bus), "") << "the simulator's mapping is the layout";
   ASSERT_EQ(d.sdo_write(rig.bus, od::kTpdo2Mapping, 0, fw::SdoValue::u8(0)), "");
   const std::string e = d.configure(rig.bus);
-  EXPECT_NE(e.find("node 1: PDO mapping 0x1a01 (TPDO2 mapping): maps 0 objects, the layout 1"),
+  EXPECT_NE(e.find("node 1: PDO mapping 0x1a01 (TPDO2 mapping): the drive maps 0 objects (nothing), the "
+                   "layout 1 (0x6064:00/32)"),
+            std::string::npos) << e;
+}
+
+// Another maker's drive whose mapping is fixed and differs from the default (RPDO2 = controlword
+// + target velocity; TPDO1 = statusword + 0x6061 + velocity actual; TPDO3 = position actual).
+SimConfig other_maker(double sdo_delay_s) {
+  SimConfig c = sim_config(sdo_delay_s);
+  c.drive.pdo_layout = other_maker_pdo_layout();
+  c.drive.fixed_pdo_mapping = true;
+  return c;
+}
+
+fw::PdoLayout parsed(const char* rpdo, const char* tpdo) {
+  fw::PdoLayout l;
+  EXPECT_EQ(fw::parse_pdo_set(rpdo, l.rpdo), "");
+  EXPECT_EQ(fw::parse_pdo_set(tpdo, l.tpdo), "");
+  return l;
+}
+
+TEST(DriveStartup, a_drive_with_another_makers_fixed_layout_starts_with_that_layout_verified_and_moves) {
+  Rig rig(other_maker(0.0));
+  fw::Cia402Drive* drives[2];
+  fw::Cia402DriveConfig c1 = master_config(1), c2 = master_config(2);
+  for (fw::Cia402DriveConfig* c : {&c1, &c2}) {
+    c->pdo_mapping = fw::PdoMappingMode::kVerify;
+    c->pdo_layout = parsed("2: 0x6040 0x60FF", "1: 0x6041 0x6061 0x606C; 3: 0x6064");
+  }
+  fw::Cia402Drive left(c1), right(c2);
+  drives[0] = &left;
+  drives[1] = &right;
+  fw::CanopenMaster master;
+  for (fw::Cia402Drive* d : drives) ASSERT_EQ(d->configure(rig.bus), "");
+  ASSERT_EQ(fw::Cia402Drive::enable_all(rig.bus, drives, 3000ms, &master), "");
+  for (fw::Cia402Drive* d : drives) d->set_target_velocity(0.1);
+  std::array<fw::CanFrame, 64> buf;
+  for (int cycle = 0; cycle < 150; ++cycle) {  // 1.5 s of 10 ms cycles
+    fw::send_rpdos(rig.bus, drives);
+    fw::send_sync(rig.bus, &master, sim_clock());
+    const TimeNs end = g_sim_now_ns + 10'000'000;
+    while (g_sim_now_ns < end) {
+      rig.bus.wait_readable(std::chrono::nanoseconds(end - g_sim_now_ns));
+      fw::drain_bus(rig.bus, buf, [&](std::span<const fw::CanFrame> frames, int) {
+        fw::feed_drives(frames, drives, sim_clock());
+      });
+    }
+  }
+  for (fw::Cia402Drive* d : drives) {
+    EXPECT_EQ(d->state(), fw::Cia402State::kOperationEnabled);
+    EXPECT_NEAR(d->velocity_mps(), 0.1, 0.002) << "velocity from TPDO1, past the 0x6061 byte";
+    EXPECT_GT(d->position_m(), 0.05) << "position from TPDO3";
+    EXPECT_LT(d->feedback_age_ns(sim_clock()), 20'000'000) << "the feedback TPDO (1) is fresh";
+    EXPECT_EQ(d->malformed_frames(), 0u);
+  }
+  EXPECT_EQ(rig.bus.emcy_frames(), 0) << "no RPDO length errors: the command went on RPDO2";
+}
+
+TEST(DriveStartup, verify_refuses_a_fixed_layout_that_differs_naming_node_pdo_and_what_was_found) {
+  Rig rig(other_maker(0.0));
+  fw::Cia402DriveConfig c = master_config(1);
+  c.pdo_mapping = fw::PdoMappingMode::kVerify;
+  c.pdo_layout.rpdo = parsed("2: 0x6040 0x60FF", "1: 0x6041 0x606C; 2: 0x6064").rpdo;  // the default TPDOs
+  fw::Cia402Drive d(c);
+  const std::string e = d.configure(rig.bus);
+  EXPECT_NE(e.find("node 1: PDO mapping 0x1a00 (TPDO1 mapping): the drive maps 3 objects (0x6041:00/16 "
+                   "0x6061:00/8 0x606c:00/32), the layout 2 (0x6041:00/16 0x606c:00/32); pdo_mapping verify "
+                   "needs the drive's fixed mapping in the tpdo_layout: as found, TPDO1 is "
+                   "'1: 0x6041 0x6061 0x606C'"),
+            std::string::npos) << e;
+  // The default layout, written: the fixed mapping refuses the CiA 301 procedure.
+  fw::Cia402Drive w(master_config(1));
+  const std::string we = w.configure(rig.bus);
+  EXPECT_NE(we.find("node 1: SDO write 0x1600:00 (RPDO1 mapping) = 0x00: aborted 0x06010002"), std::string::npos) << we;
+}
+
+TEST(DriveStartup, a_layout_that_cannot_work_refuses_start_before_the_bus_is_touched) {
+  Rig rig(sim_config(0.0));
+  fw::Cia402DriveConfig c = master_config(1);
+  c.pdo_layout = parsed("1: 0x6040 0x60FF", "1: 0x6041; 2: 0x606C 0x6064");
+  fw::Cia402Drive d(c);
+  const std::string e = d.configure(rig.bus);
+  EXPECT_NE(e.find("node 1: bad configuration: PDO layout: TPDOs: 0x6041 and 0x606C must be on the same TPDO"),
             std::string::npos) << e;
 }
 

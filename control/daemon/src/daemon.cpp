@@ -49,6 +49,7 @@ fw::Cia402DriveConfig drive_config(const control::RobotConfig& c, bool left) {
   d.sdo_retries = w.sdo_retries;
   d.expected_identity = {w.device_type, w.vendor_id, w.product_code, 0, 0};
   d.pdo_mapping = w.pdo_mapping == "verify" ? fw::PdoMappingMode::kVerify : fw::PdoMappingMode::kWrite;
+  d.pdo_layout = w.pdo_layout;
   return d;
 }
 
@@ -253,7 +254,12 @@ std::string Daemon::configure() {
       } else if (err.find("no response within") != std::string::npos) {
         err += " (keys '" + side + "sdo_timeout_s', '" + side + "sdo_retries')";
       } else if (err.find("PDO mapping") != std::string::npos) {
-        err += " (key '" + side + "pdo_mapping')";
+        err += " (keys '" + side + "pdo_mapping', '" + side +
+               (err.find("RPDO") != std::string::npos ? "rpdo_layout" : "tpdo_layout") + "')";
+      } else if (err.find(" mapping) = ") != std::string::npos && err.find("0x06010002") != std::string::npos) {
+        err += " (the drive's PDO mapping is fixed: key '" + side + "pdo_mapping: verify' with its "
+               "layout in '" + side + "rpdo_layout' / '" + side + "tpdo_layout', e.g. from its EDS by "
+               "`proxbase drives import`)";
       }
       return "drive configure: " + err;
     }

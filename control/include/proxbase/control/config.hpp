@@ -17,6 +17,7 @@
 #include "proxbase/control/rt_loop.hpp"
 #include "proxbase/control/stop_latch.hpp"
 #include "proxbase/control/watchdogs.hpp"
+#include "proxbase/firmware_if/pdo_layout.hpp"
 
 namespace proxbase::control {
 
@@ -60,6 +61,9 @@ struct WheelDriveConfig {
   std::uint32_t vendor_id = 0;      // expected 0x1018:01 (0 = not checked)
   std::uint32_t product_code = 0;   // expected 0x1018:02 (0 = not checked)
   std::string pdo_mapping;          // write | verify
+  std::string rpdo_layout;          // text of drives.<side>.rpdo_layout (pdo_layout.hpp)
+  std::string tpdo_layout;          // text of drives.<side>.tpdo_layout
+  firmware_if::PdoLayout pdo_layout{};  // both parsed and validated
 };
 
 // The hard physical envelope (safety.*): what no model, command or margin can lower.

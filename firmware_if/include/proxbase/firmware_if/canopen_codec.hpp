@@ -32,6 +32,7 @@
 
 #include "proxbase/firmware_if/can_frame.hpp"
 #include "proxbase/firmware_if/cia402.hpp"
+#include "proxbase/firmware_if/pdo_layout.hpp"
 
 namespace proxbase::firmware_if {
 
@@ -269,7 +270,10 @@ DecodeResult<SdoMessage> validate_sdo_request(const SdoMessage& request) noexcep
 // Abort code matching a decode/validation error (kBadCommandSpecifier -> 0x05040001, ...). // RT
 std::uint32_t sdo_abort_code_for(DecodeErrorCode code) noexcept;
 
-// --- PDOs (fixed layout, see top of file) --------------------------------------------------------
+// --- PDOs: the default layout's typed messages (see top of file) -------------------------------
+// The functions below are the DEFAULT layout (PdoLayout::defaults()). A drive whose layout
+// differs goes through the layout-driven functions further down, which the master (Cia402Drive)
+// and the simulated drive (hil_sim) both use.
 struct Rpdo1 {
   std::uint8_t node_id = 0;
   std::uint16_t controlword = 0;      // 0x6040
@@ -294,5 +298,42 @@ CanFrame encode_tpdo2(const Tpdo2& m) noexcept;  // RT
 DecodeResult<Rpdo1> decode_rpdo1(const CanFrame& f) noexcept;  // RT
 DecodeResult<Tpdo1> decode_tpdo1(const CanFrame& f) noexcept;  // RT
 DecodeResult<Tpdo2> decode_tpdo2(const CanFrame& f) noexcept;  // RT
+
+// --- PDOs driven by a layout (pdo_layout.hpp) --------------------------------------------------
+// Generic packing of one PDO: the data bytes are the mapped objects' values, little-endian, in
+// entry order, each entry.bits / 8 bytes. raw[i] is entry i's value (low bytes used).
+// The simulated drive packs and unpacks its mapping objects with these. // RT
+CanFrame encode_pdo(std::uint32_t cob_id, const PdoMap& map, std::span<const std::uint32_t> raw) noexcept;
+struct PdoValues {
+  std::uint8_t count = 0;
+  std::array<std::uint32_t, kMaxPdoEntries> raw{};  // zero-extended
+};
+// kWrongDlc when the frame is shorter than the mapping (CiA 301: not processed; EMCY 0x8210). // RT
+DecodeResult<PdoValues> decode_pdo(const PdoMap& map, const CanFrame& f) noexcept;
+
+// The master's command through a resolved layout: on RPDO plan.command_rpdo (COB-ID
+// pdo_cob_id(kRpdo, n, node)), DLC plan.rpdo_dlc. // RT
+CanFrame encode_command_rpdo(const PdoPlan& plan, const Rpdo1& m) noexcept;
+// The drive's side of it (simulators, tests, the fuzzer). // RT
+DecodeResult<Rpdo1> decode_command_rpdo(const PdoPlan& plan, const CanFrame& f) noexcept;
+// What one TPDO of the layout carried: the statusword + velocity actual (the feedback TPDO) and/or
+// the position actual; objects the master does not use are skipped by their length.
+struct TpdoFeedback {
+  std::uint8_t node_id = 0;
+  std::uint8_t pdo = 0;             // 1..4
+  bool has_status_velocity = false;
+  std::uint16_t statusword = 0;
+  std::int32_t velocity_actual = 0;
+  bool has_position = false;
+  std::int32_t position_actual = 0;
+};
+// kWrongCobId for a frame that is no TPDO of the layout (another PDO of the node: ignore it),
+// kWrongDlc for a TPDO of the layout whose length differs from the layout's. // RT
+DecodeResult<TpdoFeedback> decode_feedback_tpdo(const PdoPlan& plan, const CanFrame& f) noexcept;
+// A drive's TPDO `number` through the layout (tests, the fuzzer; the simulator packs its own
+// mapping objects with encode_pdo). Objects the plan does not name are sent as 0. // RT
+CanFrame encode_feedback_tpdo(const PdoLayout& layout, int number, std::uint8_t node,
+                              std::uint16_t statusword, std::int32_t velocity_actual,
+                              std::int32_t position_actual) noexcept;
 
 }  // namespace proxbase::firmware_if

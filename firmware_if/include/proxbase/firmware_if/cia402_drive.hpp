@@ -54,13 +54,15 @@ struct DriveIdentity {
   std::uint32_t serial = 0;                               // 0x1018:04 (0: any)
 };
 
-// How configure() sets up the PDO layout of canopen_codec.hpp (the layout itself is the codec's
-// one wire definition, shared with the simulator):
+// How configure() sets up Cia402DriveConfig::pdo_layout (pdo_layout.hpp; default = today's
+// layout; packed and unpacked by the codec, shared with the simulator). Only the PDOs the layout
+// uses are touched:
 //  kWrite:  the CiA 301 mapping procedure (disable, clear, map, count, enable) - drives with
 //           re-mappable PDOs;
-//  kVerify: the drive's mapping is fixed (read-only mapping objects): read it back and refuse
-//           start unless it is exactly the layout; the communication parameters are still
-//           written (COB-ID, transmission type 1).
+//  kVerify: the drive's mapping is fixed (read-only mapping objects): read each used PDO's
+//           mapping back and refuse start unless it is exactly the layout's ("node 1: PDO
+//           mapping 0x1a00 (TPDO1 mapping): the drive maps 3 objects (...), the layout 2 (...)");
+//           the communication parameters are still written (COB-ID, transmission type 1).
 enum class PdoMappingMode : std::uint8_t { kWrite, kVerify };
 const char* to_string(PdoMappingMode m) noexcept;
 
@@ -86,6 +88,8 @@ struct Cia402DriveConfig {
   int sdo_retries = 2;
   DriveIdentity expected_identity{};             // checked first by configure()
   PdoMappingMode pdo_mapping = PdoMappingMode::kWrite;
+  // Which PDO carries which object (validate_config() refuses an invalid one).
+  PdoLayout pdo_layout = PdoLayout::defaults();
   std::chrono::milliseconds state_transition_timeout{500}; // max time in one state during enable()
   std::chrono::milliseconds startup_cycle{10};   // RPDO/SYNC period used by enable()
   // The start-up half's clock (CLOCK_MONOTONIC; a test may run the start-up against a simulated
@@ -145,8 +149,9 @@ class Cia402Drive {
                                               CanopenMaster* master = nullptr);
 
   // ---- Cycle (RT) -------------------------------------------------------------------------------
-  // Consumes TPDO1/TPDO2, heartbeat, EMCY and SDO responses of this node; false if the frame is
-  // not for this drive (or malformed: counted in malformed_frames()). now_ns: master's
+  // Consumes the layout's TPDOs, heartbeat, EMCY and SDO responses of this node; false if the
+  // frame is not for this drive, is a PDO the layout does not use, or is malformed (counted in
+  // malformed_frames(), e.g. a TPDO of the layout with another length). now_ns: master's
   // CLOCK_MONOTONIC receive time. // RT
   bool handle_frame(const CanFrame& frame, TimeNs now_ns) noexcept;
   // Commanded rim velocity, clamped to +-max_velocity_mps (NaN -> 0). // RT
@@ -161,7 +166,7 @@ class Cia402Drive {
   void request_disable() noexcept;
   // Explicit fault reset (zero target written first); does not re-enable by itself. // RT
   void request_fault_reset() noexcept;
-  // The RPDO1 for this cycle (controlword + target velocity). // RT
+  // The command RPDO for this cycle (controlword + target velocity, on the layout's RPDO). // RT
   void make_rpdo(CanFrame& out) noexcept;
 
   // ---- State (RT getters) -------------------------------------------------------------------------
@@ -191,10 +196,13 @@ class Cia402Drive {
   bool heartbeat_seen() const noexcept { return heartbeat_rx_ns_ != 0; }
   TimeNs heartbeat_age_ns(TimeNs now_ns) const noexcept;   // INT64_MAX if never seen
   bool heartbeat_lost(TimeNs now_ns) const noexcept;
-  TimeNs feedback_age_ns(TimeNs now_ns) const noexcept;    // since last TPDO1
+  // Since the last feedback TPDO: the one carrying statusword + velocity actual (TPDO1 by
+  // default; the layout requires both on one TPDO, so this one age covers both).
+  TimeNs feedback_age_ns(TimeNs now_ns) const noexcept;
+  const PdoPlan& pdo_plan() const noexcept { return plan_; }
   std::uint32_t boot_up_count() const noexcept { return boot_up_count_; }  // drive (re)booted
   std::uint32_t malformed_frames() const noexcept { return malformed_frames_; }
-  std::uint32_t tpdo1_count() const noexcept { return tpdo1_count_; }
+  std::uint32_t tpdo1_count() const noexcept { return tpdo1_count_; }  // feedback TPDOs received
 
  private:
   void on_statusword(std::uint16_t sw) noexcept;  // RT
@@ -205,9 +213,10 @@ class Cia402Drive {
                            std::uint8_t sub, SdoValue* upload_value, const std::string& what,
                            CanopenMaster* keepalive);
   std::string check_identity(CanBus& bus);
-  std::string verify_pdo_mapping(CanBus& bus, std::uint16_t index, std::span<const std::uint32_t> entries);
+  std::string verify_pdo_mapping(CanBus& bus, PdoDirection d, int number, const PdoMap& want);
 
   Cia402DriveConfig config_;
+  PdoPlan plan_{};                   // config_.pdo_layout resolved (default layout if invalid)
   // Commands
   double target_mps_ = 0.0;
   bool halt_ = false;

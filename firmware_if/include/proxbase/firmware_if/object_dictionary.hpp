@@ -78,7 +78,9 @@ constexpr std::uint32_t pdo_mapping_entry(std::uint16_t index, std::uint8_t sub,
   return (static_cast<std::uint32_t>(index) << 16) | (static_cast<std::uint32_t>(sub) << 8) | bits;
 }
 
-// The fixed PDO layout (see canopen_codec.hpp, "Wire messages"), as mapping-object entries.
+// The default PDO layout (PdoLayout::defaults(), pdo_layout.hpp; canopen_codec.hpp, "Wire
+// messages"), as mapping-object entries. A drive's layout is data (drives.<side>.rpdo_layout /
+// tpdo_layout); these are its default.
 inline constexpr std::uint32_t kRpdo1MappingEntries[] = {pdo_mapping_entry(kControlword, 0, 16),
                                                          pdo_mapping_entry(kTargetVelocity, 0, 32)};
 inline constexpr std::uint32_t kTpdo1MappingEntries[] = {
@@ -106,12 +108,23 @@ inline constexpr ObjectInfo kObjects[] = {
     {kConsumerHeartbeatTime, 1, 4, Access::kReadWrite, "consumer heartbeat time"},
     {kProducerHeartbeatTime, 0, 2, Access::kReadWrite, "producer heartbeat time"},
     {kIdentity, 4, 4, Access::kReadOnly, "identity object"},
+    // PDOs 1..4 each way (the layout, pdo_layout.hpp, may use any of them).
     {kRpdo1Communication, 2, 4, Access::kReadWrite, "RPDO1 communication parameter"},
+    {0x1401, 2, 4, Access::kReadWrite, "RPDO2 communication parameter"},
+    {0x1402, 2, 4, Access::kReadWrite, "RPDO3 communication parameter"},
+    {0x1403, 2, 4, Access::kReadWrite, "RPDO4 communication parameter"},
     {kRpdo1Mapping, 8, 4, Access::kReadWrite, "RPDO1 mapping"},
+    {0x1601, 8, 4, Access::kReadWrite, "RPDO2 mapping"},
+    {0x1602, 8, 4, Access::kReadWrite, "RPDO3 mapping"},
+    {0x1603, 8, 4, Access::kReadWrite, "RPDO4 mapping"},
     {kTpdo1Communication, 2, 4, Access::kReadWrite, "TPDO1 communication parameter"},
     {kTpdo2Communication, 2, 4, Access::kReadWrite, "TPDO2 communication parameter"},
+    {0x1802, 2, 4, Access::kReadWrite, "TPDO3 communication parameter"},
+    {0x1803, 2, 4, Access::kReadWrite, "TPDO4 communication parameter"},
     {kTpdo1Mapping, 8, 4, Access::kReadWrite, "TPDO1 mapping"},
     {kTpdo2Mapping, 8, 4, Access::kReadWrite, "TPDO2 mapping"},
+    {0x1A02, 8, 4, Access::kReadWrite, "TPDO3 mapping"},
+    {0x1A03, 8, 4, Access::kReadWrite, "TPDO4 mapping"},
     {kAbortConnectionOptionCode, 0, 2, Access::kReadWrite, "abort connection option code"},
     {kControlword, 0, 2, Access::kReadWrite, "controlword"},
     {kStatusword, 0, 2, Access::kReadOnly, "statusword"},

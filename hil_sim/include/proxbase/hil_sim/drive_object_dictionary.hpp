@@ -47,6 +47,9 @@ class DriveObjectDictionary {
   std::uint8_t get_u8(std::uint16_t index, std::uint8_t sub = 0) const;
   void set_raw(std::uint16_t index, std::uint8_t sub, std::uint32_t raw);
 
+  // Makes (index, sub) read-only or writable over SDO (a drive with a fixed PDO mapping).
+  void set_writable(std::uint16_t index, std::uint8_t sub, bool writable);
+
   // Power-on value of (index, sub); used to build defaults and by tests.
   void set_default(std::uint16_t index, std::uint8_t sub, std::uint32_t raw);
 

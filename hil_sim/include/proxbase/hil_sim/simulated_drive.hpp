@@ -25,8 +25,12 @@
 //    objects, 0x06090011 for missing sub-indices, 0x06010002 for read-only writes, 0x06070010
 //    for a size mismatch, 0x05040001 for an unknown or unsupported command specifier,
 //    0x06090030 for values out of range (mode of operation other than 0/3, ...).
-//  - PDOs per the mapping objects (defaults = the codec's fixed layout): RPDO1 applied on SYNC
-//    (transmission type <= 240) or on arrival (254/255); TPDO1/TPDO2 sent on every n-th SYNC.
+//  - PDOs 1..4 each way per the mapping objects, packed and unpacked by the codec (encode_pdo /
+//    decode_pdo); power-on mapping = DriveConfig::pdo_layout (default: PdoLayout::defaults(),
+//    the master's default), the PDOs it does not use disabled (COB-ID bit 31, count 0); with
+//    DriveConfig::fixed_pdo_mapping the mapping objects are read-only (abort 0x06010002), as on
+//    a drive whose mapping cannot be changed. RPDOs applied on SYNC (transmission type <= 240)
+//    or on arrival (254/255); TPDOs sent on every n-th SYNC.
 //  - The exact CiA 402 power state machine, all transitions 0..16 driven by the controlword
 //    (fault reset on the rising edge of bit 7), statusword per the docs/design.md §4 masks plus voltage
 //    enabled (4), remote (9), target reached (10) and speed = 0 (12).
@@ -74,7 +78,16 @@ struct DriveConfig {
   std::uint32_t product_code = firmware_if::od::kDefaultProductCode;
   std::uint32_t revision = 0x00010000u;
   std::uint32_t serial = 0;  // 0: the node id
+  // PDO mapping at power-on, and whether the master may change it.
+  firmware_if::PdoLayout pdo_layout = firmware_if::PdoLayout::defaults();
+  bool fixed_pdo_mapping = false;
 };
+
+// A named alternative layout for the simulator (proxbase_hil_sim --pdo-layout other_maker): a
+// drive of another maker whose fixed mapping differs from the default - RPDO2 = controlword +
+// target velocity, TPDO1 = statusword + modes of operation display 0x6061 + velocity actual,
+// TPDO3 = position actual.
+firmware_if::PdoLayout other_maker_pdo_layout();
 
 class SimulatedDrive {
  public:
@@ -130,8 +143,9 @@ class SimulatedDrive {
 
   std::uint32_t sdo_download(std::uint16_t index, std::uint8_t sub, firmware_if::SdoValue v);
   std::uint32_t check_mapping_write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw) const;
-  void apply_rpdo(int pdo, const firmware_if::CanFrame& f);
-  void send_tpdo(int pdo);
+  void apply_rpdo(int pdo, const firmware_if::CanFrame& f);  // pdo 0..3 = RPDO1..4
+  void send_tpdo(int pdo);                                   // 0..3 = TPDO1..4
+  firmware_if::PdoMap mapping(std::uint16_t map_index) const;
 
   // Power state machine.
   void write_controlword(std::uint16_t cw);
@@ -165,9 +179,9 @@ class SimulatedDrive {
   double hb_consumer_last_t_ = 0.0;
 
   // PDOs.
-  bool rpdo_pending_ = false;
-  firmware_if::CanFrame rpdo_pending_frame_;
-  int sync_count_[2] = {0, 0};
+  bool rpdo_pending_[firmware_if::kMaxPdos] = {};
+  firmware_if::CanFrame rpdo_pending_frame_[firmware_if::kMaxPdos];
+  int sync_count_[firmware_if::kMaxPdos] = {};
 
   std::vector<firmware_if::CanFrame> outbox_;
   struct PendingSdo {
