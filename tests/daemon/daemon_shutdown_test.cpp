@@ -129,5 +129,27 @@ TEST(DaemonStart, a_drive_of_another_maker_refuses_start_naming_the_node_what_it
   sim.stop();
 }
 
+// A drive whose fixed mapping is not the configured layout (another maker's: TPDO1 = statusword
+// + 0x6061 + velocity actual), with pdo_mapping verify and the default tpdo_layout: start is
+// refused naming the node, the PDO, what the drive maps, and the keys to set.
+TEST(DaemonStart, verify_refuses_a_drive_whose_fixed_pdo_mapping_differs_naming_node_pdo_found_and_keys) {
+  control::RobotConfig config = test_config();
+  config.left.pdo_mapping = config.right.pdo_mapping = "verify";
+  fw::InProcessHub hub(2, 4096);
+  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
+  sc.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
+  sc.drive.fixed_pdo_mapping = true;
+  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
+  sim.power_on(0.0);
+  sim.start(2000.0);
+  daemon::Daemon d(config, &hub.endpoint(0));
+  const std::string e = d.configure();
+  EXPECT_NE(e.find("node 1: PDO mapping 0x1600 (RPDO1 mapping): the drive maps 0 objects (nothing), the "
+                   "layout 2 (0x6040:00/16 0x60ff:00/32)"),
+            std::string::npos) << e;
+  EXPECT_NE(e.find("(keys 'drives.left.pdo_mapping', 'drives.left.rpdo_layout')"), std::string::npos) << e;
+  sim.stop();
+}
+
 }  // namespace
 }  // namespace proxbase

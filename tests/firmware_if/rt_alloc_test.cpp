@@ -15,8 +15,10 @@ namespace proxbase::firmware_if {
 namespace {
 
 // One master cycle and one slave-side echo, as a loop would do it.
+// With `layout`, the slave side packs its TPDOs and reads the command by that layout (the
+// codec's layout-driven functions), and the drives are configured with it.
 void run_cycles(InProcessHub& hub, Cia402Drive& left, Cia402Drive& right, CanopenMaster& master, int cycles,
-                std::int64_t& now_ns, std::int64_t& checksum) {
+                std::int64_t& now_ns, std::int64_t& checksum, const PdoLayout* layout = nullptr) {
   std::array<CanFrame, 32> buf;
   char line[kCandumpLineMax];
   for (int i = 0; i < cycles; ++i) {
@@ -24,12 +26,20 @@ void run_cycles(InProcessHub& hub, Cia402Drive& left, Cia402Drive& right, Canope
     // Slave side: answer the previous SYNC with TPDOs + heartbeats (codec both directions).
     const int ns = hub.endpoint(1).receive(buf);
     for (int k = 0; k < ns; ++k) {
-      const auto r = decode_rpdo1(buf[static_cast<std::size_t>(k)]);
+      const auto r = layout != nullptr ? decode_command_rpdo(left.pdo_plan(), buf[static_cast<std::size_t>(k)])
+                                       : decode_rpdo1(buf[static_cast<std::size_t>(k)]);
       if (r) checksum += r->target_velocity + r->controlword;
     }
     for (std::uint8_t node : {std::uint8_t{1}, std::uint8_t{2}}) {
-      hub.endpoint(1).send(encode_tpdo1({node, 0x0637, i}));
-      hub.endpoint(1).send(encode_tpdo2({node, i * 10}));
+      if (layout != nullptr) {
+        for (int pdo = 1; pdo <= kMaxPdos; ++pdo) {
+          if (layout->tpdo.pdo[static_cast<std::size_t>(pdo - 1)].count == 0) continue;
+          hub.endpoint(1).send(encode_feedback_tpdo(*layout, pdo, node, 0x0637, i, i * 10));
+        }
+      } else {
+        hub.endpoint(1).send(encode_tpdo1({node, 0x0637, i}));
+        hub.endpoint(1).send(encode_tpdo2({node, i * 10}));
+      }
       hub.endpoint(1).send(encode_heartbeat({node, NmtState::kOperational}));
     }
     // Master side.
@@ -74,6 +84,34 @@ TEST(FirmwareIfRt, steady_state_cycles_make_no_allocation_and_no_page_fault) {
   EXPECT_NE(checksum, 0);
   EXPECT_EQ(left.state(), Cia402State::kOperationEnabled);
   EXPECT_GT(master.sync_count(), 20000u);
+}
+
+TEST(FirmwareIfRt, another_makers_pdo_layout_makes_no_allocation_and_no_page_fault_either) {
+  PdoLayout layout;
+  ASSERT_EQ(parse_pdo_set("2: 0x60FF 0x6040", layout.rpdo), "");
+  ASSERT_EQ(parse_pdo_set("1: 0x6041 0x6061 0x606C; 3: 0x2010/16 0x6064", layout.tpdo), "");
+  InProcessHub hub(2, 256);
+  Cia402DriveConfig lc;
+  lc.node_id = 1;
+  lc.pdo_layout = layout;
+  Cia402DriveConfig rc = lc;
+  rc.node_id = 2;
+  Cia402Drive left(lc), right(rc);
+  ASSERT_EQ(left.validate_config(), "");
+  CanopenMaster master;
+  left.request_enable();
+  right.request_enable();
+  std::int64_t now = 1'000'000'000, checksum = 0;
+  run_cycles(hub, left, right, master, 2000, now, checksum, &layout);
+  ASSERT_EQ(left.state(), Cia402State::kOperationEnabled);
+  testing::AllocationGuard guard;
+  run_cycles(hub, left, right, master, 20000, now, checksum, &layout);
+  const testing::AllocationCounts c = guard.counts();
+  EXPECT_EQ(c.allocations, 0);
+  EXPECT_EQ(c.minor_page_faults, 0);
+  EXPECT_EQ(left.malformed_frames(), 0u);
+  EXPECT_EQ(left.position_counts(), 19999 * 10) << "position read from TPDO3, past the skipped object";
+  EXPECT_EQ(left.velocity_counts_per_s(), 19999);
 }
 
 TEST(FirmwareIfRt, spsc_ring_keeps_order_and_reports_full) {
