@@ -20,6 +20,8 @@ drives:
     vendor_id: 0x00505842   # expected 0x1018 sub 1
     product_code: 0x00000402  # expected 0x1018 sub 2
     pdo_mapping: write      # write the PDO layout | verify a fixed mapping
+    rpdo_layout: '1: 0x6040 0x60FF'             # RPDO n: objects (quoted: YAML)
+    tpdo_layout: '1: 0x6041 0x606C; 2: 0x6064'  # statusword + velocity on one TPDO
   right:
     node_id: 2
     inverted: false
@@ -29,6 +31,8 @@ drives:
     vendor_id: 0x00505842
     product_code: 0x00000402
     pdo_mapping: write
+    rpdo_layout: '1: 0x6040 0x60FF'
+    tpdo_layout: '1: 0x6041 0x606C; 2: 0x6064'
   gear_ratio: 10.0          # motor rev per wheel rev
   encoder_counts_per_rev: 4096   # counts per motor rev (0x6064)
   velocity_unit: counts_per_s    # unit of 0x60FF / 0x606C: counts_per_s | rpm

@@ -82,7 +82,7 @@ constexpr ParamSpec kTable[] = {
   {"watchdog.max_consecutive_overruns", ParamType::kInt, "5", "cycles", 0, 1000, "", "more overruns in a row than this quick-stops the base"},
   {"watchdog.dead_man", ParamType::kBool, "true", "", 0, 0, "", "treat lost liveliness of the stop publisher as a stop (off: announced at start and in BaseState)"},
   {"watchdog.stop_release_debounce_s", ParamType::kDouble, "0.1", "s", 0.02, 5.0, "", "after the last Stop sample, this long must pass before a Reset is honoured (an earlier Reset is refused, with the reason in BaseState)"},
-  {"watchdog.feedback_max_age_periods", ParamType::kDouble, "10", "SYNC periods", 1.5, 200.0, "", "a drive whose latest TPDO1 (statusword, velocity) is older than this many loop periods is a category 1 fault"},
+  {"watchdog.feedback_max_age_periods", ParamType::kDouble, "10", "SYNC periods", 1.5, 200.0, "", "a drive whose latest feedback TPDO (the one with statusword + velocity actual: TPDO1 by default, drives.<side>.tpdo_layout) is older than this many loop periods is a category 1 fault"},
   {"watchdog.feedback_mismatch_mps", ParamType::kDouble, "0.05", "m/s", 0.01, 1.0, "", "a wheel whose velocity differs from what its command and the drive's ramps explain by more than this ..."},
   {"watchdog.feedback_mismatch_s", ParamType::kDouble, "0.2", "s", 0.02, 5.0, "", "... for longer than this is a category 1 fault (feedback contradicts the command)"},
   {"watchdog.max_person_speed_mps", ParamType::kDouble, "3.0", "m/s", 0.5, 20.0, "", "a tracked person whose pose moves faster than this once an approach is under way (watchdog.pose_jump_grace_s after it began) jumped (tracker fault): category 2 halt; a non-finite pose always is one"},

@@ -7,16 +7,27 @@
 //   NMT        0x000      dlc 2  [command u8, node u8 (0 = all nodes)]
 //   SYNC       0x080      dlc 0  (or dlc 1 [counter u8] - decoded, proxbase sends dlc 0)
 //   EMCY       0x080+n    dlc 8  [error code u16, error register u8, manufacturer 5 bytes]
+//   PDOs: the layout is per-drive data (PdoLayout, pdo_layout.hpp; robot.yaml
+//   drives.<side>.rpdo_layout / tpdo_layout). The DEFAULT layout:
 //   TPDO1      0x180+n    dlc 6  [statusword 0x6041 u16, velocity actual 0x606C i32 counts/s]
 //   TPDO2      0x280+n    dlc 4  [position actual 0x6064 i32 counts]
 //   RPDO1      0x200+n    dlc 6  [controlword 0x6040 u16, target velocity 0x60FF i32 counts/s]
+//   Any layout: RPDOk at 0x200+0x100(k-1)+n, TPDOk at 0x180+0x100(k-1)+n (k = 1..4), data =
+//   the mapped objects little-endian in entry order, dlc = their bytes (<= 8). Controlword and
+//   target velocity on one RPDO (the command), statusword and velocity actual on one TPDO (the
+//   feedback TPDO: its age is the supervised feedback age), position actual on any TPDO; other
+//   TPDO objects are skipped by their length. e.g. another maker's fixed mapping:
+//   RPDO2      0x300+n    dlc 6  [controlword u16, target velocity i32]
+//   TPDO1      0x180+n    dlc 7  [statusword u16, modes of operation display 0x6061 i8, velocity actual i32]
+//   TPDO3      0x380+n    dlc 4  [position actual i32]
 //   SDO rx     0x600+n    dlc 8  client (master) -> server (drive)
 //   SDO tx     0x580+n    dlc 8  server (drive) -> client (master)
 //   Heartbeat  0x700+n    dlc 1  [NMT state u8: 0x00 boot-up, 0x04 stopped, 0x05 operational,
 //                                  0x7F pre-operational]
-// PDOs are synchronous (transmission type 1): the drive applies RPDO1 and sends TPDO1 + TPDO2 on
-// every SYNC, and only in NMT Operational. The matching mapping objects are in
-// object_dictionary.hpp (kRpdo1MappingEntries, kTpdo1MappingEntries, kTpdo2MappingEntries).
+// PDOs are synchronous (transmission type 1): the drive applies the command RPDO and sends its
+// TPDOs on every SYNC, and only in NMT Operational. The mapping objects: 0x1600.. / 0x1A00..
+// (+ k-1), communication 0x1400.. / 0x1800..; the default layout's entries are
+// object_dictionary.hpp's kRpdo1MappingEntries, kTpdo1MappingEntries, kTpdo2MappingEntries.
 // Expedited SDO byte 0 (command specifier), bytes 1-2 index, byte 3 sub-index, bytes 4-7 data:
 //   download request   0x23/0x27/0x2B/0x2F (4/3/2/1 data bytes)   client -> server
 //   download response  0x60                                      server -> client
