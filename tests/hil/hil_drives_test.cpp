@@ -437,4 +437,58 @@ TEST(HilDriveStartup, a_drive_of_another_vendor_refuses_start_naming_the_node_fo
   EXPECT_EQ(WEXITSTATUS(sim.stop()), 0);
 }
 
+// proxbase_hil_sim with another maker's fixed mapping (RPDO2 = controlword + target velocity;
+// TPDO1 = statusword + 0x6061 + velocity actual; TPDO3 = position actual) on vcan: the master
+// with that layout in verify mode starts it and drives it; with the default layout it refuses.
+TEST(HilDriveStartup, a_drive_with_another_makers_fixed_pdo_layout_is_verified_and_driven_over_vcan) {
+  proxbase::hil_sim::ChildProcess sim;
+  ASSERT_EQ(sim.start({PROXBASE_HIL_SIM_EXE, "--iface", "vcan0", "--nodes", "1", "--rate-hz", "500",
+                       "--pdo-layout", "other_maker", "--fixed-pdo-mapping"},
+                      "[other layout] ", /*verbose=*/true),
+            "");
+  fw::SocketCanBus bus;
+  fw::SocketCanOptions o;
+  o.interface = "vcan0";
+  ASSERT_EQ(bus.open(o), "");
+  std::this_thread::sleep_for(500ms);
+  fw::Cia402DriveConfig c;
+  c.node_id = 1;
+  c.wheel = {1.0, 4096.0, 0.05, false};
+  c.state_transition_timeout = 1000ms;
+  c.pdo_mapping = fw::PdoMappingMode::kVerify;
+  {
+    fw::Cia402Drive refused(c);  // the default layout
+    const std::string e = refused.configure(bus);
+    EXPECT_NE(e.find("node 1: PDO mapping 0x1600 (RPDO1 mapping): the drive maps 0 objects"), std::string::npos) << e;
+  }
+  ASSERT_EQ(fw::parse_pdo_set("2: 0x6040 0x60FF", c.pdo_layout.rpdo), "");
+  ASSERT_EQ(fw::parse_pdo_set("1: 0x6041 0x6061 0x606C; 3: 0x6064", c.pdo_layout.tpdo), "");
+  fw::Cia402Drive drive(c);
+  fw::CanopenMaster master;
+  ASSERT_EQ(drive.configure(bus), "");
+  ASSERT_EQ(drive.enable(bus, 5000ms, &master), "");
+  drive.set_target_velocity(0.05);
+  std::array<fw::CanFrame, 64> buf;
+  for (int i = 0; i < 100; ++i) {  // 1 s of 10 ms cycles
+    for (int n; (n = bus.receive(buf)) > 0;) {
+      for (int k = 0; k < n; ++k) drive.handle_frame(buf[static_cast<std::size_t>(k)], mono_ns());
+    }
+    fw::CanFrame rpdo;
+    drive.make_rpdo(rpdo);
+    EXPECT_EQ(rpdo.id, 0x301u) << "the command on RPDO2";
+    bus.send(rpdo);
+    master.cycle(bus, mono_ns());
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_EQ(drive.state(), fw::Cia402State::kOperationEnabled);
+  EXPECT_NEAR(drive.velocity_mps(), 0.05, 0.005) << "velocity from TPDO1, past 0x6061";
+  EXPECT_GT(drive.position_m(), 0.02) << "position from TPDO3";
+  EXPECT_LT(drive.feedback_age_ns(mono_ns()), 100'000'000);
+  EXPECT_EQ(drive.malformed_frames(), 0u);
+  drive.request_disable();
+  ASSERT_EQ(drive.release(bus, master), "");
+  bus.close();
+  EXPECT_EQ(WEXITSTATUS(sim.stop()), 0);
+}
+
 }  // namespace
