@@ -2,8 +2,9 @@
 // Input: id (2 bytes LE; 29 bits with the extended flag), flags (bit 0 RTR, 1 error, 2 extended),
 // dlc (mod 9), then up to 8 data bytes (missing bytes are zero, as CanFrame promises).
 // Oracles: a decoded message re-encodes to a frame that decodes to the same message, the
-// decoder that accepts a frame agrees with classify_cob_id(), and validate_sdo_request() either
-// refuses with an abort code or returns the request unchanged.
+// decoder that accepts a frame agrees with classify_cob_id(), validate_sdo_request() either
+// refuses with an abort code or returns the request unchanged, and the layout-driven PDO
+// decoders (default and another maker's layout) round-trip what they accept.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -95,6 +96,36 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(
         again && again->node_id == m->node_id && again->position_actual == m->position_actual,
         "TPDO2 round trip");
+  }
+  // The layout-driven decoders (pdo_layout.hpp), with the default and another maker's layout:
+  // accepted frames round-trip, refusals carry a reason.
+  static const fw::PdoLayout layouts[] = {fw::PdoLayout::defaults(), [] {
+                                            fw::PdoLayout l;
+                                            (void)fw::parse_pdo_set("2: 0x60FF 0x6040", l.rpdo);
+                                            (void)fw::parse_pdo_set("1: 0x6041 0x6061 0x606C; 3: 0x2010/16 0x6064", l.tpdo);
+                                            return l;
+                                          }()};
+  for (const fw::PdoLayout& layout : layouts) {
+    fw::PdoPlan plan;
+    FUZZ_CHECK(fw::resolve_pdo_plan(layout, plan), "a valid layout resolves");
+    if (const auto t = fw::decode_feedback_tpdo(plan, f)) {
+      const fw::CanFrame re = fw::encode_feedback_tpdo(layout, t->pdo, t->node_id, t->statusword,
+                                                       t->velocity_actual, t->position_actual);
+      const auto again = fw::decode_feedback_tpdo(plan, re);
+      FUZZ_CHECK(again && again->pdo == t->pdo && again->statusword == t->statusword &&
+                     again->velocity_actual == t->velocity_actual &&
+                     again->position_actual == t->position_actual,
+                 "layout TPDO round trip");
+    } else {
+      FUZZ_CHECK(t.error().reason != nullptr && t.error().reason[0] != '\0', "TPDO refusal without a reason");
+    }
+    if (const auto r = fw::decode_command_rpdo(plan, f)) {
+      const auto again = fw::decode_command_rpdo(plan, fw::encode_command_rpdo(plan, *r));
+      FUZZ_CHECK(again && again->node_id == r->node_id && again->controlword == r->controlword &&
+                     again->target_velocity == r->target_velocity,
+                 "layout RPDO round trip");
+    }
+    for (const fw::PdoMap& m : layout.tpdo.pdo) (void)fw::decode_pdo(m, f);
   }
   for (const bool from_server : {false, true}) {
     const auto m = from_server ? fw::decode_sdo_response(f) : fw::decode_sdo_request(f);
