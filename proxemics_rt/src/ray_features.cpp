@@ -61,7 +61,8 @@ FeatureStatus SceneWalls::prepare(Vec2 person, double person_orientation_rad,
   for (int i = 0; i < n; ++i) {
     Edge& t = edges_[static_cast<std::size_t>(i)];
     t.a = room.vertices[static_cast<std::size_t>(i)];
-    t.e = sub(room.vertices[static_cast<std::size_t>((i + 1) % n)], t.a);
+    t.b = room.vertices[static_cast<std::size_t>((i + 1) % n)];
+    t.e = sub(t.b, t.a);
     t.elen2 = t.e.x * t.e.x + t.e.y * t.e.y;
     t.elen = std::sqrt(t.elen2);
     t.utol = kEps / (t.elen > kEps ? t.elen : 1.0);
@@ -83,7 +84,7 @@ double SceneWalls::cast(Vec2 p, Vec2 d) const noexcept {
     if (std::fabs(denom) <= kEps * (t.elen > 1.0 ? t.elen : 1.0)) {
       if (std::fabs(cross(ap, d)) > kEps) continue;
       const double ta = ap.x * d.x + ap.y * d.y;
-      const double tb = (t.a.x + t.e.x - p.x) * d.x + (t.a.y + t.e.y - p.y) * d.y;
+      const double tb = (t.b.x - p.x) * d.x + (t.b.y - p.y) * d.y;
       double tt = kInf;
       if (ta >= 0.0 && tb >= 0.0) tt = ta < tb ? ta : tb;
       else if (ta >= 0.0 || tb >= 0.0) tt = 0.0;  // p lies on the edge itself
@@ -113,7 +114,7 @@ bool SceneWalls::inside(Vec2 p) const noexcept {
       const double cx = t.a.x + u * t.e.x - p.x, cy = t.a.y + u * t.e.y - p.y;
       if (std::hypot(cx, cy) <= kEps) return true;
     }
-    const Vec2 b{t.a.x + t.e.x, t.a.y + t.e.y};
+    const Vec2 b = t.b;
     if ((t.a.y > p.y) != (b.y > p.y)) {
       const double x_cross = t.a.x + (p.y - t.a.y) * (b.x - t.a.x) / (b.y - t.a.y);
       if (p.x < x_cross) in = !in;
@@ -195,7 +196,7 @@ FeatureStatus RayFeatures::begin(const SceneWalls& walls, double bearing_rad) no
     if (!(std::fabs(cr) > kNearParallel * t.elen)) {
       // Along the line: it matters only if it comes near it.
       const double da = cross(w, u_);
-      const double db = cross(Vec2{w.x + t.e.x, w.y + t.e.y}, u_);
+      const double db = cross(sub(t.b, person_), u_);
       if (!((da > kCrossingMargin && db > kCrossingMargin) ||
             (da < -kCrossingMargin && db < -kCrossingMargin))) {
         all_exact_ = true;
@@ -240,7 +241,7 @@ double RayFeatures::robot_cast(int k, double d) const noexcept {
       const Vec2 ap = sub(t.a, p);
       if (std::fabs(cross(ap, dir)) > kEps) continue;
       const double ta = ap.x * dir.x + ap.y * dir.y;
-      const double tb = (t.a.x + t.e.x - p.x) * dir.x + (t.a.y + t.e.y - p.y) * dir.y;
+      const double tb = (t.b.x - p.x) * dir.x + (t.b.y - p.y) * dir.y;
       double tt = kInf;
       if (ta >= 0.0 && tb >= 0.0) tt = ta < tb ? ta : tb;
       else if (ta >= 0.0 || tb >= 0.0) tt = 0.0;

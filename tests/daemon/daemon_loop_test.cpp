@@ -20,6 +20,7 @@
 #include "proxbase/daemon/loop_body.hpp"
 #include "proxbase/firmware_if/cia402.hpp"
 #include "proxbase/firmware_if/object_dictionary.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 #include "sim_fixture.hpp"
 #include "test_model.hpp"
 #include "../support/limit_malloc.hpp"
@@ -193,6 +194,15 @@ class LoopRig {
     return st;
   }
   void place_person(control::Pose2d p) { person_pose_ = p; }
+  // A room (REP-103 world frame, as a RoomUpdate carries it).
+  void set_room(const std::vector<proxemics::Vec2>& world) {
+    daemon::RoomSample room{};
+    room.valid = true;
+    room.world.count = static_cast<int>(world.size());
+    for (std::size_t i = 0; i < world.size(); ++i) room.world.vertices[i] = world[i];
+    room.scene = proxemics::scene_room_from_world(room.world.vertices.data(), room.world.count);
+    ports_.room.try_set(room);
+  }
   void approach_to_comfort() {
     daemon::ApproachSample a{};
     a.request.sequence = ++approaches_;
@@ -558,6 +568,27 @@ TEST(DaemonLoop, stop_event_reports_the_speed_the_base_had_when_the_stop_was_tak
   // Never below the true speed (the stop-distance bound is computed from it); not far above.
   EXPECT_GE(rec.trigger_speed, v_true - 0.01);
   EXPECT_LE(rec.trigger_speed, v_true + 0.05);
+}
+
+// A comfort approach that cannot be predicted halts at once, and the record says what the
+// predictor found in the cycle the halt was taken in (the daemon logs it beside the reason).
+TEST(DaemonLoop, an_approach_to_a_person_outside_the_room_halts_and_records_why) {
+  LoopRig r;
+  r.set_room({{5.0, -1.0}, {7.0, -1.0}, {7.0, 1.0}, {5.0, 1.0}});  // the person at x = 2 is not in it
+  r.run_for(0.5);
+  r.approach_to_comfort();
+  r.run_for(0.5);
+  daemon::StopRecord rec{};
+  bool got = false;
+  while (r.take_event(rec)) got = got || rec.event.reason == control::StopReason::kNoComfortPrediction;
+  ASSERT_TRUE(got);
+  EXPECT_TRUE(rec.trigger_person_valid);
+  EXPECT_EQ(static_cast<proxemics::ComfortFlag>(rec.trigger_comfort_flag),
+            proxemics::ComfortFlag::kPersonOutsideRoom);
+  EXPECT_TRUE(rec.trigger_scene.room_received);
+  EXPECT_EQ(rec.trigger_scene.room.count, 4);
+  EXPECT_NEAR(rec.trigger_scene.person_x, 2.0, 1e-9);
+  EXPECT_LT(std::abs(r.x()), 0.01) << "the base did not move";
 }
 
 // Shutdown is a mode of the loop (step 6b), not a second loop: from full speed the drives ramp to

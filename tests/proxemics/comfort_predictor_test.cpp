@@ -9,6 +9,7 @@
 #include <random>
 
 #include "limit_malloc.hpp"
+#include "proxbase/proxemics/world_frame.hpp"
 #include "random_model.hpp"
 
 namespace proxbase::proxemics {
@@ -209,6 +210,71 @@ TEST_F(ComfortPredictorTest, ray_features_equal_compute_features_at_every_candid
     }
   }
   EXPECT_GT(compared, 1000);
+}
+
+// The HIL demo's scene (logged by the daemon at a "no comfort-distance prediction" halt): a
+// square room around the person, turned 45 deg, the robot on its diagonal. In the scene frame the
+// ray is horizontal and runs through two vertices; the in-room test's horizontal crossing ray
+// then meets a vertex, whose two edges must compare the same number, or the whole ray (and the
+// person) fall "outside".
+TEST_F(ComfortPredictorTest, a_ray_along_a_diagonal_through_room_vertices_keeps_every_candidate_in_the_room) {
+  load(1.0);
+  RoomPolygon room;
+  room.count = 4;
+  room.vertices[0] = {4.2977803633475524, -4.2426490322615091};
+  room.vertices[1] = {0.055139676228267265, -8.3451422241450677e-06};
+  room.vertices[2] = {4.2977803633475524, 4.2426323419770613};
+  room.vertices[3] = {8.5404210504668363, -8.3451422239623119e-06};
+  const WorldPose person{4.2977803633475524, 8.3451422239366638e-06, -2.3561944901923448};
+  const ComfortResult r =
+      comfort_distance_in_world(*predictor_, *engine_, person, room, -0.78539816339744828);
+  EXPECT_EQ(r.flag, ComfortFlag::kOk) << to_string(r.flag);
+  EXPECT_EQ(r.candidates_in_room, predictor_->candidate_count());
+  EXPECT_NEAR(r.distance_m, 1.0, 0.05);
+}
+
+// The same geometry as the HIL rig builds it (hil_rig.cpp place_person_ahead: a square of half
+// size 3 m around the person, aligned with their facing, the robot 2 m away on a bearing of
+// +-45 or +-135 deg), the robot's heading on an axis (to 1e-12 rad) so that the ray runs along a
+// scene axis: the predictor's in-room answers equal compute_features' for every candidate.
+TEST_F(ComfortPredictorTest, in_room_answers_along_axis_aligned_diagonals_equal_compute_features) {
+  load(1.0);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int failed = 0, compared = 0;
+  for (int it = 0; it < 4000; ++it) {
+    const double rx = 3.0 * u(rng), ry = (it % 2 == 0 ? 1e-5 : 3.0) * u(rng);
+    const double ryaw = (it / 2 % 4) * std::numbers::pi / 2 + (it / 8 % 2 == 0 ? 0.0 : 1e-12 * u(rng));
+    const double theta = (it / 16 % 4 - 1.5) * std::numbers::pi / 2;  // -135, -45, 45, 135 deg
+    const double px = rx + 2.0 * std::cos(ryaw), py = ry + 2.0 * std::sin(ryaw);
+    const double yaw = std::remainder(ryaw + std::numbers::pi - theta, 2.0 * std::numbers::pi);
+    const double c = std::cos(yaw), s = std::sin(yaw), h = 3.0;
+    Vec2 world[4];
+    int k = 0;
+    for (const Vec2 v : {Vec2{-h, -h}, Vec2{h, -h}, Vec2{h, h}, Vec2{-h, h}}) {
+      world[k++] = {px + c * v.x - s * v.y, py + s * v.x + c * v.y};
+    }
+    const RoomPolygon room = scene_room_from_world(world, 4);
+    const double bearing =
+        std::remainder(std::atan2(ry - py, rx - px) - yaw, 2.0 * std::numbers::pi);
+    const ComfortResult r =
+        comfort_distance_in_world(*predictor_, *engine_, WorldPose{px, py, yaw}, room, bearing);
+    failed += r.flag != ComfortFlag::kOk;
+    // Candidate by candidate against the reference features (a convex room: the run is every
+    // in-room candidate).
+    const Vec2 p = scene_point_from_rep103({px, py});
+    const double o = scene_orientation_from_rep103_yaw(yaw);
+    for (int i = 0; i < predictor_->candidate_count(); i += 7) {
+      FeatureVector ref{}, got{};
+      const Scene sc = ComfortPredictor::scene_on_ray(p, o, room, scene_bearing_from_idl(bearing),
+                                                      predictor_->candidate_distance(i));
+      EXPECT_EQ(predictor_->candidate_features(i, got), compute_features(sc, ref) == FeatureStatus::kOk)
+          << "case " << it << " candidate " << i;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(failed, 0);
+  EXPECT_GT(compared, 100000);
 }
 
 TEST_F(ComfortPredictorTest, rays_and_profiles_make_no_heap_allocation) {

@@ -162,6 +162,27 @@ void CommsBridge::publish_stop_event(const StopRecord& r) {
                "%.3f m, bearing %.1f deg\n",
                e.sequence, control::to_string(e.reason), static_cast<int>(e.category),
                e.stop_distance, e.comfort_distance, rad_to_deg(beta));
+  if (e.reason == control::StopReason::kNoComfortPrediction) {
+    std::fprintf(stderr, "proxbase run: stop event #%u: no prediction because: %s\n", e.sequence,
+                 r.trigger_person_valid
+                     ? proxemics::to_string(static_cast<proxemics::ComfortFlag>(r.trigger_comfort_flag))
+                     : "no person pose received");
+    if (r.trigger_person_valid) {
+      // The cycle's inputs, exactly, so the ray can be replayed through the predictor offline.
+      const TriggerScene& t = r.trigger_scene;
+      std::string room;
+      for (int i = 0; i < t.room.count && i < proxemics::kMaxRoomVertices; ++i) {
+        char v[64];
+        std::snprintf(v, sizeof v, " %.17g,%.17g", t.room.vertices[static_cast<std::size_t>(i)].x,
+                      t.room.vertices[static_cast<std::size_t>(i)].y);
+        room += v;
+      }
+      std::fprintf(stderr, "proxbase run: stop event #%u: predictor inputs: person %.17g %.17g yaw "
+                   "%.17g, base %.17g %.17g, bearing %.17g rad, room (%s, scene frame)%s\n",
+                   e.sequence, t.person_x, t.person_y, t.person_yaw, t.base_x, t.base_y, t.bearing,
+                   t.room_received ? "received" : "default", room.c_str());
+    }
+  }
   if (e.reason == control::StopReason::kCanError && !params_.can_interface.empty()) {
     // Error frames, bus-off or the interface gone down: say which bus, as at start-up.
     std::fprintf(stderr, "proxbase run: stop event #%u: the drive bus, CAN interface '%s' (key "

@@ -105,7 +105,15 @@ void DaemonLoop::predict() noexcept {  // RT
   const double beta = bearing_from_person(person_.pose, base.x, base.y);
   snap_.bearing = beta;
   const px::WorldPose person{person_.pose.x, person_.pose.y, person_.pose.yaw};
-  const px::RoomPolygon room = room_.valid ? room_.scene : default_room_around(person, params_.default_room_half_size_m);
+  const px::RoomPolygon& room = scene_.room;
+  scene_.room = room_.valid ? room_.scene : default_room_around(person, params_.default_room_half_size_m);
+  scene_.room_received = room_.valid;
+  scene_.person_x = person.x;
+  scene_.person_y = person.y;
+  scene_.person_yaw = person.yaw;
+  scene_.base_x = base.x;
+  scene_.base_y = base.y;
+  scene_.bearing = beta;
   const auto engine = models_.acquire();  // pinned for this cycle only
   model_version_ = engine->model_version_id();
   const px::ComfortResult r = px::comfort_distance_in_world(predictor_, *engine, person, room, beta);
@@ -213,7 +221,12 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
   using control::ControllerMode;
   const bool stopping = out_.mode == ControllerMode::kHalting ||
                         out_.mode == ControllerMode::kQuickStopping;
-  if (stopping && last_mode_ != out_.mode) trigger_speed_ = speed_at_trigger();
+  if (stopping && last_mode_ != out_.mode) {
+    trigger_speed_ = speed_at_trigger();
+    trigger_comfort_flag_ = snap_.comfort_flag;  // predict() ran earlier in this cycle
+    trigger_person_valid_ = in_.person.valid;
+    trigger_scene_ = scene_;
+  }
   if (control::is_moving(out_.mode) && !control::is_moving(last_mode_)) approach_began_ = now;
   last_mode_ = out_.mode;
   previous_commanded_speed_ = 0.5 * (out_.left_velocity + out_.right_velocity);
@@ -227,6 +240,9 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
     record_.trigger_speed = static_cast<float>(trigger_speed_);
     record_.model_version = model_version_;
     record_.person_yaw = person_.pose.yaw;
+    record_.trigger_comfort_flag = trigger_comfort_flag_;
+    record_.trigger_person_valid = trigger_person_valid_;
+    record_.trigger_scene = trigger_scene_;
     std::memcpy(record_.person_id, person_.person_id, sizeof record_.person_id);
     if (out_.stop_event.reason == control::StopReason::kStopSignal) {
       std::memcpy(record_.stop_source, stop_.source, sizeof record_.stop_source);

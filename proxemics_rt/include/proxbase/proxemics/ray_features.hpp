@@ -46,6 +46,10 @@ class SceneWalls {
 
   struct Edge {
     Vec2 a, e;  // from vertex a along e to the next vertex
+    // The next vertex itself: a + e need not round to it, and the inside test's half-open rule
+    // is consistent at a vertex only if both its edges compare the same number (a ray through
+    // a vertex otherwise counts it twice or never, and flips inside for the whole ray).
+    Vec2 b;
     double elen = 0, elen2 = 0;
     double utol = 0;       // tolerance on the edge parameter, features.cpp's
     double near_line = 0;  // |cross(e, p - a)| above this: p is farther than 1e-9 m from the edge

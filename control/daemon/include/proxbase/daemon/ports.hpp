@@ -89,6 +89,16 @@ struct LoopSnapshot {
   std::uint64_t quick_stop_frames = 0;  // cycles in which a quick stop RPDO went out
 };
 
+// The predictor's inputs in one cycle, as predict() used them: enough to replay a ray offline
+// (ComfortPredictor + world_frame.hpp) when a halt had no prediction.
+struct TriggerScene {
+  double person_x = 0.0, person_y = 0.0, person_yaw = 0.0;  // m, rad, REP-103 odometry frame
+  double base_x = 0.0, base_y = 0.0;                        // m, odometry
+  double bearing = 0.0;                                     // rad, IDL convention
+  bool room_received = false;       // false: the default square room around the person
+  proxemics::RoomPolygon room{};    // scene frame, as given to the predictor
+};
+
 // A halt, with what the comms side needs to publish the full scenario.
 struct StopRecord {
   control::StopEvent event{};
@@ -98,6 +108,11 @@ struct StopRecord {
   float trigger_speed = 0.0f;    // m/s
   std::uint32_t model_version = 0;
   double person_yaw = 0.0;       // rad, world
+  // What the predictor said in the cycle the stop was taken in: why a "no comfort-distance
+  // prediction" halt had none (log only; the StopEvent's reason is the wire's answer).
+  std::uint8_t trigger_comfort_flag = 0;  // proxemics::ComfortFlag
+  bool trigger_person_valid = false;
+  TriggerScene trigger_scene{};
   char person_id[kIdLength] = {};
   char stop_source[kIdLength] = {};
   std::int64_t stop_sender_stamp_ns = 0;  // the Stop's own stamp (user stops only)
