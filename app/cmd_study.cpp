@@ -194,6 +194,12 @@ const CommandRegistrar kRegistrar([](CLI::App& root) {
                 "the personal model = the general network + the bearing correction (no fine-tuning)");
   cmd->add_flag("--correction-train-only", [flags](std::int64_t) { flags->options.correction_uses_validation = false; },
                 "the bearing correction fits the training stops only (not the validation stops)");
+  cmd->add_flag("--correction-no-floor-halts",
+                [flags](std::int64_t) { flags->options.correction.floor_halts = false; },
+                "the bearing correction fits the stops only (not the floor halts as one-sided bounds)");
+  cmd->add_option("--correction-trim", flags->options.correction.trim_sds,
+                  "the bearing correction leaves out stops whose residual is more than this many "
+                  "robust sds from the median (0 = keeps every stop)")->capture_default_str();
   cmd->add_option("--slow-zone", flags->options.slow_zone_m,
                   "in-process: drive the last stretch, from this far (m) beyond the general model's "
                   "comfort distance, at --slow-speed (0 = off)")->capture_default_str();

@@ -106,17 +106,18 @@ std::vector<LabelledExample> labels_of(const std::vector<SimTrial>& trials, cons
   return out;
 }
 
-// The person's exact (uncensored, not outlier) preferences of a set, for the baselines and the
-// bearing correction.
+// The person's exact (uncensored, not outlier) preferences of a set, for the baselines; with
+// censored, their censored trials too (the bearing correction takes the floor halts as bounds).
 std::vector<BearingObservation> exact_observations(const std::vector<SimTrial>& trials,
                                                    const pr::Scene& room, double reaction_s,
-                                                   bool corrected, bool skip_outliers) {
+                                                   bool corrected, bool skip_outliers,
+                                                   bool censored = false) {
   std::vector<BearingObservation> out;
   for (const auto& t : trials) {
     if (skip_outliers && t.outlier) continue;
     const auto obs = sim_observation(t, reaction_s, corrected);
-    if (!obs || obs->censoring != Censoring::kNone) continue;
-    out.push_back({t.scene.value_or(room), t.bearing_rad, obs->distance_m});
+    if (!obs || (!censored && obs->censoring != Censoring::kNone)) continue;
+    out.push_back({t.scene.value_or(room), t.bearing_rad, obs->distance_m, obs->censoring});
   }
   return out;
 }
@@ -291,12 +292,13 @@ std::optional<FineTuneResult> fine_tune_condition(const pr::ModelData& general, 
     r.rs_network.report = ft.report;
   }
   // The personal model: the fine-tuned network plus the bearing correction of the person's own
-  // exact training preferences, through the robot's gate.
+  // training preferences (their stops, and their floor halts as bounds), through the robot's gate.
   BearingCorrectionReport correction;
-  auto exact = exact_observations(train, o.room, r.reaction_time_s, o.corrected_labels, o.remove_outliers);
+  auto exact = exact_observations(train, o.room, r.reaction_time_s, o.corrected_labels,
+                                  o.remove_outliers, /*censored=*/true);
   if (o.correction_uses_validation) {
     const auto more = exact_observations(r.validation, o.room, r.reaction_time_s, o.corrected_labels,
-                                         o.remove_outliers);
+                                         o.remove_outliers, /*censored=*/true);
     exact.insert(exact.end(), more.begin(), more.end());
   }
   ft.model = with_bearing_correction(ft.model, exact, o.comfort, o.correction, o.fine_tune.gate,

@@ -47,11 +47,39 @@ std::vector<float> fit_bearing_correction(const std::vector<double>& bearings,
   return knots;
 }
 
+std::vector<std::size_t> untrimmed_residuals(const std::vector<double>& residuals,
+                                             const std::vector<Censoring>& censoring,
+                                             const BearingCorrectionOptions& o) {
+  std::vector<std::size_t> keep(residuals.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = i;
+  std::vector<double> exact;
+  for (std::size_t i = 0; i < residuals.size(); ++i)
+    if (censoring[i] == Censoring::kNone) exact.push_back(residuals[i]);
+  if (o.trim_sds <= 0 || exact.size() < 6) return keep;
+  const auto median_of = [](std::vector<double> v) {
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  };
+  const double median = median_of(exact);
+  for (double& v : exact) v = std::abs(v - median);
+  const double sd = std::max(o.min_trim_sd_m, 1.4826 * median_of(exact));
+  keep.clear();
+  for (std::size_t i = 0; i < residuals.size(); ++i)
+    if (censoring[i] != Censoring::kNone || std::abs(residuals[i] - median) <= o.trim_sds * sd)
+      keep.push_back(i);
+  return keep;
+}
+
 proxemics::ModelData with_bearing_correction(
-    const proxemics::ModelData& model, const std::vector<BearingObservation>& observations,
+    const proxemics::ModelData& model, const std::vector<BearingObservation>& all_observations,
     const ComfortOptions& comfort, const BearingCorrectionOptions& o,
     const std::function<std::string(const proxemics::ModelData&)>& gate,
     BearingCorrectionReport* report, const proxemics::ModelData* fallback) {
+  std::vector<BearingObservation> observations;
+  for (const auto& obs : all_observations)
+    if (obs.censoring == Censoring::kNone || (o.floor_halts && obs.censoring == Censoring::kCloserThan))
+      observations.push_back(obs);
   proxemics::ModelData base = model;
   base.bearing_correction_m.clear();
   BearingCorrectionReport r;
@@ -76,7 +104,10 @@ proxemics::ModelData with_bearing_correction(
     std::vector<double> out;
     double sum = 0;
     for (const auto& obs : observations) {
-      out.push_back(obs.preference_m - comfort_distance(network, obs.scene, obs.bearing_rad, comfort));
+      double residual =
+          obs.preference_m - comfort_distance(network, obs.scene, obs.bearing_rad, comfort);
+      if (obs.censoring == Censoring::kCloserThan) residual = std::min(0.0, residual);
+      out.push_back(residual);
       sum += std::abs(out.back());
     }
     *mean_abs = sum / static_cast<double>(std::max<std::size_t>(out.size(), 1));
@@ -96,11 +127,21 @@ proxemics::ModelData with_bearing_correction(
       r.on_fallback = true;
     }
   }
-  std::vector<double> b;
-  for (const auto& obs : observations) b.push_back(obs.bearing_rad);
+  std::vector<Censoring> censoring;
+  for (const auto& obs : observations) censoring.push_back(obs.censoring);
+  const auto kept = untrimmed_residuals(res, censoring, o);
+  std::vector<double> b, kept_res;
+  int floor_halts = 0;
+  for (const std::size_t i : kept) {
+    b.push_back(observations[i].bearing_rad);
+    kept_res.push_back(res[i]);
+    floor_halts += censoring[i] == Censoring::kCloserThan ? 1 : 0;
+  }
   const bool on_fallback = r.on_fallback;
-  auto knots = fit_bearing_correction(b, res, o, &r);
+  auto knots = fit_bearing_correction(b, kept_res, o, &r);
   r.on_fallback = on_fallback;
+  r.floor_halts = floor_halts;
+  r.trimmed = static_cast<int>(res.size() - kept.size());
   if (knots.empty()) {
     if (report) *report = r;
     return base;

@@ -158,15 +158,23 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
     const auto obs = trial_observation(t, label_model);
     if (!obs) continue;
     // A censored trial says only on which side the preference lies: a one-sided constraint in
-    // training; validation measures crossings, which it has none of.
-    if (is_validation && obs->censoring != Censoring::kNone) continue;
+    // training; validation measures crossings, which it has none of (a floor halt among the
+    // validation trials still bounds the bearing correction).
+    if (is_validation && obs->censoring != Censoring::kNone) {
+      if (obs->censoring == Censoring::kCloserThan)
+        exact.push_back({scene_from_json(t.scenario_json), t.bearing_rad, obs->distance_m,
+                         obs->censoring});
+      continue;
+    }
     if (obs->censoring != Censoring::kNone) ++result.censored_training_trials;
     const auto scene = scene_from_json(t.scenario_json);
     auto e = labels_from_observation(scene, t.bearing_rad, obs->distance_m, obs->censoring,
                                      o.labels, t.id);
     // The correction fits every exact stop, validation ones too: fine-tuning only chose its
     // epoch and rate on them (measured: 5.8 -> 5.6 and 6.2 -> 5.0 cm on the dev populations).
-    if (obs->censoring == Censoring::kNone) exact.push_back({scene, t.bearing_rad, obs->distance_m});
+    // A floor halt enters the correction as a one-sided residual (bearing_correction.hpp).
+    if (obs->censoring != Censoring::kFartherThan)
+      exact.push_back({scene, t.bearing_rad, obs->distance_m, obs->censoring});
     auto& dest = is_validation ? validation : train;
     (is_validation ? result.validation_trial_ids : result.training_trial_ids).push_back(t.id);
     dest.insert(dest.end(), e.begin(), e.end());
@@ -191,6 +199,8 @@ PersonalizeResult personalize_person(PreferenceStore& store, const std::string& 
   metrics["censored_training_trials"] = result.censored_training_trials;
   metrics["bearing_correction"] = {{"applied", result.correction.applied},
                                    {"points", result.correction.points},
+                                   {"floor_halts", result.correction.floor_halts},
+                                   {"trimmed", result.correction.trimmed},
                                    {"length_scale_rad", result.correction.length_scale_rad},
                                    {"mean_residual_m", result.correction.mean_residual_m},
                                    {"max_abs_m", result.correction.max_abs_m},

@@ -1,5 +1,5 @@
 # One gtest binary per test file; all link limit_malloc so any of them may use AllocationGuard.
-foreach(test fine_tune_test isolation_forest_test labels_test offline_model_test personalize_test
+foreach(test bearing_correction_test fine_tune_test isolation_forest_test labels_test offline_model_test personalize_test
         preference_store_test questions_test reaction_time_test samplers_test session_test
         simulated_person_test study_chart_test study_test)
   proxbase_add_unit_test(${test} SOURCES ${test}.cpp LIBS proxbase_proxemics_rt

@@ -139,3 +139,45 @@ TEST(Personalize, learns_from_physical_stops_only_never_from_the_tablets_virtual
   }
   fs::remove(db);
 }
+
+// `proxbase personalize`'s personal model takes the person's halts at the floor into its bearing
+// correction as bounds (bearing_correction.hpp), training and validation ones alike, and says
+// so in the model version's metrics.
+TEST(Personalize, the_bearing_correction_takes_the_persons_floor_halts_as_bounds) {
+  const fs::path dir = fs::temp_directory_path() / ("proxbase_personalize_f" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  pp::PreferenceStore store(dir / "prefs.sqlite");
+  const auto person = store.ensure_person("flo");
+  ph::PersonProfile profile;
+  profile.front_m = 0.9;
+  profile.side_m = 0.8;
+  ph::VirtualUser user(profile, 23);
+  record_session(store, person.id, "atl", user, 10, 3);
+  record_session(store, person.id, "rs", user, 8, 4);
+  // Four halts at the floor straight ahead, before the person's press arrived.
+  const auto session = store.begin_session(person.id, "rs", 4);
+  for (int i = 0; i < 4; ++i) {
+    pp::TrialRecord t;
+    t.session_id = session;
+    t.trial_index = i;
+    t.bearing_rad = pp::deg_to_rad(-6.0 + 4.0 * i);
+    t.start_distance_m = 2.0;
+    t.speed_mps = 0.3;
+    t.stop_distance_m = 0.35;
+    t.stop_source = pp::StopSource::kComfortHalt;
+    t.censoring = pp::Censoring::kCloserThan;
+    const auto scene = pp::scene_on_ray(pt::test_room(), t.bearing_rad, 0.35);
+    t.scenario_json = pp::scene_to_json(scene);
+    pr::compute_features(scene, t.features);
+    store.record_trial(t);
+  }
+  store.end_session(session, "completed");
+
+  const auto result =
+      pp::personalize_person(store, "flo", pt::default_shape_model(5), std::nullopt, dir / "flo.pxbm");
+  EXPECT_EQ(result.correction.floor_halts, 4);
+  const auto stored = store.latest_model_version(person.id);
+  ASSERT_TRUE(stored);
+  EXPECT_NE(stored->metrics_json.find("\"floor_halts\":4"), std::string::npos) << stored->metrics_json;
+  fs::remove_all(dir);
+}
