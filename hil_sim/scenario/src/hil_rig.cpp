@@ -46,6 +46,11 @@ std::vector<std::string> simulator_argv(const control::RobotConfig& rc, const Ri
   // The simulated motors are mounted as the daemon believes (rc has the daemon's overrides).
   if (rc.left.inverted) argv.push_back("--left-inverted");
   if (rc.right.inverted) argv.push_back("--right-inverted");
+  // The simulated drives have the daemon's PDO layout (drives.left.*: the simulator has one
+  // layout for both); with pdo_mapping verify it is their fixed mapping, as on a drive of another
+  // maker (`--set drives.left.pdo_mapping=verify --set "drives.left.tpdo_layout='1: ...'"`).
+  argv.insert(argv.end(), {"--rpdo-layout", rc.left.rpdo_layout, "--tpdo-layout", rc.left.tpdo_layout});
+  if (rc.left.pdo_mapping == "verify") argv.push_back("--fixed-pdo-mapping");
   return argv;
 }
 
