@@ -37,6 +37,26 @@ const char* to_string(PdoMappingMode m) noexcept {
   return m == PdoMappingMode::kVerify ? "verify" : "write";
 }
 
+const char* to_string(StartupFailureKind k) noexcept {
+  switch (k) {
+    case StartupFailureKind::kNone: return "none";
+    case StartupFailureKind::kBadConfiguration: return "bad configuration";
+    case StartupFailureKind::kIdentityMismatch: return "identity mismatch";
+    case StartupFailureKind::kSdoSendFailed: return "SDO send failed";
+    case StartupFailureKind::kSdoTimeout: return "SDO timeout";
+    case StartupFailureKind::kSdoAborted: return "SDO aborted";
+    case StartupFailureKind::kSdoUnexpected: return "SDO unexpected answer";
+    case StartupFailureKind::kPdoMappingMismatch: return "PDO mapping mismatch";
+    case StartupFailureKind::kReadBackMismatch: return "read-back mismatch";
+  }
+  return "unknown";
+}
+
+std::string Cia402Drive::fail(StartupFailure failure, const std::string& what) {
+  failure_ = failure;
+  return describe(what.c_str());
+}
+
 Cia402Drive::Cia402Drive(const Cia402DriveConfig& config) noexcept : config_(config) {
   if (config_.clock == nullptr) config_.clock = &monotonic_now;
   if (!resolve_pdo_plan(config_.pdo_layout, plan_)) {
@@ -308,26 +328,30 @@ std::string Cia402Drive::sdo_transfer(CanBus& bus, const CanFrame& request, std:
       bus.send(encode_sdo_abort(config_.node_id, index, sub, sdo_abort::kTimeout, /*from_server=*/false));
     }
     if (!bus.send(request)) {
-      return describe(("SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
-                       std::to_string(bus.status().last_errno) + ")").c_str());
+      return fail({StartupFailureKind::kSdoSendFailed, index, sub},
+                  "SDO " + what + ": send failed (bus " + to_string(bus.status().state) + ", errno " +
+                      std::to_string(bus.status().last_errno) + ")");
     }
     const std::int64_t deadline = config_.clock() + to_ns(config_.sdo_timeout);
     answered = pump_until(bus, *this, deadline, keepalive, done);
   }
   if (!answered) {
-    return describe(("SDO " + what + ": no response within " + std::to_string(config_.sdo_timeout.count()) +
-                     " ms (" + std::to_string(attempts) + (attempts == 1 ? " attempt" : " attempts") +
-                     "; is the drive powered, on the bus, node id right? a slow drive needs a longer "
-                     "SDO timeout)").c_str());
+    return fail({StartupFailureKind::kSdoTimeout, index, sub},
+                "SDO " + what + ": no response within " + std::to_string(config_.sdo_timeout.count()) +
+                    " ms (" + std::to_string(attempts) + (attempts == 1 ? " attempt" : " attempts") +
+                    "; is the drive powered, on the bus, node id right? a slow drive needs a longer "
+                    "SDO timeout)");
   }
   sdo_response_pending_ = false;
   if (sdo_response_.command == SdoCommand::kAbort) {
-    return describe(("SDO " + what + ": aborted " + hex(sdo_response_.abort_code, 8) + " (" +
-                     sdo_abort_description(sdo_response_.abort_code) + ")").c_str());
+    return fail({StartupFailureKind::kSdoAborted, index, sub, sdo_response_.abort_code},
+                "SDO " + what + ": aborted " + hex(sdo_response_.abort_code, 8) + " (" +
+                    sdo_abort_description(sdo_response_.abort_code) + ")");
   }
   const SdoCommand expected = upload_value != nullptr ? SdoCommand::kUploadResponse : SdoCommand::kDownloadResponse;
   if (sdo_response_.command != expected) {
-    return describe(("SDO " + what + ": unexpected " + to_string(sdo_response_.command)).c_str());
+    return fail({StartupFailureKind::kSdoUnexpected, index, sub},
+                "SDO " + what + ": unexpected " + to_string(sdo_response_.command));
   }
   if (upload_value != nullptr) *upload_value = sdo_response_.value;
   return {};
@@ -378,8 +402,9 @@ std::string Cia402Drive::check_identity(CanBus& bus) {
     if (*it.found != it.expected) mismatch = true;
   }
   if (mismatch) {
-    return describe(("identity mismatch (0x1000 / 0x1018): found " + found + "; expected " + expected +
-                     "; nothing was written to it").c_str());
+    return fail({StartupFailureKind::kIdentityMismatch, od::kIdentity},
+                "identity mismatch (0x1000 / 0x1018): found " + found + "; expected " + expected +
+                    "; nothing was written to it");
   }
   return {};
 }
@@ -398,13 +423,15 @@ std::string Cia402Drive::verify_pdo_mapping(CanBus& bus, PdoDirection d, int num
   if (found == want && count.raw() <= kMaxPdoEntries) return {};
   PdoSet as_found;
   as_found.pdo[static_cast<std::size_t>(number - 1)] = found;
-  return describe(("PDO mapping " + hex(index, 4) + " (" + od::object_name(index) + "): the drive maps " +
+  StartupFailure why{StartupFailureKind::kPdoMappingMismatch, index};
+  why.direction = d;
+  return fail(why, ("PDO mapping " + hex(index, 4) + " (" + od::object_name(index) + "): the drive maps " +
                    std::to_string(count.raw()) + (count.raw() == 1 ? " object (" : " objects (") +
                    describe_pdo_map(found) + "), the layout " + std::to_string(want.count) + " (" +
                    describe_pdo_map(want) + "); pdo_mapping verify needs the drive's fixed mapping in the " +
                    (d == PdoDirection::kRpdo ? "rpdo_layout" : "tpdo_layout") + ": as found, " +
                    to_string(d) + std::to_string(number) +
-                   (found.count == 0 ? std::string(" maps nothing") : " is '" + format_pdo_set(as_found) + "'")).c_str());
+                   (found.count == 0 ? std::string(" maps nothing") : " is '" + format_pdo_set(as_found) + "'")));
 }
 
 std::string Cia402Drive::release(CanBus& bus, CanopenMaster& master) {
@@ -421,7 +448,10 @@ std::string Cia402Drive::release(CanBus& bus, CanopenMaster& master) {
 }
 
 std::string Cia402Drive::configure(CanBus& bus) {
-  if (std::string e = validate_config(); !e.empty()) return describe(("bad configuration: " + e).c_str());
+  failure_ = {};
+  if (std::string e = validate_config(); !e.empty()) {
+    return fail({StartupFailureKind::kBadConfiguration}, "bad configuration: " + e);
+  }
   const std::uint8_t n = config_.node_id;
   if (std::string e = check_identity(bus); !e.empty()) return e;
   bus.send(encode_nmt({NmtCommand::kEnterPreOperational, n}));
@@ -499,13 +529,15 @@ std::string Cia402Drive::configure(CanBus& bus) {
   SdoValue abort_option;
   if (std::string e = sdo_read(bus, od::kAbortConnectionOptionCode, 0, abort_option); !e.empty()) return e;
   if (abort_option.as_signed() != config_.abort_connection_option) {
-    return describe(("0x6007 (abort connection option code) reads back " +
-                     std::to_string(abort_option.as_signed()) + " after writing " +
-                     std::to_string(config_.abort_connection_option)).c_str());
+    return fail({StartupFailureKind::kReadBackMismatch, od::kAbortConnectionOptionCode},
+                "0x6007 (abort connection option code) reads back " +
+                    std::to_string(abort_option.as_signed()) + " after writing " +
+                    std::to_string(config_.abort_connection_option));
   }
   if (mode.as_signed() != od::kModeProfileVelocity) {
-    return describe(("0x6060 (modes of operation) reads back " + std::to_string(mode.as_signed()) +
-                     " after writing 3 (profile velocity)").c_str());
+    return fail({StartupFailureKind::kReadBackMismatch, od::kModesOfOperation},
+                "0x6060 (modes of operation) reads back " + std::to_string(mode.as_signed()) +
+                    " after writing 3 (profile velocity)");
   }
   return {};
 }

@@ -151,5 +151,42 @@ TEST(DaemonStart, verify_refuses_a_drive_whose_fixed_pdo_mapping_differs_naming_
   sim.stop();
 }
 
+// A drive slower than the configured SDO timeout: the refusal names the keys that set it.
+TEST(DaemonStart, a_drive_slower_than_the_sdo_timeout_refuses_start_naming_the_timeout_keys) {
+  control::RobotConfig config = test_config();
+  config.left.sdo_timeout_s = config.right.sdo_timeout_s = 0.05;
+  config.left.sdo_retries = config.right.sdo_retries = 0;
+  fw::InProcessHub hub(2, 4096);
+  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
+  sc.drive.sdo_response_delay_s = 0.3;
+  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
+  sim.power_on(0.0);
+  sim.start(2000.0);
+  daemon::Daemon d(config, &hub.endpoint(0));
+  const std::string e = d.configure();
+  EXPECT_NE(e.find("no response within 50 ms"), std::string::npos) << e;
+  EXPECT_NE(e.find("(keys 'drives.left.sdo_timeout_s', 'drives.left.sdo_retries')"), std::string::npos) << e;
+  sim.stop();
+}
+
+// Another maker's drive with a fixed mapping, and the default pdo_mapping (write): its read-only
+// mapping aborts the CiA 301 procedure, and the refusal says what to set instead.
+TEST(DaemonStart, writing_a_layout_to_a_fixed_mapping_refuses_start_and_says_to_verify_it) {
+  const control::RobotConfig config = test_config();
+  fw::InProcessHub hub(2, 4096);
+  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
+  sc.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
+  sc.drive.fixed_pdo_mapping = true;
+  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
+  sim.power_on(0.0);
+  sim.start(2000.0);
+  daemon::Daemon d(config, &hub.endpoint(0));
+  const std::string e = d.configure();
+  EXPECT_NE(e.find("aborted 0x06010002"), std::string::npos) << e;
+  EXPECT_NE(e.find("the drive's PDO mapping is fixed: key 'drives.left.pdo_mapping: verify'"),
+            std::string::npos) << e;
+  sim.stop();
+}
+
 }  // namespace
 }  // namespace proxbase

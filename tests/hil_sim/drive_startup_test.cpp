@@ -162,6 +162,7 @@ TEST(DriveStartup, todays_100_ms_without_retry_fails_on_a_drive_answering_in_150
   fw::Cia402Drive d(c);
   const std::string e = d.configure(rig.bus);
   EXPECT_NE(e.find("no response within 100 ms (1 attempt"), std::string::npos) << e;
+  EXPECT_EQ(d.last_startup_failure().kind, fw::StartupFailureKind::kSdoTimeout);
 }
 
 TEST(DriveStartup, a_late_answer_to_an_earlier_attempt_completes_the_transfer) {
@@ -197,6 +198,7 @@ TEST(DriveStartup, a_drive_of_another_maker_refuses_start_naming_the_node_what_i
   fw::Cia402Drive d(master_config(1));
   const std::string e = d.configure(rig.bus);
   EXPECT_NE(e.find("node 1: identity mismatch"), std::string::npos) << e;
+  EXPECT_EQ(d.last_startup_failure().kind, fw::StartupFailureKind::kIdentityMismatch);
   EXPECT_NE(e.find("found device type 0x00020192, vendor id 0x000000ab, product code 0x00001234"),
             std::string::npos) << e;
   EXPECT_NE(e.find("expected device type 0x00020192, vendor id 0x00505842, product code 0x00000402"),
@@ -234,11 +236,15 @@ TEST(DriveStartup, a_fixed_pdo_mapping_is_verified_and_a_different_one_refuses_s
   c.pdo_mapping = fw::PdoMappingMode::kVerify;
   fw::Cia402Drive d(c);
   EXPECT_EQ(d.configure(rig.bus), "") << "the simulator's mapping is the layout";
+  EXPECT_EQ(d.last_startup_failure().kind, fw::StartupFailureKind::kNone);
   ASSERT_EQ(d.sdo_write(rig.bus, od::kTpdo2Mapping, 0, fw::SdoValue::u8(0)), "");
   const std::string e = d.configure(rig.bus);
   EXPECT_NE(e.find("node 1: PDO mapping 0x1a01 (TPDO2 mapping): the drive maps 0 objects (nothing), the "
                    "layout 1 (0x6064:00/32)"),
             std::string::npos) << e;
+  EXPECT_EQ(d.last_startup_failure().kind, fw::StartupFailureKind::kPdoMappingMismatch);
+  EXPECT_EQ(d.last_startup_failure().direction, fw::PdoDirection::kTpdo);
+  EXPECT_EQ(d.last_startup_failure().index, od::kTpdo2Mapping);
 }
 
 // Another maker's drive whose mapping is fixed and differs from the default (RPDO2 = controlword
@@ -310,6 +316,10 @@ TEST(DriveStartup, verify_refuses_a_fixed_layout_that_differs_naming_node_pdo_an
   fw::Cia402Drive w(master_config(1));
   const std::string we = w.configure(rig.bus);
   EXPECT_NE(we.find("node 1: SDO write 0x1600:00 (RPDO1 mapping) = 0x00: aborted 0x06010002"), std::string::npos) << we;
+  // As data, for the daemon's hint "the drive's PDO mapping is fixed: pdo_mapping verify".
+  EXPECT_EQ(w.last_startup_failure().kind, fw::StartupFailureKind::kSdoAborted);
+  EXPECT_EQ(w.last_startup_failure().abort_code, fw::sdo_abort::kReadOnly);
+  EXPECT_TRUE(w.last_startup_failure().on_pdo_mapping_object());
 }
 
 TEST(DriveStartup, a_layout_that_cannot_work_refuses_start_before_the_bus_is_touched) {
@@ -320,6 +330,7 @@ TEST(DriveStartup, a_layout_that_cannot_work_refuses_start_before_the_bus_is_tou
   const std::string e = d.configure(rig.bus);
   EXPECT_NE(e.find("node 1: bad configuration: PDO layout: TPDOs: 0x6041 and 0x606C must be on the same TPDO"),
             std::string::npos) << e;
+  EXPECT_EQ(d.last_startup_failure().kind, fw::StartupFailureKind::kBadConfiguration);
 }
 
 TEST(DriveStartup, without_release_the_drives_raise_emcy_8130_when_the_master_heartbeat_ends) {

@@ -248,18 +248,27 @@ std::string Daemon::configure() {
     if (std::string err = d->configure(*bus_); !err.empty()) {
       // Name the keys that hold what the drive was checked against or waited for.
       const std::string side = d == left_.get() ? "drives.left." : "drives.right.";
-      if (err.find("identity mismatch") != std::string::npos) {
-        err += " (keys '" + side + "device_type', '" + side + "vendor_id', '" + side +
-               "product_code': your drive's values, e.g. from its EDS by `proxbase drives import`; 0 = not checked)";
-      } else if (err.find("no response within") != std::string::npos) {
-        err += " (keys '" + side + "sdo_timeout_s', '" + side + "sdo_retries')";
-      } else if (err.find("PDO mapping") != std::string::npos) {
-        err += " (keys '" + side + "pdo_mapping', '" + side +
-               (err.find("RPDO") != std::string::npos ? "rpdo_layout" : "tpdo_layout") + "')";
-      } else if (err.find(" mapping) = ") != std::string::npos && err.find("0x06010002") != std::string::npos) {
-        err += " (the drive's PDO mapping is fixed: key '" + side + "pdo_mapping: verify' with its "
-               "layout in '" + side + "rpdo_layout' / '" + side + "tpdo_layout', e.g. from its EDS by "
-               "`proxbase drives import`)";
+      const fw::StartupFailure& why = d->last_startup_failure();
+      switch (why.kind) {
+        case fw::StartupFailureKind::kIdentityMismatch:
+          err += " (keys '" + side + "device_type', '" + side + "vendor_id', '" + side +
+                 "product_code': your drive's values, e.g. from its EDS by `proxbase drives import`; 0 = not checked)";
+          break;
+        case fw::StartupFailureKind::kSdoTimeout:
+          err += " (keys '" + side + "sdo_timeout_s', '" + side + "sdo_retries')";
+          break;
+        case fw::StartupFailureKind::kPdoMappingMismatch:
+          err += " (keys '" + side + "pdo_mapping', '" + side +
+                 (why.direction == fw::PdoDirection::kRpdo ? "rpdo_layout" : "tpdo_layout") + "')";
+          break;
+        case fw::StartupFailureKind::kSdoAborted:
+          if (why.on_pdo_mapping_object() && why.abort_code == fw::sdo_abort::kReadOnly) {
+            err += " (the drive's PDO mapping is fixed: key '" + side + "pdo_mapping: verify' with its "
+                   "layout in '" + side + "rpdo_layout' / '" + side + "tpdo_layout', e.g. from its EDS by "
+                   "`proxbase drives import`)";
+          }
+          break;
+        default: break;
       }
       return "drive configure: " + err;
     }

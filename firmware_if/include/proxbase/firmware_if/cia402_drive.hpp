@@ -66,6 +66,32 @@ struct DriveIdentity {
 enum class PdoMappingMode : std::uint8_t { kWrite, kVerify };
 const char* to_string(PdoMappingMode m) noexcept;
 
+// Why the last start-up call failed, as data, so a caller can name its own keys without reading
+// the diagnostic's words (the text stays the human's).
+enum class StartupFailureKind : std::uint8_t {
+  kNone,
+  kBadConfiguration,     // validate_config() refused
+  kIdentityMismatch,     // 0x1000 / 0x1018 not the expected drive
+  kSdoSendFailed,        // the bus refused the request
+  kSdoTimeout,           // no answer within sdo_timeout x (1 + sdo_retries)
+  kSdoAborted,           // the drive aborted (abort_code, index)
+  kSdoUnexpected,        // an answer of the wrong kind
+  kPdoMappingMismatch,   // verify: the drive's fixed mapping differs (direction)
+  kReadBackMismatch,     // 0x6007 or 0x6060 read back another value than written
+};
+const char* to_string(StartupFailureKind k) noexcept;
+struct StartupFailure {
+  StartupFailureKind kind = StartupFailureKind::kNone;
+  std::uint16_t index = 0;        // the object of the failing SDO (0 if none)
+  std::uint8_t sub = 0;
+  std::uint32_t abort_code = 0;   // kSdoAborted: CiA 301 abort code
+  PdoDirection direction = PdoDirection::kRpdo;  // kPdoMappingMismatch
+  // The failing SDO addressed a PDO mapping object (0x1600..0x1603 / 0x1A00..0x1A03).
+  bool on_pdo_mapping_object() const noexcept {
+    return (index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03);
+  }
+};
+
 struct Cia402DriveConfig {
   std::uint8_t node_id = 1;                      // CANopen node of the drive, 1..127
   WheelGeometry wheel;                           // counts <-> metres (wheel_units.hpp)
@@ -127,6 +153,8 @@ class Cia402Drive {
                                      CanopenMaster* keepalive = nullptr);
   // The identity read by the last configure() (0 where not read).
   const DriveIdentity& found_identity() const noexcept { return found_identity_; }
+  // Why the last configure() (or SDO transfer) failed; kNone after one that succeeded.
+  const StartupFailure& last_startup_failure() const noexcept { return failure_; }
   // Orderly end (not RT, after the RT loop stopped; the drive disabled): disables the drive's
   // heartbeat consumer (0x1016 sub 1 = 0) while `master` keeps producing the heartbeat, then NMT
   // enter pre-operational (its PDOs stop). The master's heartbeat may then end without the drive
@@ -208,6 +236,8 @@ class Cia402Drive {
   void on_statusword(std::uint16_t sw) noexcept;  // RT
   std::uint16_t next_controlword() noexcept;     // RT
   std::string describe(const char* what) const;
+  // Records why start-up failed and returns describe(what).
+  std::string fail(StartupFailure failure, const std::string& what);
   std::string enable_failure(TimeNs now, std::int64_t start, std::int64_t state_since) const;
   std::string sdo_transfer(CanBus& bus, const CanFrame& request, std::uint16_t index,
                            std::uint8_t sub, SdoValue* upload_value, const std::string& what,
@@ -240,6 +270,7 @@ class Cia402Drive {
   NmtState nmt_state_ = NmtState::kBootUp;
   TimeNs heartbeat_rx_ns_ = 0;
   std::uint32_t boot_up_count_ = 0;
+  StartupFailure failure_{};
   std::uint16_t last_emcy_code_ = 0;
   std::uint8_t last_emcy_register_ = 0;
   std::uint32_t emcy_count_ = 0;
