@@ -582,8 +582,8 @@ TEST(DaemonLoop, an_approach_to_a_person_outside_the_room_halts_and_records_why)
   bool got = false;
   while (r.take_event(rec)) got = got || rec.event.reason == control::StopReason::kNoComfortPrediction;
   ASSERT_TRUE(got);
-  EXPECT_TRUE(rec.trigger_person_valid);
-  EXPECT_EQ(static_cast<proxemics::ComfortFlag>(rec.trigger_comfort_flag),
+  EXPECT_TRUE(rec.trigger_scene.person_valid);
+  EXPECT_EQ(static_cast<proxemics::ComfortFlag>(rec.trigger_scene.comfort_flag),
             proxemics::ComfortFlag::kPersonOutsideRoom);
   EXPECT_TRUE(rec.trigger_scene.room_received);
   EXPECT_EQ(rec.trigger_scene.room.count, 4);

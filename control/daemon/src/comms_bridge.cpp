@@ -163,13 +163,12 @@ void CommsBridge::publish_stop_event(const StopRecord& r) {
                e.sequence, control::to_string(e.reason), static_cast<int>(e.category),
                e.stop_distance, e.comfort_distance, rad_to_deg(beta));
   if (e.reason == control::StopReason::kNoComfortPrediction) {
+    const TriggerScene& t = r.trigger_scene;
     std::fprintf(stderr, "proxbase run: stop event #%u: no prediction because: %s\n", e.sequence,
-                 r.trigger_person_valid
-                     ? proxemics::to_string(static_cast<proxemics::ComfortFlag>(r.trigger_comfort_flag))
-                     : "no person pose received");
-    if (r.trigger_person_valid) {
+                 t.person_valid ? proxemics::to_string(static_cast<proxemics::ComfortFlag>(t.comfort_flag))
+                                : "no person pose received");
+    if (t.person_valid) {
       // The cycle's inputs, exactly, so the ray can be replayed through the predictor offline.
-      const TriggerScene& t = r.trigger_scene;
       std::string room;
       for (int i = 0; i < t.room.count && i < proxemics::kMaxRoomVertices; ++i) {
         char v[64];

@@ -100,12 +100,13 @@ void DaemonLoop::predict() noexcept {  // RT
   in_.comfort = {};
   snap_.comfort_valid = false;
   snap_.comfort_flag = static_cast<std::uint8_t>(px::ComfortFlag::kNoModel);
+  scene_.person_valid = in_.person.valid;
+  scene_.comfort_flag = snap_.comfort_flag;
   if (!in_.person.valid) return;
   const auto& base = in_.base_pose;
   const double beta = bearing_from_person(person_.pose, base.x, base.y);
   snap_.bearing = beta;
   const px::WorldPose person{person_.pose.x, person_.pose.y, person_.pose.yaw};
-  const px::RoomPolygon& room = scene_.room;
   scene_.room = room_.valid ? room_.scene : default_room_around(person, params_.default_room_half_size_m);
   scene_.room_received = room_.valid;
   scene_.person_x = person.x;
@@ -116,8 +117,10 @@ void DaemonLoop::predict() noexcept {  // RT
   scene_.bearing = beta;
   const auto engine = models_.acquire();  // pinned for this cycle only
   model_version_ = engine->model_version_id();
-  const px::ComfortResult r = px::comfort_distance_in_world(predictor_, *engine, person, room, beta);
+  const px::ComfortResult r =
+      px::comfort_distance_in_world(predictor_, *engine, person, scene_.room, beta);
   snap_.comfort_flag = static_cast<std::uint8_t>(r.flag);
+  scene_.comfort_flag = snap_.comfort_flag;
   if (r.flag == px::ComfortFlag::kOk) {
     in_.comfort.valid = true;
     in_.comfort.distance = r.distance_m;
@@ -223,9 +226,7 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
                         out_.mode == ControllerMode::kQuickStopping;
   if (stopping && last_mode_ != out_.mode) {
     trigger_speed_ = speed_at_trigger();
-    trigger_comfort_flag_ = snap_.comfort_flag;  // predict() ran earlier in this cycle
-    trigger_person_valid_ = in_.person.valid;
-    trigger_scene_ = scene_;
+    trigger_scene_ = scene_;  // predict() ran earlier in this cycle
   }
   if (control::is_moving(out_.mode) && !control::is_moving(last_mode_)) approach_began_ = now;
   last_mode_ = out_.mode;
@@ -240,8 +241,6 @@ void DaemonLoop::publish(TimeNs now) noexcept {  // RT
     record_.trigger_speed = static_cast<float>(trigger_speed_);
     record_.model_version = model_version_;
     record_.person_yaw = person_.pose.yaw;
-    record_.trigger_comfort_flag = trigger_comfort_flag_;
-    record_.trigger_person_valid = trigger_person_valid_;
     record_.trigger_scene = trigger_scene_;
     std::memcpy(record_.person_id, person_.person_id, sizeof record_.person_id);
     if (out_.stop_event.reason == control::StopReason::kStopSignal) {

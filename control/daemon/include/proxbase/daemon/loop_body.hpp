@@ -127,8 +127,6 @@ class DaemonLoop final : public control::RtLoopBody {
   control::ControllerOutputs out_{};
   control::ControllerMode last_mode_ = control::ControllerMode::kIdle;
   double trigger_speed_ = 0.0;             // m/s, speed when the current stop was taken
-  std::uint8_t trigger_comfort_flag_ = 0;  // proxemics::ComfortFlag of the cycle the stop was taken in
-  bool trigger_person_valid_ = false;      // a person pose was held in that cycle
   TriggerScene scene_{};                   // what predict() was given in this cycle
   TriggerScene trigger_scene_{};           // ... and in the cycle the current stop was taken in
   double previous_commanded_speed_ = 0.0;  // m/s, mean wheel target of the previous cycle

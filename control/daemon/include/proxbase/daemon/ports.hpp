@@ -89,9 +89,11 @@ struct LoopSnapshot {
   std::uint64_t quick_stop_frames = 0;  // cycles in which a quick stop RPDO went out
 };
 
-// The predictor's inputs in one cycle, as predict() used them: enough to replay a ray offline
-// (ComfortPredictor + world_frame.hpp) when a halt had no prediction.
+// The predictor's inputs in one cycle, as predict() used them, and its answer: enough to replay a
+// ray offline (ComfortPredictor + world_frame.hpp) when a halt had no prediction.
 struct TriggerScene {
+  bool person_valid = false;        // false: no pose yet, nothing below was used
+  std::uint8_t comfort_flag = 0;    // proxemics::ComfortFlag
   double person_x = 0.0, person_y = 0.0, person_yaw = 0.0;  // m, rad, REP-103 odometry frame
   double base_x = 0.0, base_y = 0.0;                        // m, odometry
   double bearing = 0.0;                                     // rad, IDL convention
@@ -108,10 +110,8 @@ struct StopRecord {
   float trigger_speed = 0.0f;    // m/s
   std::uint32_t model_version = 0;
   double person_yaw = 0.0;       // rad, world
-  // What the predictor said in the cycle the stop was taken in: why a "no comfort-distance
-  // prediction" halt had none (log only; the StopEvent's reason is the wire's answer).
-  std::uint8_t trigger_comfort_flag = 0;  // proxemics::ComfortFlag
-  bool trigger_person_valid = false;
+  // The predictor in the cycle the stop was taken in: why a "no comfort-distance prediction"
+  // halt had none (log only; the StopEvent's reason is the wire's answer).
   TriggerScene trigger_scene{};
   char person_id[kIdLength] = {};
   char stop_source[kIdLength] = {};
