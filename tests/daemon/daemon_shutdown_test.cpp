@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -78,6 +79,22 @@ control::RobotConfig test_config() {
                               "dds.domain=" + std::to_string(domain)});
 }
 
+// Starts the daemon against in-process simulated drives made from `config`, changed by `drives`
+// (another maker's identity, a slower SDO server, a fixed mapping): configure()'s answer.
+std::string configure_against(const control::RobotConfig& config,
+                              const std::function<void(hil_sim::SimConfig&)>& drives) {
+  fw::InProcessHub hub(2, 4096);
+  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
+  drives(sc);
+  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
+  sim.power_on(0.0);
+  sim.start(2000.0);
+  daemon::Daemon d(config, &hub.endpoint(0));
+  const std::string e = d.configure();
+  sim.stop();
+  return e;
+}
+
 TEST(DaemonShutdown, a_clean_shutdown_puts_no_emcy_frame_on_the_bus) {
   const control::RobotConfig config = test_config();
   fw::InProcessHub hub(3, 8192);
@@ -114,19 +131,13 @@ TEST(DaemonShutdown, a_clean_shutdown_puts_no_emcy_frame_on_the_bus) {
 
 TEST(DaemonStart, a_drive_of_another_maker_refuses_start_naming_the_node_what_it_found_and_the_keys) {
   const control::RobotConfig config = test_config();
-  fw::InProcessHub hub(2, 4096);
-  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
-  sc.drive.vendor_id = 0x000000ABu;
-  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
-  sim.power_on(0.0);
-  sim.start(2000.0);
-  daemon::Daemon d(config, &hub.endpoint(0));
-  const std::string e = d.configure();
+  const std::string e = configure_against(config, [](hil_sim::SimConfig& c) {
+    c.drive.vendor_id = 0x000000ABu;
+  });
   EXPECT_NE(e.find("node 1: identity mismatch"), std::string::npos) << e;
   EXPECT_NE(e.find("vendor id 0x000000ab"), std::string::npos) << e;
   EXPECT_NE(e.find("expected device type 0x00020192, vendor id 0x00505842"), std::string::npos) << e;
   EXPECT_NE(e.find("'drives.left.vendor_id'"), std::string::npos) << e;
-  sim.stop();
 }
 
 // A drive whose fixed mapping is not the configured layout (another maker's: TPDO1 = statusword
@@ -135,20 +146,14 @@ TEST(DaemonStart, a_drive_of_another_maker_refuses_start_naming_the_node_what_it
 TEST(DaemonStart, verify_refuses_a_drive_whose_fixed_pdo_mapping_differs_naming_node_pdo_found_and_keys) {
   control::RobotConfig config = test_config();
   config.left.pdo_mapping = config.right.pdo_mapping = "verify";
-  fw::InProcessHub hub(2, 4096);
-  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
-  sc.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
-  sc.drive.fixed_pdo_mapping = true;
-  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
-  sim.power_on(0.0);
-  sim.start(2000.0);
-  daemon::Daemon d(config, &hub.endpoint(0));
-  const std::string e = d.configure();
+  const std::string e = configure_against(config, [](hil_sim::SimConfig& c) {
+    c.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
+    c.drive.fixed_pdo_mapping = true;
+  });
   EXPECT_NE(e.find("node 1: PDO mapping 0x1600 (RPDO1 mapping): the drive maps 0 objects (nothing), the "
                    "layout 2 (0x6040:00/16 0x60ff:00/32)"),
             std::string::npos) << e;
   EXPECT_NE(e.find("(keys 'drives.left.pdo_mapping', 'drives.left.rpdo_layout')"), std::string::npos) << e;
-  sim.stop();
 }
 
 // A drive slower than the configured SDO timeout: the refusal names the keys that set it.
@@ -156,36 +161,24 @@ TEST(DaemonStart, a_drive_slower_than_the_sdo_timeout_refuses_start_naming_the_t
   control::RobotConfig config = test_config();
   config.left.sdo_timeout_s = config.right.sdo_timeout_s = 0.05;
   config.left.sdo_retries = config.right.sdo_retries = 0;
-  fw::InProcessHub hub(2, 4096);
-  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
-  sc.drive.sdo_response_delay_s = 0.3;
-  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
-  sim.power_on(0.0);
-  sim.start(2000.0);
-  daemon::Daemon d(config, &hub.endpoint(0));
-  const std::string e = d.configure();
+  const std::string e = configure_against(config, [](hil_sim::SimConfig& c) {
+    c.drive.sdo_response_delay_s = 0.3;
+  });
   EXPECT_NE(e.find("no response within 50 ms"), std::string::npos) << e;
   EXPECT_NE(e.find("(keys 'drives.left.sdo_timeout_s', 'drives.left.sdo_retries')"), std::string::npos) << e;
-  sim.stop();
 }
 
 // Another maker's drive with a fixed mapping, and the default pdo_mapping (write): its read-only
 // mapping aborts the CiA 301 procedure, and the refusal says what to set instead.
 TEST(DaemonStart, writing_a_layout_to_a_fixed_mapping_refuses_start_and_says_to_verify_it) {
   const control::RobotConfig config = test_config();
-  fw::InProcessHub hub(2, 4096);
-  hil_sim::SimConfig sc = daemon::testing::sim_config_for(config);
-  sc.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
-  sc.drive.fixed_pdo_mapping = true;
-  hil_sim::SimBus sim(hub.endpoint(1), sc, "inproc");
-  sim.power_on(0.0);
-  sim.start(2000.0);
-  daemon::Daemon d(config, &hub.endpoint(0));
-  const std::string e = d.configure();
+  const std::string e = configure_against(config, [](hil_sim::SimConfig& c) {
+    c.drive.pdo_layout = hil_sim::other_maker_pdo_layout();
+    c.drive.fixed_pdo_mapping = true;
+  });
   EXPECT_NE(e.find("aborted 0x06010002"), std::string::npos) << e;
   EXPECT_NE(e.find("the drive's PDO mapping is fixed: key 'drives.left.pdo_mapping: verify'"),
             std::string::npos) << e;
-  sim.stop();
 }
 
 }  // namespace
